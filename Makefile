@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out/demo
 
-.PHONY: demo test lint typecheck unit bench bench-learning bench-sweep clean
+.PHONY: demo test lint typecheck unit bench bench-learning bench-variants bench-sweep clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -33,8 +33,15 @@ bench: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks.run --out benchmarks/results.md
 
 bench-learning: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/sins sweep experiments/study1.yaml --out out/study1-default
+	MPLBACKEND=Agg $(BIN)/sins analyze out/study1-default
+	MPLBACKEND=Agg $(BIN)/sins sweep experiments/study1-paper.yaml --out out/study1-paper
+	MPLBACKEND=Agg $(BIN)/sins analyze out/study1-paper
+	MPLBACKEND=Agg $(BIN)/python -m benchmarks.study1
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks.learning --out benchmarks/learning.md
-	MPLBACKEND=Agg $(BIN)/python -m benchmarks.learning --world worlds/clutter20.yaml --out benchmarks/learning-clutter20.md
+
+bench-variants: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python -m benchmarks.variants --out benchmarks/variants.md
 
 bench-sweep: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks.run --only bench_sweep --out benchmarks/sweep.md

@@ -1,19 +1,28 @@
-"""``make bench-learning``: does SINS learn? Results in ``benchmarks/learning.md``.
+"""``make bench-learning``: does experience pay? Results in ``benchmarks/learning.md``.
 
-On ``worlds/clutter15.yaml`` with the default configuration: 5 independent learners ×
-30 trials (each from an empty library), against the non-learning navigator with (a) the
-default gains and (b) the best fixed gains of a grid search on the same world. The
-5-learner protocol is replicated 3 times on independent seeds, so the reader sees how
-much one replication varies. Every learner and every grid point gets its own spawned
-seed; the grid search uses seeds the evaluation never sees. Learners run in a process
-pool (results do not depend on it).
+The protocol of the learning issue, on worlds nothing was tuned on:
+
+* **Fixed gains, grid-tuned** on ``worlds/clutter15.yaml`` (seed 7): the best of a
+  72-point grid by the median of 3 trials. The evaluation worlds never see the search.
+* **Evaluation** on the ``test`` set of :mod:`benchmarks.learnlab` (four generated 15 %
+  worlds, seeds 101–104, not shipped, never used while designing the learner): every arm
+  runs ``learners`` independent learners × 30 trials in each world, each learner from an
+  empty library; medians are pooled over all worlds and learners.
+* **Dense, narrow-gap worlds** (the ``narrow`` set: 22 % clutter, gaps narrowed to 0.8 m,
+  close to the robot's 0.68 m width): success rate at trial 1 against trials 6–10.
+
+Arms: the default configuration, the paper's (``--config paper``), the default started
+from the tuned gains ("do no harm"), the default with its library reset at every trial
+(adaptation only) and frozen after 10 trials (retrieval only), and the two fixed
+navigators. Every learner has its own seed (arm, world, learner), so results do not
+depend on the worker count.
 """
 
 from __future__ import annotations
 
 import argparse
-import itertools
 import os
+import platform
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -21,214 +30,291 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from sins.agent import StaticTuner
-from sins.cbr.tuner import SinsTuner
-from sins.config import SinsConfig
-from sins.experiment import iter_trials
+from benchmarks.learnlab import (
+    DEFAULT_GAINS,
+    GRID,
+    TUNING_WORLD,
+    WORLD_SETS,
+    Arm,
+    ArmResult,
+    grid_tune,
+    run_arm,
+    world_set,
+)
+from sins import __version__
 from sins.fileio import atomic_write_text
-from sins.params import SchemaParams
+from sins.params import PARAM_NAMES
 from sins.sim.world import load_world
 
 ROOT = Path(__file__).resolve().parent.parent
-WORLD = ROOT / "worlds" / "clutter15.yaml"
-LEARNERS = 5
 TRIALS = 30
-REPLICATIONS = 3
-GRID = {
-    "obstacle_gain": (0.1, 0.3, 0.6, 1.0),
-    "goal_gain": (0.5, 1.25, 2.0),
-    "noise_gain": (0.1, 0.5, 1.0),
-    "noise_persistence": (3.0, 10.0),
-}
+NARROW_TRIALS = 10
+
+PAPER = {"preset": "paper"}
+CAUTIOUS = {"preset": "cautious"}
 
 
-def learner_seed(root: int, kind: str, index: int) -> int:
-    """A seed for learner ``index`` of an arm, independent of every other arm."""
-    seq = np.random.SeedSequence(root, spawn_key=(sum(map(ord, kind)), index))
-    return int(seq.generate_state(1)[0])
+def _arms() -> list[tuple[str, Arm, str]]:
+    """(label, arm, start gains: 'default' | 'tuned')."""
+    return [
+        ("SINS, default configuration", Arm("default"), "default"),
+        ("SINS, paper configuration", Arm("paper", PAPER), "default"),
+        ("SINS default, started from the tuned gains", Arm("default-tuned"), "tuned"),
+        ("SINS paper, started from the tuned gains", Arm("paper-tuned", PAPER), "tuned"),
+        (
+            "SINS default, library reset every trial (adaptation only)",
+            Arm("reset", {"cbr.memory": "reset"}),
+            "default",
+        ),
+        (
+            "SINS default, library frozen after 10 trials (retrieval only)",
+            Arm("frozen10", {"cbr.memory": "frozen", "cbr.freeze_after": 10}),
+            "default",
+        ),
+        (
+            "SINS paper, library reset every trial (adaptation only)",
+            Arm("paper-reset", {**PAPER, "cbr.memory": "reset"}),
+            "default",
+        ),
+        ("SINS cautious, started from the tuned gains", Arm("cautious-tuned", CAUTIOUS), "tuned"),
+        ("SINS cautious", Arm("cautious", CAUTIOUS), "default"),
+        ("fixed: default gains", Arm("fixed-default", fixed=True), "default"),
+        ("fixed: grid-tuned gains", Arm("fixed-tuned", fixed=True), "tuned"),
+    ]
 
 
-def run_learner(
-    args: tuple[str, int, tuple[float, ...] | None, int, str],
-) -> dict[str, list[float]]:
-    """One learner's trials: SINS from an empty library, or fixed gains."""
-    _, seed, gains, trials, world_file = args
-    world = load_world(Path(world_file))
-    config = SinsConfig()
-    tuner = StaticTuner(SchemaParams(*gains)) if gains is not None else SinsTuner(config)
-    out: dict[str, list[float]] = {"time": [], "n_cases": [], "mean_len": [], "reached": []}
-    for rec in iter_trials(world, config, tuner, trials=trials, seed=seed):
-        out["time"].append(rec.result.time)
-        out["reached"].append(float(rec.result.reached))
-        out["n_cases"].append(rec.n_cases)
-        out["mean_len"].append(rec.mean_case_length)
-    return out
+def _summary(r: ArmResult) -> dict[str, float]:
+    t = r.time
+    early, late = t[..., :5].ravel(), t[..., -5:].ravel()
+    exp = np.broadcast_to(np.arange(1, t.shape[-1] + 1), t.shape).ravel()
+    fit = stats.linregress(exp, t.ravel())
+    return {
+        "early": float(np.median(early)),
+        "late": float(np.median(late)),
+        "ratio": float(np.median(late) / np.median(early)),
+        "p": float(stats.mannwhitneyu(late, early, alternative="less").pvalue),
+        "slope": float(fit.slope),
+        "reached": float(100 * r.reached.mean()),
+        "cases": float(np.median(r.n_cases[..., -1])),
+    }
 
 
-def summary_row(times: np.ndarray) -> tuple[float, float, float, float]:
-    """Median of trials 1–5, of 26–30, their ratio, and the one-sided Mann–Whitney p."""
-    early, late = times[:, :5].ravel(), times[:, -5:].ravel()
-    p = stats.mannwhitneyu(late, early, alternative="less").pvalue
-    return (
-        float(np.median(early)),
-        float(np.median(late)),
-        float(np.median(late) / np.median(early)),
-        float(p),
-    )
-
-
-def slope(times: np.ndarray) -> tuple[float, float, float]:
-    """OLS slope of time on experience over all trials (s per trial), its p-value, and the
-    p-value of the slope of the per-experience medians."""
-    exp = np.tile(np.arange(1, times.shape[1] + 1), times.shape[0])
-    fit = stats.linregress(exp, times.ravel())
-    med = stats.linregress(np.arange(1, times.shape[1] + 1), np.median(times, axis=0))
-    return float(fit.slope), float(fit.pvalue), float(med.pvalue)
+def _fmt_gains(g: tuple[float, ...]) -> str:
+    return ", ".join(f"{n} {v:g}" for n, v in zip(PARAM_NAMES, g, strict=True))
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser()
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "learning.md")
     parser.add_argument("--seed", type=int, default=2026)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--world", type=Path, default=WORLD)
+    parser.add_argument("--learners", type=int, default=8)
+    parser.add_argument("--set", default="test", choices=list(WORLD_SETS))
     args = parser.parse_args()
-    world_file = str(args.world.resolve())
-    world_label = (
-        args.world.resolve().relative_to(ROOT)
-        if args.world.resolve().is_relative_to(ROOT)
-        else args.world
-    )
     t0 = time.perf_counter()
-    default = SinsConfig().params.to_params()
-    grid = list(itertools.product(*GRID.values()))
+    worlds = world_set(args.set)
+    narrow = world_set("narrow")
+    results: dict[str, ArmResult] = {}
+    narrow_results: dict[str, ArmResult] = {}
     with ProcessPoolExecutor(args.workers) as pool:
-        # Grid search: 3 trials per point, on seeds the evaluation never uses.
-        search = list(
-            pool.map(
-                run_learner,
-                [
-                    ("grid", learner_seed(args.seed, "grid", i), g, 3, world_file)
-                    for i, g in enumerate(grid)
-                ],
+        tuned, tuned_score = grid_tune(pool, load_world(TUNING_WORLD), seed=args.seed)
+        for label, arm, start in _arms():
+            gains = tuned if start == "tuned" else (DEFAULT_GAINS if arm.fixed else None)
+            print(f"running {label} …", flush=True)
+            results[label] = run_arm(
+                pool,
+                arm,
+                worlds,
+                learners=args.learners,
+                trials=TRIALS,
+                seed=args.seed,
+                gains=gains,
+            )
+        for label, arm, start in _arms():
+            if arm.name not in ("default", "paper", "fixed-default", "fixed-tuned"):
+                continue
+            gains = tuned if start == "tuned" else (DEFAULT_GAINS if arm.fixed else None)
+            print(f"running {label} on the narrow worlds …", flush=True)
+            narrow_results[label] = run_arm(
+                pool,
+                arm,
+                narrow,
+                learners=args.learners,
+                trials=NARROW_TRIALS,
+                seed=args.seed,
+                gains=gains,
+            )
+    elapsed = time.perf_counter() - t0
+    text = _report(args, worlds, results, narrow_results, tuned, tuned_score, elapsed)
+    _plot(results, args.out.with_suffix(".png"))
+    atomic_write_text(args.out, text)
+    print(text)
+
+
+def _report(
+    args: argparse.Namespace,
+    worlds: list,
+    results: dict[str, ArmResult],
+    narrow_results: dict[str, ArmResult],
+    tuned: tuple[float, ...],
+    tuned_score: float,
+    elapsed: float,
+) -> str:
+    s = {k: _summary(v) for k, v in results.items()}
+    fixed = s["fixed: grid-tuned gains"]["late"]
+    lines = [
+        "# Does experience pay?",
+        "",
+        f"`make bench-learning`: sins {__version__}, {platform.machine()}, "
+        f"{os.cpu_count()} cores, {args.workers} workers, {elapsed:.0f} s wall; root seed "
+        f"{args.seed}. Evaluation worlds: the `{args.set}` set of `benchmarks/learnlab.py` "
+        f"({', '.join(f'{w.name}' for w in worlds)}: 15 % clutter, generated, not shipped, "
+        f"never used while designing the learner), {args.learners} learners × {TRIALS} "
+        "trials per world and arm, each learner from an empty library. Times are simulated "
+        "seconds to the goal (300 s when not reached); medians pool every world and learner "
+        f"({len(worlds) * args.learners * 5} trials per median).",
+        "",
+        f"Fixed gains grid-tuned on `{TUNING_WORLD.relative_to(ROOT)}` (a different world; "
+        f"{np.prod([len(v) for v in GRID.values()])} points, median of 3 trials): "
+        f"{_fmt_gains(tuned)} (search median {tuned_score:.1f} s). Default gains: "
+        f"{_fmt_gains(DEFAULT_GAINS)} (the midpoints of the ranges).",
+        "",
+        "## Targets",
+        "",
+        "| target | default | paper |",
+        "|---|---|---|",
+    ]
+
+    def verdict(ok: bool) -> str:
+        return "**met**" if ok else "not met"
+
+    rows = []
+    for name, key in (
+        ("default", "SINS, default configuration"),
+        ("paper", "SINS, paper configuration"),
+    ):
+        r = s[key]
+        tuned_key = f"SINS {name}, started from the tuned gains"
+        rt = s[tuned_key]
+        fail = results["fixed: default gains"].reached < 1
+        sins_reached = results[key].reached[fail].mean() * 100 if fail.any() else 100.0
+        nr = narrow_results[key]
+        first, later = nr.reached[..., 0].mean(), nr.reached[..., 5:10].mean()
+        rows.append(
+            (
+                f"{r['late']:.1f} / {r['early']:.1f} = {r['ratio']:.2f} "
+                f"({verdict(r['ratio'] <= 0.80)})",
+                f"{r['late']:.1f} / {fixed:.1f} = {r['late'] / fixed:.2f} "
+                f"({verdict(r['late'] <= 1.05 * fixed)})",
+                f"{rt['late']:.1f} / {fixed:.1f} = {rt['late'] / fixed:.2f} "
+                f"({verdict(rt['late'] <= 1.05 * fixed)})",
+                f"{sins_reached:.1f} % of {int(fail.sum())} trials "
+                f"({verdict(sins_reached >= 100.0)})",
+                f"{100 * first:.0f} % → {100 * later:.0f} % ({verdict(later > first + 0.05)})",
             )
         )
-        scores = [float(np.median(r["time"])) for r in search]
-        best = grid[int(np.argmin(scores))]
-        arms = {
-            "SINS (default config)": None,
-            "fixed: default gains": tuple(default.as_array()),
-            "fixed: best of grid": best,
-        }
-        n = LEARNERS * REPLICATIONS
-        results = {
-            name: list(
-                pool.map(
-                    run_learner,
-                    [
-                        (name, learner_seed(args.seed, name, i), g, TRIALS, world_file)
-                        for i in range(n)
-                    ],
-                )
-            )
-            for name, g in arms.items()
-        }
-    elapsed = time.perf_counter() - t0
-    times = {name: np.array([r["time"] for r in rs]) for name, rs in results.items()}
-    sins = results["SINS (default config)"]
-    n_cases = np.median(np.array([r["n_cases"] for r in sins]), axis=0)
-    mean_len = np.median(np.array([r["mean_len"] for r in sins]), axis=0)
-    _plot(times, n_cases, mean_len, args.out.with_suffix(".png"))
-
-    lines = [
-        "# Does SINS learn?",
-        "",
-        f"`make bench-learning` on `{world_label}`, default configuration, "
-        f"{LEARNERS} independent learners × {TRIALS} trials each (empty library at trial 1), "
-        f"time limit {SinsConfig().trial.time_limit:.0f} s, root seed {args.seed}. "
-        f"Wall time {elapsed:.0f} s on {args.workers} workers. "
-        "Times are simulated seconds to reach the goal (the limit when not reached).",
-        "",
-        "## Summary",
-        "",
-        f"Each row is one replication of the protocol ({LEARNERS} learners × {TRIALS} trials); "
-        f"'all' pools the {REPLICATIONS} replications ({LEARNERS * REPLICATIONS} learners). "
-        "Slopes are OLS of time on experience; 'medians' regresses the per-experience "
-        "medians.",
-        "",
-        "| navigator | median trials 1–5 | median trials 26–30 | late / early | "
-        "Mann–Whitney p (late < early) | slope (s/trial) | slope p (all trials) | "
-        "slope p (medians) | goal reached |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
-    for name, t in times.items():
-        reached_all = np.array([r["reached"] for r in results[name]])
-        parts = [
-            (f"{name}, replication {k + 1}", slice(k * LEARNERS, (k + 1) * LEARNERS))
-            for k in range(REPLICATIONS)
-        ]
-        for label, rows in [*parts, (f"**{name}, all**", slice(None))]:
-            early, late, ratio, p = summary_row(t[rows])
-            b, pb, pm = slope(t[rows])
-            lines.append(
-                f"| {label} | {early:.1f} | {late:.1f} | {ratio:.2f} | {p:.2g} | {b:+.2f} | "
-                f"{pb:.2g} | {pm:.2g} | {100 * reached_all[rows].mean():.0f} % |"
-            )
-    g = dict(zip(GRID, best, strict=True))
+    names = (
+        "late median ≤ 0.80 × early (trials 26–30 against 1–5)",
+        "late median ≤ 1.05 × the grid-tuned fixed navigator",
+        "started from the tuned gains: late ≤ 1.05 × the same fixed navigator",
+        "reaches the goal in every trial where the default fixed gains fail "
+        "(same world, learner and trial number)",
+        "narrow-gap worlds: success rate of trials 6–10 clearly above trial 1 (by > 5 points)",
+    )
+    for i, name in enumerate(names):
+        lines.append(f"| {name} | {rows[0][i]} | {rows[1][i]} |")
     lines += [
         "",
-        "Default gains: "
-        + ", ".join(f"{k} {v:g}" for k, v in zip(GRID, default.as_array(), strict=True))
-        + " "
-        "(the midpoints of the parameter ranges). "
-        f"Best fixed gains of the {len(grid)}-point grid "
-        f"({' × '.join(str(len(v)) for v in GRID.values())}: "
-        + "; ".join(f"{k} {list(v)}" for k, v in GRID.items())
-        + "), chosen by the median of 3 trials on separate seeds: "
-        + ", ".join(f"{k} {v:g}" for k, v in g.items())
-        + f" (search median {min(scores):.1f} s).",
+        "## All arms (test worlds)",
         "",
-        f"## Median time per experience level (all {LEARNERS * REPLICATIONS} learners)",
+        "| navigator | median trials 1–5 | median trials 26–30 | late / early | "
+        "Mann–Whitney p (late < early) | slope (s/trial) | goal reached | cases at the end |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for label, r in s.items():
+        lines.append(
+            f"| {label} | {r['early']:.1f} | {r['late']:.1f} | {r['ratio']:.2f} | {r['p']:.2g} | "
+            f"{r['slope']:+.2f} | {r['reached']:.1f} % | {r['cases']:.0f} |"
+        )
+    full, reset = (
+        s["SINS, default configuration"],
+        s["SINS default, library reset every trial (adaptation only)"],
+    )
+    pfull, preset = (
+        s["SINS, paper configuration"],
+        s["SINS paper, library reset every trial (adaptation only)"],
+    )
+    lines += [
         "",
-        "| experience | " + " | ".join(times) + " | SINS cases | SINS mean case length |",
-        "|---|" + "---|" * (len(times) + 2),
+        "**The learning effect, separated from within-trial adaptation.** A library reset at "
+        "every trial adapts within the trial but remembers nothing; the difference between it "
+        "and the full learner at trials 26–30 is what memory adds: "
+        f"default {reset['late']:.1f} s → {full['late']:.1f} s "
+        f"({100 * (1 - full['late'] / reset['late']):+.1f} %), paper {preset['late']:.1f} s → "
+        f"{pfull['late']:.1f} s ({100 * (1 - pfull['late'] / preset['late']):+.1f} %).",
+        "",
+        "## Per world (median trials 1–5 → 26–30)",
+        "",
+        "| navigator | " + " | ".join(w.name for w in worlds) + " |",
+        "|---|" + "---|" * len(worlds),
+    ]
+    for label, r in results.items():
+        cells = " | ".join(
+            f"{np.median(r.time[w, :, :5]):.1f} → {np.median(r.time[w, :, -5:]):.1f}"
+            for w in range(len(worlds))
+        )
+        lines.append(f"| {label} | {cells} |")
+    lines += [
+        "",
+        f"## Narrow-gap worlds ({NARROW_TRIALS} trials, goal reached per trial)",
+        "",
+        "| navigator | " + " | ".join(f"trial {k + 1}" for k in range(NARROW_TRIALS)) + " |",
+        "|---|" + "---|" * NARROW_TRIALS,
+    ]
+    for label, r in narrow_results.items():
+        cells = " | ".join(f"{100 * r.reached[..., k].mean():.0f} %" for k in range(NARROW_TRIALS))
+        lines.append(f"| {label} | {cells} |")
+    lines += [
+        "",
+        f"## Median time per experience level (all {len(worlds) * args.learners} learners)",
+        "",
+        "| experience | " + " | ".join(results) + " |",
+        "|---|" + "---|" * len(results),
     ]
     for e in range(TRIALS):
-        cells = " | ".join(f"{np.median(t[:, e]):.1f}" for t in times.values())
-        lines.append(f"| {e + 1} | {cells} | {n_cases[e]:.0f} | {mean_len[e]:.2f} |")
-    lines += ["", f"![learning curves and case profile]({args.out.with_suffix('.png').name})", ""]
-    atomic_write_text(args.out, "\n".join(lines) + "\n")
-    print("\n".join(lines))
+        cells = " | ".join(f"{np.median(r.time[..., e]):.1f}" for r in results.values())
+        lines.append(f"| {e + 1} | {cells} |")
+    lines += ["", f"![learning curves]({args.out.with_suffix('.png').name})", ""]
+    study1 = args.out.parent / "study1.md"
+    if study1.exists():  # written by benchmarks.study1 (make bench-learning runs it first)
+        lines += [study1.read_text(encoding="utf-8")]
+    return "\n".join(lines) + "\n"
 
 
-def _plot(
-    times: dict[str, np.ndarray], n_cases: np.ndarray, mean_len: np.ndarray, path: Path
-) -> None:
+def _plot(results: dict[str, ArmResult], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     from sins.plots import save_figure
 
-    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.5))
+    fig, (a, b) = plt.subplots(1, 2, figsize=(13, 5), layout="constrained")
     x = np.arange(1, TRIALS + 1)
-    for name, t in times.items():
-        med = np.median(t, axis=0)
-        q1, q3 = np.percentile(t, [25, 75], axis=0)
-        a.plot(x, med, marker="o", ms=3, label=name)
-        a.fill_between(x, q1, q3, alpha=0.15)
+    for label, r in results.items():
+        med = np.median(r.time.reshape(-1, TRIALS), axis=0)
+        style = "--" if label.startswith("fixed") else "-"
+        a.plot(x, med, style, marker="o", ms=2.5, lw=1.2, label=label)
     a.set_xlabel("experience (trial)")
     a.set_ylabel("median time to goal (s)")
-    a.set_title(f"learning curves (median and IQR of {LEARNERS * REPLICATIONS} learners)")
-    a.legend(fontsize=8)
+    a.set_title("learning curves, test worlds (median of all learners)")
+    a.legend(fontsize=7)
     a.grid(alpha=0.3)
-    b.plot(x, n_cases, marker="o", ms=3, color="tab:blue", label="cases")
+    for label in ("SINS, default configuration", "SINS, paper configuration"):
+        r = results[label]
+        b.plot(x, np.median(r.n_cases.reshape(-1, TRIALS), axis=0), marker="o", ms=2.5, label=label)
     b.set_xlabel("experience (trial)")
-    b.set_ylabel("number of cases", color="tab:blue")
-    b.set_ylim(0, max(1.0, float(n_cases.max())) * 1.15)
-    b2 = b.twinx()
-    b2.plot(x, mean_len, marker="s", ms=3, color="tab:red", label="mean case length")
-    b2.set_ylabel("mean case length", color="tab:red")
-    b2.set_ylim(0, max(1.0, float(mean_len.max())) * 1.15)
-    b.set_title("case profile (paper Fig. 6), SINS median")
+    b.set_ylabel("cases in the library (median)")
+    b.set_title("case profile (paper Fig. 6)")
+    b.legend(fontsize=8)
+    b.grid(alpha=0.3)
     save_figure(fig, path)
 
 

@@ -13,12 +13,12 @@ from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
 import typer
-from rich.console import Console
 from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from sins import __version__
+from sins.console import cli_console
 from sins.errors import InputError, SinsError
 
 app = typer.Typer(
@@ -32,9 +32,11 @@ world_app = typer.Typer(help="Generate and draw worlds.", no_args_is_help=True)
 library_app = typer.Typer(help="Inspect case libraries (.npz).", no_args_is_help=True)
 app.add_typer(world_app, name="world")
 app.add_typer(library_app, name="library")
+trace_app = typer.Typer(help="Draw a learner's trace (sins run --trace).", no_args_is_help=True)
+app.add_typer(trace_app, name="trace")
 
-console = Console()
-err_console = Console(stderr=True)
+console = cli_console()
+err_console = cli_console(stderr=True)  # unwrapped lines in a pipe: see sins.console
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -244,7 +246,13 @@ def run(
             "--fresh", help="Start --library from empty and replace results already in --out."
         ),
     ] = False,
-    config: Annotated[Path | None, typer.Option(help="Configuration file (.yaml).")] = None,
+    config: Annotated[
+        Path | None,
+        typer.Option(
+            help="Configuration file (.yaml), or the name of a shipped one: 'paper' (the "
+            "paper's learning rules; see docs/design.md)."
+        ),
+    ] = None,
     params: Annotated[
         str | None,
         typer.Option(
@@ -260,6 +268,13 @@ def run(
     ] = False,
     animate: Annotated[
         Path | None, typer.Option(help="Render the last trial as an animated GIF.")
+    ] = None,
+    trace: Annotated[
+        Path | None,
+        typer.Option(
+            help="Write the learner's control cycles (case, ρ, decision, gains) as a CSV; "
+            "draw it with 'sins trace plot'."
+        ),
     ] = None,
 ) -> None:
     """Run trials of one agent in a world, learning across them (--static: fixed gains).
@@ -282,6 +297,7 @@ def run(
         time_limit=time_limit,
         plot=plot,
         animate=animate,
+        trace=trace,
     )
     prepared = prepare_run(request)
     table = Table(title=f"sins run {world_file}", show_lines=False)
@@ -368,6 +384,26 @@ def library_plot(
     lib = _load_any_library(library)
     index = plot_library_case(lib, output, case)
     console.print(f"wrote {output} (case {index})")
+
+
+@trace_app.command("plot")
+@handle_errors
+def trace_plot(
+    ctx: typer.Context,
+    trace: Annotated[Path, typer.Argument(help="A trace written by 'sins run --trace'.")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="PNG to write.")],
+    experience: Annotated[
+        int | None,
+        typer.Option(min=1, help="The trial to draw, by experience (default: the last)."),
+    ] = None,
+) -> None:
+    """Draw one trial of a trace: gains in use, reward and learning decisions, case used."""
+    from sins.cbr.trace import read_trace
+    from sins.plots import plot_trace
+
+    frame = read_trace(trace)
+    plot_trace(frame, output, experience)
+    console.print(f"wrote {output}")
 
 
 # ---------------------------------------------------------------- analyze

@@ -134,8 +134,9 @@ class CBRConfig(Frozen):
     reward_scope: Literal["case", "position"] = "case"
     """Where the expected-reward table lives: one per case (the situation class), or one
     per case position (sparser; SPEC §5's suggestion)."""
-    reward_prior: float = Field(0.5, ge=0.0, le=1.0)
-    """Initial expected reward of every bin."""
+    reward_prior: float = Field(1.0, ge=0.0, le=1.0)
+    """Initial expected reward of every bin. 1.0 (optimistic: a value not yet tried looks
+    as good as the best outcome, so exploration tries it); the paper's reading is 0.5."""
     reward_rate: float = Field(0.3, gt=0.0, le=1.0)
     """Step size of the expected-reward update R ← R + rate·(r − R)."""
     good_threshold: float = Field(0.5, ge=0.0, le=1.0)
@@ -150,6 +151,41 @@ class CBRConfig(Frozen):
     paper's literal reading, which does not learn: see SPEC §5a)."""
     obstacle_density_radius: float = Field(2.0, gt=0.0)
     """Obstacle-Density counts echoes closer than this (m)."""
+    exploration: Literal["case", "trial"] = "trial"
+    """Where explored outputs go after a bad interval: ``case`` — into the case at once
+    (paper 4.4), to be used the next time the case recommends that position; ``trial``
+    — installed for the next interval only, and written into the case only if that
+    interval's outcome is good (a failed trial leaves the case as it was)."""
+    commit: Literal["good", "better"] = "good"
+    """With ``exploration: trial``: outputs on trial replace the case's when the outcome
+    is good (``good``), or only when their reward also beats the expected reward of the
+    case's own outputs (``better``)."""
+    explore_after: int = Field(1, ge=1, le=100)
+    """Consecutive bad intervals of one case before it explores (1: every bad one)."""
+    reward_pooling: float = Field(0.0, ge=0.0, le=1.0)
+    """Weight of the library-wide mean table in the expected rewards exploration draws
+    from (0: the case's own table only)."""
+    explore_step: Literal["rho", "confidence"] = "rho"
+    """How far exploration moves the outputs: ``rho`` — by ρ (paper 4.4); ``confidence``
+    — by ρ scaled down for a case with many good outcomes on a single bad interval, the
+    full ρ from the third bad interval in a row (see ``learning.confident_step``)."""
+    confidence_count: float = Field(10.0, gt=0.0, le=1e6)
+    """Good outcomes at which a case's confidence reaches one half."""
+    probe_rate: float = Field(0.0, ge=0.0, le=1.0)
+    """With ``exploration: trial``: the probability that a good interval is followed by
+    a trial of nearby outputs, kept only if they earn more than the interval before."""
+    probe_step: float = Field(0.3, ge=0.0, le=1.0)
+    """How far a probe moves the outputs towards values drawn from the reward table."""
+    new_case_outputs: Literal["random", "current"] = "random"
+    """What a new case's second association recommends: uniformly random outputs (paper
+    2.2), or the outputs in use when it was created."""
+    memory: Literal["learn", "reset", "frozen"] = "learn"
+    """What the library carries from trial to trial: ``learn`` — everything (the full
+    learner); ``reset`` — nothing, the library is emptied at every trial start
+    (within-trial adaptation only); ``frozen`` — it learns for the first
+    ``freeze_after`` trials of experience, then only retrieves and adapts."""
+    freeze_after: int = Field(0, ge=0, le=1_000_000)
+    """With ``memory: frozen``: trials of experience after which learning stops."""
 
     @model_validator(mode="after")
     def _sizes(self) -> CBRConfig:
@@ -269,8 +305,49 @@ def parse_model(model: type[M], data: Any, source: str, prefix: tuple[Any, ...] 
         raise InputError(format_validation_error(err, source, model, prefix)) from None
 
 
-def load_config(path: Path | None) -> SinsConfig:
-    """Load a run configuration file (``None``: the defaults)."""
+PRESETS_DIR = Path(__file__).resolve().parent / "presets"
+"""Named configurations shipped with sins: ``presets/NAME.yaml`` (see ``docs/design.md``)."""
+
+
+def preset_names() -> list[str]:
+    """The names of the shipped configurations (``paper``, …)."""
+    return sorted(p.stem for p in PRESETS_DIR.glob("*.yaml"))
+
+
+def _deep_merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in over.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _deep_merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def resolve_preset(data: Any, source: str) -> Any:
+    """Apply a top-level ``preset: NAME`` key: the named configuration, overridden by the
+    other keys of ``data``. Anything else is returned as it is."""
+    if not isinstance(data, dict) or "preset" not in data:
+        return data
+    name = data["preset"]
+    names = preset_names()
+    if not isinstance(name, str) or name not in names:
+        raise InputError(
+            f"{source}: preset: unknown configuration {name!r} (known: {', '.join(names)})"
+        )
+    preset = read_yaml(PRESETS_DIR / f"{name}.yaml")
+    rest = {k: v for k, v in data.items() if k != "preset"}
+    return _deep_merge(preset if isinstance(preset, dict) else {}, rest)
+
+
+def load_config(path: Path | str | None) -> SinsConfig:
+    """Load a run configuration: ``None`` gives the defaults; a shipped configuration's
+    name (``"paper"``) gives it; anything else is a YAML file, which may start from a
+    shipped configuration with ``preset: NAME``."""
     if path is None:
         return SinsConfig()
-    return parse_model(SinsConfig, read_yaml(path), str(path))
+    text = str(path)
+    if text in preset_names() and not Path(text).suffix and not Path(text).exists():
+        return parse_model(SinsConfig, read_yaml(PRESETS_DIR / f"{text}.yaml"), text)
+    source = Path(path)
+    return parse_model(SinsConfig, resolve_preset(read_yaml(source), text), text)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import io
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -128,4 +129,58 @@ def plot_case(
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("association (oldest → newest)")
     axes[0, 0].set_title(title)
+    save_figure(fig, path)
+
+
+def plot_trace(frame: Any, path: Path, experience: int | None = None) -> None:
+    """A learner's control cycles over one trial (``sins trace plot``): the four gains in
+    use, the reward 1 − ρ with bad intervals shaded and the learning decisions marked,
+    and the case in use. ``frame`` is a trace (:func:`sins.cbr.trace.read_trace`);
+    ``experience`` picks the trial (default: the last in the trace)."""
+    from sins.params import PARAM_LABELS, PARAM_NAMES
+
+    n_params = len(PARAM_NAMES)
+    trials = sorted(int(e) for e in frame["experience"].unique())
+    chosen = trials[-1] if experience is None else experience
+    if chosen not in trials:
+        raise InputError(
+            f"the trace holds no trial of experience {chosen} "
+            f"(it holds {trials[0]}–{trials[-1]})"
+        )
+    t = frame[frame["experience"] == chosen]
+    time = t["time"].to_numpy(dtype=float)
+    fig, axes = plt.subplots(
+        n_params + 2, 1, figsize=(10, 9), sharex=True, layout="constrained"
+    )
+    bad = ~t["good"].astype(str).isin(["True", "true", "1"]).to_numpy()
+    for ax in axes:
+        for x in time[bad]:
+            ax.axvspan(x - 1.0, x, color="tab:red", alpha=0.08, lw=0)
+    for ax, name in zip(axes[:n_params], PARAM_NAMES, strict=True):
+        ax.step(time, t[f"used_{name}"], where="pre", color="tab:blue", lw=1.2)
+        ax.set_ylabel(PARAM_LABELS[name], fontsize=8)
+        ax.grid(alpha=0.3)
+    ax = axes[n_params]
+    ax.plot(time, t["reward"], color="black", lw=1, label="reward 1 − ρ")
+    ax.plot(time, t["expected"], color="tab:green", lw=1, label="expected reward of the gains")
+    marks = (
+        ("explore", t["action"] == "explore", "v", "tab:red"),
+        ("reinforce", t["action"] == "reinforce", ".", "tab:blue"),
+        ("create", t["created"].astype(str).isin(["True", "true", "1"]), "*", "tab:orange"),
+        ("extend", t["extended"].astype(str).isin(["True", "true", "1"]), "^", "tab:purple"),
+    )
+    for label, mask, marker, colour in marks:
+        m = mask.to_numpy()
+        if m.any():
+            ax.scatter(time[m], np.full(m.sum(), 1.05), marker=marker, s=14, c=colour, label=label)
+    ax.set_ylim(-0.05, 1.12)
+    ax.set_ylabel("reward", fontsize=8)
+    ax.legend(fontsize=7, ncol=6, loc="lower left", framealpha=0.9)
+    ax.grid(alpha=0.3)
+    ax = axes[n_params + 1]
+    ax.step(time, t["case"], where="pre", color="tab:gray", lw=1, label="case used")
+    ax.set_ylabel("case", fontsize=8)
+    ax.set_xlabel("time in trial (s); red bands: bad intervals")
+    ax.grid(alpha=0.3)
+    fig.suptitle(f"learner trace, trial of experience {chosen} ({len(t)} control intervals)")
     save_figure(fig, path)

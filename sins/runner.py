@@ -22,7 +22,7 @@ from sins.agent import StepObserver, Tuner
 from sins.config import ParamsConfig, SinsConfig, format_validation_error, load_config
 from sins.errors import InputError
 from sins.experiment import TRIAL_COLUMNS, iter_trials, static_tuner, write_trials_csv
-from sins.fileio import check_writable_directory
+from sins.fileio import atomic_write_text, check_writable_directory
 from sins.sim.world import World, load_world
 
 log = logging.getLogger(__name__)
@@ -44,6 +44,8 @@ class RunRequest:
     time_limit: float | None = None
     plot: bool = False
     animate: Path | None = None
+    trace: Path | None = None
+    """Where to write the learner's per-control-interval trace (``trace.csv``)."""
 
 
 @dataclass
@@ -168,7 +170,18 @@ def prepare_run(request: RunRequest) -> PreparedRun:
         raise InputError(f"--library {request.library}: is a directory, expected a .npz file")
     if request.static and request.library is not None:
         raise InputError("--static runs fixed gains: it neither loads nor saves a --library")
-    for label, path in (("--animate", request.animate), ("--library", request.library)):
+    if request.static and request.trace is not None:
+        raise InputError("--static runs fixed gains: there are no learning cycles to --trace")
+    if request.trace is not None:
+        if request.trace.suffix.lower() != ".csv":
+            raise InputError(f"--trace {request.trace}: the trace is written as a .csv file")
+        if request.trace.is_dir():
+            raise InputError(f"--trace {request.trace}: is a directory")
+    for label, path in (
+        ("--animate", request.animate),
+        ("--library", request.library),
+        ("--trace", request.trace),
+    ):
         if path is not None:
             check_writable_directory(path.parent, label)
     # The body checks that the robot fits at the start; build one now to fail early.
@@ -199,6 +212,13 @@ def execute_run(
 
         recorder = TraceRecorder()
         observers[request.trials] = recorder
+    cycles = None
+    if request.trace is not None:
+        from sins.cbr.trace import TraceRecorder as CycleRecorder
+        from sins.cbr.trace import trace_csv
+
+        cycles = CycleRecorder()
+        tuner.on_cycle = cycles  # type: ignore[attr-defined]
     for record in iter_trials(
         world,
         config,
@@ -211,6 +231,8 @@ def execute_run(
         row = record.row(config, world, mode)
         summary.rows.append(row)
         paths.append(record.result.path)
+        if cycles is not None and request.trace is not None:
+            atomic_write_text(request.trace, trace_csv(cycles.rows))
         write_trials_csv(csv_path, [*prepared.previous_rows, *summary.rows])
         if request.library is not None and not request.static:
             from sins.cbr.library import save_library
@@ -226,6 +248,8 @@ def execute_run(
             f"saved {request.library} (experience {tuner.library.experience}, "  # type: ignore[attr-defined]
             f"{tuner.library.n_cases} cases)"  # type: ignore[attr-defined]
         )
+    if cycles is not None:
+        summary.messages.append(f"wrote {request.trace} ({len(cycles.rows)} control intervals)")
     if request.plot:
         from sins.plots import plot_paths
 

@@ -235,9 +235,9 @@ def test_error_text_is_printed_verbatim_not_as_rich_markup(tmp_path):
 
 
 def test_debug_shows_the_exception(tmp_path):
-    """``--debug`` should re-raise. typer >= 0.22 vendors click (``typer._click``), so
-    ``click.get_current_context`` in ``sins.cli._debug`` never sees typer's context and
-    the flag is ignored."""
+    """``--debug`` re-raises instead of printing one line. ``sins.cli.is_debug`` reads the
+    flag from the root command's context object, which it is handed: typer >= 0.22 vendors
+    click (``typer._click``), so ``click.get_current_context`` would never see it."""
     result = invoke("--debug", "world", "show", tmp_path / "nope.yaml", "-o", tmp_path / "x.png")
     assert result.exit_code != 0
     assert result.exception is not None and "no such file" in str(result.exception)

@@ -108,9 +108,9 @@ def test_avoid_read_only_bearings_give_the_same_answer_as_writeable():
 
 
 def test_avoid_does_not_keep_read_only_bearings_alive():
-    """Every SimBody hands out a new read-only bearings array; the module-level cache in
-    ``sins.navigator._away`` keeps a strong reference to each one forever (a leak that
-    grows by one entry per trial)."""
+    """Every SimBody hands out a new read-only bearings array: ``avoid_obstacles`` must keep
+    no reference to it (a module-level cache keyed on the array would grow by one entry per
+    trial; ``Navigator`` keeps the away vectors of its current ring itself)."""
     bearings = np.arange(24) * (2 * math.pi / 24)
     bearings.setflags(write=False)
     ref = weakref.ref(bearings)

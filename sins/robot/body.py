@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import logging
 import threading
-import time
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,8 +44,9 @@ class CreateBody:
         max_speed: largest wheel speed and ``v_max``, m/s (at most 0.5).
         max_accel: largest wheel acceleration, m/s².
         turn_gain: turn rate per radian of heading error, 1/s.
-        clock: robot time (default: wall time).
-        stale_timeout: real seconds without a new frame before ``sense`` gives up.
+        clock: robot time, which paces :meth:`act` (default: wall time, ``WallClock()``).
+        stale_timeout: seconds without a new frame before ``sense`` gives up, on the
+            driver's clock (real time: ``CreateDriver.clock``).
     """
 
     def __init__(
@@ -210,7 +210,7 @@ class CreateBody:
             self._pressed = pressed
 
     def _check_fresh(self, reading: Reading) -> None:
-        age = time.monotonic() - reading.received
+        age = self._driver.clock() - reading.received  # the clock that stamped it
         if age > self._stale_timeout:
             self._driver.stop_wheels()
             raise RunFailure(f"no valid sensor frame from the robot for {age:.1f} s; stopped")

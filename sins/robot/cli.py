@@ -16,8 +16,8 @@ from types import FrameType
 from typing import Annotated, Any
 
 import typer
-from rich.console import Console
 
+from sins.console import cli_console
 from sins.errors import InputError, RunFailure
 
 robot_app = typer.Typer(
@@ -26,8 +26,8 @@ robot_app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
-console = Console()
-err_console = Console(stderr=True)
+console = cli_console()
+err_console = cli_console(stderr=True)
 
 
 def parse_goal(text: str) -> tuple[float, float]:

@@ -9,6 +9,7 @@ running at the same rate. Control logic reads only these clocks, never ``time.ti
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import Protocol, runtime_checkable
 
 
@@ -26,20 +27,35 @@ class Clock(Protocol):
 
 
 class WallClock:
-    """Robot time = wall time × ``speedup`` since construction (``speedup=1`` for a real robot)."""
+    """Robot time = wall time × ``speedup`` since construction (``speedup=1`` for a real robot).
 
-    def __init__(self, speedup: float = 1.0) -> None:
+    Args:
+        speedup: robot seconds per wall second.
+        monotonic: wall time, seconds (default ``time.monotonic``; tests pass a fake one).
+        sleep: sleeps that many wall seconds (default ``time.sleep``; a fake one with a fake
+            ``monotonic`` should advance it).
+    """
+
+    def __init__(
+        self,
+        speedup: float = 1.0,
+        *,
+        monotonic: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
         if not speedup > 0:
             raise ValueError("speedup must be > 0")
         self.speedup = float(speedup)
-        self._t0 = time.monotonic()
+        self._monotonic = monotonic
+        self._sleep = sleep
+        self._t0 = monotonic()
 
     def now(self) -> float:
         """Robot seconds since construction."""
-        return (time.monotonic() - self._t0) * self.speedup
+        return (self._monotonic() - self._t0) * self.speedup
 
     def sleep_until(self, t: float) -> None:
         """Sleep the wall time that ``t - now()`` robot seconds take."""
         remaining = (t - self.now()) / self.speedup
         if remaining > 0:
-            time.sleep(remaining)
+            self._sleep(remaining)

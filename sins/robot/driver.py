@@ -17,10 +17,16 @@ Safety, independent of the caller:
 * the reader thread halts the run (stop wheels, then :class:`~sins.errors.RunFailure` on the
   next call) when a frame shows a wheel drop, a cliff, or the OI mode (packet 35) has left
   Safe/Full — a real Create 2 drops to Passive by itself on a cliff or wheel drop in Safe;
-* a lost serial connection becomes a ``RunFailure`` naming the port.
+* a lost serial connection — whatever pyserial raises for it: ``SerialException``,
+  ``OSError``, or ``termios.error`` from ``flush`` / ``reset_input_buffer`` on a dead tty —
+  becomes a ``RunFailure`` naming the port.
 
 Nothing happens in ``__del__``; shutdown is explicit (``close`` / ``__exit__``).
-Timing uses ``time.monotonic`` (real time), whatever clock the control loop runs on.
+
+Frame stamps, the watchdog and stream staleness read the driver's ``clock``: real time
+(``time.monotonic``) whatever clock the control loop runs on; tests inject a fake one to
+drive that logic deterministically. Waits for the robot (the mode query, ``arm_timeout``,
+:meth:`CreateDriver.wait_for_frame`) are bounded in real time, like the port's own timeouts.
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import signal
+import termios
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -45,6 +52,13 @@ logger = logging.getLogger(__name__)
 BAUD_RATE = 115200
 
 CLIFF_NAMES = ("left", "front left", "front right", "right")
+
+LINK_ERRORS: tuple[type[Exception], ...] = (serial.SerialException, OSError, termios.error)
+"""What pyserial raises when the link is gone. ``termios.error`` (from ``flush``'s
+``tcdrain`` and ``reset_input_buffer``'s ``tcflush``) is not an ``OSError``."""
+
+_READ_ERRORS: tuple[type[Exception], ...] = (*LINK_ERRORS, TypeError)
+"""The reader's: pyserial's ``read`` raises ``TypeError`` when the port is closed under it."""
 
 
 class SerialLike(Protocol):
@@ -90,7 +104,8 @@ class Reading:
 
     Attributes:
         seq: 1-based count of valid frames since the driver opened.
-        received: ``time.monotonic()`` when it was parsed, seconds.
+        received: the driver's ``clock()`` (``time.monotonic`` unless injected) when it was
+            parsed, seconds.
         frame: the decoded packets.
     """
 
@@ -145,9 +160,12 @@ class CreateDriver:
         command_timeout: seconds without a drive command before the watchdog stops the wheels.
         sensor_timeout: seconds without a valid frame before the watchdog stops the wheels.
         arm_timeout: seconds to wait for a frame confirming Safe/Full mode after arming.
+        watchdog_period: seconds between two runs of :meth:`check_watchdog` by its thread.
         serial_factory: opens the port (tests may inject one); default :func:`open_serial`.
         handle_sigterm: while open, turn SIGTERM into a ``RunFailure`` so the context
             manager's exit runs (only when opened from the main thread).
+        clock: seconds, monotonic, for frame stamps, the watchdog and staleness (default
+            ``time.monotonic``; tests pass a fake clock). Kept as :attr:`clock`.
     """
 
     def __init__(
@@ -161,6 +179,7 @@ class CreateDriver:
         watchdog_period: float = 0.005,
         serial_factory: Callable[[str], SerialLike] = open_serial,
         handle_sigterm: bool = True,
+        clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.port = port
         self.full = full
@@ -170,6 +189,7 @@ class CreateDriver:
         self.watchdog_period = watchdog_period
         self._serial_factory = serial_factory
         self._handle_sigterm = handle_sigterm
+        self.clock = clock
 
         self._ser: SerialLike | None = None
         self._parser = oi.StreamParser()
@@ -214,7 +234,7 @@ class CreateDriver:
         self._ser = self._serial_factory(self.port)
         try:
             self._install_sigterm()
-            self._ser.reset_input_buffer()
+            self._reset_input()
             self._write(oi.start())
             time.sleep(0.02)
             self._write(oi.pause_resume_stream(False))
@@ -280,7 +300,7 @@ class CreateDriver:
             self._mode_confirmed = False
             self._armed = True
             self._moving = False
-            self._last_command = time.monotonic()
+            self._last_command = self.clock()
             start_seq = self._seq
         self._write(oi.full() if self.full else oi.safe())
         time.sleep(0.02)
@@ -294,7 +314,7 @@ class CreateDriver:
                     fault = safety_fault(latest.frame)
                     if fault is None:
                         self._mode_confirmed = True
-                        self._last_command = time.monotonic()
+                        self._last_command = self.clock()
                         return latest
                 left = deadline - time.monotonic()
                 if left <= 0:
@@ -343,7 +363,7 @@ class CreateDriver:
         Raises:
             RunFailure: a safety fault or lost link happened since the last call.
         """
-        now = time.monotonic()
+        now = self.clock()
         with self._state:
             self._raise_fault()
             if not self.armed:
@@ -365,7 +385,7 @@ class CreateDriver:
         """Send ``145 0 0 0 0`` now."""
         with self._state:
             self._write(oi.STOP_WHEELS, raise_on_error=False)
-            self._last_command = time.monotonic()
+            self._last_command = self.clock()
             self._moving = False
 
     # --- sensing ---------------------------------------------------------------------------
@@ -448,6 +468,12 @@ class CreateDriver:
             self._moving = False
             self._state.notify_all()
 
+    def _lost(self, err: BaseException) -> str:
+        text = str(err)
+        if isinstance(err, termios.error) and len(err.args) == 2:  # (errno, message)
+            text = f"[Errno {err.args[0]}] {err.args[1]}"
+        return f"serial connection to the robot on {self.port} lost ({text})"
+
     def _write(self, data: bytes, *, raise_on_error: bool = True) -> None:
         ser = self._ser
         try:
@@ -456,14 +482,22 @@ class CreateDriver:
             with self._write_lock:
                 ser.write(data)
                 ser.flush()
-        except (serial.SerialException, OSError) as err:
-            self._set_fault(f"serial connection to the robot on {self.port} lost ({err})")
+        except LINK_ERRORS as err:
+            self._set_fault(self._lost(err))
             if raise_on_error:
                 raise RunFailure(self._fault or "serial connection lost") from None
 
+    def _reset_input(self) -> None:
+        assert self._ser is not None
+        try:
+            self._ser.reset_input_buffer()
+        except LINK_ERRORS as err:
+            self._set_fault(self._lost(err))
+            raise RunFailure(self._fault or "serial connection lost") from None
+
     def _query_mode(self) -> oi.OIMode:
         assert self._ser is not None
-        self._ser.reset_input_buffer()
+        self._reset_input()
         self._write(oi.sensors(35))
         # The answer is one byte; a stream frame already in flight may precede it, so keep
         # reading until the line goes quiet and take the last byte.
@@ -471,7 +505,11 @@ class CreateDriver:
         got = b""
         quiet_since = None
         while time.monotonic() < deadline:
-            chunk = self._ser.read(64)
+            try:
+                chunk = self._ser.read(64)
+            except LINK_ERRORS as err:
+                self._set_fault(self._lost(err))
+                raise RunFailure(self._fault or "serial connection lost") from None
             if chunk:
                 got += chunk
                 quiet_since = time.monotonic()
@@ -501,13 +539,13 @@ class CreateDriver:
         while not self._stop_event.is_set():
             try:
                 data = ser.read(max(1, ser.in_waiting))
-            except (serial.SerialException, OSError, TypeError) as err:
+            except _READ_ERRORS as err:
                 if not self._stop_event.is_set():
-                    self._set_fault(f"serial connection to the robot on {self.port} lost ({err})")
+                    self._set_fault(self._lost(err))
                 return
             if not data:
                 continue
-            now = time.monotonic()
+            now = self.clock()
             for values in self._parser.feed(data):
                 frame = oi.SensorFrame.from_values(values)
                 self._on_frame(frame, now)
@@ -529,24 +567,35 @@ class CreateDriver:
         with self._state:
             self._state.notify_all()
 
+    def check_watchdog(self) -> str | None:
+        """The watchdog's test, run every ``watchdog_period`` by its thread: if the wheels are
+        moving and, on :attr:`clock`, the last drive command is more than ``command_timeout``
+        old or the newest frame more than ``sensor_timeout``, send ``145 0 0 0 0``.
+
+        Returns:
+            why it stopped the wheels, or ``None`` when it did not.
+        """
+        now = self.clock()
+        with self._state:
+            if not self._moving:
+                return None
+            latest = self._latest
+            if now - self._last_command > self.command_timeout:
+                reason = f"no drive command for {self.command_timeout * 1000:.0f} ms"
+            elif latest is None or now - latest.received > self.sensor_timeout:
+                reason = f"no valid sensor frame for {self.sensor_timeout * 1000:.0f} ms"
+            else:
+                return None
+            self._write(oi.STOP_WHEELS, raise_on_error=False)
+            self._moving = False
+            self._watchdog_reasons.append(reason)
+        logger.warning("watchdog stopped the wheels: %s", reason)
+        return reason
+
     def _watchdog(self) -> None:
         _leave_signals_to_main_thread()
         while not self._stop_event.wait(self.watchdog_period):
-            now = time.monotonic()
-            with self._state:
-                if not self._moving:
-                    continue
-                latest = self._latest
-                if now - self._last_command > self.command_timeout:
-                    reason = f"no drive command for {self.command_timeout * 1000:.0f} ms"
-                elif latest is None or now - latest.received > self.sensor_timeout:
-                    reason = f"no valid sensor frame for {self.sensor_timeout * 1000:.0f} ms"
-                else:
-                    continue
-                self._write(oi.STOP_WHEELS, raise_on_error=False)
-                self._moving = False
-                self._watchdog_reasons.append(reason)
-            logger.warning("watchdog stopped the wheels: %s", reason)
+            self.check_watchdog()
 
     def _install_sigterm(self) -> None:
         if not self._handle_sigterm or threading.current_thread() is not threading.main_thread():

@@ -4,6 +4,7 @@ A grid file is YAML::
 
     version: 1
     base: {trial: {goal_tolerance: 0.5}}   # a partial SinsConfig over the defaults
+                                            # ({preset: paper, …}: over a shipped one)
     factors:                                # dotted config paths → lists of levels
       cbr.max_cases: [10, 20, 40, 80]
       cbr.max_case_size: [5, 10, 15, 20]
@@ -33,7 +34,7 @@ import numpy as np
 import yaml
 from pydantic import Field, ValidationError, model_validator
 
-from sins.config import Frozen, SinsConfig, parse_model, read_yaml
+from sins.config import Frozen, SinsConfig, parse_model, read_yaml, resolve_preset
 from sins.errors import InputError
 from sins.experiment import TRIAL_COLUMNS
 from sins.sim.body import SimBody
@@ -283,7 +284,10 @@ def load_grid(path: Path) -> Grid:
     missing or invalid world, a learner or trial count below 1.
     """
     source = str(path)
-    spec = parse_model(GridFile, read_yaml(path), source)
+    raw = read_yaml(path)
+    if isinstance(raw, dict) and isinstance(raw.get("base"), dict):
+        raw = {**raw, "base": resolve_preset(raw["base"], f"{source}: base")}
+    spec = parse_model(GridFile, raw, source)
     base = _base(spec, source)
     base_data = base.model_dump()
     factors = [_factor(str(p), raw, base_data, source) for p, raw in spec.factors.items()]

@@ -18,7 +18,7 @@ import pytest
 from sins.body import Body, Percept
 from sins.cbr.library import CaseLibrary, LibraryShape, library_bytes
 from sins.cbr.tuner import SinsTuner
-from sins.config import CBRConfig, SinsConfig, TrialConfig
+from sins.config import SinsConfig, TrialConfig, resolve_preset
 from sins.experiment import iter_trials
 from sins.params import SchemaParams
 from sins.sim.world import World
@@ -135,7 +135,9 @@ def sm(env: Sequence[np.ndarray], case: Sequence[np.ndarray], p: int) -> float:
 
 
 def make_config(**cbr: Any) -> SinsConfig:
-    return SinsConfig(cbr=CBRConfig(**cbr))
+    """The ``paper`` configuration (the rules these hand-worked cycles pin), with ``cbr``
+    overrides."""
+    return SinsConfig.model_validate(resolve_preset({"preset": "paper", "cbr": cbr}, "test"))
 
 
 def assoc(inputs: Sequence[float], outputs: Sequence[float]) -> np.ndarray:
@@ -441,7 +443,7 @@ def test_begin_trial_restarts_from_the_initial_parameters(percept: PerceptFactor
 
 
 def learn(world: World, seed: int, trials: int = 3) -> tuple[bytes, list[float]]:
-    config = SinsConfig(trial=TrialConfig(time_limit=20.0))
+    config = SinsConfig(trial=TrialConfig(time_limit=20.0))  # the default configuration
     tuner = SinsTuner(config)
     times = [r.result.time for r in iter_trials(world, config, tuner, trials=trials, seed=seed)]
     return library_bytes(tuner.library), times
@@ -465,3 +467,65 @@ def test_experience_increments_per_trial(tiny_world: World) -> None:
     assert tuner.library.experience == 10
     assert all(r.n_cases >= 1 for r in records)
     assert [r.n_cases for r in records] == sorted(r.n_cases for r in records)
+
+
+# ------------------------------------------------------------------ the default's departures
+
+
+def test_trial_exploration_installs_the_explored_outputs_and_keeps_the_case(
+    percept: PerceptFactory,
+) -> None:
+    # As test_bad_outcome_explores_the_installed_outputs, with exploration: trial. The
+    # explored outputs 0.3·r + 0.7·centre(r) are installed for the next interval, but
+    # the case's C(2) keeps r until they have proved good.
+    tuner = SinsTuner(make_config(adaptation="select-best", exploration="trial"))
+    body = ScriptedBody(script(percept, [FIRST, GOOD, BAD, GOOD]))
+    start(tuner, body)
+    drive(tuner, body, 2)
+    params = drive(tuner, body, 1)
+    lib = tuner.library
+    r = random_outputs()
+    explored = 0.3 * r + 0.7 * (np.floor(r * 8) + 0.5) / 8
+    assert_params(params, explored)
+    np.testing.assert_allclose(lib.cases[0, 2, J:], r, rtol=0, atol=1e-12)  # unchanged
+    assert tuner.stats.explored == 1
+    # Interval 4 under the explored outputs is good (ρ = 0.2): they replace C(2)'s, and
+    # reinforcement (E(0) carries them) leaves them there.
+    drive(tuner, body, 1)
+    np.testing.assert_allclose(lib.cases[0, 2, J:], explored, rtol=0, atol=1e-12)
+    assert tuner.stats.good == 2 and tuner.stats.reinforced == 2
+
+
+def test_failed_trial_leaves_the_case_and_explores_again_from_it(
+    percept: PerceptFactory,
+) -> None:
+    tuner = SinsTuner(make_config(adaptation="select-best", exploration="trial"))
+    body = ScriptedBody(script(percept, [FIRST, GOOD, BAD, BAD]))
+    start(tuner, body)
+    drive(tuner, body, 3)
+    params = drive(tuner, body, 1)  # the trial's interval was bad too
+    lib = tuner.library
+    r = random_outputs()
+    np.testing.assert_allclose(lib.cases[0, 2, J:], r, rtol=0, atol=1e-12)  # still r
+    assert tuner.stats.explored == 2
+    # the new trial starts from C(2) = r again: 0.3·r + 0.7·(some bin centre), ρ = 0.7
+    tried = np.array([params.obstacle_gain, (params.goal_gain - 0.5) / 1.5,
+                      params.noise_gain, (params.noise_persistence - 1.0) / 19.0])
+    bins = ((tried - 0.3 * r) / 0.7) * 8 - 0.5
+    np.testing.assert_allclose(bins, np.round(bins), rtol=0, atol=1e-9)
+
+
+def test_default_reward_prior_is_optimistic(percept: PerceptFactory) -> None:
+    config = SinsConfig()
+    assert config.cbr.reward_prior == 1.0 and config.cbr.exploration == "trial"
+    tuner = SinsTuner(config)
+    body = ScriptedBody(script(percept, [FIRST, GOOD]))
+    start(tuner, body)
+    drive(tuner, body, 1)
+    np.testing.assert_array_equal(tuner.library.rewards[0, 0], 1.0)  # a new case's table
+    drive(tuner, body, 1)
+    # the bins that held r: 1.0 + 0.3 · ((1 − 0.2) − 1.0) = 0.94
+    bins = np.floor(random_outputs() * 8).astype(int)
+    expected = np.ones((4, 8))
+    expected[np.arange(4), bins] = 0.94
+    np.testing.assert_allclose(tuner.library.rewards[0, 0], expected, rtol=0, atol=1e-12)

@@ -1,4 +1,5 @@
-"""``CreateBody`` over the emulator: the ``Body`` protocol, ranges, contacts, odometry, pacing."""
+"""``CreateBody`` over the emulator: the ``Body`` protocol, ranges, contacts, odometry; its
+pacing and stale-stream timing on fake clocks, with one generous real-time check."""
 
 from __future__ import annotations
 
@@ -7,12 +8,14 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
-from robot_helpers import EmulatorFactory, wait_until
+from robot_helpers import EmulatorFactory, FakeClock, ScriptedCreate, wait_until
 
 from sins.body import Body
+from sins.errors import RunFailure
+from sins.robot import oi
 from sins.robot.body import CreateBody
 from sins.robot.calibration import default_calibration
-from sins.robot.clock import WallClock
+from sins.robot.clock import Clock, WallClock
 from sins.robot.driver import CreateDriver
 from sins.robot.emulator import Emulator
 from sins.robot.emuworld import EmuWorld
@@ -29,16 +32,35 @@ WALL_AHEAD = EmuWorld(
 OPEN_ROOM = EmuWorld(width=8.0, height=6.0, start=(2.0, 3.0), goal=(6.0, 3.0))
 
 
+class SteppedClock:
+    """Robot time that jumps to where ``sleep_until`` asks (plus a lag the test sets)."""
+
+    def __init__(self) -> None:
+        self.t = 50.0
+        self.targets: list[float] = []
+        self.lag = 0.0
+
+    def now(self) -> float:
+        return self.t
+
+    def sleep_until(self, t: float) -> None:
+        self.targets.append(t)
+        self.t = max(self.t, t) + self.lag
+
+
 @pytest.fixture
 def body_on(make_emulator: EmulatorFactory) -> Iterator[object]:
     drivers: list[CreateDriver] = []
 
-    def make(world: EmuWorld, speedup: float = 1.0, **kw: object) -> tuple[Emulator, CreateBody]:
+    def make(
+        world: EmuWorld, speedup: float = 1.0, clock: Clock | None = None, **kw: object
+    ) -> tuple[Emulator, CreateBody]:
         emu = make_emulator(world=world, speedup=speedup, signal_noise=0.0, **kw)
         driver = CreateDriver(emu.slave_path)
         driver.open()
         drivers.append(driver)
-        body = CreateBody(driver, CAL, clock=WallClock(speedup), max_speed=0.3)
+        body_clock = clock if clock is not None else WallClock(speedup)
+        body = CreateBody(driver, CAL, clock=body_clock, max_speed=0.3)
         return emu, body
 
     yield make
@@ -97,15 +119,59 @@ def test_odometry_matches_the_emulated_truth_across_encoder_wrap(body_on: object
 
 
 def test_act_paces_itself_by_the_clock(body_on: object) -> None:
-    _, body = body_on(OPEN_ROOM, speedup=5.0)  # type: ignore[operator]
+    clock = SteppedClock()
+    _, body = body_on(OPEN_ROOM, clock=clock)  # type: ignore[operator]
     body.begin_trial()
-    t0 = time.monotonic()
+    for _ in range(3):
+        body.act(np.array([0.1, 0.0]))
+    assert body.clock() == pytest.approx(0.3)
+    clock.lag = 0.25  # the next step overruns by 2.5 steps …
+    body.act(np.array([0.1, 0.0]))
+    clock.lag = 0.0
+    for _ in range(2):
+        body.act(np.array([0.1, 0.0]))
+    steps = [t - 50.0 for t in clock.targets]
+    # … so the loop re-synchronises instead of rushing through the steps it missed
+    assert steps == pytest.approx([0.1, 0.2, 0.3, 0.4, 0.75, 0.85])
+    assert body.clock() == pytest.approx(0.85)
+    body.stop()
+
+
+def test_act_paces_itself_in_real_time(body_on: object) -> None:
+    _, body = body_on(OPEN_ROOM, speedup=5.0)  # type: ignore[operator]
+    t0 = time.monotonic()  # before the trial's clock starts: the lower bound holds exactly
+    body.begin_trial()
     for _ in range(10):
         body.act(np.array([0.1, 0.0]))
     wall = time.monotonic() - t0
-    assert body.clock() == pytest.approx(1.0, abs=0.03)
-    assert wall == pytest.approx(0.2, abs=0.05)  # 1 robot second at 5×
+    assert body.clock() >= 1.0 - 1e-9  # ten steps of 0.1 robot s: never early …
+    assert 0.2 - 1e-3 <= wall < 2.0  # … and 1 robot second at 5× is 0.2 s of wall time
     body.stop()
+
+
+def test_wall_clock_runs_speedup_times_faster_than_wall_time() -> None:
+    wall = FakeClock(7.0)
+    clock = WallClock(5.0, monotonic=wall, sleep=wall.advance)
+    assert clock.now() == 0.0
+    wall.advance(0.5)
+    assert clock.now() == pytest.approx(2.5)
+    clock.sleep_until(3.5)  # 1 robot second: 0.2 s of wall time
+    assert wall.t == pytest.approx(7.7)
+    clock.sleep_until(1.0)  # in the past: no sleep
+    assert wall.t == pytest.approx(7.7)
+
+
+def test_sense_gives_up_on_a_stale_stream() -> None:
+    robot, now = ScriptedCreate(), FakeClock()
+    with CreateDriver("scripted", serial_factory=lambda port: robot, clock=now) as driver:
+        body = CreateBody(driver, CAL, clock=SteppedClock(), stale_timeout=1.0)
+        body.begin_trial()  # arms: the scripted robot sends one frame
+        now.advance(0.999)
+        assert body.sense().contacts == 0
+        now.advance(0.002)
+        with pytest.raises(RunFailure, match=r"no valid sensor frame from the robot for 1\.0 s"):
+            body.sense()
+        assert robot.received[-1] == oi.STOP_WHEELS
 
 
 def test_between_trials_the_robot_is_passive(body_on: object) -> None:

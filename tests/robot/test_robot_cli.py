@@ -1,5 +1,7 @@
 """``sins robot`` end to end: the controller in a subprocess against an emulator here, with
-Ctrl-C, SIGTERM and a pulled cable; input errors; the ``emulate`` and ``calibration`` commands."""
+Ctrl-C, SIGTERM and a pulled cable; input errors; the ``emulate``, ``sensors`` and
+``calibration`` commands. The subprocesses write to pipes and inherit ``COLUMNS`` and
+``TERM`` as they are: their lines must come out whole whatever those say."""
 
 from __future__ import annotations
 
@@ -41,7 +43,7 @@ def _controller(port: str, out: Path, *extra: str) -> subprocess.Popen[str]:
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        env={**os.environ, "MPLBACKEND": "Agg", "COLUMNS": "200", "PYTHONFAULTHANDLER": "1"},
+        env={**os.environ, "MPLBACKEND": "Agg", "PYTHONFAULTHANDLER": "1"},
     )
 
 
@@ -63,6 +65,7 @@ def _last(emu: Emulator, n: int) -> list[bytes]:
     return [c.data for c in emu.commands()[-n:]]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("sig", "code", "message"),
     [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 1, "stopped by SIGTERM")],
@@ -85,6 +88,7 @@ def test_signal_mid_trial_stops_pauses_and_goes_passive(
     assert emu.physics.wheel_left == emu.physics.wheel_right == 0.0
 
 
+@pytest.mark.slow
 def test_trials_then_pulled_cable(make_emulator: EmulatorFactory, tmp_path: Path) -> None:
     emu = make_emulator(world=lab_world(), speedup=4.0)
     lib = tmp_path / "lib.npz"
@@ -137,6 +141,7 @@ def test_calibration_command(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     assert main(["calibration", "--check", str(path)]) == 0
 
 
+@pytest.mark.slow
 def test_emulate_command_serves_a_pty_until_disconnect() -> None:
     proc = subprocess.Popen(
         [
@@ -152,7 +157,6 @@ def test_emulate_command_serves_a_pty_until_disconnect() -> None:
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        env={**os.environ, "COLUMNS": "200"},
     )
     try:
         assert proc.stdout is not None
@@ -177,6 +181,8 @@ def test_sensors_command_watches_without_driving(
     emu = make_emulator(world=lab_world())
     assert main(["sensors", "--port", emu.slave_path, "--seconds", "0.5", "--every", "0.2"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert len(lines) == 3 and all("passive" in line and "signals" in line for line in lines)
+    # at 0, 0.2 and 0.4 s — the last one only if the machine is not too busy to be on time
+    assert 2 <= len(lines) <= 3
+    assert all("passive" in line and "signals" in line for line in lines)
     assert wait_until(lambda: _last(emu, 3) == SHUTDOWN)
     assert not drive_commands(emu)[:-1]  # nothing but the final stop

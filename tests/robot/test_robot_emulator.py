@@ -76,11 +76,16 @@ def test_drive_only_in_safe_or_full(link: tuple[Emulator, serial.Serial]) -> Non
 
 
 def test_stream_every_15_ms_pause_and_resume(link: tuple[Emulator, serial.Serial]) -> None:
-    _, ser = link
+    emu, ser = link
     ser.write(oi.start() + oi.safe() + oi.stream())
     parser = oi.StreamParser()
     frames = [f for _, c in read_for(ser, 0.45) for f in parser.feed(c)]
-    assert 20 <= len(frames) <= 33  # 0.45 s / 15 ms = 30
+    # one frame per 15 ms of robot time, exactly, as the emulator sent them …
+    robot_times = [t for _, t in emu.frame_log]
+    assert len(robot_times) >= 2
+    assert all(b - a == pytest.approx(oi.STREAM_PERIOD) for a, b in itertools.pairwise(robot_times))
+    # … which is about 30 in 0.45 s of wall time (loosely: the machine may be busy)
+    assert 10 <= len(frames) <= 60
     assert parser.stats.bad_frames == 0
     assert all(f[35] == oi.OIMode.SAFE for f in frames)
     ser.write(oi.pause_resume_stream(False))
@@ -146,7 +151,9 @@ def test_parser_resynchronises_after_fault(
     emu, ser = link
     ser.write(oi.start() + oi.safe() + oi.stream())
     parser = oi.StreamParser()
-    before = [f for _, c in read_for(ser, 0.15) for f in parser.feed(c)]
+    before = []
+    for t, chunk in read_for(ser, 0.15):
+        before += [t] * len(parser.feed(chunk))
     emu.inject(kind, duration=0.3 if kind == FaultKind.STALL else None)
     arrivals = []
     for t, chunk in read_for(ser, 0.6):
@@ -159,8 +166,11 @@ def test_parser_resynchronises_after_fault(
         assert stats.bad_checksum >= 1
     if kind == FaultKind.DROP:
         assert stats.bad_frames >= 1
-    if kind == FaultKind.STALL:
-        assert max(b - a for a, b in itertools.pairwise(arrivals)) >= 0.25
+    if kind == FaultKind.STALL:  # 0.3 robot s without frames: on the emulator's clock …
+        sent = [t for _, t in emu.frame_log]
+        assert max(b - a for a, b in itertools.pairwise(sent)) >= 0.3 - oi.STREAM_PERIOD
+        wire = before + arrivals  # (the last frame before the stall may be read in either)
+        assert max(b - a for a, b in itertools.pairwise(wire)) >= 0.1  # … and on the wire
 
 
 def test_disconnect_closes_the_pty(link: tuple[Emulator, serial.Serial]) -> None:

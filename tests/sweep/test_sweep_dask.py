@@ -88,6 +88,7 @@ def dask_cluster(tmp_path: Path) -> Iterator[str]:
         logs.close()
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_identical_results(
     reference: Reference, dask_cluster: str, tmp_path: Path
 ) -> None:

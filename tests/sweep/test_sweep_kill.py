@@ -1,5 +1,7 @@
-"""kill -9 a running sweep midway, then rerun: the result equals an uninterrupted run,
-and no finished learner is redone or lost."""
+"""Stop a running sweep midway — ``kill -9`` of the process (or of the CLI from outside),
+or Ctrl-C of the CLI, whose workers must go too and whose last line says how to resume —
+then rerun: the result equals an uninterrupted run, and no finished learner is redone or
+lost. Each test runs a sweep in a subprocess."""
 
 from __future__ import annotations
 
@@ -13,9 +15,12 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+import pytest
 from sweep_helpers import assert_same_results
 
 from sins.sweep import SweepSummary, run_sweep
+
+pytestmark = pytest.mark.slow
 
 Reference = tuple[Path, Path, SweepSummary]
 

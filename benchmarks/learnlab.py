@@ -1,0 +1,231 @@
+"""The learning benchmark's machinery: world sets, arms (navigators) and their runs.
+
+An *arm* is one navigator: SINS under a configuration (dotted-path overrides of the
+defaults, optionally started from given gains), or fixed gains. An arm is run as
+``learners`` independent learners × ``trials`` trials in each world of a set; learner
+``i`` in world ``w`` gets a seed spawned from (root seed, world, ``i``) whatever the arm,
+so arms are compared on common random numbers (the same trial seeds), and adding an arm
+or a world reseeds nothing else.
+
+World sets are generated, not shipped: ``dev`` (seeds 201–204) is what the learning
+variants were designed on; ``test`` (seeds 101–104) is what they are judged on and
+nothing was ever tuned on. Fixed gains are grid-tuned on ``worlds/clutter15.yaml``
+(seed 7), a third world.
+
+Run ``python -m benchmarks.learnlab --set dev --arm paper --arm default`` for a quick
+comparison of named arms (see :data:`ARMS`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import itertools
+import os
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sins.agent import StaticTuner
+from sins.cbr.tuner import SinsTuner
+from sins.config import SinsConfig, resolve_preset
+from sins.experiment import iter_trials
+from sins.params import PARAM_NAMES, SchemaParams
+from sins.sim.generate import generate_clutter
+from sins.sim.world import World, load_world
+from sins.sweep.factors import set_path
+
+ROOT = Path(__file__).resolve().parent.parent
+TUNING_WORLD = ROOT / "worlds" / "clutter15.yaml"
+
+WORLD_SETS: dict[str, tuple[tuple[float, int, float], ...]] = {
+    # (clutter, seed, min_gap)
+    "dev": ((0.15, 201, 1.0), (0.15, 202, 1.0), (0.15, 203, 1.0), (0.15, 204, 1.0)),
+    "test": ((0.15, 101, 1.0), (0.15, 102, 1.0), (0.15, 103, 1.0), (0.15, 104, 1.0)),
+    # Dense clutter whose gaps are close to the robot's 0.68 m width.
+    "narrow": ((0.22, 301, 0.8), (0.22, 302, 0.8), (0.22, 303, 0.8), (0.22, 304, 0.8)),
+}
+
+GRID: dict[str, tuple[float, ...]] = {
+    "obstacle_gain": (0.1, 0.3, 0.6, 1.0),
+    "goal_gain": (0.5, 1.25, 2.0),
+    "noise_gain": (0.1, 0.5, 1.0),
+    "noise_persistence": (3.0, 10.0),
+}
+
+
+@dataclass(frozen=True)
+class Arm:
+    """One navigator: SINS with ``overrides`` (dotted config paths), or fixed ``gains``."""
+
+    name: str
+    overrides: dict[str, Any] = field(default_factory=dict)
+    fixed: bool = False
+
+    def config(self, gains: Sequence[float] | None = None) -> SinsConfig:
+        data: dict[str, Any] = {}
+        for path, value in self.overrides.items():
+            set_path(data, path, value)
+        if gains is not None:
+            data["params"] = dict(zip(PARAM_NAMES, (float(g) for g in gains), strict=True))
+        return SinsConfig.model_validate(resolve_preset(data, self.name))
+
+
+DEFAULT_GAINS = tuple(SinsConfig().params.to_params().as_array())
+ARMS: dict[str, dict[str, Any]] = {
+    "landed": {},
+    "paper": {"preset": "paper"},
+    "reset": {"cbr.memory": "reset"},
+    "frozen5": {"cbr.memory": "frozen", "cbr.freeze_after": 5},
+}
+"""Named SINS arms for ``--arm NAME[:path=value,…][@G_o,G_g,G_n,P_n]`` (``fixed``: fixed
+gains, the defaults unless given)."""
+
+
+def world_set(name: str) -> list[World]:
+    if name == "tuning":
+        return [load_world(TUNING_WORLD)]
+    return [generate_clutter(c, s, min_gap=g) for c, s, g in WORLD_SETS[name]]
+
+
+def arm_seed(root: int, *keys: object) -> int:
+    digest = hashlib.sha256(repr(keys).encode()).digest()
+    key = tuple(int.from_bytes(digest[i : i + 4], "little") for i in range(0, 16, 4))
+    return int(np.random.SeedSequence(root, spawn_key=key).generate_state(1)[0])
+
+
+def _run_learner(args: tuple[Arm, tuple[float, ...] | None, World, int, int]) -> dict[str, Any]:
+    arm, gains, world, seed, trials = args
+    config = arm.config(gains if not arm.fixed else None)
+    if arm.fixed:
+        assert gains is not None
+        tuner: Any = StaticTuner(SchemaParams(*gains))
+    else:
+        tuner = SinsTuner(config)
+    out: dict[str, list[float]] = {"time": [], "reached": [], "n_cases": [], "mean_len": []}
+    for rec in iter_trials(world, config, tuner, trials=trials, seed=seed):
+        out["time"].append(rec.result.time)
+        out["reached"].append(float(rec.result.reached))
+        out["n_cases"].append(rec.n_cases)
+        out["mean_len"].append(rec.mean_case_length)
+    if not arm.fixed:
+        out["stats"] = [vars(tuner.stats)]  # type: ignore[list-item]
+    return out
+
+
+@dataclass
+class ArmResult:
+    """Arrays ``(worlds, learners, trials)``."""
+
+    time: np.ndarray
+    reached: np.ndarray
+    n_cases: np.ndarray
+    mean_len: np.ndarray
+    stats: list[dict[str, int]]
+
+    def early_late(self, early: int = 5, late: int = 5) -> tuple[float, float]:
+        return float(np.median(self.time[..., :early])), float(np.median(self.time[..., -late:]))
+
+
+def run_arm(
+    pool: ProcessPoolExecutor,
+    arm: Arm,
+    worlds: Sequence[World],
+    *,
+    learners: int,
+    trials: int,
+    seed: int,
+    gains: Sequence[float] | None = None,
+) -> ArmResult:
+    g = tuple(float(x) for x in gains) if gains is not None else None
+    tasks = [
+        (arm, g, w, arm_seed(seed, w.name, w.seed, i), trials)
+        for w in worlds
+        for i in range(learners)
+    ]
+    results = list(pool.map(_run_learner, tasks))
+
+    def stack(key: str) -> np.ndarray:
+        return np.array([r[key] for r in results]).reshape(len(worlds), learners, trials)
+
+    return ArmResult(
+        stack("time"),
+        stack("reached"),
+        stack("n_cases"),
+        stack("mean_len"),
+        [s for r in results for s in r.get("stats", [])],
+    )
+
+
+def grid_tune(
+    pool: ProcessPoolExecutor, world: World, *, seed: int, trials: int = 3
+) -> tuple[tuple[float, ...], float]:
+    """The best fixed gains of :data:`GRID` on ``world`` (median of ``trials`` trials)."""
+    grid = list(itertools.product(*GRID.values()))
+    arms = [Arm(f"grid{i}", fixed=True) for i in range(len(grid))]
+    tasks = [
+        (a, g, world, arm_seed(seed, "grid", i), trials)
+        for i, (a, g) in enumerate(zip(arms, grid, strict=True))
+    ]
+    scores = [float(np.median(r["time"])) for r in pool.map(_run_learner, tasks)]
+    best = int(np.argmin(scores))
+    return grid[best], scores[best]
+
+
+def _parse_value(text: str) -> Any:
+    import yaml
+
+    return yaml.safe_load(text)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--set", default="dev", choices=[*WORLD_SETS, "tuning"])
+    parser.add_argument("--arm", action="append", default=[], help="NAME or NAME:path=v,path=v")
+    parser.add_argument("--learners", type=int, default=8)
+    parser.add_argument("--trials", type=int, default=30)
+    parser.add_argument("--seed", type=int, default=2026)
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    args = parser.parse_args()
+    worlds = world_set(args.set)
+    with ProcessPoolExecutor(args.workers) as pool:
+        for spec in args.arm:
+            head, _, gain_text = spec.partition("@")
+            name, _, rest = head.partition(":")
+            gains = [float(v) for v in gain_text.split(",")] if gain_text else None
+            overrides = dict(ARMS.get(name, {}))
+            for item in filter(None, rest.split(",")):
+                path, _, value = item.partition("=")
+                overrides[path] = _parse_value(value)
+            fixed = name == "fixed"
+            arm = Arm(spec, overrides, fixed=fixed)
+            t0 = time.perf_counter()
+            r = run_arm(
+                pool,
+                arm,
+                worlds,
+                learners=args.learners,
+                trials=args.trials,
+                seed=args.seed,
+                gains=gains if gains else (DEFAULT_GAINS if fixed else None),
+            )
+            e, late = r.early_late()
+            per_world = " ".join(
+                f"{np.median(r.time[w, :, :5]):.0f}>{np.median(r.time[w, :, -5:]):.0f}"
+                for w in range(len(worlds))
+            )
+            print(
+                f"{spec:60s} early {e:6.1f} late {late:6.1f} ratio {late / e:.3f} "
+                f"reached {100 * r.reached.mean():5.1f}% cases {np.median(r.n_cases[..., -1]):.0f} "
+                f"[{per_world}] {time.perf_counter() - t0:.0f}s",
+                flush=True,
+            )
+
+
+if __name__ == "__main__":
+    main()

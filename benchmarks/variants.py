@@ -1,0 +1,162 @@
+"""``make bench-variants``: every learning variant tried while designing the default,
+measured on the ``dev`` worlds. Results in ``benchmarks/variants.md``.
+
+Each variant is a set of configuration overrides on the ``paper`` configuration (or the
+default), run as 8 learners × 30 trials in each of the four ``dev`` worlds (15 %
+clutter, seeds 201–204) — the worlds the variants were chosen on. The final choice is
+judged on other worlds by ``make bench-learning``. Runs are deterministic: the same
+command gives the same numbers, whatever the worker count.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from benchmarks.learnlab import DEFAULT_GAINS, Arm, run_arm, world_set
+from sins import __version__
+from sins.fileio import atomic_write_text
+
+ROOT = Path(__file__).resolve().parent.parent
+P = {"preset": "paper"}
+TRIAL = {**P, "cbr.exploration": "trial"}
+NEW = {**TRIAL, "cbr.reward_prior": 1.0}
+CAUTIOUS = {"preset": "cautious"}
+TUNED = (0.3, 2.0, 0.5, 10.0)
+
+VARIANTS: list[tuple[str, dict[str, object], tuple[float, ...] | None, str]] = [
+    ("paper", P, None, "the paper's rules as first implemented"),
+    (
+        "paper + optimistic prior 1.0",
+        {**P, "cbr.reward_prior": 1.0},
+        None,
+        "untried bins look best",
+    ),
+    (
+        "paper + prior 1.0 + select-best",
+        {**P, "cbr.reward_prior": 1.0, "cbr.adaptation": "select-best"},
+        None,
+        "",
+    ),
+    ("paper + confidence-scaled step", {**P, "cbr.explore_step": "confidence"}, None, ""),
+    ("trial exploration", TRIAL, None, "explored outputs tried at once, kept only if good"),
+    ("**trial + prior 1.0 (the default)**", NEW, None, "chosen"),
+    ("default + relative outcome (expected)", {**NEW, "cbr.good_outcome": "expected"}, None, ""),
+    (
+        "default + new cases keep the gains in use",
+        {**NEW, "cbr.new_case_outputs": "current"},
+        None,
+        "",
+    ),
+    ("default + select-best", {**NEW, "cbr.adaptation": "select-best"}, None, ""),
+    (
+        "default + probes 10 %",
+        {**NEW, "cbr.probe_rate": 0.1},
+        None,
+        "hill-climbing after good intervals",
+    ),
+    (
+        "default + probes 20 %, step 0.5, commit better",
+        {**NEW, "cbr.probe_rate": 0.2, "cbr.probe_step": 0.5, "cbr.commit": "better"},
+        None,
+        "",
+    ),
+    ("default + commit only if better than expected", {**NEW, "cbr.commit": "better"}, None, ""),
+    ("default + explore after 2 bad intervals", {**NEW, "cbr.explore_after": 2}, None, ""),
+    (
+        "default + explore after 2 + commit better",
+        {**NEW, "cbr.explore_after": 2, "cbr.commit": "better"},
+        None,
+        "",
+    ),
+    (
+        "default + rewards pooled 50 % with the library",
+        {**NEW, "cbr.reward_pooling": 0.5},
+        None,
+        "",
+    ),
+    ("default + confidence-scaled step", {**NEW, "cbr.explore_step": "confidence"}, None, ""),
+    ("default, max cases 10", {**NEW, "cbr.max_cases": 10}, None, ""),
+    ("default, max cases 5", {**NEW, "cbr.max_cases": 5}, None, ""),
+    (
+        "default, max cases 5, rewards fully pooled",
+        {**NEW, "cbr.max_cases": 5, "cbr.reward_pooling": 1.0},
+        None,
+        "",
+    ),
+    ("default, max cases 1", {**NEW, "cbr.max_cases": 1}, None, "one case: all evidence pooled"),
+    ("paper, reset every trial", {**P, "cbr.memory": "reset"}, None, "adaptation only"),
+    ("default, started from the tuned gains", NEW, TUNED, "do no harm?"),
+    (
+        "default + new cases keep the gains, from the tuned gains",
+        {**NEW, "cbr.new_case_outputs": "current"},
+        TUNED,
+        "",
+    ),
+    ("paper, started from the tuned gains", P, TUNED, ""),
+    ("cautious (new cases keep the gains, explore after 3, commit better)", CAUTIOUS, None, ""),
+    ("cautious, started from the tuned gains", CAUTIOUS, TUNED, "do no harm"),
+]
+FIXED: list[tuple[str, tuple[float, ...], str]] = [
+    ("fixed: default gains", DEFAULT_GAINS, ""),
+    ("fixed: gains tuned on clutter15", TUNED, ""),
+    ("fixed: SINS' late median gains", (0.32, 1.40, 0.36, 9.1), "what switching costs"),
+]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "variants.md")
+    parser.add_argument("--seed", type=int, default=2026)
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--learners", type=int, default=8)
+    args = parser.parse_args()
+    worlds = world_set("dev")
+    t0 = time.perf_counter()
+    lines = [
+        "# Learning variants (development worlds)",
+        "",
+        f"`make bench-variants`: sins {__version__}; {args.learners} learners × 30 trials in "
+        f"each of the `dev` worlds ({', '.join(w.name for w in worlds)}), root seed "
+        f"{args.seed}. Medians pool {len(worlds) * args.learners * 5} trials. Times in "
+        "simulated seconds. The variants were chosen on these worlds; the default is "
+        "judged on others in `learning.md`. With this many trials a difference under "
+        "about 2.5 s between two rows is within the noise.",
+        "",
+        "| variant | overrides | trials 1–5 | trials 26–30 | late / early | reached | note |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    with ProcessPoolExecutor(args.workers) as pool:
+        rows = [(n, Arm(n, o), g, note) for n, o, g, note in VARIANTS]
+        rows += [(n, Arm(n, fixed=True), g, note) for n, g, note in FIXED]
+        for name, arm, gains, note in rows:
+            print(f"running {name} …", flush=True)
+            r = run_arm(
+                pool,
+                arm,
+                worlds,
+                learners=args.learners,
+                trials=30,
+                seed=args.seed,
+                gains=gains,
+            )
+            early, late = r.early_late()
+            over = ", ".join(f"`{k}={v}`" for k, v in arm.overrides.items()) or "—"
+            if gains is not None and not arm.fixed:
+                over += f", start gains {gains}"
+            if arm.fixed:
+                over = f"gains {tuple(round(g, 3) for g in gains or ())}"
+            lines.append(
+                f"| {name} | {over} | {early:.1f} | {late:.1f} | {late / early:.2f} | "
+                f"{100 * r.reached.mean():.1f} % | {note} |"
+            )
+            print(lines[-1], flush=True)
+    lines += ["", f"_{time.perf_counter() - t0:.0f} s on {args.workers} workers._", ""]
+    atomic_write_text(args.out, "\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,36 @@
+# The paper's algorithm (Ram & Santamaria 1997, sections 3-4) with the readings
+# documented in docs/design.md, as the project first implemented it. Every learning
+# key is written out, so this configuration does not move when the defaults do.
+# Use it with `sins run --config paper`, or `preset: paper` in a config or grid base.
+version: 1
+cbr:
+  max_cases: 20
+  max_case_size: 10
+  representation: high
+  adaptation: stochastic
+  reward: external
+  control_interval: 1.0
+  history_depth: 20
+  alpha: 0.5
+  beta: 1.0
+  learning_rate: 0.9
+  temperature: 0.1
+  reward_bins: 8
+  reward_scope: case
+  reward_prior: 0.5
+  reward_rate: 0.3
+  good_threshold: 0.5
+  good_outcome: threshold
+  motion: towards-goal
+  obstacle_density_radius: 2.0
+  exploration: case
+  commit: good
+  explore_after: 1
+  reward_pooling: 0.0
+  explore_step: rho
+  confidence_count: 10.0
+  probe_rate: 0.0
+  probe_step: 0.3
+  new_case_outputs: random
+  memory: learn
+  freeze_after: 0
