@@ -8,8 +8,9 @@ The protocol of the learning issue, on worlds nothing was tuned on:
   worlds, seeds 101–104, not shipped, never used while designing the learner): every arm
   runs ``learners`` independent learners × 30 trials in each world, each learner from an
   empty library; medians are pooled over all worlds and learners.
-* **Dense, narrow-gap worlds** (the ``narrow`` set: 22 % clutter, gaps narrowed to 0.8 m,
-  close to the robot's 0.68 m width): success rate at trial 1 against trials 6–10.
+* **Dense, narrow-gap worlds** (the ``narrow`` set: 20 % clutter, seeds 301–304, whose
+  gaps the generator narrowed to 0.81–1.0 m, close to the robot's 0.68 m width): success
+  rate at trial 1 against trials 6–10.
 
 Arms: the default configuration, the paper's (``--config paper``), the default started
 from the tuned gains ("do no harm"), the default with its library reset at every trial
@@ -145,7 +146,7 @@ def main() -> None:
                 gains=gains,
             )
     elapsed = time.perf_counter() - t0
-    text = _report(args, worlds, results, narrow_results, tuned, tuned_score, elapsed)
+    text = _report(args, worlds, narrow, results, narrow_results, tuned, tuned_score, elapsed)
     _plot(results, args.out.with_suffix(".png"))
     atomic_write_text(args.out, text)
     print(text)
@@ -154,6 +155,7 @@ def main() -> None:
 def _report(
     args: argparse.Namespace,
     worlds: list,
+    narrow: list,
     results: dict[str, ArmResult],
     narrow_results: dict[str, ArmResult],
     tuned: tuple[float, ...],
@@ -168,7 +170,7 @@ def _report(
         f"`make bench-learning`: sins {__version__}, {platform.machine()}, "
         f"{os.cpu_count()} cores, {args.workers} workers, {elapsed:.0f} s wall; root seed "
         f"{args.seed}. Evaluation worlds: the `{args.set}` set of `benchmarks/learnlab.py` "
-        f"({', '.join(f'{w.name}' for w in worlds)}: 15 % clutter, generated, not shipped, "
+        f"(seeds {', '.join(str(w.seed) for w in worlds)}: 15 % clutter, generated, not shipped, "
         f"never used while designing the learner), {args.learners} learners × {TRIALS} "
         "trials per world and arm, each learner from an empty library. Times are simulated "
         "seconds to the goal (300 s when not reached); medians pool every world and learner "
@@ -255,7 +257,7 @@ def _report(
         "",
         "## Per world (median trials 1–5 → 26–30)",
         "",
-        "| navigator | " + " | ".join(w.name for w in worlds) + " |",
+        "| navigator | " + " | ".join(f"seed {w.seed}" for w in worlds) + " |",
         "|---|" + "---|" * len(worlds),
     ]
     for label, r in results.items():
@@ -266,7 +268,10 @@ def _report(
         lines.append(f"| {label} | {cells} |")
     lines += [
         "",
-        f"## Narrow-gap worlds ({NARROW_TRIALS} trials, goal reached per trial)",
+        f"## Narrow-gap worlds ({NARROW_TRIALS} trials, goal reached per trial; 20 % clutter, "
+        "seeds 301–304, gaps narrowed by the generator to "
+        + ", ".join(f"{w.generator.get('min_gap', 0):g}" for w in narrow)
+        + " m)",
         "",
         "| navigator | " + " | ".join(f"trial {k + 1}" for k in range(NARROW_TRIALS)) + " |",
         "|---|" + "---|" * NARROW_TRIALS,

@@ -47,8 +47,9 @@ WORLD_SETS: dict[str, tuple[tuple[float, int, float], ...]] = {
     # (clutter, seed, min_gap)
     "dev": ((0.15, 201, 1.0), (0.15, 202, 1.0), (0.15, 203, 1.0), (0.15, 204, 1.0)),
     "test": ((0.15, 101, 1.0), (0.15, 102, 1.0), (0.15, 103, 1.0), (0.15, 104, 1.0)),
-    # Dense clutter whose gaps are close to the robot's 0.68 m width.
-    "narrow": ((0.22, 301, 0.8), (0.22, 302, 0.8), (0.22, 303, 0.8), (0.22, 304, 0.8)),
+    # Dense clutter: at 20 % the generator narrows the 1 m gap where placement jams
+    # (here to 0.81, 0.9, 1.0 and 0.9 m), close to the robot's 0.68 m width.
+    "narrow": ((0.20, 301, 1.0), (0.20, 302, 1.0), (0.20, 303, 1.0), (0.20, 304, 1.0)),
 }
 
 GRID: dict[str, tuple[float, ...]] = {
@@ -132,6 +133,11 @@ class ArmResult:
         return float(np.median(self.time[..., :early])), float(np.median(self.time[..., -late:]))
 
 
+CACHE = ROOT / "out" / "bench-cache"
+"""Finished arms, keyed by everything that shapes them, so a report can be rebuilt
+without rerunning (delete the folder to start afresh)."""
+
+
 def run_arm(
     pool: ProcessPoolExecutor,
     arm: Arm,
@@ -143,6 +149,47 @@ def run_arm(
     gains: Sequence[float] | None = None,
 ) -> ArmResult:
     g = tuple(float(x) for x in gains) if gains is not None else None
+    key = hashlib.sha256(
+        repr(
+            (
+                arm.fixed,
+                arm.config(g if not arm.fixed else None).model_dump_json(),
+                g,
+                [(w.name, w.seed, w.clutter, w.circles.tobytes()) for w in worlds],
+                learners,
+                trials,
+                seed,
+            )
+        ).encode()
+    ).hexdigest()[:20]
+    cached = CACHE / f"{key}.npz"
+    if cached.exists():
+        with np.load(cached, allow_pickle=False) as z:
+            return ArmResult(z["time"], z["reached"], z["n_cases"], z["mean_len"], [])
+    result = _run_arm(pool, arm, worlds, g, learners=learners, trials=trials, seed=seed)
+    CACHE.mkdir(parents=True, exist_ok=True)
+    tmp = cached.with_suffix(".tmp.npz")
+    np.savez(
+        tmp,
+        time=result.time,
+        reached=result.reached,
+        n_cases=result.n_cases,
+        mean_len=result.mean_len,
+    )
+    tmp.replace(cached)
+    return result
+
+
+def _run_arm(
+    pool: ProcessPoolExecutor,
+    arm: Arm,
+    worlds: Sequence[World],
+    g: tuple[float, ...] | None,
+    *,
+    learners: int,
+    trials: int,
+    seed: int,
+) -> ArmResult:
     tasks = [
         (arm, g, w, arm_seed(seed, w.name, w.seed, i), trials)
         for w in worlds

@@ -276,12 +276,22 @@ def run(
             "draw it with 'sins trace plot'."
         ),
     ] = None,
+    wait: Annotated[
+        bool,
+        typer.Option(
+            "--wait",
+            help="If another run is using --library or --out, wait for it to finish "
+            "instead of refusing.",
+        ),
+    ] = False,
 ) -> None:
     """Run trials of one agent in a world, learning across them (--static: fixed gains).
 
     With --library the case library is loaded if it exists and saved after every trial,
     so learning continues across invocations; without it, it lives for this run only.
+    After a crash, the same command continues (see docs/reliability.md).
     """
+    from sins.errors import LockBusy
     from sins.runner import RunRequest, execute_run, prepare_run
 
     request = RunRequest(
@@ -298,8 +308,18 @@ def run(
         plot=plot,
         animate=animate,
         trace=trace,
+        wait=wait,
     )
-    prepared = prepare_run(request)
+
+    def on_wait(reason: str) -> None:
+        err_console.print(f"waiting: {escape(reason)}", highlight=False, soft_wrap=True)
+
+    try:
+        prepared = prepare_run(request, on_wait=on_wait)
+    except LockBusy as err:
+        raise LockBusy(f"{err}; rerun with --wait to wait for it") from None
+    for line in prepared.messages:  # repairs of what a crash left
+        err_console.print(f"note: {escape(line)}", highlight=False, soft_wrap=True)
     table = Table(title=f"sins run {world_file}", show_lines=False)
     for col in (
         "trial",
@@ -312,7 +332,7 @@ def run(
         "cases",
     ):
         table.add_column(col, justify="right")
-    with progress() as bar:
+    with prepared, progress() as bar:  # the run's locks are held until it ends
         task = bar.add_task("trials", total=trials, status="")
 
         def on_trial(row: dict[str, Any]) -> None:

@@ -350,4 +350,9 @@ def load_config(path: Path | str | None) -> SinsConfig:
     if text in preset_names() and not Path(text).suffix and not Path(text).exists():
         return parse_model(SinsConfig, read_yaml(PRESETS_DIR / f"{text}.yaml"), text)
     source = Path(path)
+    if not source.exists() and not source.suffix:
+        raise InputError(
+            f"{text}: no such file, nor a shipped configuration "
+            f"(shipped: {', '.join(preset_names())})"
+        )
     return parse_model(SinsConfig, resolve_preset(read_yaml(source), text), text)

@@ -20,6 +20,12 @@ class InputError(SinsError):
     exit_code = 2
 
 
+class LockBusy(InputError):
+    """What the run would write is locked by another process (``sins.fileio.file_lock``).
+    Exit code 2, like any input the user can fix: wait for the other run, or choose
+    another output."""
+
+
 class RunFailure(SinsError):
     """A runtime failure after the input was accepted. Exit code 1."""
 

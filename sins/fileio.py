@@ -1,27 +1,49 @@
-"""Atomic file writes: a temp file in the target directory, fsync, then rename.
+"""Atomic file writes (a temp file in the target directory, fsync, then rename) and the
+advisory lock that keeps two processes from writing the same output at once.
 
 A reader never sees a half-written file and an existing file is replaced only by a
-complete new one; if anything fails the old file stays as it was.
+complete new one; if anything fails the old file stays as it was. A symbolic link is
+written through: the file it points to is replaced and the link stays a link.
+
+A process killed during a write (``kill -9``) leaves its temp file behind
+(``.NAME.XXXXXXXX.tmp`` beside ``NAME``); :func:`remove_stale_temps` deletes such files,
+and must only be called while holding the lock of what is written there
+(:func:`file_lock`), so that no live writer's temp file is taken away.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
+import re
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
-from sins.errors import InputError
+from sins.errors import InputError, LockBusy
+
+TEMP_NAME = re.compile(r"^\.(?P<name>.+)\.[a-z0-9_]{8}\.tmp$")
+"""A temp file of :func:`atomic_open`: ``.NAME.`` + mkstemp's 8 random characters + ``.tmp``."""
+
+
+def write_target(path: str | os.PathLike[str]) -> Path:
+    """Where a write to ``path`` lands: ``path`` with every symbolic link resolved, so a
+    link (even a dangling one) is written through to its target instead of replaced."""
+    return Path(os.path.realpath(path))
 
 
 @contextlib.contextmanager
 def atomic_open(path: str | os.PathLike[str], mode: str = "wb") -> Iterator[IO[Any]]:
-    """Open a temporary sibling of ``path`` for writing; rename it over ``path`` on success."""
-    target = Path(path)
-    if target.is_dir():
-        raise InputError(f"{target}: is a directory, expected a file name to write")
+    """Open a temporary sibling of ``path`` for writing; rename it over ``path`` on success.
+
+    A symbolic link ``path`` is written through to the file it points to (see
+    :func:`write_target`); the temp file is made beside that file.
+    """
+    if Path(path).is_dir():
+        raise InputError(f"{path}: is a directory, expected a file name to write")
+    target = write_target(path)
     ensure_directory(target.parent)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     umask = os.umask(0)
@@ -73,3 +95,128 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     """Write ``text`` (UTF-8) to ``path`` atomically."""
     atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def remove_stale_temps(path: str | os.PathLike[str]) -> int:
+    """Delete the temp files interrupted atomic writes left behind: those of the file
+    ``path`` (beside its :func:`write_target`), or, for a directory, of every file in it.
+    Call only while holding the lock of what is written there. Returns how many."""
+    given = Path(path)
+    if given.is_dir():
+        folder, name = given, None
+    else:
+        target = write_target(given)
+        folder, name = target.parent, target.name
+    if not folder.is_dir():
+        return 0
+    removed = 0
+    for entry in folder.iterdir():
+        match = TEMP_NAME.match(entry.name)
+        if match is None or (name is not None and match.group("name") != name):
+            continue
+        with contextlib.suppress(FileNotFoundError, IsADirectoryError):
+            entry.unlink()
+            removed += 1
+    return removed
+
+
+def missing_directories(path: str | os.PathLike[str]) -> list[Path]:
+    """``path`` and its ancestors that do not exist yet, deepest first (what creating the
+    directory ``path`` would make)."""
+    missing = []
+    probe = Path(os.path.abspath(path))
+    while not probe.exists() and probe.parent != probe:
+        missing.append(probe)
+        probe = probe.parent
+    return missing
+
+
+def remove_empty_directories(paths: list[Path]) -> None:
+    """``rmdir`` each of ``paths`` that is empty (deepest first); leave the rest."""
+    for path in sorted(set(paths), key=lambda p: len(p.parts), reverse=True):
+        with contextlib.suppress(OSError):
+            path.rmdir()
+
+
+def lock_file_for(path: str | os.PathLike[str]) -> Path:
+    """The lock file guarding writes to ``path``: ``.NAME.lock`` beside its
+    :func:`write_target`, so a link and the file it points to share one lock."""
+    target = write_target(path)
+    return target.parent / f".{target.name}.lock"
+
+
+_BUSY = frozenset({errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES})
+
+
+@contextlib.contextmanager
+def file_lock(
+    lock_file: str | os.PathLike[str],
+    busy: str,
+    *,
+    wait: bool = False,
+    on_wait: Callable[[str], None] | None = None,
+) -> Iterator[None]:
+    """Hold an exclusive advisory lock (``fcntl.flock``) on ``lock_file`` while the body runs.
+
+    The file is created if needed (with its directory), holds the holder's pid while
+    locked, and is removed on release. The OS releases the lock when its process ends in
+    any way (``kill -9`` included); a lock file left behind is simply reused.
+
+    When another process holds the lock: raise :class:`~sins.errors.LockBusy` with
+    ``busy`` and the holder's pid, or, with ``wait``, call ``on_wait`` with that text and
+    block until the lock is free. On a system without ``fcntl`` there is no lock.
+    """
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no cross-process lock
+        yield
+        return
+    path = Path(lock_file)
+    ensure_directory(path.parent)
+    while True:
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError as err:
+            raise InputError(f"{path}: cannot create the lock file ({err.strerror})") from None
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as err:
+                if err.errno not in _BUSY:
+                    raise InputError(f"{path}: cannot lock ({err.strerror})") from None
+                text = f"{busy} (process {_holder(fd)})"
+                if not wait:
+                    raise LockBusy(text) from None
+                if on_wait is not None:
+                    on_wait(text)
+                fcntl.flock(fd, fcntl.LOCK_EX)
+            # A holder removes the file before it lets go: the file locked must still be
+            # the one at ``path``, or a newcomer may be locking a new file there now.
+            try:
+                current = os.stat(path)
+            except FileNotFoundError:
+                current = None
+            if current is not None and os.path.samestat(os.fstat(fd), current):
+                break
+        except BaseException:
+            os.close(fd)
+            raise
+        os.close(fd)
+    try:
+        with contextlib.suppress(OSError):
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(path)
+        os.close(fd)
+
+
+def _holder(fd: int) -> str:
+    """The pid a lock file holds (what its holder wrote), or ``?``."""
+    try:
+        text = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
+    except OSError:
+        return "?"
+    return text if text.isdigit() else "?"

@@ -1,13 +1,19 @@
 """``sins run``: trials of one agent in one world, learning across them and across
 invocations when given a case library.
 
-The library and ``trials.csv`` are written atomically after every completed trial, so
-an interrupted run leaves both consistent (the library's ``experience`` equals the
-last row's). A library that fails to load is never overwritten.
+The library and ``trials.csv`` are written atomically after every completed trial, the
+library first (:func:`sins.resume.commit_trial`); its ``experience`` is the source of
+truth, and whatever a crash left is repaired when the same run is started again
+(:func:`sins.resume.continue_results`). The run holds a lock on its library and on
+``OUT/trials.csv`` from :func:`prepare_run` until it ends, so two runs never write one of
+them at once. A library that fails to load is never overwritten. See
+docs/reliability.md.
 """
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import logging
 import math
 from collections.abc import Callable
@@ -22,7 +28,15 @@ from sins.agent import StepObserver, Tuner
 from sins.config import ParamsConfig, SinsConfig, format_validation_error, load_config
 from sins.errors import InputError
 from sins.experiment import TRIAL_COLUMNS, iter_trials, static_tuner, write_trials_csv
-from sins.fileio import atomic_write_text, check_writable_directory
+from sins.fileio import (
+    atomic_write_text,
+    check_writable_directory,
+    file_lock,
+    lock_file_for,
+    missing_directories,
+    remove_empty_directories,
+)
+from sins.resume import commit_trial, continue_results, discard_pending, remove_temps
 from sins.sim.world import World, load_world
 
 log = logging.getLogger(__name__)
@@ -46,6 +60,9 @@ class RunRequest:
     animate: Path | None = None
     trace: Path | None = None
     """Where to write the learner's per-control-interval trace (``trace.csv``)."""
+    wait: bool = False
+    """When another run holds the library or ``OUT/trials.csv``, wait for it instead of
+    refusing (:class:`~sins.errors.LockBusy`)."""
 
 
 @dataclass
@@ -77,42 +94,31 @@ def _check_out_dir(out: Path) -> None:
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out}: exists and is not a directory")
     check_writable_directory(out, "--out")
-
-
-def _existing_experience(csv_path: Path) -> list[int]:
-    """The ``experience`` column of an existing ``trials.csv`` (empty if unreadable)."""
-    import csv
-
-    try:
-        with csv_path.open(newline="", encoding="utf-8") as fh:
-            return [int(row["experience"]) for row in csv.DictReader(fh)]
-    except (OSError, KeyError, ValueError, csv.Error):
-        return []
-
-
-def _check_previous_results(request: RunRequest, experience: int) -> list[dict[str, Any]]:
-    """Rows of ``OUT/trials.csv`` this run continues (``[]`` for a new results file).
-
-    Results already in ``--out`` are never silently replaced: a sweep's directory is
-    refused; a ``trials.csv`` whose last experience is the library's continues (rows are
-    appended); anything else needs ``--fresh``.
-    """
-    out = request.out
     if (out / "manifest.json").exists():
         raise InputError(f"--out {out}: holds a sweep's results; choose another directory")
-    csv_path = out / "trials.csv"
-    if not csv_path.exists() or request.fresh:
-        return []
-    previous = _existing_experience(csv_path)
-    if previous and experience and previous[-1] == experience:
-        import csv
 
-        with csv_path.open(newline="", encoding="utf-8") as fh:
-            return list(csv.DictReader(fh))
-    raise InputError(
-        f"--out {out}: already holds a trials.csv of another run; choose another directory, "
-        "or --fresh to replace it"
-    )
+
+def _check_previous_results(
+    request: RunRequest, experience: int
+) -> tuple[list[dict[str, Any]], list[str]]:
+    """Rows of ``OUT/trials.csv`` this run continues (``[]`` for a new results file), and
+    a message for each repair of what a crash left. Call under the run's locks.
+
+    Results already in ``--out`` are never silently replaced: a library with experience
+    continues its ``trials.csv`` (rows are appended) once it is made to agree with the
+    library (:func:`sins.resume.continue_results`); a new learner refuses an existing one
+    unless ``fresh``.
+    """
+    csv_path = request.out / "trials.csv"
+    if experience > 0 and not request.fresh:
+        return continue_results(csv_path, experience)
+    discard_pending(csv_path)
+    if csv_path.exists() and not request.fresh:
+        raise InputError(
+            f"--out {request.out}: already holds a trials.csv of another run; choose another "
+            "directory, or --fresh to replace it"
+        )
+    return [], []
 
 
 def make_tuner(request: RunRequest, config: SinsConfig) -> tuple[Tuner, int]:
@@ -138,7 +144,11 @@ def make_tuner(request: RunRequest, config: SinsConfig) -> tuple[Tuner, int]:
 
 @dataclass
 class PreparedRun:
-    """A validated run, ready to execute: nothing has been written yet."""
+    """A validated run, ready to execute, holding its locks (see :func:`prepare_run`).
+
+    Release them with :meth:`close` (or use it as a context manager); :func:`execute_run`
+    also releases them when it ends.
+    """
 
     request: RunRequest
     world: World
@@ -147,15 +157,39 @@ class PreparedRun:
     experience: int
     previous_rows: list[dict[str, Any]] = field(default_factory=list)
     """Rows of an existing ``trials.csv`` this run continues."""
+    messages: list[str] = field(default_factory=list)
+    """What was repaired on the way: one line each (stale temp files, ``trials.csv``)."""
+    locks: contextlib.ExitStack = field(default_factory=contextlib.ExitStack)
 
     @property
     def mode(self) -> str:
         return "static" if self.request.static else "learning"
 
+    def close(self) -> None:
+        """Release the locks (the run is over, or will not run)."""
+        self.locks.close()
 
-def prepare_run(request: RunRequest) -> PreparedRun:
+    def __enter__(self) -> PreparedRun:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def prepare_run(
+    request: RunRequest, on_wait: Callable[[str], None] | None = None
+) -> PreparedRun:
     """Validate every input (world, config, overrides, output paths, library) up front, so
-    bad input fails before anything is written."""
+    bad input fails before anything is written; then lock the library and
+    ``OUT/trials.csv`` and repair what an earlier run's crash left there.
+
+    Locks: the library's first (then it is loaded), then ``trials.csv``'s; each is held
+    until the returned run is closed. If another run holds one, raise
+    :class:`~sins.errors.LockBusy`, or with ``request.wait`` call ``on_wait`` with the
+    reason and wait for it. Repairs under the locks: temp files of interrupted writes are
+    removed and ``trials.csv`` is made to agree with the library; each is a line in
+    :attr:`PreparedRun.messages`.
+    """
     world: World = load_world(request.world_file)
     config = resolve_config(request)
     _check_out_dir(request.out)
@@ -188,15 +222,54 @@ def prepare_run(request: RunRequest) -> PreparedRun:
     from sins.sim.body import SimBody
 
     SimBody(world, config.robot, np.random.default_rng(0))
-    tuner, experience = make_tuner(request, config)
-    previous = _check_previous_results(request, experience)
-    return PreparedRun(request, world, config, tuner, experience, previous)
+    locks = contextlib.ExitStack()
+    try:
+        messages: list[str] = []
+        library = request.library if not request.static else None
+        # Locking creates the directories; a run that ends with them empty removes them.
+        created = missing_directories(request.out)
+        if library is not None:
+            created += missing_directories(library.parent)
+        locks.callback(remove_empty_directories, created)
+        if library is not None:  # lock, clean, then load
+            busy = f"{library}: another run is using this case library"
+            locks.enter_context(
+                file_lock(lock_file_for(library), busy, wait=request.wait, on_wait=on_wait)
+            )
+            messages += remove_temps([library])
+        tuner, experience = make_tuner(request, config)
+        busy = f"{request.out}: another run is writing its results there"
+        locks.enter_context(
+            file_lock(
+                lock_file_for(request.out / "trials.csv"),
+                busy,
+                wait=request.wait,
+                on_wait=on_wait,
+            )
+        )
+        messages += remove_temps([request.out, request.trace, request.animate])
+        previous, repairs = _check_previous_results(request, experience)
+        messages += repairs
+    except BaseException:
+        locks.close()
+        raise
+    return PreparedRun(request, world, config, tuner, experience, previous, messages, locks)
 
 
 def execute_run(
     prepared: PreparedRun, on_trial: Callable[[dict[str, Any]], None] | None = None
 ) -> RunSummary:
-    """Run the trials of a prepared run. Returns the rows and what was written."""
+    """Run the trials of a prepared run, then release its locks. Returns the rows and what
+    was written."""
+    try:
+        return _execute(prepared, on_trial)
+    finally:
+        prepared.close()
+
+
+def _execute(
+    prepared: PreparedRun, on_trial: Callable[[dict[str, Any]], None] | None
+) -> RunSummary:
     request, world, config = prepared.request, prepared.world, prepared.config
     tuner, experience, mode = prepared.tuner, prepared.experience, prepared.mode
     summary = RunSummary()
@@ -233,11 +306,15 @@ def execute_run(
         paths.append(record.result.path)
         if cycles is not None and request.trace is not None:
             atomic_write_text(request.trace, trace_csv(cycles.rows))
-        write_trials_csv(csv_path, [*prepared.previous_rows, *summary.rows])
+        rows = [*prepared.previous_rows, *summary.rows]
         if request.library is not None and not request.static:
             from sins.cbr.library import save_library
 
-            save_library(tuner.library, request.library)  # type: ignore[attr-defined]
+            # the library first: its experience is what the next run trusts
+            save = functools.partial(save_library, tuner.library, request.library)  # type: ignore[attr-defined]
+            commit_trial(csv_path, rows, save)
+        else:
+            write_trials_csv(csv_path, rows)
         if on_trial is not None:
             on_trial(row)
     summary.messages.append(

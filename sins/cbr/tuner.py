@@ -9,10 +9,18 @@ interval it
 2. judges the **outcome** ρ of the last interval (collisions, lack of progress);
 3. **learns** on the case used last: updates its expected-reward table, then
    reinforces it (good outcome, or every outcome without external reward) and extends
-   it when it predicted well at its end, or explores new outputs (bad outcome);
+   it when it predicted well at its end, or explores new outputs (bad outcome) —
+   written into the case at once (``exploration: case``, the paper's rule) or tried in
+   the next interval and kept only if that goes well (``exploration: trial``, the
+   default; docs/design.md);
 4. **retrieves** the best case and position for E, and **creates** a case when the
    best match is poor by the relative-similarity criterion (or the library is empty);
-5. **adapts** — installs the outputs of the case's next association.
+5. **adapts** — installs the outputs of the case's next association (or the outputs on
+   trial).
+
+``cbr.memory`` decides what the library carries between trials (everything, nothing, or
+everything until it is frozen), and ``on_cycle`` receives a
+:class:`~sins.cbr.trace.CycleRecord` of every cycle.
 """
 
 from __future__ import annotations

@@ -46,6 +46,12 @@ def parse_goal(text: str) -> tuple[float, float]:
     return x, y
 
 
+def _check_positive(option: str, value: float) -> None:
+    """``value`` must be a finite number > 0."""
+    if not (math.isfinite(value) and value > 0):
+        raise InputError(f"{option} must be positive and finite, got {value}")
+
+
 def _configure_logging(verbose: bool) -> None:
     """``--verbose``: the link's log on stderr; otherwise quiet (errors arrive as one line)."""
     log = logging.getLogger("sins")
@@ -83,7 +89,7 @@ def robot(
     goal: Annotated[
         str | None, typer.Option(help="Goal X,Y in metres in the start frame (+x ahead, +y left).")
     ] = None,
-    trials: Annotated[int, typer.Option(min=1, help="Number of trials.")] = 20,
+    trials: Annotated[int, typer.Option(help="Number of trials.")] = 20,
     library: Annotated[
         Path | None,
         typer.Option(help="Case library (.npz): continued if it exists, saved after each trial."),
@@ -113,7 +119,11 @@ def robot(
     ] = False,
     verbose: Annotated[bool, typer.Option("--verbose", "-v", help="Log the serial link.")] = False,
 ) -> None:
-    """Run learning trials on a Create 2 (paper study 3). Subcommands: emulate, calibration."""
+    """Run learning trials on a Create 2 (paper study 3). Subcommands: emulate, calibration.
+
+    Every option is checked before a byte goes to the robot; the port is opened
+    exclusively, so a second controller on it is refused (see docs/robot.md).
+    """
     if ctx.invoked_subcommand is not None:
         return
     from sins.config import load_config
@@ -128,14 +138,16 @@ def robot(
     if goal is None:
         raise InputError("--goal X,Y is required (metres in the robot's start frame)")
     goal_xy = parse_goal(goal)
-    if not 0 < max_speed <= 0.5:
+    if trials < 1:
+        raise InputError(f"--trials must be at least 1, got {trials}")
+    if seed < 0:
+        raise InputError(f"--seed must be >= 0, got {seed}")
+    if not (math.isfinite(max_speed) and 0 < max_speed <= 0.5):
         raise InputError(f"--max-speed must be in (0, 0.5] m/s, got {max_speed}")
-    if not time_limit > 0:
-        raise InputError(f"--time-limit must be > 0, got {time_limit}")
-    if not speedup > 0:
-        raise InputError(f"--speedup must be > 0, got {speedup}")
-    if goal_tolerance is not None and not goal_tolerance > 0:
-        raise InputError(f"--goal-tolerance must be > 0, got {goal_tolerance}")
+    _check_positive("--time-limit", time_limit)
+    _check_positive("--speedup", speedup)
+    if goal_tolerance is not None:
+        _check_positive("--goal-tolerance", goal_tolerance)
     _configure_logging(verbose)
     cal = load_calibration(calibration)
     base = load_config(config) if config is not None else None
@@ -164,7 +176,12 @@ def robot(
         )
 
     wait = (lambda k: None) if no_wait else _operator_prompt(trials)
-    summary = run_robot_trials(request, cfg, cal, wait_for_operator=wait, on_trial=on_trial)
+    def on_notice(line: str) -> None:  # repairs of what a crash left
+        err_console.print(f"note: {line}", highlight=False, markup=False, soft_wrap=True)
+
+    summary = run_robot_trials(
+        request, cfg, cal, wait_for_operator=wait, on_trial=on_trial, on_notice=on_notice
+    )
     for line in summary.messages:
         console.print(line)
 
@@ -206,8 +223,7 @@ def emulate(
     from sins.robot.emuworld import load_emu_world
     from sins.robot.faults import parse_fault
 
-    if not speedup > 0:
-        raise InputError(f"--speedup must be > 0, got {speedup}")
+    _check_positive("--speedup", speedup)
     if not 0 <= encoder_start <= 65535:
         raise InputError(f"--encoder-start must be in 0..65535, got {encoder_start}")
     _configure_logging(verbose)
@@ -257,8 +273,9 @@ def sensors_cmd(
     from sins.robot.calibration import load_calibration
     from sins.robot.monitor import SensorSample, watch_sensors
 
-    if not every > 0:
-        raise InputError(f"--every must be > 0, got {every}")
+    _check_positive("--every", every)
+    if not (math.isfinite(seconds) and seconds >= 0):
+        raise InputError(f"--seconds must be >= 0 and finite (0: until Ctrl-C), got {seconds}")
     cal = load_calibration(calibration)
     _configure_logging(False)
 

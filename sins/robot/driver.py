@@ -81,17 +81,30 @@ class SerialLike(Protocol):
 
 
 def open_serial(port: str, timeout: float = 0.05) -> SerialLike:
-    """Open ``port`` (a device path or any pyserial URL) at 115200 8N1.
+    """Open ``port`` (a device path or any pyserial URL) at 115200 8N1, exclusively.
+
+    A device (a tty, a pty) is locked with pyserial's ``exclusive=True`` (an ``flock`` taken
+    right after ``open``, before its settings are touched) and held until it is closed, so
+    a second controller on the same robot is refused without changing or sending anything.
+    URL handlers that are not devices (``socket://``, ``loop://``) have no such lock.
 
     Raises:
-        InputError: the port does not exist, cannot be opened, or the URL is not understood.
+        InputError: the port does not exist, cannot be opened, is in use by another
+            program, or the URL is not understood.
     """
     try:
-        return serial.serial_for_url(port, baudrate=BAUD_RATE, timeout=timeout, write_timeout=1.0)
+        return serial.serial_for_url(
+            port, baudrate=BAUD_RATE, timeout=timeout, write_timeout=1.0, exclusive=True
+        )
     except ValueError as err:
         raise InputError(f"not a serial port or pyserial URL: {port!r} ({err})") from None
     except serial.SerialException as err:
         text = str(err)
+        if "exclusively lock" in text:
+            raise InputError(
+                f"serial port {port} is in use by another program (another sins robot?); "
+                "nothing was sent to it"
+            ) from None
         hint = ""
         if "Permission denied" in text or "Errno 13" in text:
             hint = " (add yourself to the 'dialout' group and log in again)"

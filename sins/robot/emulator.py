@@ -17,7 +17,8 @@ answers the Open Interface on it like a Create 2 would:
   factor for its clock);
 * faults (``sins.robot.faults``) are injected on schedule or on request.
 
-Every command received is recorded with its wall and robot time, for tests and logs.
+Every command received is recorded with its wall and robot time, for tests and logs, and
+every byte is counted (``bytes_received``).
 """
 
 from __future__ import annotations
@@ -305,6 +306,8 @@ class Emulator:
         )
         self.robot_time = 0.0
         self.frames_sent = 0
+        self.bytes_received = 0
+        """Every byte read from the pty, complete command or not."""
         self.bytes_dropped = 0
         self.frame_log: collections.deque[tuple[float, float]] = collections.deque(maxlen=20000)
         self._faults: list[_FaultState] = [_FaultState(f) for f in faults]
@@ -417,6 +420,7 @@ class Emulator:
             time.sleep(0.001)
             return
         now = time.monotonic()
+        self.bytes_received += len(data)
         for cmd in self._cmd_parser.feed(data):
             with self._lock:
                 self._commands.append(ReceivedCommand(now, self.robot_time, cmd))

@@ -15,14 +15,22 @@ robot is stopped, the library is saved as of the last completed control interval
 tuner only changes it at interval boundaries; the trial is not counted as experience),
 and the error propagates. An existing ``trials.csv`` is appended to when the library is
 continued; a new learner refuses to mix its rows into one unless ``fresh``.
+
+Before a byte goes to the robot: the request and the output paths are checked, the
+library and ``OUT/trials.csv`` are locked for the whole run and what an earlier run's
+crash left there is repaired, exactly as for ``sins run`` (:mod:`sins.resume`: the library
+is saved before ``trials.csv``, and its experience is the source of truth). The port
+itself is opened exclusively (:func:`sins.robot.driver.open_serial`).
 """
 
 from __future__ import annotations
 
-import csv
+import contextlib
+import functools
 import logging
+import math
 import time as wallclock
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,8 +43,16 @@ from sins.cbr.library import CaseLibrary, LibraryShape, load_library, save_libra
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig
 from sins.errors import InputError
-from sins.experiment import TRIAL_COLUMNS, trial_rng, write_trials_csv
+from sins.experiment import trial_rng, write_trials_csv
+from sins.fileio import (
+    check_writable_directory,
+    file_lock,
+    lock_file_for,
+    missing_directories,
+    remove_empty_directories,
+)
 from sins.navigator import Navigator
+from sins.resume import commit_trial, continue_results, discard_pending, remove_temps
 from sins.robot.body import CreateBody
 from sins.robot.calibration import Calibration
 from sins.robot.clock import Clock, WallClock
@@ -102,16 +118,6 @@ def _no_wait(k: int) -> None:
     return None
 
 
-def _read_rows(path: Path) -> list[dict[str, Any]]:
-    with path.open(newline="", encoding="utf-8") as fh:
-        reader = csv.DictReader(fh)
-        if tuple(reader.fieldnames or ()) != TRIAL_COLUMNS:
-            raise InputError(
-                f"{path}: not a trials.csv of this sins (its columns differ); choose another --out"
-            )
-        return list(reader)
-
-
 def _open_library(
     request: RobotTrialsRequest, config: SinsConfig
 ) -> tuple[CaseLibrary | None, bool]:
@@ -156,6 +162,46 @@ def _row(
     }
 
 
+def _check_request(request: RobotTrialsRequest) -> None:
+    """Every number finite and in range, every output path usable: before the port opens."""
+    gx, gy = request.goal
+    if not (math.isfinite(gx) and math.isfinite(gy)) or math.hypot(gx, gy) == 0.0:
+        raise InputError(f"goal must be finite and not the start (0,0), got {request.goal}")
+    if request.trials < 1:
+        raise InputError(f"trials must be at least 1, got {request.trials}")
+    if request.seed < 0:
+        raise InputError(f"seed must be >= 0, got {request.seed}")
+    if not (math.isfinite(request.speedup) and request.speedup > 0):
+        raise InputError(f"speedup must be positive and finite, got {request.speedup}")
+    out = request.out
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: exists and is not a directory")
+    check_writable_directory(out, "--out")
+    if request.library is not None:
+        if request.library.is_dir():
+            raise InputError(f"--library {request.library}: is a directory, expected a .npz file")
+        check_writable_directory(request.library.parent, "--library")
+
+
+@contextlib.contextmanager
+def _locked(request: RobotTrialsRequest, notices: list[str]) -> Iterator[None]:
+    """Hold the library's lock, then ``OUT/trials.csv``'s, for the run (refusing with
+    :class:`~sins.errors.LockBusy` if another run holds one); clean stale temp files."""
+    with contextlib.ExitStack() as locks:
+        # Locking creates the directories; a run that ends with them empty removes them.
+        created = missing_directories(request.out)
+        if request.library is not None:
+            created += missing_directories(request.library.parent)
+        locks.callback(remove_empty_directories, created)
+        if request.library is not None:
+            busy = f"{request.library}: another run is using this case library"
+            locks.enter_context(file_lock(lock_file_for(request.library), busy))
+        busy = f"{request.out}: another run is writing its results there"
+        locks.enter_context(file_lock(lock_file_for(request.out / "trials.csv"), busy))
+        notices += remove_temps([request.library, request.out, request.out / "paths"])
+        yield
+
+
 def _save_quietly(library: CaseLibrary, path: Path | None) -> None:
     if path is None:
         return
@@ -175,6 +221,7 @@ def run_robot_trials(
     on_trial: Callable[[dict[str, Any]], None] | None = None,
     clock: Clock | None = None,
     driver_factory: DriverFactory = _default_driver,
+    on_notice: Callable[[str], None] | None = None,
 ) -> RobotRunSummary:
     """Run ``request.trials`` learning trials on the robot; see the module docstring.
 
@@ -186,22 +233,65 @@ def run_robot_trials(
         on_trial: called with each trial's ``trials.csv`` row.
         clock: robot time (default wall time × ``request.speedup``).
         driver_factory: opens the driver from ``(port, full)`` (tests may wrap it).
+        on_notice: called with a line for each repair of what a crash left, before the
+            robot is opened (default: logged as a warning).
 
     Raises:
-        InputError: an incompatible library or a foreign ``trials.csv``.
+        InputError: a bad request or output path, an incompatible library, a foreign
+            ``trials.csv``, a library or output another run holds (``LockBusy``), a
+            port in use — all before anything is sent to the robot.
         RunFailure: the robot failed mid-run (see the module docstring).
     """
+    _check_request(request)
+    notices: list[str] = []
+    with _locked(request, notices):
+        loaded, _ = _open_library(request, config)
+        rows, repairs = _previous_rows(request, loaded)
+        for line in [*notices, *repairs]:
+            (on_notice or logger.warning)(line)
+        return _run_trials(
+            request,
+            config,
+            calibration,
+            loaded,
+            rows,
+            wait_for_operator=wait_for_operator,
+            on_trial=on_trial,
+            clock=clock,
+            driver_factory=driver_factory,
+        )
+
+
+def _previous_rows(
+    request: RobotTrialsRequest, loaded: CaseLibrary | None
+) -> tuple[list[dict[str, Any]], list[str]]:
+    """The rows a continued library's ``trials.csv`` holds (repaired), or ``[]``."""
+    csv_path = request.out / "trials.csv"
+    if loaded is not None:
+        return continue_results(csv_path, loaded.experience)
+    discard_pending(csv_path)
+    if csv_path.exists() and not request.fresh:
+        raise InputError(
+            f"{csv_path} already holds trials of another learner; "
+            "pass --fresh to replace it, continue its --library, or choose another --out"
+        )
+    return [], []
+
+
+def _run_trials(
+    request: RobotTrialsRequest,
+    config: SinsConfig,
+    calibration: Calibration,
+    loaded: CaseLibrary | None,
+    rows: list[dict[str, Any]],
+    *,
+    wait_for_operator: OperatorPrompt,
+    on_trial: Callable[[dict[str, Any]], None] | None,
+    clock: Clock | None,
+    driver_factory: DriverFactory,
+) -> RobotRunSummary:
     out = request.out
     csv_path = out / "trials.csv"
-    loaded, continued = _open_library(request, config)
-    rows: list[dict[str, Any]] = []
-    if csv_path.exists() and not request.fresh:
-        if not continued:
-            raise InputError(
-                f"{csv_path} already holds trials of another learner; "
-                "pass --fresh to replace it, continue its --library, or choose another --out"
-            )
-        rows = _read_rows(csv_path)
     tuner = SinsTuner(config, loaded)
     library = tuner.library
     experience_start = library.experience
@@ -242,13 +332,15 @@ def run_robot_trials(
                 _save_quietly(library, request.library)
                 raise
             body.end_trial()
-            if request.library is not None:
-                save_library(library, request.library)
             row = _row(
                 k, experience, request, config, result, library, wallclock.perf_counter() - t0
             )
             rows.append(row)
-            write_trials_csv(csv_path, rows)
+            if request.library is not None:  # the library first: the next run trusts it
+                save = functools.partial(save_library, library, request.library)
+                commit_trial(csv_path, rows, save)
+            else:
+                write_trials_csv(csv_path, rows)
             paths[experience] = result.path
             trial_png = out / "paths" / f"trial_{experience:03d}.png"
             status = "reached" if result.reached else "not reached"

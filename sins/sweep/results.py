@@ -28,7 +28,7 @@ from typing import Any
 
 from sins.errors import InputError, RunFailure
 from sins.experiment import rows_to_csv
-from sins.fileio import atomic_open, atomic_write_bytes, atomic_write_text
+from sins.fileio import atomic_open, atomic_write_bytes, atomic_write_text, file_lock
 from sins.sweep.tasks import LearnerResult
 
 MANIFEST = "manifest.json"
@@ -125,25 +125,15 @@ class ResultsDir:
 
     @contextlib.contextmanager
     def lock(self) -> Iterator[None]:
-        """Hold an exclusive lock on the directory (released by the OS even on kill -9)."""
+        """Hold an exclusive lock on the directory (``sins.fileio.file_lock`` on
+        ``DIR/.sweep.lock``: released by the OS even on kill -9)."""
         self.root.mkdir(parents=True, exist_ok=True)
-        try:
-            import fcntl
-        except ImportError:  # not POSIX: no cross-process lock
+        busy = (
+            f"--out {self.root}: another sweep is writing there now; wait for it to finish "
+            "or choose another --out"
+        )
+        with file_lock(self.root / LOCK, busy):
             yield
-            return
-        with open(self.root / LOCK, "a+", encoding="utf-8") as fh:
-            try:
-                fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                raise InputError(
-                    f"--out {self.root}: another sweep is writing there now; wait for it to "
-                    "finish or choose another --out"
-                ) from None
-            try:
-                yield
-            finally:
-                fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
     # ------------------------------------------------------------ writes
 

@@ -529,3 +529,51 @@ def test_default_reward_prior_is_optimistic(percept: PerceptFactory) -> None:
     expected = np.ones((4, 8))
     expected[np.arange(4), bins] = 0.94
     np.testing.assert_allclose(tuner.library.rewards[0, 0], expected, rtol=0, atol=1e-12)
+
+
+def test_explore_after_waits_for_consecutive_bad_intervals(percept: PerceptFactory) -> None:
+    lib = seeded(max_cases=1, used=1, mean=0.0, var=0.0)
+    tuner = SinsTuner(make_config(max_cases=1, adaptation="select-best", explore_after=2), lib)
+    body = ScriptedBody(script(percept, [FIRST, BAD, BAD, GOOD, BAD]))
+    start(tuner, body)
+    drive(tuner, body, 2)  # one bad interval: not yet
+    assert (tuner.stats.bad, tuner.stats.explored) == (1, 0)
+    np.testing.assert_array_equal(lib.cases[0, 2, J:], [0.5, 0.5, 0.5, 0.1])
+    drive(tuner, body, 1)  # the second in a row: explore
+    assert (tuner.stats.bad, tuner.stats.explored) == (2, 1)
+    drive(tuner, body, 2)  # a good interval resets the count
+    assert (tuner.stats.bad, tuner.stats.explored) == (3, 1)
+
+
+def test_commit_better_keeps_a_good_trial_that_earns_less_than_expected(
+    percept: PerceptFactory,
+) -> None:
+    # The case's own outputs (bins 4, 4, 4, 0) are rated 1.0; the bad interval (ρ = 0.7)
+    # lowers them to 1 + 0.3·(0.3 − 1) = 0.79, the bar. The trial's interval is good but
+    # slow (0.3 m/s: ρ = 0.4, reward 0.6 < 0.79): with commit: good the case takes the
+    # trial's outputs; with commit: better it does not, and only reinforcement (as after
+    # any good interval) moves C(2) λ/3 = 0.3 of the way towards what was used.
+    slow = Interval(dx=0.03, near=12)
+    for commit, kept in (("better", True), ("good", False)):
+        lib = seeded(max_cases=1, used=1, mean=0.0, var=0.0)
+        lib.rewards[0, 0] = 1.0
+        tuner = SinsTuner(
+            make_config(
+                max_cases=1, adaptation="select-best", exploration="trial", commit=commit
+            ),
+            lib,
+        )
+        body = ScriptedBody(script(percept, [FIRST, BAD, slow]))
+        start(tuner, body)
+        p = drive(tuner, body, 2)
+        assert tuner.stats.explored == 1
+        tried = np.array(
+            [p.obstacle_gain, (p.goal_gain - 0.5) / 1.5, p.noise_gain,
+             (p.noise_persistence - 1.0) / 19.0]
+        )
+        own = np.array([0.5, 0.5, 0.5, 0.1])
+        assert not np.allclose(tried, own)
+        drive(tuner, body, 1)
+        assert tuner.stats.good == 1
+        want = own + 0.3 * (tried - own) if kept else tried
+        np.testing.assert_allclose(lib.cases[0, 2, J:], want, rtol=0, atol=1e-12)
