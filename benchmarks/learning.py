@@ -32,6 +32,7 @@ import numpy as np
 from scipy import stats
 
 from benchmarks.learnlab import (
+    CACHE_HITS,
     DEFAULT_GAINS,
     GRID,
     TUNING_WORLD,
@@ -168,7 +169,14 @@ def _report(
         "# Does experience pay?",
         "",
         f"`make bench-learning`: sins {__version__}, {platform.machine()}, "
-        f"{os.cpu_count()} cores, {args.workers} workers, {elapsed:.0f} s wall; root seed "
+        f"{os.cpu_count()} cores, {args.workers} workers, {elapsed:.0f} s wall"
+        + (
+            f" ({len(CACHE_HITS)} arms read from `out/bench-cache/`, computed by an earlier "
+            "run of the same code and seeds; a run from scratch takes about 14 min)"
+            if CACHE_HITS
+            else ""
+        )
+        + "; root seed "
         f"{args.seed}. Evaluation worlds: the `{args.set}` set of `benchmarks/learnlab.py` "
         f"(seeds {', '.join(str(w.seed) for w in worlds)}: 15 % clutter, generated, not shipped, "
         f"never used while designing the learner), {args.learners} learners × {TRIALS} "
@@ -315,6 +323,8 @@ def _plot(results: dict[str, ArmResult], path: Path) -> None:
     for label in ("SINS, default configuration", "SINS, paper configuration"):
         r = results[label]
         b.plot(x, np.median(r.n_cases.reshape(-1, TRIALS), axis=0), marker="o", ms=2.5, label=label)
+    top = max(float(r.n_cases.max()) for r in results.values())
+    b.set_ylim(0, max(1.0, top) * 1.15)  # a full library is a flat line at max cases
     b.set_xlabel("experience (trial)")
     b.set_ylabel("cases in the library (median)")
     b.set_title("case profile (paper Fig. 6)")

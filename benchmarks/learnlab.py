@@ -13,7 +13,8 @@ nothing was ever tuned on. Fixed gains are grid-tuned on ``worlds/clutter15.yaml
 (seed 7), a third world.
 
 Run ``python -m benchmarks.learnlab --set dev --arm paper --arm default`` for a quick
-comparison of named arms (see :data:`ARMS`).
+comparison of named arms (see :data:`ARMS`); ``--arm 'default:cbr.max_cases=5'`` adds
+overrides, ``--arm 'fixed@0.3,2,0.5,10'`` runs fixed gains.
 """
 
 from __future__ import annotations
@@ -79,7 +80,7 @@ class Arm:
 
 DEFAULT_GAINS = tuple(SinsConfig().params.to_params().as_array())
 ARMS: dict[str, dict[str, Any]] = {
-    "landed": {},
+    "default": {},
     "paper": {"preset": "paper"},
     "reset": {"cbr.memory": "reset"},
     "frozen5": {"cbr.memory": "frozen", "cbr.freeze_after": 5},
@@ -136,6 +137,8 @@ class ArmResult:
 CACHE = ROOT / "out" / "bench-cache"
 """Finished arms, keyed by everything that shapes them, so a report can be rebuilt
 without rerunning (delete the folder to start afresh)."""
+CACHE_HITS: list[str] = []
+"""Names of the arms this process read from :data:`CACHE` (for the report's header)."""
 
 
 def run_arm(
@@ -164,6 +167,7 @@ def run_arm(
     ).hexdigest()[:20]
     cached = CACHE / f"{key}.npz"
     if cached.exists():
+        CACHE_HITS.append(arm.name)
         with np.load(cached, allow_pickle=False) as z:
             return ArmResult(z["time"], z["reached"], z["n_cases"], z["mean_len"], [])
     result = _run_arm(pool, arm, worlds, g, learners=learners, trials=trials, seed=seed)
