@@ -120,7 +120,7 @@ def main() -> None:
         "# Learning variants (development worlds)",
         "",
         f"`make bench-variants`: sins {__version__}; {args.learners} learners × 30 trials in "
-        f"each of the `dev` worlds ({', '.join(w.name for w in worlds)}), root seed "
+        f"each of the `dev` worlds (seeds {', '.join(str(w.seed) for w in worlds)}), root seed "
         f"{args.seed}. Medians pool {len(worlds) * args.learners * 5} trials. Times in "
         "simulated seconds. The variants were chosen on these worlds; the default is "
         "judged on others in `learning.md`. With this many trials a difference under "
