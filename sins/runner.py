@@ -318,7 +318,8 @@ def _execute(
         if on_trial is not None:
             on_trial(row)
     summary.messages.append(
-        f"wrote {csv_path} ({len(summary.rows)} trials, columns: {len(TRIAL_COLUMNS)})"
+        f"wrote {csv_path} ({len(summary.rows)} trial{'' if len(summary.rows) == 1 else 's'}, "
+        f"columns: {len(TRIAL_COLUMNS)})"
     )
     if request.library is not None and not request.static:
         summary.messages.append(
