@@ -1,4 +1,5 @@
-"""Benchmark of ``sins.cbr.retrieve.retrieve`` (SPEC §4: exhaustive retrieval must be fast).
+"""Benchmark of ``sins.cbr.retrieve.retrieve`` (paper 4.2: exhaustive retrieval, the
+paper's bottleneck, must be fast).
 
 ``run()`` returns a Markdown section: median time of one ``retrieve`` call for
 libraries of N full-length cases (L = 20 associations of D = 8 values) against an H = 20

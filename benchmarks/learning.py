@@ -46,7 +46,7 @@ from benchmarks.learnlab import (
 from sins import __version__
 from sins.fileio import atomic_write_text
 from sins.params import PARAM_NAMES
-from sins.sim.world import load_world
+from sins.sim.world import World, load_world
 
 ROOT = Path(__file__).resolve().parent.parent
 TRIALS = 30
@@ -105,6 +105,37 @@ def _fmt_gains(g: tuple[float, ...]) -> str:
     return ", ".join(f"{n} {v:g}" for n, v in zip(PARAM_NAMES, g, strict=True))
 
 
+NARROW_ARMS = ("default", "paper", "fixed-default", "fixed-tuned")
+"""The arms also run on the narrow-gap worlds."""
+
+
+def _run_set(
+    pool: ProcessPoolExecutor,
+    worlds: list[World],
+    trials: int,
+    args: argparse.Namespace,
+    tuned: tuple[float, ...],
+    only: tuple[str, ...] | None = None,
+) -> dict[str, ArmResult]:
+    """Every arm of :func:`_arms` (or those named in ``only``) on ``worlds``."""
+    out: dict[str, ArmResult] = {}
+    for label, arm, start in _arms():
+        if only is not None and arm.name not in only:
+            continue
+        gains = tuned if start == "tuned" else (DEFAULT_GAINS if arm.fixed else None)
+        print(f"running {label} ({len(worlds)} worlds) …", flush=True)
+        out[label] = run_arm(
+            pool,
+            arm,
+            worlds,
+            learners=args.learners,
+            trials=trials,
+            seed=args.seed,
+            gains=gains,
+        )
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "learning.md")
@@ -116,36 +147,10 @@ def main() -> None:
     t0 = time.perf_counter()
     worlds = world_set(args.set)
     narrow = world_set("narrow")
-    results: dict[str, ArmResult] = {}
-    narrow_results: dict[str, ArmResult] = {}
     with ProcessPoolExecutor(args.workers) as pool:
         tuned, tuned_score = grid_tune(pool, load_world(TUNING_WORLD), seed=args.seed)
-        for label, arm, start in _arms():
-            gains = tuned if start == "tuned" else (DEFAULT_GAINS if arm.fixed else None)
-            print(f"running {label} …", flush=True)
-            results[label] = run_arm(
-                pool,
-                arm,
-                worlds,
-                learners=args.learners,
-                trials=TRIALS,
-                seed=args.seed,
-                gains=gains,
-            )
-        for label, arm, start in _arms():
-            if arm.name not in ("default", "paper", "fixed-default", "fixed-tuned"):
-                continue
-            gains = tuned if start == "tuned" else (DEFAULT_GAINS if arm.fixed else None)
-            print(f"running {label} on the narrow worlds …", flush=True)
-            narrow_results[label] = run_arm(
-                pool,
-                arm,
-                narrow,
-                learners=args.learners,
-                trials=NARROW_TRIALS,
-                seed=args.seed,
-                gains=gains,
-            )
+        results = _run_set(pool, worlds, TRIALS, args, tuned)
+        narrow_results = _run_set(pool, narrow, NARROW_TRIALS, args, tuned, NARROW_ARMS)
     elapsed = time.perf_counter() - t0
     text = _report(args, worlds, narrow, results, narrow_results, tuned, tuned_score, elapsed)
     _plot(results, args.out.with_suffix(".png"))

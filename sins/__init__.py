@@ -2,11 +2,11 @@
 
 Where each part of the paper lives:
 
-* ``sins.navigator`` — the AuRA motor schemas (paper 3.1, SPEC §2);
+* ``sins.navigator`` — the AuRA motor schemas (paper 3.1);
 * ``sins.params`` — the four schema parameters, their ranges and normalisation;
 * ``sins.body`` — the ``Body`` protocol (sense / act / clock) the agent drives;
 * ``sins.sim`` — worlds, world generation, sonar ray casting and the pymunk body;
-* ``sins.cbr`` — continuous case-based reasoning (paper 4, SPEC §3–5);
+* ``sins.cbr`` — continuous case-based reasoning (paper 4);
 * ``sins.agent`` — Algorithm 1: one trial of navigation with on-line tuning;
 * ``sins.experiment`` — trials of one learner, results rows and ``trials.csv``;
 * ``sins.sweep`` — batch experiments over a grid (paper 5.2);

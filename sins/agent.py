@@ -63,7 +63,7 @@ StepObserver = Callable[[Percept, SchemaParams, SchemaOutput], None]
 
 @dataclass(frozen=True)
 class TrialResult:
-    """The outcome of one trial (SPEC §6). ``time`` is the limit when not reached."""
+    """The outcome of one trial (paper 5.2). ``time`` is the limit when not reached."""
 
     time: float
     reached: bool

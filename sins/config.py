@@ -55,7 +55,7 @@ class RobotConfig(Frozen):
 
 
 class NavigatorConfig(Frozen):
-    """The AuRA motor schemas (SPEC §2)."""
+    """The AuRA motor schemas (paper 3.1; docs/design.md)."""
 
     sphere_of_influence: float = Field(1.5, gt=0.0)
     """s: obstacles whose clearance exceeds this are ignored (m)."""
@@ -112,7 +112,7 @@ class RangesConfig(Frozen):
 
 
 class CBRConfig(Frozen):
-    """Continuous case-based reasoning (paper §4, SPEC §3–5); paper values as defaults."""
+    """Continuous case-based reasoning (paper 4; docs/design.md); paper values as defaults."""
 
     max_cases: int = Field(20, ge=1, le=100_000)
     max_case_size: int = Field(10, ge=2, le=1000)
@@ -133,7 +133,7 @@ class CBRConfig(Frozen):
     """Bins over each parameter's range in the per-position expected-reward table."""
     reward_scope: Literal["case", "position"] = "case"
     """Where the expected-reward table lives: one per case (the situation class), or one
-    per case position (sparser; SPEC §5's suggestion)."""
+    per case position (sparser)."""
     reward_prior: float = Field(1.0, ge=0.0, le=1.0)
     """Initial expected reward of every bin. 1.0 (optimistic: a value not yet tried looks
     as good as the best outcome, so exploration tries it); the paper's reading is 0.5."""
@@ -148,7 +148,7 @@ class CBRConfig(Frozen):
     an interval in a hard place is not bad for being slow)."""
     motion: Literal["towards-goal", "speed"] = "towards-goal"
     """What ρ's 'velocity' means: progress towards the goal (default) or raw speed (the
-    paper's literal reading, which does not learn: see SPEC §5a)."""
+    paper's literal reading, which does not learn: see docs/design.md)."""
     obstacle_density_radius: float = Field(2.0, gt=0.0)
     """Obstacle-Density counts echoes closer than this (m)."""
     exploration: Literal["case", "trial"] = "trial"

@@ -1,4 +1,4 @@
-"""Trials of one learner: the unit of every experiment (SPEC §6).
+"""Trials of one learner: the unit of every experiment (paper 5.2).
 
 A *learner* is one tuner (a case library, or fixed gains) carried through trials
 1, 2, … in one world. Each trial gets its own random stream, spawned from the run's

@@ -1,4 +1,4 @@
-"""The reactive navigator: AuRA motor schemas (paper 3.1, SPEC §2; Arkin 1989).
+"""The reactive navigator: AuRA motor schemas (paper 3.1; Arkin 1989; docs/design.md).
 
 Three schemas each give a 2-D vector in units of ``v_max``; the robot follows their sum,
 its length clipped to 1, times ``v_max``:

@@ -1,8 +1,9 @@
 """The four schema parameters SINS tunes, their ranges, and normalisation to [0, 1].
 
 Declared once here; the navigator, the CBR module, libraries and reports all use it.
-Ranges are deliberately narrow (SPEC §5a: wide ranges waste exploration). They are
-configurable (``ParamRanges`` in ``sins.config``) and stored in every case library.
+Ranges are deliberately narrow (docs/design.md, *Parameter ranges*: wide ranges waste
+exploration). They are configurable (``ParamRanges`` in ``sins.config``) and stored in
+every case library.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""AuRA motor schemas (SPEC §2) against hand-computed vectors."""
+"""AuRA motor schemas (paper 3.1) against hand-computed vectors."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Response-surface analysis (SPEC §7): stationary point, canonical form, constrained optimum.
+"""Response-surface analysis (paper 5.3–5.4): stationary point, canonical form, constrained optimum.
 
 With everything but the numeric *design* factors ``x`` held fixed (experience ``E'``,
 categorical levels, domain factors), a second-order model is a quadratic in the
@@ -15,8 +15,8 @@ stationary point on the ridge nearest the design centre (``B``'s pseudo-inverse 
 remaining eigenvectors). Otherwise all ``λ > 0`` is a *minimum*, all ``λ < 0`` a *maximum*,
 mixed signs a *saddle*.
 
-The paper's Eq. 2–3 are not used (SPEC §7: Eq. 3's numerator is misprinted and the point
-is a saddle, not a minimum).
+The paper's Eq. 2–3 are not used (docs/design.md, *Analysis*: Eq. 3's numerator is
+misprinted and the point is a saddle, not a minimum).
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ from itertools import product
 import numpy as np
 import pandas as pd
 
-#: Paper Table 2 (SPEC §8), in this package's term names.
+#: Paper Table 2 (5.3), in this package's term names.
 PAPER_TABLE2: dict[str, float] = {
     "Intercept": 72.23,
     "experience": -11.92,

@@ -1,4 +1,4 @@
-"""Continuous case-based reasoning (paper 4, SPEC §1–5).
+"""Continuous case-based reasoning (paper 4).
 
 Public names:
 

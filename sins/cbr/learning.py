@@ -1,14 +1,14 @@
-"""The learning rules of paper 4.2–4.4 (SPEC §4–5) as small pure functions.
+"""The learning rules of paper 4.2–4.4 as small pure functions.
 
 Every function works on normalised values in [0, 1] and on views of the library's
 arrays; none allocates more than a few ``(L, D)`` rows.
 
-Timeline (SPEC §5): at interval ``t`` the match ``(n, p)`` aligned ``C(p)`` with
-``E^t(0)`` and installed the outputs of ``C(q)``, ``q = p + 1`` (or ``q = p`` when ``p``
-is the case's last position and there is no next association). At ``t + 1`` the newest
-association ``E^{t+1}(0)`` holds what those outputs produced, so the case now aligns
-as ``C(q - i) ↔ E^{t+1}(i)``. Reinforcement, prediction and extension all index with
-``q``.
+Timeline (docs/design.md, *Timeline and alignment*): at interval ``t`` the match
+``(n, p)`` aligned ``C(p)`` with ``E^t(0)`` and installed the outputs of ``C(q)``,
+``q = p + 1`` (or ``q = p`` when ``p`` is the case's last position and there is no
+next association). At ``t + 1`` the newest association ``E^{t+1}(0)`` holds what those
+outputs produced, so the case now aligns as ``C(q - i) ↔ E^{t+1}(i)``. Reinforcement,
+prediction and extension all index with ``q``.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Perception (paper 4.1, SPEC §3): per-step sensor values averaged over a control
+"""Perception (paper 4.1): per-step sensor values averaged over a control
 interval into the J = 4 inputs of an association, each normalised to [0, 1].
 
 High-level representation (the default):

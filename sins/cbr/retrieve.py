@@ -1,4 +1,4 @@
-"""Exhaustive case retrieval (paper 4.2, SPEC §4): the similarity kernel and ``retrieve``.
+"""Exhaustive case retrieval (paper 4.2): the similarity kernel and ``retrieve``.
 
 Shapes and index conventions
 ----------------------------

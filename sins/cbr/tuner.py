@@ -1,5 +1,5 @@
 """SINS: continuous case-based reasoning as a ``Tuner`` of the reactive navigator
-(paper Algorithm 1, SPEC §1).
+(paper Algorithm 1).
 
 Each robot step the tuner accumulates perception; at the end of every control
 interval it

@@ -65,7 +65,7 @@ class Fault:
         return self.at <= t <= self.at + self.duration
 
 
-_SPEC = re.compile(r"^\s*([a-z_]+)\s*@\s*([0-9.]+)\s*(?::\s*([0-9.]+))?\s*$")
+_FAULT_PATTERN = re.compile(r"^\s*([a-z_]+)\s*@\s*([0-9.]+)\s*(?::\s*([0-9.]+))?\s*$")
 
 
 def parse_fault(spec: str) -> Fault:
@@ -74,7 +74,7 @@ def parse_fault(spec: str) -> Fault:
     Raises:
         InputError: unknown kind or malformed numbers.
     """
-    m = _SPEC.match(spec.lower())
+    m = _FAULT_PATTERN.match(spec.lower())
     kinds = ", ".join(k.value for k in FaultKind)
     if m is None:
         raise InputError(f"bad fault {spec!r}: expected KIND@TIME[:DURATION], KIND one of {kinds}")

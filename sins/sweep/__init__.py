@@ -1,4 +1,4 @@
-"""Batch experiments over a grid of configurations and worlds (paper 5.2, SPEC §6).
+"""Batch experiments over a grid of configurations and worlds (paper 5.2).
 
 Public names:
 

@@ -104,7 +104,7 @@ def test_classify_edge_cases() -> None:
 
 
 def test_paper_table2_is_a_saddle_and_eq3_is_misprinted() -> None:
-    """SPEC §7–8: with Table 2 the stationary point is a saddle, not a minimum."""
+    """docs/design.md, *Analysis*: with Table 2 the stationary point is a saddle, not a minimum."""
     spec = study1_spec()
     beta = beta_from(spec, PAPER_TABLE2)
     q = quadratic_form(spec, beta, DESIGN, {"experience": 0.52})

@@ -1,4 +1,4 @@
-"""Perception (paper 4.1, SPEC §3): the History ring buffer, the sector minima of the
+"""Perception (paper 4.1): the History ring buffer, the sector minima of the
 low-level inputs, and the Perceiver's normalised inputs on scripted percepts."""
 
 from __future__ import annotations

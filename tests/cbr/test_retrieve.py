@@ -1,4 +1,4 @@
-"""Tests for ``sins.cbr.retrieve`` against a literal, slow reference of paper 4.2 / SPEC §4."""
+"""Tests for ``sins.cbr.retrieve`` against a literal, slow reference of paper 4.2."""
 
 from __future__ import annotations
 

@@ -121,6 +121,18 @@ def physical(unit: Sequence[float]) -> tuple[float, float, float, float]:
     return (u[0], 0.5 + 1.5 * u[1], u[2], 1.0 + 19.0 * u[3])
 
 
+def unit(params: SchemaParams) -> np.ndarray:
+    """The inverse of :func:`physical`: parameters as normalised outputs."""
+    return np.array(
+        [
+            params.obstacle_gain,
+            (params.goal_gain - 0.5) / 1.5,
+            params.noise_gain,
+            (params.noise_persistence - 1.0) / 19.0,
+        ]
+    )
+
+
 def assert_params(params: SchemaParams, unit: Sequence[float]) -> None:
     got = (params.obstacle_gain, params.goal_gain, params.noise_gain, params.noise_persistence)
     np.testing.assert_allclose(got, physical(unit), rtol=0, atol=1e-12)
@@ -509,8 +521,7 @@ def test_failed_trial_leaves_the_case_and_explores_again_from_it(
     np.testing.assert_allclose(lib.cases[0, 2, J:], r, rtol=0, atol=1e-12)  # still r
     assert tuner.stats.explored == 2
     # the new trial starts from C(2) = r again: 0.3·r + 0.7·(some bin centre), ρ = 0.7
-    tried = np.array([params.obstacle_gain, (params.goal_gain - 0.5) / 1.5,
-                      params.noise_gain, (params.noise_persistence - 1.0) / 19.0])
+    tried = unit(params)
     bins = ((tried - 0.3 * r) / 0.7) * 8 - 0.5
     np.testing.assert_allclose(bins, np.round(bins), rtol=0, atol=1e-9)
 
@@ -558,19 +569,14 @@ def test_commit_better_keeps_a_good_trial_that_earns_less_than_expected(
         lib = seeded(max_cases=1, used=1, mean=0.0, var=0.0)
         lib.rewards[0, 0] = 1.0
         tuner = SinsTuner(
-            make_config(
-                max_cases=1, adaptation="select-best", exploration="trial", commit=commit
-            ),
+            make_config(max_cases=1, adaptation="select-best", exploration="trial", commit=commit),
             lib,
         )
         body = ScriptedBody(script(percept, [FIRST, BAD, slow]))
         start(tuner, body)
         p = drive(tuner, body, 2)
         assert tuner.stats.explored == 1
-        tried = np.array(
-            [p.obstacle_gain, (p.goal_gain - 0.5) / 1.5, p.noise_gain,
-             (p.noise_persistence - 1.0) / 19.0]
-        )
+        tried = unit(p)
         own = np.array([0.5, 0.5, 0.5, 0.1])
         assert not np.allclose(tried, own)
         drive(tuner, body, 1)

@@ -30,7 +30,7 @@ FULL_VALUES = {
 # The OI specification's own stream example: 148 2 29 13 streams packet 29 (cliff front
 # left signal, 2 bytes) and 13 (virtual wall, 1 byte) as 19 5 29 2 25 13 0 163:
 # 29 = 0x0219 = 537, 13 = 0, and 19+5+29+2+25+13+0 = 93, 256 - 93 = 163.
-SPEC_EXAMPLE = bytes([19, 5, 29, 2, 25, 13, 0, 163])
+OI_EXAMPLE = bytes([19, 5, 29, 2, 25, 13, 0, 163])
 
 
 class TestCommands:
@@ -96,11 +96,11 @@ class TestPackets:
 
 class TestFrames:
     def test_encode_spec_example(self) -> None:
-        assert oi.encode_frame({29: 537, 13: 0}, (29, 13)) == SPEC_EXAMPLE
+        assert oi.encode_frame({29: 537, 13: 0}, (29, 13)) == OI_EXAMPLE
 
     def test_parse_spec_example(self) -> None:
         parser = oi.StreamParser((29, 13))
-        assert parser.feed(SPEC_EXAMPLE) == [{29: 537, 13: 0}]
+        assert parser.feed(OI_EXAMPLE) == [{29: 537, 13: 0}]
 
     def test_encode_full_frame(self) -> None:
         assert oi.encode_frame(FULL_VALUES) == FULL_FRAME
