@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out/demo
 
-.PHONY: demo test lint typecheck unit bench bench-learning bench-variants bench-sweep clean
+.PHONY: demo test lint typecheck unit bench bench-learning bench-variants bench-sweep reproduce clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -19,7 +19,7 @@ demo: $(STAMP)
 	@echo "Paths and learning curve: $(OUT)/paths.png; per-trial results: $(OUT)/trials.csv"
 
 lint: $(STAMP)
-	$(BIN)/ruff check sins tests benchmarks
+	$(BIN)/ruff check sins tests benchmarks examples
 
 typecheck: $(STAMP)
 	$(BIN)/mypy
@@ -45,6 +45,15 @@ bench-variants: $(STAMP)
 
 bench-sweep: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks.run --only bench_sweep --out benchmarks/sweep.md
+
+# Every study of the paper's section 5 (resumable: rerun after an interruption), then the
+# report and its figures copied to docs/ (docs/reproduction.md, docs/reproduction/*.png).
+REPRO ?= out/reproduction
+reproduce: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/sins reproduce --out $(REPRO)
+	rm -rf docs/reproduction
+	cp -r $(REPRO)/reproduction docs/reproduction
+	cp $(REPRO)/reproduction.md docs/reproduction.md
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache

@@ -18,6 +18,7 @@ import pandas as pd
 
 from sins.analysis.synthetic import PAPER_TABLE2
 from sins.fileio import atomic_write_text
+from sins.paper import paper
 
 ROOT = Path(__file__).resolve().parent.parent
 TERMS = (
@@ -32,8 +33,8 @@ TERMS = (
     ("max_case_size:experience", "β_SE"),
     ("max_cases:max_case_size", "β_CS"),
 )
-PAPER_R2 = 79.8
-PAPER_SIGMA = 7.372
+PAPER_R2 = float(paper()["study1"]["r2"])
+PAPER_SIGMA = float(paper()["study1"]["sigma"])
 
 
 def _load(out: Path) -> tuple[pd.DataFrame, dict[str, float]]:

@@ -1,5 +1,27 @@
 """SINS — the Self-Improving Navigation System (Ram & Santamaria, 1997), as a toolkit.
 
+The public API (``sins.__all__``; everything else is private and may change)::
+
+    import sins
+    world = sins.load_world("worlds/clutter15.yaml")
+    config = sins.Config()                     # or sins.load_config("paper" | path)
+    learner = sins.Learner(config)             # SINS with an empty case library
+    records = sins.run_trials(world, learner, trials=5, seed=1, config=config)
+    learner.library.save("lib.npz")
+    sins.analyze(records)                      # the analysis, without files
+
+* ``load_world``, ``World`` — world files;
+* ``Config``, ``load_config`` — the run configuration (defaults, YAML files, presets);
+* ``Learner``, ``FixedGains`` — SINS, and the non-learning navigator at ``config.params``;
+* ``CaseLibrary`` — a learner's cases, ``.save(path)`` / ``CaseLibrary.load(path)``;
+* ``run_trials``, ``TrialRow``, ``BodyFactory`` — trials of one learner, one row each;
+* ``analyze`` — regression / ANOVA of trials (paper 5.3–5.7), in memory;
+* ``InputError`` — what every bad input raises, with one line saying what to fix.
+
+``import sins.gym`` registers the Gymnasium environment ``sins/Navigation-v0``
+(``pip install sins[gym]``). The names above are imported on first use, so ``import
+sins`` itself is instantaneous. See docs/api.md.
+
 Where each part of the paper lives:
 
 * ``sins.navigator`` — the AuRA motor schemas (paper 3.1);
@@ -15,4 +37,57 @@ Where each part of the paper lives:
 * ``sins.cli`` — the ``sins`` command, a thin layer over the above.
 """
 
+from __future__ import annotations
+
 __version__ = "0.1.0"
+
+TYPE_CHECKING = False  # not `typing.TYPE_CHECKING`: importing typing would double the cost
+if TYPE_CHECKING:
+    from typing import Any
+
+    from sins.api import (
+        BodyFactory,
+        CaseLibrary,
+        Config,
+        FixedGains,
+        InputError,
+        Learner,
+        TrialRow,
+        World,
+        analyze,
+        load_config,
+        load_world,
+        run_trials,
+    )
+
+__all__ = [
+    "BodyFactory",
+    "CaseLibrary",
+    "Config",
+    "FixedGains",
+    "InputError",
+    "Learner",
+    "TrialRow",
+    "World",
+    "__version__",
+    "analyze",
+    "load_config",
+    "load_world",
+    "run_trials",
+]
+
+
+def __getattr__(name: str) -> Any:
+    # The API pulls in numpy, pydantic and pymunk; load it when a name is first used,
+    # so that `import sins.<module>` and `sins --help` do not pay for it.
+    if name in __all__:
+        from sins import api
+
+        value = getattr(api, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'sins' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__} - {"TYPE_CHECKING"})

@@ -1,23 +1,22 @@
 """An animated trial: the robot, its sonar echoes and the three schema vectors.
 
 ``TraceRecorder`` is a step observer (composition: the agent loop knows nothing of
-it); ``render_gif`` draws what it recorded, subsampled to at most ``max_frames``.
+it); ``render_gif`` draws what it recorded, subsampled to at most ``max_frames``, and
+reports each rendered frame to an optional ``progress`` callback.
 """
 
 from __future__ import annotations
 
-import tempfile
+import io
+from collections.abc import Callable
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.animation import FuncAnimation, PillowWriter
-from matplotlib.artist import Artist
-from matplotlib.patches import Circle
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Rectangle
 from numpy.typing import NDArray
+from PIL import Image
 
 from sins.body import Percept
 from sins.errors import InputError
@@ -51,28 +50,67 @@ class TraceRecorder:
         return len(self.poses)
 
 
+ProgressCallback = Callable[[int, int], None]
+"""``progress(done, total)``: called after each rendered frame (``1 ≤ done ≤ total``)."""
+
+#: Length (m) of a unit schema vector in the drawing.
+VECTOR_SCALE = 2.0
+FPS = 15
+DPI = 90
+
+
+def _frame_image(canvas: FigureCanvasAgg) -> Image.Image:
+    """The canvas as a palette image (one byte per pixel: what a GIF frame holds anyway)."""
+    rgba = np.asarray(canvas.buffer_rgba())
+    return Image.fromarray(rgba[..., :3]).quantize(colors=128, method=Image.Quantize.MEDIANCUT)
+
+
 def render_gif(
-    world: World, trace: TraceRecorder, path: Path, robot_radius: float, max_frames: int = 150
+    world: World,
+    trace: TraceRecorder,
+    path: Path,
+    robot_radius: float,
+    max_frames: int = 150,
+    *,
+    progress: ProgressCallback | None = None,
 ) -> None:
-    """Write the recorded trial to an animated GIF at ``path`` (atomically)."""
+    """Write the recorded trial to an animated GIF at ``path`` (atomically).
+
+    The world is drawn once; each frame redraws only the robot, trail, echoes and vectors
+    (blitting) and is reduced to a palette image at once, so memory holds one RGBA canvas
+    plus ``≤ max_frames`` one-byte-per-pixel frames. Schema vectors and sonar rays are
+    clipped to the arena. ``progress(done, total)`` is called after every frame.
+    """
     if path.suffix.lower() != ".gif":
         raise InputError(f"--animate {path}: the animation is written as a .gif file")
     if not len(trace):
         raise InputError("nothing to animate: the trial took no steps")
     frames = np.unique(np.linspace(0, len(trace) - 1, min(max_frames, len(trace))).astype(int))
-    fig, ax = plt.subplots(figsize=(6, 6 * world.height / world.width + 0.4))
+    fig = Figure(figsize=(6, 6 * world.height / world.width + 0.9), dpi=DPI,
+                 layout="constrained")
+    canvas = FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
     draw_world(ax, world)
+    arena = Rectangle((0.0, 0.0), world.width, world.height, transform=ax.transData,
+                      fill=False, visible=False)
+    ax.add_patch(arena)
+    fig.suptitle("red avoid · green goal · purple noise · black sum (schema vectors)",
+                 fontsize=8)
     poses = np.asarray(trace.poses)
-    (trail,) = ax.plot([], [], color="tab:blue", lw=1)
-    body = Circle(tuple(poses[0]), robot_radius, color="tab:blue", alpha=0.6)
+    (trail,) = ax.plot([], [], color="tab:blue", lw=1, animated=True)
+    body = Circle(tuple(poses[0]), robot_radius, color="tab:blue", alpha=0.6, animated=True)
     ax.add_patch(body)
-    (rays,) = ax.plot([], [], color="tab:orange", lw=0.5, alpha=0.7)
+    (rays,) = ax.plot([], [], color="tab:orange", lw=0.5, alpha=0.7, animated=True)
     colours = ("tab:red", "tab:green", "tab:purple", "black")
-    arrows = [ax.plot([], [], color=c, lw=2)[0] for c in colours]
-    label = ax.text(0.02, 1.01, "", transform=ax.transAxes, fontsize=8)
-    scale = 2.0
-
-    def draw(i: int) -> list[Artist]:
+    arrows = [ax.plot([], [], color=c, lw=2, animated=True)[0] for c in colours]
+    for line in (rays, *arrows):
+        line.set_clip_path(arena)
+    label = ax.set_title(" ", fontsize=8)
+    label.set_animated(True)
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    images: list[Image.Image] = []
+    for done, i in enumerate(frames, start=1):
         x, y = poses[i]
         body.center = (x, y)
         trail.set_data(poses[: i + 1, 0], poses[: i + 1, 1])
@@ -82,18 +120,18 @@ def render_gif(
         ys = np.stack([np.full_like(r, y), y + r * np.sin(b), np.full_like(r, np.nan)], 1).ravel()
         rays.set_data(xs, ys)
         for line, vec in zip(arrows, trace.vectors[i], strict=True):
-            line.set_data([x, x + scale * vec[0]], [y, y + scale * vec[1]])
+            line.set_data([x, x + VECTOR_SCALE * vec[0]], [y, y + VECTOR_SCALE * vec[1]])
         go, gg, gn, pn = trace.params[i]
-        label.set_text(
-            f"t={trace.times[i]:.1f} s  Go={go:.2f} Gg={gg:.2f} Gn={gn:.2f} Pn={pn:.0f}  "
-            "(red avoid, green goal, purple noise, black sum)"
-        )
-        return [body, trail, rays, *arrows, label]
-
-    anim = FuncAnimation(fig, draw, frames=frames, blit=False)
-    with tempfile.TemporaryDirectory() as tmp:
-        tmp_path = Path(tmp) / "trial.gif"
-        anim.save(str(tmp_path), writer=PillowWriter(fps=15))
-        data = tmp_path.read_bytes()
-    plt.close(fig)
-    atomic_write_bytes(path, data)
+        label.set_text(f"t = {trace.times[i]:.1f} s   Go={go:.2f} Gg={gg:.2f} Gn={gn:.2f} "
+                       f"Pn={pn:.0f}")
+        canvas.restore_region(background)
+        for artist in (trail, rays, body, *arrows):
+            ax.draw_artist(artist)
+        fig.draw_artist(label)
+        images.append(_frame_image(canvas))
+        if progress is not None:
+            progress(done, len(frames))
+    buf = io.BytesIO()
+    images[0].save(buf, format="GIF", save_all=True, append_images=images[1:],
+                   duration=int(1000 / FPS), loop=0)
+    atomic_write_bytes(path, buf.getvalue())

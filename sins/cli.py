@@ -13,12 +13,11 @@ from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
 import typer
-from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from sins import __version__
-from sins.console import cli_console
+from sins.console import cli_console, safe
 from sins.errors import InputError, SinsError
 
 app = typer.Typer(
@@ -51,7 +50,7 @@ def is_debug(ctx: typer.Context | None) -> bool:
 
 def report_error(message: str, exit_code: int) -> typer.Exit:
     """Print one line on stderr (verbatim: no rich markup) and return the exit to raise."""
-    err_console.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True)
+    err_console.print(f"[bold red]error:[/] {safe(message)}", highlight=False, soft_wrap=True)
     return typer.Exit(exit_code)
 
 
@@ -140,9 +139,18 @@ def world_generate(
     ] = 0.34,
 ) -> None:
     """Generate a world: random clutter, a box canyon, or the paper's lab room."""
-    from sins.sim.generate import generate_box_canyon, generate_clutter, generate_lab
+    from sins.sim.generate import (
+        check_clutter_request,
+        generate_box_canyon,
+        generate_clutter,
+        generate_lab,
+    )
     from sins.sim.world import save_world
 
+    if kind not in ("clutter", "box-canyon", "lab"):
+        raise InputError(f"unknown world kind '{kind}' (choose clutter, box-canyon or lab)")
+    # Every option is checked, whichever kind uses it: none is silently ignored as nan.
+    check_clutter_request(clutter, seed, width, height, r_min, r_max, min_gap, robot_radius)
     if kind == "clutter":
         world = generate_clutter(
             clutter,
@@ -158,13 +166,13 @@ def world_generate(
         )
     elif kind == "box-canyon":
         world = generate_box_canyon(width=width, height=height)
-    elif kind == "lab":
-        world = generate_lab()
     else:
-        raise InputError(f"unknown world kind '{kind}' (choose clutter, box-canyon or lab)")
+        world = generate_lab()
     save_world(world, output)
     detail = f", {100 * world.covered_fraction:.2f} % covered" if world.circles.shape[0] else ""
-    console.print(f"wrote {output} ({world.kind}, {world.circles.shape[0]} obstacles{detail})")
+    console.print(
+        f"wrote {safe(output)} ({world.kind}, {world.circles.shape[0]} obstacles{detail})"
+    )
 
 
 @world_app.command("show")
@@ -180,7 +188,7 @@ def world_show(
 
     world = load_world(world_file)
     plot_world(world, output)
-    console.print(f"wrote {output}")
+    console.print(f"wrote {safe(output)}")
 
 
 # ---------------------------------------------------------------- run
@@ -189,11 +197,17 @@ def world_show(
 def parse_params(text: str) -> dict[str, float]:
     """``--params`` as ``0.5,1.5,0.5,10`` or ``obstacle_gain=0.5,goal_gain=1.5`` (short
     names ``Go, Gg, Gn, Pn`` work too)."""
+    from sins.config import ParamsConfig, check_field
     from sins.params import PARAM_NAMES
 
     short = dict(zip(("go", "gg", "gn", "pn"), PARAM_NAMES, strict=True))
     parts = [p.strip() for p in text.split(",") if p.strip()]
-    if parts and all("=" not in p for p in parts):
+    if not parts:
+        raise InputError(
+            f"--params {text!r}: no values; give {len(PARAM_NAMES)} numbers "
+            f"({', '.join(PARAM_NAMES)}) or name=value pairs"
+        )
+    if all("=" not in p for p in parts):
         if len(parts) != len(PARAM_NAMES):
             raise InputError(
                 f"--params needs {len(PARAM_NAMES)} numbers ({', '.join(PARAM_NAMES)}), "
@@ -217,10 +231,13 @@ def parse_params(text: str) -> dict[str, float]:
             raise InputError(
                 f"--params: unknown parameter '{k}'{hint} (parameters: {', '.join(PARAM_NAMES)})"
             )
+        if k in out:
+            raise InputError(f"--params: {k} is given twice")
         try:
-            out[k] = float(v)
+            value = float(v)
         except ValueError:
             raise InputError(f"--params: {k}={v!r} is not a number") from None
+        out[k] = check_field(ParamsConfig, k, value, f"--params {k}")
     return out
 
 
@@ -291,9 +308,15 @@ def run(
     so learning continues across invocations; without it, it lives for this run only.
     After a crash, the same command continues (see docs/reliability.md).
     """
+    from sins.config import MAX_SEED, MAX_TRIALS, TrialConfig, check_field, check_number
     from sins.errors import LockBusy
     from sins.runner import RunRequest, execute_run, prepare_run
+    from sins.sim.world import check_goal_tolerance
 
+    check_number(trials, "--trials", 1, MAX_TRIALS, integer=True)
+    check_number(seed, "--seed", 0, MAX_SEED, integer=True)
+    if time_limit is not None:
+        check_field(TrialConfig, "time_limit", time_limit, "--time-limit", unit="s")
     request = RunRequest(
         world_file=world_file,
         trials=trials,
@@ -312,15 +335,20 @@ def run(
     )
 
     def on_wait(reason: str) -> None:
-        err_console.print(f"waiting: {escape(reason)}", highlight=False, soft_wrap=True)
+        err_console.print(f"waiting: {safe(reason)}", highlight=False, soft_wrap=True)
 
     try:
         prepared = prepare_run(request, on_wait=on_wait)
     except LockBusy as err:
         raise LockBusy(f"{err}; rerun with --wait to wait for it") from None
+    try:
+        check_goal_tolerance(prepared.world, prepared.config.trial.goal_tolerance)
+    except InputError:
+        prepared.close()  # releases the run's locks
+        raise
     for line in prepared.messages:  # repairs of what a crash left
-        err_console.print(f"note: {escape(line)}", highlight=False, soft_wrap=True)
-    table = Table(title=f"sins run {world_file}", show_lines=False)
+        err_console.print(f"note: {safe(line)}", highlight=False, soft_wrap=True)
+    table = Table(title=f"sins run {safe(world_file)}", show_lines=False)
     for col in (
         "trial",
         "exp",
@@ -338,7 +366,7 @@ def run(
         def on_trial(row: dict[str, Any]) -> None:
             table.add_row(
                 str(row["trial"]),
-                str(row["experience"]),
+                "–" if row["mode"] == "static" else str(row["experience"]),
                 f"{row['time']:.1f}",
                 "yes" if row["reached"] else "[red]no[/]",
                 str(row["collisions"]),
@@ -348,10 +376,18 @@ def run(
             )
             bar.update(task, advance=1, status=f"last {row['time']:.1f} s")
 
-        summary = execute_run(prepared, on_trial=on_trial)
+        frames: list[Any] = []  # the GIF's bar, made at its first frame
+
+        def on_frame(done: int, total: int) -> None:
+            if not frames:
+                frames.append(bar.add_task("GIF frames", total=total, status=""))
+            bar.update(frames[0], completed=done)
+
+        summary = execute_run(prepared, on_trial=on_trial,
+                              on_frame=on_frame if animate is not None else None)
     console.print(table)
     for line in summary.messages:
-        console.print(line)
+        console.print(safe(line), highlight=False)
 
 
 # ---------------------------------------------------------------- library
@@ -378,13 +414,13 @@ def library_show(
     lib = _load_any_library(library)
     head, rows = library_summary(lib, limit=cases)
     for line in head:
-        console.print(line)
+        console.print(safe(line), highlight=False)
     if rows:
         table = Table(title="cases (most used first)")
         for col in rows[0]:
             table.add_column(col, justify="right")
         for row in rows:
-            table.add_row(*(str(v) for v in row.values()))
+            table.add_row(*(safe(v) for v in row.values()))
         console.print(table)
 
 
@@ -403,7 +439,7 @@ def library_plot(
 
     lib = _load_any_library(library)
     index = plot_library_case(lib, output, case)
-    console.print(f"wrote {output} (case {index})")
+    console.print(f"wrote {safe(output)} (case {index})")
 
 
 @trace_app.command("plot")
@@ -423,7 +459,7 @@ def trace_plot(
 
     frame = read_trace(trace)
     plot_trace(frame, output, experience)
-    console.print(f"wrote {output}")
+    console.print(f"wrote {safe(output)}")
 
 
 # ---------------------------------------------------------------- analyze
@@ -437,12 +473,26 @@ def analyze(
     out: Annotated[
         Path | None, typer.Option(help="Report directory (default: RESULTS/report).")
     ] = None,
+    response: Annotated[
+        str,
+        typer.Option(
+            help="Trial column to model: time, path_length, collisions or virtual_collisions."
+        ),
+    ] = "time",
+    alpha: Annotated[
+        float,
+        typer.Option(help="Significance level for tests, intervals and verdicts, in (0, 1)."),
+    ] = 0.05,
 ) -> None:
     """Regression / ANOVA report like the paper's tables (5.3–5.7)."""
+    from sins.analysis import AnalysisOptions
     from sins.analysis import analyze as run_analysis
 
-    result = run_analysis(results, out, console=console)
-    console.print(f"wrote {result.report} and {len(result.files)} files in {result.out_dir}")
+    options = AnalysisOptions(response=response, alpha=alpha)  # bad values: InputError
+    result = run_analysis(results, out, console=console, options=options)
+    console.print(
+        f"wrote {safe(result.report)} and {len(result.files)} files in {safe(result.out_dir)}"
+    )
 
 
 def _mount_subapps() -> None:
@@ -462,6 +512,10 @@ def _mount_subapps() -> None:
 
     app.command("sweep")(sweep_command)
 
+    from sins.reproduce.cli import reproduce_command
+
+    app.command("reproduce")(reproduce_command)
+
 
 _mount_subapps()
 
@@ -475,9 +529,7 @@ def main(argv: list[str] | None = None) -> None:
     except SinsError as err:
         if "--debug" in args:
             raise
-        err_console.print(
-            f"[bold red]error:[/] {escape(str(err))}", highlight=False, soft_wrap=True
-        )
+        err_console.print(f"[bold red]error:[/] {safe(err)}", highlight=False, soft_wrap=True)
         sys.exit(err.exit_code)
 
 

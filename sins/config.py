@@ -8,33 +8,168 @@ Every constant of the paper is here with the paper's value as default.
 from __future__ import annotations
 
 import difflib
+import math
+import numbers
 import typing
 from pathlib import Path
 from typing import Any, Literal, TypeVar
 
+import annotated_types
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
 from sins.errors import InputError
+from sins.fileio import read_regular_file
 from sins.params import DEFAULT_RANGES, PARAM_NAMES, SchemaParams, ranges_array
 
 CONFIG_VERSION = 1
 
 M = TypeVar("M", bound=BaseModel)
 
+# Limits (docs/reliability.md, *Limits*). Each is stated once, here or beside the data it
+# bounds (worlds: sins.sim.world; libraries: sins.cbr.library; sweeps: sins.sweep.grid).
+MAX_SEED = 2**63 - 1
+"""Largest root seed (seeds are written to CSV files as 64-bit integers)."""
+MAX_TRIALS = 100_000
+"""Most trials in one ``sins run`` / ``sins robot`` invocation, or per sweep learner."""
+MAX_TIME_LIMIT = 86_400.0
+"""Longest trial, simulated (or robot) seconds: one day."""
+MAX_GOAL_TOLERANCE = 5.0
+"""Largest goal tolerance, metres (it must also be below the start–goal distance)."""
+MAX_ROBOT_RADIUS = 2.0
+"""Largest robot radius, metres."""
+MAX_LIBRARY_MEMORY = 256 * 2**20
+"""Bytes a case library may take in memory at capacity (``max_cases`` × case size and
+reward tables): a configuration needing more is refused."""
+MAX_GAIN = 100.0
+"""Largest schema gain (obstacle, goal, noise) and bound of every parameter range."""
+MAX_PERSISTENCE = 10_000.0
+"""Largest noise persistence, steps."""
+MAX_YAML_BYTES = 4 * 2**20
+"""Largest YAML file read (configs, worlds, grids, calibrations)."""
+MAX_YAML_DEPTH = 64
+"""Deepest nesting of YAML mappings and lists read."""
+MAX_YAML_NODES = 2**21
+"""Most values (scalars, lists, mappings) a YAML document may hold, aliases expanded."""
+
+
+def interval_text(
+    low: float | None, high: float | None, *, low_open: bool = False, high_open: bool = False
+) -> str:
+    """``[0, 1]``, ``(0, 86400]``, ``>= 1``: how a range is written in messages."""
+
+    def text(v: float) -> str:
+        return str(v) if isinstance(v, int) else f"{v:g}"
+
+    if low is not None and high is not None:
+        return f"{'(' if low_open else '['}{text(low)}, {text(high)}{')' if high_open else ']'}"
+    if low is not None:
+        return f"{'>' if low_open else '>='} {text(low)}"
+    if high is not None:
+        return f"{'<' if high_open else '<='} {text(high)}"
+    return "(-inf, inf)"
+
+
+def check_number(
+    value: Any,
+    name: str,
+    low: float | None = None,
+    high: float | None = None,
+    *,
+    low_open: bool = False,
+    high_open: bool = False,
+    unit: str = "",
+    integer: bool = False,
+) -> Any:
+    """``value`` if it is a finite number (an integer with ``integer``; never a bool) in the
+    range, else a one-line :class:`InputError`: ``width must be a finite number in
+    (0, 200] m, got nan``. The one check every number from the command line goes through."""
+    span = interval_text(low, high, low_open=low_open, high_open=high_open)
+    kind = "an integer" if integer else "a finite number"
+    what = f"{name} must be {kind} in {span}{' ' + unit if unit else ''}, got {value!r}"
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InputError(what)
+    if integer and not isinstance(value, numbers.Integral):
+        raise InputError(what)
+    number: Any = value
+    if isinstance(number, numbers.Integral):
+        number = int(number)  # exact: a huge integer must not overflow a float
+    elif not math.isfinite(number):
+        raise InputError(what)
+    if low is not None and (number <= low if low_open else number < low):
+        raise InputError(what)
+    if high is not None and (number >= high if high_open else number > high):
+        raise InputError(what)
+    return value
+
+
+def field_limits(model: type[BaseModel], field: str) -> dict[str, Any]:
+    """The bounds of a numeric field of ``model`` as :func:`check_number` keywords."""
+    out: dict[str, Any] = {}
+    for item in model.model_fields[field].metadata:
+        if isinstance(item, annotated_types.Gt):
+            out.update(low=item.gt, low_open=True)
+        elif isinstance(item, annotated_types.Ge):
+            out.update(low=item.ge)
+        elif isinstance(item, annotated_types.Lt):
+            out.update(high=item.lt, high_open=True)
+        elif isinstance(item, annotated_types.Le):
+            out.update(high=item.le)
+    return out
+
+
+def check_field(model: type[BaseModel], field: str, value: Any, name: str, unit: str = "") -> Any:
+    """Check a command-line value against the bounds of the config field it sets (one fact
+    in one place: ``--time-limit`` has the range of ``trial.time_limit``)."""
+    integer = model.model_fields[field].annotation is int
+    return check_number(value, name, unit=unit, integer=integer, **field_limits(model, field))
+
+
+def _accepts_bool(annotation: Any) -> bool:
+    if annotation is bool or annotation is Any:
+        return True
+    return any(_accepts_bool(arg) for arg in typing.get_args(annotation))
+
+
+def _holds_bool(value: Any, depth: int = 0) -> bool:
+    if isinstance(value, bool):
+        return True
+    if isinstance(value, list | tuple) and depth < 2:
+        return any(_holds_bool(v, depth + 1) for v in value)
+    return False
+
 
 class Frozen(BaseModel):
-    """Base: immutable, unknown keys rejected."""
+    """Base: immutable, unknown keys rejected, numbers finite and never booleans."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_booleans(cls, value: Any, info: ValidationInfo) -> Any:
+        # pydantic reads true as 1: a YAML `max_cases: true` or a factor level
+        # [true, 2] would be taken for a number.
+        if info.field_name is None or not _holds_bool(value):
+            return value
+        if not _accepts_bool(cls.model_fields[info.field_name].annotation):
+            raise ValueError(f"expected a number, got a boolean ({value!r})")
+        return value
 
 
 class SonarConfig(Frozen):
     """The range-sensor ring (Denning: 24 Polaroid transducers, every 15°)."""
 
     count: int = Field(24, ge=4, le=360)
-    max_range: float = Field(8.0, gt=0.0)
-    noise_sd: float = Field(0.0, ge=0.0)
+    max_range: float = Field(8.0, gt=0.0, le=100.0)
+    noise_sd: float = Field(0.0, ge=0.0, le=10.0)
     """Gaussian range noise, metres (0 = ideal)."""
 
 
@@ -44,12 +179,12 @@ class RobotConfig(Frozen):
     ``v_max`` is the navigator's speed limit; ``dt`` the fixed control / physics step.
     """
 
-    radius: float = Field(0.34, gt=0.0)
-    v_max: float = Field(0.5, gt=0.0)
+    radius: float = Field(0.34, gt=0.0, le=MAX_ROBOT_RADIUS)
+    v_max: float = Field(0.5, gt=0.0, le=10.0)
     dt: float = Field(0.1, gt=0.0, le=1.0)
-    max_accel: float = Field(2.0, gt=0.0)
+    max_accel: float = Field(2.0, gt=0.0, le=100.0)
     """m/s²: the velocity command is slewed at this rate (wheels are not ideal)."""
-    odometry_noise: float = Field(0.0, ge=0.0)
+    odometry_noise: float = Field(0.0, ge=0.0, le=1.0)
     """Relative sd of shaft-encoder distance error per step (0 = perfect odometry)."""
     sonar: SonarConfig = SonarConfig()
 
@@ -57,11 +192,11 @@ class RobotConfig(Frozen):
 class NavigatorConfig(Frozen):
     """The AuRA motor schemas (paper 3.1; docs/design.md)."""
 
-    sphere_of_influence: float = Field(1.5, gt=0.0)
+    sphere_of_influence: float = Field(1.5, gt=0.0, le=100.0)
     """s: obstacles whose clearance exceeds this are ignored (m)."""
-    safety_margin: float = Field(0.15, ge=0.0)
+    safety_margin: float = Field(0.15, ge=0.0, le=10.0)
     """m: clearance at or below which repulsion is 'very large' (and a virtual collision)."""
-    margin_magnitude: float = Field(100.0, gt=0.0)
+    margin_magnitude: float = Field(100.0, gt=0.0, le=1e6)
     """The 'very large' repulsion magnitude inside the safety margin (units of v_max)."""
     aggregation: Literal["sum", "max"] = "sum"
     """How echoes combine: ``sum`` adds one repulsion per echo (AuRA/MissionLab style; a
@@ -80,10 +215,10 @@ class ParamsConfig(Frozen):
     The defaults are the midpoints of the default ranges: a deliberately untuned
     starting point, not the best gains for any world."""
 
-    obstacle_gain: float = Field(0.5, ge=0.0)
-    goal_gain: float = Field(1.25, ge=0.0)
-    noise_gain: float = Field(0.5, ge=0.0)
-    noise_persistence: float = Field(10.5, ge=1.0)
+    obstacle_gain: float = Field(0.5, ge=0.0, le=MAX_GAIN)
+    goal_gain: float = Field(1.25, ge=0.0, le=MAX_GAIN)
+    noise_gain: float = Field(0.5, ge=0.0, le=MAX_GAIN)
+    noise_persistence: float = Field(10.5, ge=1.0, le=MAX_PERSISTENCE)
 
     def to_params(self) -> SchemaParams:
         return SchemaParams(**self.model_dump())
@@ -103,6 +238,9 @@ class RangesConfig(Frozen):
             low, high = getattr(self, name)
             if not high > low:
                 raise ValueError(f"range of {name} must have high > low, got [{low}, {high}]")
+            top = MAX_PERSISTENCE if name == "noise_persistence" else MAX_GAIN
+            if low < 0.0 or high > top:
+                raise ValueError(f"range of {name} must lie within [0, {top:g}]")
         if self.noise_persistence[0] < 1.0:
             raise ValueError("noise_persistence range must start at >= 1 step")
         return self
@@ -114,20 +252,20 @@ class RangesConfig(Frozen):
 class CBRConfig(Frozen):
     """Continuous case-based reasoning (paper 4; docs/design.md); paper values as defaults."""
 
-    max_cases: int = Field(20, ge=1, le=100_000)
+    max_cases: int = Field(20, ge=1, le=10_000)
     max_case_size: int = Field(10, ge=2, le=1000)
     representation: Literal["high", "low"] = "high"
     adaptation: Literal["stochastic", "select-best"] = "stochastic"
     reward: Literal["external", "none"] = "external"
-    control_interval: float = Field(1.0, gt=0.0)
+    control_interval: float = Field(1.0, gt=0.0, le=3600.0)
     """T, seconds of robot time between CBR cycles."""
     history_depth: int = Field(20, ge=1, le=1000)
     """How many associations the environment history E holds."""
-    alpha: float = Field(0.5, ge=0.0)
-    beta: float = Field(1.0, ge=0.0)
+    alpha: float = Field(0.5, ge=0.0, le=1e6)
+    beta: float = Field(1.0, ge=0.0, le=1e6)
     learning_rate: float = Field(0.9, gt=0.0, le=1.0)
     """λ of reinforcement."""
-    temperature: float = Field(0.1, gt=0.0)
+    temperature: float = Field(0.1, gt=0.0, le=1e6)
     """Boltzmann temperature of stochastic exploration (the paper's bare exp(R) is 1.0)."""
     reward_bins: int = Field(8, ge=2, le=100)
     """Bins over each parameter's range in the per-position expected-reward table."""
@@ -149,7 +287,7 @@ class CBRConfig(Frozen):
     motion: Literal["towards-goal", "speed"] = "towards-goal"
     """What ρ's 'velocity' means: progress towards the goal (default) or raw speed (the
     paper's literal reading, which does not learn: see docs/design.md)."""
-    obstacle_density_radius: float = Field(2.0, gt=0.0)
+    obstacle_density_radius: float = Field(2.0, gt=0.0, le=100.0)
     """Obstacle-Density counts echoes closer than this (m)."""
     exploration: Literal["case", "trial"] = "trial"
     """Where explored outputs go after a bad interval: ``case`` — into the case at once
@@ -179,6 +317,11 @@ class CBRConfig(Frozen):
     new_case_outputs: Literal["random", "current"] = "random"
     """What a new case's second association recommends: uniformly random outputs (paper
     2.2), or the outputs in use when it was created."""
+    enabled: bool = True
+    """``false`` switches the adaptation and learning module off: the reactive navigator
+    drives with the fixed ``params`` throughout (paper Fig. 1 without its CBR box; what
+    ``sins run --static`` runs). A sweep factor ``cbr.enabled: [true, false]`` sets the
+    learner beside the fixed navigator it starts from."""
     memory: Literal["learn", "reset", "frozen"] = "learn"
     """What the library carries from trial to trial: ``learn`` — everything (the full
     learner); ``reset`` — nothing, the library is emptied at every trial start
@@ -191,19 +334,35 @@ class CBRConfig(Frozen):
     def _sizes(self) -> CBRConfig:
         if self.history_depth < 2:
             raise ValueError("history_depth must be at least 2")
+        need = library_memory(self)
+        if need > MAX_LIBRARY_MEMORY:
+            raise ValueError(
+                f"a library of max_cases {self.max_cases} × max_case_size "
+                f"{self.max_case_size} with {self.reward_bins} reward bins per "
+                f"{self.reward_scope} needs {need / 2**20:.0f} MiB, more than the "
+                f"{MAX_LIBRARY_MEMORY // 2**20} MiB limit"
+            )
         return self
 
 
+def library_memory(cbr: CBRConfig) -> int:
+    """Bytes of a case library's arrays at capacity (``sins.cbr.library.CaseLibrary``):
+    cases ``(C, S, 8)``, six per-case statistics, rewards ``(C, P, 4, bins)``, float64."""
+    positions = cbr.max_case_size if cbr.reward_scope == "position" else 1
+    per_case = cbr.max_case_size * 8 + 7 + positions * len(PARAM_NAMES) * cbr.reward_bins
+    return 8 * cbr.max_cases * per_case
+
+
 class TrialConfig(Frozen):
-    time_limit: float = Field(300.0, gt=0.0)
-    goal_tolerance: float = Field(0.5, gt=0.0)
+    time_limit: float = Field(300.0, gt=0.0, le=MAX_TIME_LIMIT)
+    goal_tolerance: float = Field(0.5, gt=0.0, le=MAX_GOAL_TOLERANCE)
     """The goal is reached when the robot's centre is this close (m)."""
 
 
 class SinsConfig(Frozen):
     """Everything that shapes a run. ``sins run --config FILE`` reads this from YAML."""
 
-    version: int = CONFIG_VERSION
+    version: int = Field(CONFIG_VERSION, ge=1)
     robot: RobotConfig = RobotConfig()
     navigator: NavigatorConfig = NavigatorConfig()
     params: ParamsConfig = ParamsConfig()
@@ -220,23 +379,71 @@ class SinsConfig(Frozen):
         return self
 
 
-def read_yaml(path: Path) -> Any:
-    """Read a YAML file safely; every failure becomes a one-line ``InputError``."""
-    if not path.exists():
-        raise InputError(f"{path}: no such file")
-    if path.is_dir():
-        raise InputError(f"{path}: is a directory, expected a YAML file")
+class _BoundedLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses nesting deeper than :data:`MAX_YAML_DEPTH`
+    (Python's recursion limit would end it with a ``RecursionError`` first) and documents
+    that, with aliases (``*name``) expanded, hold more than :data:`MAX_YAML_NODES` values
+    (a few lines of nested aliases expand to billions)."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+        self._sizes: dict[int, int] = {}
+        """Expanded size of each composed node, by ``id``."""
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        mark: Any = self.peek_event().start_mark
+        self._depth += 1
+        try:
+            if self._depth > MAX_YAML_DEPTH:
+                raise yaml.composer.ComposerError(
+                    None, None, f"nested deeper than {MAX_YAML_DEPTH} levels", mark
+                )
+            node = super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+        if id(node) not in self._sizes:
+            self._sizes[id(node)] = 1 + sum(self._sizes.get(id(c), 1) for c in _children(node))
+        if self._sizes[id(node)] > MAX_YAML_NODES:
+            raise yaml.composer.ComposerError(
+                None, None, f"expands to more than {MAX_YAML_NODES:,} values (aliases)", mark
+            )
+        return node
+
+
+def _children(node: Any) -> list[Any]:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    return []
+
+
+def parse_yaml(text: str, source: str) -> Any:
+    """Parse YAML text safely (bounded depth and size); every failure is a one-line
+    ``InputError`` naming ``source``."""
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise InputError(f"{path}: cannot read ({err})") from None
-    try:
-        return yaml.load(text, Loader=yaml.SafeLoader)
+        return yaml.load(text, Loader=_BoundedLoader)
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(err, "problem", None) or str(err).splitlines()[0]
-        raise InputError(f"{path}: malformed YAML{where}: {problem}") from None
+        raise InputError(f"{source}: malformed YAML{where}: {problem}") from None
+    except RecursionError:
+        raise InputError(f"{source}: malformed YAML: nested too deeply") from None
+
+
+def read_yaml(path: Path) -> Any:
+    """Read a YAML file safely; every failure becomes a one-line ``InputError``.
+
+    Only a regular file of at most :data:`MAX_YAML_BYTES` is read (see :func:`parse_yaml`
+    for what the parser refuses)."""
+    data = read_regular_file(path, "a YAML file", MAX_YAML_BYTES)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise InputError(f"{path}: cannot read ({err})") from None
+    return parse_yaml(text, str(path))
 
 
 def _model_at(model: type[BaseModel], loc: tuple[Any, ...]) -> type[BaseModel] | None:

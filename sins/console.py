@@ -13,11 +13,45 @@ and rich writes no colour codes there anyway. The stream is judged at each print
 the console is made, so a stream swapped later (``typer.testing.CliRunner``, pytest's
 capture) is treated as what it is. ``FORCE_COLOR`` / ``TTY_COMPATIBLE=1`` make rich treat
 the stream as a terminal, and then it behaves as on one.
+
+Text that came from data (world, file and factor names, library metadata, error messages
+quoting them) goes through :func:`clean` — or :func:`safe`, where it is printed as rich
+markup — before it is printed: a control character or escape sequence in a file name
+must not move the cursor, retitle the window or recolour the terminal. As a backstop,
+a :class:`CliConsole` escapes control characters other than newline and tab in any text
+it renders.
 """
 
 from __future__ import annotations
 
+import re
+from typing import Any
+
 from rich.console import Console, ConsoleDimensions
+from rich.markup import escape
+from rich.text import Text
+
+_CONTROL = re.compile("[\x00-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
+"""C0 and C1 control characters (ESC starts every terminal escape sequence), DEL, and the
+bidirectional overrides that can make text display in another order than it reads."""
+_CONTROL_BUT_LINES = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
+
+
+def _escaped(match: re.Match[str]) -> str:
+    code = ord(match.group())
+    return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
+
+
+def clean(text: object) -> str:
+    """``str(text)`` with every control character shown as an escape (``\\x1b``), so it
+    prints as one inert line."""
+    return _CONTROL.sub(_escaped, str(text))
+
+
+def safe(text: object) -> str:
+    """:func:`clean`, and rich markup escaped: data text inside a rich markup string."""
+    return escape(clean(text))
+
 
 PIPE_WIDTH = 100_000
 """Columns of a console whose stream is not a terminal: more than any line we print."""
@@ -49,6 +83,10 @@ class CliConsole(Console):
     @soft_wrap.setter
     def soft_wrap(self, value: bool) -> None:
         self._soft_wrap = value
+
+    def render_str(self, text: str, **kwargs: Any) -> Text:
+        """Rich's ``render_str``, with control characters (but newline and tab) escaped."""
+        return super().render_str(_CONTROL_BUT_LINES.sub(_escaped, text), **kwargs)
 
 
 def cli_console(*, stderr: bool = False) -> CliConsole:

@@ -9,26 +9,88 @@ independent of how many learners run beside it.
 from __future__ import annotations
 
 import csv
+import dataclasses
+import functools
+import hashlib
 import io
+import json
 import time as wallclock
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
+import yaml
+from numpy.typing import ArrayLike, NDArray
 
 from sins.agent import StaticTuner, StepObserver, TrialResult, Tuner, run_trial
+from sins.body import Body
 from sins.config import SinsConfig
 from sins.fileio import atomic_write_text
 from sins.navigator import Navigator
 from sins.sim.body import SimBody
 from sins.sim.world import World
 
-TRIAL_COLUMNS: tuple[str, ...] = (
-    "trial",
-    "experience",
-    "seed",
+
+@dataclass(frozen=True)
+class TrialRow:
+    """One row of ``trials.csv``: a finished trial and the configuration that shaped it.
+
+    The fields, in order, are the file's columns (:data:`TRIAL_COLUMNS`); a list of rows
+    makes the trials table with ``pandas.DataFrame(rows)``. ``time`` is seconds of
+    simulated (or robot) time, the time limit when the goal was not reached;
+    ``experience`` counts trials of the learner, this one included (for fixed gains it
+    still numbers the trials of the run, 1, 2, …, since it keys their random streams);
+    ``clutter`` is ``""`` for a world without a clutter level.
+
+    ``seed`` is the run's root seed: the trial's random stream is
+    :func:`trial_rng(seed, experience) <trial_rng>`, so ``seed`` and ``experience``
+    together, with the configuration and the library as it was, replay the trial (``sins
+    run --seed SEED`` writes SEED on every row; a sweep writes each learner's own seed).
+
+    ``obstacle_gain`` … ``noise_persistence`` are the configuration's ``params``: the
+    fixed gains of a static run, the starting gains of a learner. ``config_digest`` is
+    :func:`config_digest` of the whole configuration: rows with equal digests ran under
+    the same configuration (bookkeeping, never a factor). ``wall_time`` is seconds of
+    real time the trial took, the only non-deterministic column.
+    """
+
+    trial: int
+    experience: int
+    seed: int
+    time: float
+    reached: bool
+    collisions: int
+    virtual_collisions: int
+    path_length: float
+    steps: int
+    n_cases: int
+    mean_case_length: float
+    mode: str
+    max_cases: int
+    max_case_size: int
+    representation: str
+    adaptation: str
+    reward: str
+    world: str
+    clutter: float | str
+    obstacle_gain: float
+    goal_gain: float
+    noise_gain: float
+    noise_persistence: float
+    config_digest: str
+    wall_time: float
+
+    def as_dict(self) -> dict[str, Any]:
+        """The row as a mapping from column name to value, in column order."""
+        return dataclasses.asdict(self)
+
+
+TRIAL_COLUMNS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(TrialRow))
+"""Columns of ``trials.csv``, in order. ``wall_time`` is the only non-deterministic one."""
+
+OUTCOME_COLUMNS: tuple[str, ...] = (
     "time",
     "reached",
     "collisions",
@@ -37,17 +99,39 @@ TRIAL_COLUMNS: tuple[str, ...] = (
     "steps",
     "n_cases",
     "mean_case_length",
-    "mode",
-    "max_cases",
-    "max_case_size",
-    "representation",
-    "adaptation",
-    "reward",
-    "world",
-    "clutter",
-    "wall_time",
 )
-"""Columns of ``trials.csv``, in order. ``wall_time`` is the only non-deterministic one."""
+"""What a trial measured (the library's size after it included)."""
+
+BOOKKEEPING_COLUMNS: tuple[str, ...] = ("trial", "experience", "seed", "config_digest", "wall_time")
+"""Which trial a row is and how it ran: never a factor of an analysis (``experience`` is
+the learning axis, not a factor)."""
+
+CONFIG_COLUMNS: tuple[str, ...] = tuple(
+    c for c in TRIAL_COLUMNS if c not in OUTCOME_COLUMNS and c not in BOOKKEEPING_COLUMNS
+)
+"""What shaped the trial: the mode, CBR settings, world and starting gains (the candidate
+factors of an analysis)."""
+
+GAIN_COLUMNS: tuple[str, ...] = ("obstacle_gain", "goal_gain", "noise_gain", "noise_persistence")
+"""The columns that record the configuration's ``params`` (the starting gains), named as
+its fields."""
+
+
+def config_digest(config: SinsConfig) -> str:
+    """A short fingerprint of everything in ``config``: the first 12 hex digits of the
+    SHA-256 of its canonical JSON (sorted keys, no whitespace). Equal configurations
+    give equal digests; any changed value changes it (with overwhelming probability)."""
+    text = json.dumps(
+        config.model_dump(mode="json"), sort_keys=True, separators=(",", ":"), allow_nan=False
+    )
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def config_yaml(config: SinsConfig) -> str:
+    """``config`` as a YAML file that :func:`sins.config.load_config` reads back to an
+    equal configuration (every field written, in declaration order; same digest)."""
+    head = f"# sins configuration, config_digest {config_digest(config)}\n"
+    return head + yaml.safe_dump(config.model_dump(mode="json"), sort_keys=False)
 
 
 def trial_rng(seed: int, experience: int) -> np.random.Generator:
@@ -67,30 +151,44 @@ class TrialRecord:
     mean_case_length: float
     wall_time: float
 
-    def row(self, config: SinsConfig, world: World, mode: str) -> dict[str, Any]:
+    def trial_row(self, config: SinsConfig, world: World | str, mode: str) -> TrialRow:
+        """The trial as a :class:`TrialRow` of a run with ``config`` in ``world`` (a world,
+        or just the name of a place without a map, such as a real robot's room, whose
+        ``clutter`` is ``""``); ``mode`` is ``"learning"`` or ``"static"``."""
         r = self.result
-        return {
-            "trial": self.trial,
-            "experience": self.experience,
-            "seed": self.seed,
-            "time": round(r.time, 6),
-            "reached": r.reached,
-            "collisions": r.collisions,
-            "virtual_collisions": r.virtual_collisions,
-            "path_length": round(r.path_length, 6),
-            "steps": r.steps,
-            "n_cases": self.n_cases,
-            "mean_case_length": round(self.mean_case_length, 6),
-            "mode": mode,
-            "max_cases": config.cbr.max_cases,
-            "max_case_size": config.cbr.max_case_size,
-            "representation": config.cbr.representation,
-            "adaptation": config.cbr.adaptation,
-            "reward": config.cbr.reward,
-            "world": world.name,
-            "clutter": "" if world.clutter is None else world.clutter,
-            "wall_time": round(self.wall_time, 4),
-        }
+        name, clutter = (world, None) if isinstance(world, str) else (world.name, world.clutter)
+        params = config.params
+        return TrialRow(
+            trial=self.trial,
+            experience=self.experience,
+            seed=self.seed,
+            time=round(r.time, 6),
+            reached=r.reached,
+            collisions=r.collisions,
+            virtual_collisions=r.virtual_collisions,
+            path_length=round(r.path_length, 6),
+            steps=r.steps,
+            n_cases=self.n_cases,
+            mean_case_length=round(self.mean_case_length, 6),
+            mode=mode,
+            max_cases=config.cbr.max_cases,
+            max_case_size=config.cbr.max_case_size,
+            representation=config.cbr.representation,
+            adaptation=config.cbr.adaptation,
+            reward=config.cbr.reward,
+            world=name,
+            clutter="" if clutter is None else clutter,
+            obstacle_gain=params.obstacle_gain,
+            goal_gain=params.goal_gain,
+            noise_gain=params.noise_gain,
+            noise_persistence=params.noise_persistence,
+            config_digest=config_digest(config),
+            wall_time=round(self.wall_time, 4),
+        )
+
+    def row(self, config: SinsConfig, world: World | str, mode: str) -> dict[str, Any]:
+        """:meth:`trial_row` as a ``trials.csv`` mapping (column → value)."""
+        return self.trial_row(config, world, mode).as_dict()
 
 
 def library_profile(tuner: Tuner) -> tuple[int, float]:
@@ -101,20 +199,54 @@ def library_profile(tuner: Tuner) -> tuple[int, float]:
     return int(library.n_cases), float(library.mean_length)
 
 
-def run_one_trial(
-    world: World,
+class BodyFactory(Protocol):
+    """Makes the body of one trial, at its start, from the trial's body random stream
+    (sonar and odometry noise). The default, :func:`sim_body`, builds a fresh simulated
+    robot; a real robot's factory returns the same body each time, made ready for the
+    next trial."""
+
+    def __call__(self, rng: np.random.Generator, /) -> Body: ...
+
+
+def sim_body(world: World, config: SinsConfig) -> BodyFactory:
+    """The default body factory: a fresh :class:`~sins.sim.body.SimBody` at
+    ``world.start`` with ``config.robot``."""
+    return functools.partial(SimBody, world, config.robot)
+
+
+def _goal_of(world: World | str, goal: ArrayLike | None) -> NDArray[np.float64]:
+    if goal is not None:
+        return np.asarray(goal, dtype=np.float64).reshape(2)
+    if isinstance(world, str):
+        raise ValueError(f"a place without a map ({world!r}) needs a goal")
+    return np.asarray(world.goal, dtype=np.float64)
+
+
+def _body_factory(
+    world: World | str, config: SinsConfig, body: BodyFactory | None
+) -> BodyFactory:
+    if body is not None:
+        return body
+    if isinstance(world, str):
+        raise ValueError(f"a place without a map ({world!r}) needs a body factory")
+    return sim_body(world, config)
+
+
+def drive_trial(
+    robot: Body,
+    goal: NDArray[np.float64],
     config: SinsConfig,
     tuner: Tuner,
-    rng: np.random.Generator,
+    agent_rng: np.random.Generator,
     observer: StepObserver | None = None,
 ) -> TrialResult:
-    """One trial in simulation: a fresh body at the start, the tuner carried over."""
-    body_rng, agent_rng = rng.spawn(2)
-    body = SimBody(world, config.robot, body_rng)
-    navigator = Navigator(config.navigator, body.v_max, agent_rng)
+    """One trial of a ready ``robot`` towards ``goal`` (in the body's frame), with the
+    navigator, time limit, goal tolerance and safety margin of ``config``; ``agent_rng``
+    is the agent's stream (the second child of the trial's stream)."""
+    navigator = Navigator(config.navigator, robot.v_max, agent_rng)
     return run_trial(
-        body,
-        np.asarray(world.goal),
+        robot,
+        goal,
         navigator,
         tuner,
         agent_rng,
@@ -125,8 +257,26 @@ def run_one_trial(
     )
 
 
+def run_one_trial(
+    world: World | str,
+    config: SinsConfig,
+    tuner: Tuner,
+    rng: np.random.Generator,
+    observer: StepObserver | None = None,
+    body: BodyFactory | None = None,
+    goal: ArrayLike | None = None,
+) -> TrialResult:
+    """One trial towards ``goal`` (default ``world.goal``): a body from ``body`` (by
+    default a fresh simulated robot at the start), the tuner carried over. ``rng`` is
+    split into the body's stream and the agent's. A ``world`` given by name only (no
+    map) needs both ``body`` and ``goal``."""
+    body_rng, agent_rng = rng.spawn(2)
+    robot = _body_factory(world, config, body)(body_rng)
+    return drive_trial(robot, _goal_of(world, goal), config, tuner, agent_rng, observer)
+
+
 def iter_trials(
-    world: World,
+    world: World | str,
     config: SinsConfig,
     tuner: Tuner,
     *,
@@ -134,19 +284,31 @@ def iter_trials(
     seed: int,
     experience_start: int = 0,
     observers: dict[int, StepObserver] | None = None,
+    body: BodyFactory | None = None,
+    goal: ArrayLike | None = None,
 ) -> Iterator[TrialRecord]:
-    """Run ``trials`` trials in order, yielding each as it finishes.
+    """Run ``trials`` trials in order, yielding each as it finishes: the one trial loop of
+    ``sins run``, sweeps, the API and the robot.
 
     ``experience_start`` is how many trials of experience the tuner already holds (a
     library loaded from disk); the first trial here has experience
-    ``experience_start + 1``. ``observers`` maps a trial number (1-based, this run) to a
-    step observer (e.g. a trace recorder for an animation).
+    ``experience_start + 1`` and the random stream :func:`trial_rng(seed, experience)
+    <trial_rng>`. ``observers`` maps a trial number (1-based, this run) to a step
+    observer (e.g. a trace recorder for an animation). ``body`` makes each trial's body,
+    called once per trial in order just before it starts (default: a fresh simulated
+    robot, :func:`sim_body`); ``goal`` is where the trials go in the body's frame
+    (default ``world.goal``). A ``world`` given by name only (a real robot's room, no
+    map) needs both. ``wall_time`` counts from when the body is ready.
     """
+    make_body = _body_factory(world, config, body)
+    target = _goal_of(world, goal)
     for k in range(1, trials + 1):
         experience = experience_start + k
+        body_rng, agent_rng = trial_rng(seed, experience).spawn(2)
+        robot = make_body(body_rng)
         t0 = wallclock.perf_counter()
         observer = (observers or {}).get(k)
-        result = run_one_trial(world, config, tuner, trial_rng(seed, experience), observer)
+        result = drive_trial(robot, target, config, tuner, agent_rng, observer)
         n_cases, mean_len = library_profile(tuner)
         yield TrialRecord(
             trial=k,

@@ -5,6 +5,10 @@ A reader never sees a half-written file and an existing file is replaced only by
 complete new one; if anything fails the old file stays as it was. A symbolic link is
 written through: the file it points to is replaced and the link stays a link.
 
+Reading, :func:`check_regular_file` and :func:`read_regular_file` refuse what is not a
+regular file (a directory, a FIFO that would block, ``/dev/zero`` that never ends) and
+a file over a size bound, before reading a byte.
+
 A process killed during a write (``kill -9``) leaves its temp file behind
 (``.NAME.XXXXXXXX.tmp`` beside ``NAME``); :func:`remove_stale_temps` deletes such files,
 and must only be called while holding the lock of what is written there
@@ -17,6 +21,7 @@ import contextlib
 import errno
 import os
 import re
+import stat
 import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -26,6 +31,47 @@ from sins.errors import InputError, LockBusy
 
 TEMP_NAME = re.compile(r"^\.(?P<name>.+)\.[a-z0-9_]{8}\.tmp$")
 """A temp file of :func:`atomic_open`: ``.NAME.`` + mkstemp's 8 random characters + ``.tmp``."""
+
+
+def check_regular_file(path: str | os.PathLike[str], what: str, max_bytes: int) -> int:
+    """The size of ``path`` if it is a regular file (a link to one is followed) of at most
+    ``max_bytes``; otherwise a one-line :class:`InputError` saying what it is instead."""
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except OSError as err:
+        raise InputError(f"{path}: cannot read ({err.strerror or err})") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise InputError(f"{path}: is a directory, expected {what}")
+    if not stat.S_ISREG(info.st_mode):
+        raise InputError(f"{path}: not a regular file (a device, FIFO or socket), expected {what}")
+    if info.st_size > max_bytes:
+        raise InputError(
+            f"{path}: {info.st_size} bytes, more than the {_size_text(max_bytes)} limit for {what}"
+        )
+    return info.st_size
+
+
+def read_regular_file(path: str | os.PathLike[str], what: str, max_bytes: int) -> bytes:
+    """The bytes of a regular file of at most ``max_bytes`` (see :func:`check_regular_file`);
+    never more than ``max_bytes`` are read, even from a file that grows meanwhile."""
+    check_regular_file(path, what, max_bytes)
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read(max_bytes + 1)
+    except OSError as err:
+        raise InputError(f"{path}: cannot read ({err.strerror or err})") from None
+    if len(data) > max_bytes:
+        raise InputError(f"{path}: more than the {_size_text(max_bytes)} limit for {what}")
+    return data
+
+
+def _size_text(n: int) -> str:
+    for unit, size in (("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if n >= size:
+            return f"{n / size:g} {unit}"
+    return f"{n} bytes"
 
 
 def write_target(path: str | os.PathLike[str]) -> Path:

@@ -18,12 +18,19 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
+from matplotlib.ticker import MaxNLocator
 from numpy.typing import NDArray
 
 from sins.errors import InputError
 from sins.fileio import atomic_write_bytes
 from sins.sim.world import World
+
+#: Radius (m) of the goal marker drawn in figures.
+GOAL_MARKER_RADIUS = 0.5
+#: Trials a running median spans; drawn only when there are more trials than this.
+RUNNING_MEDIAN = 5
 
 
 def save_figure(fig: Figure, path: Path, dpi: int = 120) -> None:
@@ -38,14 +45,18 @@ def save_figure(fig: Figure, path: Path, dpi: int = 120) -> None:
 
 
 def draw_world(ax: Axes, world: World, robot_radius: float | None = None) -> None:
-    """Arena, obstacles (black), walls, start (square) and goal (hollow circle)."""
+    """Arena, obstacles (black), walls, start (square) and goal (hollow circle).
+
+    The start and goal carry legend labels (``start``, ``goal``); call ``ax.legend()``.
+    """
     ax.add_patch(plt.Rectangle((0, 0), world.width, world.height, fill=False, lw=1.5, ec="black"))
     for x, y, r in world.circles:
         ax.add_patch(Circle((x, y), r, color="black"))
     for line in world.walls:
         ax.plot(line[:, 0], line[:, 1], color="black", lw=3, solid_capstyle="butt")
     ax.plot(*world.start, marker="s", color="tab:green", ms=8, label="start")
-    ax.add_patch(Circle(tuple(world.goal), 0.5, fill=False, ec="tab:red", lw=2))
+    ax.add_patch(Circle(tuple(world.goal), GOAL_MARKER_RADIUS, fill=False, ec="tab:red", lw=2,
+                        label="goal"))
     if robot_radius:
         ax.add_patch(Circle(tuple(world.start), robot_radius, fill=False, ec="tab:green"))
     ax.set_xlim(-0.5, world.width + 0.5)
@@ -62,8 +73,18 @@ def plot_world(world: World, path: Path, robot_radius: float | None = None) -> N
     title = f"{world.name} ({world.kind}"
     if world.circles.shape[0]:
         title += f", {100 * world.covered_fraction:.1f} % covered"
-    ax.set_title(title + ")")
+    ax.set_title(_text(title + ")"))
+    handles, names = ax.get_legend_handles_labels()
+    handles.append(Line2D([], [], marker="o", color="black", ls="none", ms=7))
+    names.append("obstacle")
+    ax.legend(handles, names, loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=3,
+              fontsize=8, frameon=False)
     save_figure(fig, path)
+
+
+def _text(value: object) -> str:
+    """Data-derived text (world names) for a figure: one line, ``$`` escaped (no mathtext)."""
+    return " ".join(str(value).split()).replace("$", r"\$")
 
 
 def plot_paths(
@@ -74,8 +95,10 @@ def plot_paths(
     times: Sequence[float] | None = None,
     title: str | None = None,
 ) -> None:
-    """World with each trial's path (paper Fig. 10); with ``times``, a learning curve
-    (time per trial) beside it."""
+    """World with each trial's path (paper Fig. 10); with ``times``, the time of each trial
+    beside it (integer trial ticks; a running median only with more than
+    :data:`RUNNING_MEDIAN` trials). The right panel is titled "time per trial", which is
+    true of a static run too: it is a learning curve only if the run learns."""
     ncols = 2 if times is not None else 1
     fig, axes = plt.subplots(
         1, ncols, figsize=(7.0 * ncols, 6), squeeze=False, layout="constrained"
@@ -87,22 +110,26 @@ def plot_paths(
         colour = cmap(i / max(1, len(paths) - 1))
         ax.plot(p[:, 0], p[:, 1], color=colour, lw=1.2, label=label)
     if len(paths) <= 8:
-        ax.legend(fontsize=7, loc="upper left", framealpha=0.9)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), framealpha=0.9)
     elif paths:
         mappable = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(1, len(paths)))
         fig.colorbar(mappable, ax=ax, fraction=0.046, pad=0.02, label="trial")
-    ax.set_title(title or f"{world.name}: paths")
+    ax.set_title(_text(title or f"{world.name}: paths"))
     if times is not None:
         ax2 = axes[0, 1]
         x = np.arange(1, len(times) + 1)
-        ax2.plot(x, times, marker="o", color="tab:blue", label="time per trial")
-        if len(times) >= 5:
-            window = np.array([np.median(times[max(0, i - 4) : i + 1]) for i in range(len(times))])
-            ax2.plot(x, window, color="tab:red", lw=2, label="running median of 5")
+        ax2.plot(x, times, marker="o", color="tab:blue", label="time of the trial")
+        k = RUNNING_MEDIAN
+        if len(times) > k:
+            window = np.array([np.median(times[max(0, i - k + 1) : i + 1])
+                               for i in range(len(times))])
+            ax2.plot(x, window, color="tab:red", lw=2, label=f"running median of {k}")
             ax2.legend(fontsize=8)
         ax2.set_xlabel("trial")
-        ax2.set_ylabel("time to goal (s)")
-        ax2.set_title("learning curve")
+        ax2.set_ylabel("time (s; the time limit if the goal was not reached)")
+        ax2.set_title("time per trial")
+        ax2.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax2.set_xlim(0.5, len(times) + 0.5)
         ax2.grid(alpha=0.3)
     save_figure(fig, path)
 
@@ -114,10 +141,12 @@ def plot_case(
     path: Path,
     title: str,
 ) -> None:
-    """One case as the paper's Fig. 3: the eight time histories (inputs above, schema
-    parameters below), normalised values against the association index."""
+    """One case as the paper's Fig. 3: the eight time histories (inputs above, in blue;
+    schema parameters, the outputs, below, in red), values normalised to [0, 1] against the
+    association index. A legend and the y label say so."""
     d = case.shape[1]
-    fig, axes = plt.subplots(d, 1, figsize=(6, 1.1 * d + 0.6), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(d, 1, figsize=(6.5, 1.1 * d + 1.2), sharex=True, squeeze=False,
+                             layout="constrained")
     x = np.arange(case.shape[0])
     labels = [*input_labels, *output_labels]
     for i, ax in enumerate(axes[:, 0]):
@@ -128,7 +157,14 @@ def plot_case(
         ax.set_yticks([0, 1])
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("association (oldest → newest)")
-    axes[0, 0].set_title(title)
+    axes[-1, 0].xaxis.set_major_locator(MaxNLocator(integer=True))
+    fig.supylabel("normalised value (0 = minimum, 1 = maximum of its range)", fontsize=8)
+    handles = [Line2D([], [], color="tab:blue", marker="o", ms=3,
+                      label="input: what the robot senses"),
+               Line2D([], [], color="tab:red", marker="o", ms=3,
+                      label="output: schema parameter it sets")]
+    fig.legend(handles=handles, loc="outside lower center", ncol=2, fontsize=8, frameon=False)
+    fig.suptitle(_text(title), fontsize=10)
     save_figure(fig, path)
 
 

@@ -1,7 +1,10 @@
 """``sins run``: trials of one agent in one world, learning across them and across
 invocations when given a case library.
 
-The library and ``trials.csv`` are written atomically after every completed trial, the
+The resolved configuration is written to ``OUT/config.yaml`` before the first trial, so
+``sins run WORLD --config OUT/config.yaml`` with the same seed and trials replays the
+run exactly (each row's ``config_digest`` says which configuration it ran under). The
+library and ``trials.csv`` are written atomically after every completed trial, the
 library first (:func:`sins.resume.commit_trial`); its ``experience`` is the source of
 truth, and whatever a crash left is repaired when the same run is started again
 (:func:`sins.resume.continue_results`). The run holds a lock on its library and on
@@ -27,7 +30,13 @@ from pydantic import ValidationError
 from sins.agent import StepObserver, Tuner
 from sins.config import ParamsConfig, SinsConfig, format_validation_error, load_config
 from sins.errors import InputError
-from sins.experiment import TRIAL_COLUMNS, iter_trials, static_tuner, write_trials_csv
+from sins.experiment import (
+    TRIAL_COLUMNS,
+    config_yaml,
+    iter_trials,
+    static_tuner,
+    write_trials_csv,
+)
 from sins.fileio import (
     atomic_write_text,
     check_writable_directory,
@@ -65,10 +74,22 @@ class RunRequest:
     refusing (:class:`~sins.errors.LockBusy`)."""
 
 
+CONFIG_FILE = "config.yaml"
+"""The resolved configuration of a run, beside its ``trials.csv``."""
+
+FrameProgress = Callable[[int, int], None]
+"""Called with ``(frames done, frames in all)`` after each frame of an animation."""
+
+
 @dataclass
 class RunSummary:
+    """What a run produced: its rows (``trials.csv`` mappings, this run's only) and a line
+    per file written."""
+
     rows: list[dict[str, Any]] = field(default_factory=list)
     messages: list[str] = field(default_factory=list)
+    config_file: Path | None = None
+    """The resolved configuration written beside ``trials.csv``."""
 
 
 def resolve_config(request: RunRequest) -> SinsConfig:
@@ -257,23 +278,29 @@ def prepare_run(
 
 
 def execute_run(
-    prepared: PreparedRun, on_trial: Callable[[dict[str, Any]], None] | None = None
+    prepared: PreparedRun,
+    on_trial: Callable[[dict[str, Any]], None] | None = None,
+    on_frame: FrameProgress | None = None,
 ) -> RunSummary:
     """Run the trials of a prepared run, then release its locks. Returns the rows and what
-    was written."""
+    was written. ``on_trial`` gets each trial's row as it finishes; ``on_frame`` follows
+    the rendering of the animation (``request.animate``), frame by frame."""
     try:
-        return _execute(prepared, on_trial)
+        return _execute(prepared, on_trial, on_frame)
     finally:
         prepared.close()
 
 
 def _execute(
-    prepared: PreparedRun, on_trial: Callable[[dict[str, Any]], None] | None
+    prepared: PreparedRun,
+    on_trial: Callable[[dict[str, Any]], None] | None,
+    on_frame: FrameProgress | None,
 ) -> RunSummary:
     request, world, config = prepared.request, prepared.world, prepared.config
     tuner, experience, mode = prepared.tuner, prepared.experience, prepared.mode
-    summary = RunSummary()
+    summary = RunSummary(config_file=request.out / CONFIG_FILE)
     csv_path = request.out / "trials.csv"
+    atomic_write_text(request.out / CONFIG_FILE, config_yaml(config))
     stale_plot = request.out / "paths.png"
     if not request.plot and stale_plot.exists():
         stale_plot.unlink()  # a plot of earlier trials must not sit beside new results
@@ -319,7 +346,7 @@ def _execute(
             on_trial(row)
     summary.messages.append(
         f"wrote {csv_path} ({len(summary.rows)} trial{'' if len(summary.rows) == 1 else 's'}, "
-        f"columns: {len(TRIAL_COLUMNS)})"
+        f"columns: {len(TRIAL_COLUMNS)}) and its configuration {request.out / CONFIG_FILE}"
     )
     if request.library is not None and not request.static:
         summary.messages.append(
@@ -345,6 +372,6 @@ def _execute(
     if request.animate is not None and recorder is not None:
         from sins.animation import render_gif
 
-        render_gif(world, recorder, request.animate, config.robot.radius)
+        render_gif(world, recorder, request.animate, config.robot.radius, progress=on_frame)
         summary.messages.append(f"wrote {request.animate} (trial {summary.rows[-1]['experience']})")
     return summary

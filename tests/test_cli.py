@@ -132,7 +132,8 @@ def test_world_generate_same_seed_is_byte_identical(tmp_path):
 def test_world_generate_clutter_out_of_range(tmp_path, clutter):
     out = tmp_path / "w.yaml"
     err = assert_input_error(
-        invoke("world", "generate", "--clutter", clutter, "-o", out), "clutter must be in (0, 0.6)"
+        invoke("world", "generate", "--clutter", clutter, "-o", out),
+        "clutter must be a finite number in (0, 0.6)",
     )
     assert_one_line(err)
     assert not out.exists()
@@ -274,7 +275,7 @@ def test_run_without_library_learns_in_memory_and_saves_nothing(tmp_path, run_wo
     assert [r["mode"] for r in rows] == ["learning", "learning"]
     assert [r["experience"] for r in rows] == ["1", "2"]
     assert int(rows[-1]["n_cases"]) >= 1
-    assert sorted(p.name for p in out.iterdir()) == ["trials.csv"]
+    assert sorted(p.name for p in out.iterdir()) == ["config.yaml", "trials.csv"]
 
 
 def test_run_is_reproducible(tmp_path, run_world):
@@ -405,7 +406,7 @@ def test_run_out_pointing_at_an_existing_file(tmp_path, run_world):
 def test_run_bad_time_limit_and_trials(tmp_path, run_world):
     assert_input_error(
         invoke("run", run_world, "--time-limit", -1, "--out", tmp_path / "o"),
-        "--time-limit must be positive",
+        "--time-limit must be a finite number in (0, 86400] s, got -1.0",
     )
     result = invoke("run", run_world, "--trials", 0, "--out", tmp_path / "o")
     assert result.exit_code == 2

@@ -25,6 +25,10 @@ Modules, one concept each:
 * ``single`` — ``single_factor_fits``, ``compare_curves``;
 * ``categorical`` — ``categorical_tests``, ``combination_table``;
 * ``profiles`` — ``learning_curve``, ``case_profile``;
+* ``natural`` — ``natural_coefficients`` (the fit in original units);
+* ``summary`` — ``summary_items`` (the plain-language summary); ``verdicts`` — the
+  plain-words readings; ``markdown`` — formatting and escaping (``text``, ``name``,
+  ``csv_safe``);
 * ``plots`` — the PNG figures; ``report`` — writing the outputs; ``terminal`` — rich output;
 * ``synthetic`` — ``make_study1``, ``make_study2``, ``make_single_run``: trials from known
   models, for tests and benchmarks.

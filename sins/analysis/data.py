@@ -9,7 +9,7 @@ values; the response is the median ``time`` over the learners of a cell at each
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -18,32 +18,23 @@ import numpy as np
 import pandas as pd
 
 from sins.analysis.notes import Notes
-from sins.analysis.options import AnalysisOptions
+from sins.analysis.options import RESPONSES, AnalysisOptions
 from sins.errors import InputError
+from sins.experiment import BOOKKEEPING_COLUMNS, GAIN_COLUMNS, OUTCOME_COLUMNS
 
 log = logging.getLogger(__name__)
 
 TRIALS_FILE = "trials.csv"
 
-#: Columns that are measurements or bookkeeping, never factors.
+#: Columns that are measurements or bookkeeping, never factors: those of ``trials.csv``
+#: (:class:`sins.experiment.TrialRow`; ``config_digest`` differs between every two
+#: configurations, so it would alias the real factors) and a sweep's ``learner``, ``cell``.
 MEASUREMENT_COLUMNS: frozenset[str] = frozenset(
-    {
-        "learner",
-        "experience",
-        "seed",
-        "time",
-        "reached",
-        "collisions",
-        "virtual_collisions",
-        "path_length",
-        "steps",
-        "n_cases",
-        "mean_case_length",
-        "cell",
-        "trial",
-        "wall_time",
-    }
+    {"learner", "cell", *OUTCOME_COLUMNS, *BOOKKEEPING_COLUMNS}
 )
+#: Columns that record the starting gains: factors when they vary, unless another column
+#: (a sweep's ``params.goal_gain``) already holds the same design.
+RECORDED_GAINS: frozenset[str] = frozenset(GAIN_COLUMNS)
 #: Columns every analysis needs.
 REQUIRED_COLUMNS: tuple[str, ...] = ("experience", "time")
 #: Factors that describe the world rather than the system: never optimised over.
@@ -85,6 +76,27 @@ class Study:
     experience: Factor
     constant: dict[str, object]
     source: Path
+    response: str = RESPONSE
+
+    @property
+    def unit(self) -> str:
+        """The response's unit (``"s"``, ``"m"``, or ``""`` for counts)."""
+        return RESPONSES.get(self.response, "")
+
+    @property
+    def static(self) -> bool:
+        """Whether every trial ran with fixed gains (no learning).
+
+        True when the ``mode`` column is constantly ``static``, or, without a ``mode``
+        column, when the library never held a case (``n_cases`` is 0 throughout).
+        """
+        mode = self.constant.get("mode")
+        if mode is not None and str(mode) != "":
+            return str(mode).strip().lower() == "static"
+        if "mode" in self.trials.columns or "n_cases" not in self.trials.columns:
+            return False
+        cases = pd.to_numeric(self.trials["n_cases"], errors="coerce")
+        return bool(cases.notna().all() and (cases == 0).all())
 
     @property
     def factor_names(self) -> list[str]:
@@ -187,24 +199,27 @@ def describe_study(
     options = options or AnalysisOptions()
     notes = notes if notes is not None else Notes()
     path = Path(source)
-    missing = [c for c in REQUIRED_COLUMNS if c not in frame.columns]
+    response = options.response
+    required = list(dict.fromkeys((EXPERIENCE, response)))
+    missing = [c for c in required if c not in frame.columns]
     if missing:
         raise InputError(
             f"{path} has no column(s) {', '.join(repr(c) for c in missing)} (it has: "
             f"{', '.join(map(str, frame.columns))}); trials.csv needs one row per trial with "
-            "'experience' and 'time'"
+            f"'experience' and the response '{response}'"
         )
     trials = frame.copy()
     trials[EXPERIENCE] = _integer_column(trials, EXPERIENCE, path, 1)
-    time = pd.to_numeric(trials[RESPONSE], errors="coerce")
-    bad = time.isna() | ~np.isfinite(time) | (time < 0)
+    values = pd.to_numeric(trials[response], errors="coerce")
+    bad = values.isna() | ~np.isfinite(values) | (values < 0)
     if bad.any():
         rows = ", ".join(str(int(i) + 2) for i in np.flatnonzero(bad.to_numpy())[:5])
+        hint = (" (the time limit on failure)" if response == RESPONSE else "")
         raise InputError(
-            f"{path}: column 'time' has {int(bad.sum())} empty, negative or non-numeric value(s) "
-            f"(line(s) {rows}); every trial needs a time (the time limit on failure)"
+            f"{path}: column '{response}' has {int(bad.sum())} empty, negative, infinite or "
+            f"non-numeric value(s) (line(s) {rows}); every trial needs a {response}{hint}"
         )
-    trials[RESPONSE] = time.astype(float)
+    trials[response] = values.astype(float)
     if "learner" in trials.columns:
         trials["learner"] = _integer_column(trials, "learner", path, 0)
     else:
@@ -240,9 +255,9 @@ def describe_study(
             constant[name] = ""
             continue
         if series.isna().any():
-            if name in DOMAIN_FACTORS and options.factors is None:
-                # e.g. clutter is blank for hand-made worlds; the world column still says
-                # which world a trial ran in.
+            if name in DOMAIN_FACTORS | RECORDED_GAINS and options.factors is None:
+                # e.g. clutter is blank for hand-made worlds (the world column still says
+                # which world a trial ran in), gains for rows of an older sins.
                 notes.add("data", f"'{name}' is empty for {int(series.isna().sum())} trial(s); "
                           "it is not used as a factor.")
                 continue
@@ -264,6 +279,8 @@ def describe_study(
             trials[name] = series.astype(str)
         role: Role = "domain" if name in DOMAIN_FACTORS else "design"
         factors.append(Factor(name, kind, role, levels))
+    if options.factors is None:
+        factors = _drop_recorded_duplicates(trials, factors, notes)
     ordered = _model_order(factors, list(trials.columns))
 
     exp_levels = tuple(float(v) for v in np.unique(trials[EXPERIENCE].to_numpy()))
@@ -280,7 +297,38 @@ def describe_study(
     )
     _check_learner_sequences(trials, ordered, path, notes)
     log.debug("factors %s, %d cells", names, trials["cell"].nunique())
-    return Study(trials, ordered, experience, constant, path)
+    return Study(trials, ordered, experience, constant, path, response)
+
+
+def _same_partition(trials: pd.DataFrame, a: str, b: str) -> bool:
+    """Whether columns ``a`` and ``b`` determine each other (one level of ``a`` for each
+    level of ``b`` and back)."""
+    pairs = trials[[a, b]].drop_duplicates()
+    return bool(pairs[a].is_unique and pairs[b].is_unique)
+
+
+def _drop_recorded_duplicates(
+    trials: pd.DataFrame, factors: list[Factor], notes: Notes
+) -> list[Factor]:
+    """Factors without a recorded gain that another factor already spans (a sweep over
+    ``params.goal_gain`` also varies the ``goal_gain`` record)."""
+    kept = []
+    for f in factors:
+        twin = None
+        if f.name in RECORDED_GAINS:
+            twin = next(
+                (
+                    g.name
+                    for g in factors
+                    if g.name not in RECORDED_GAINS and _same_partition(trials, f.name, g.name)
+                ),
+                None,
+            )
+        if twin is not None:
+            notes.add("data", f"'{f.name}' varies with the factor '{twin}'; only '{twin}' is used.")
+            continue
+        kept.append(f)
+    return kept
 
 
 def _check_learner_sequences(
@@ -304,14 +352,14 @@ def _check_learner_sequences(
 
 
 def cell_medians(study: Study) -> pd.DataFrame:
-    """Per cell and experience level: ``median, mean, q1, q3, iqr, n`` of ``time``.
+    """Per cell and experience level: ``median, mean, q1, q3, iqr, n`` of the response.
 
     Columns: ``cell``, the factor columns (model order), ``experience``, then the statistics.
     Quartiles use linear interpolation (R's type 7, ``quantile()``'s default). Sorted by
     cell then experience.
     """
     keys = ["cell", *study.factor_names, EXPERIENCE]
-    grouped = study.trials.groupby(keys, sort=True)[RESPONSE]
+    grouped = study.trials.groupby(keys, sort=True)[study.response]
     out = grouped.agg(["median", "mean", "count"]).rename(columns={"count": "n"})
     out["q1"] = grouped.quantile(0.25)
     out["q3"] = grouped.quantile(0.75)
@@ -337,3 +385,21 @@ def censored_share(study: Study) -> tuple[float, int]:
     keys = ["cell", EXPERIENCE]
     share_failed = failed.groupby([trials[k] for k in keys]).mean()
     return float(failed.mean()), int((share_failed >= 0.5).sum())
+
+
+def lowest_median(
+    medians: pd.DataFrame, where: Mapping[str, object], experience: float
+) -> pd.Series:
+    """The observed cell with the lowest median: one row of :func:`cell_medians`' table.
+
+    Only rows whose factor columns equal ``where`` (``{factor: value}``, empty for all) at
+    the observed experience level nearest ``experience`` compete; ties go to the lowest
+    cell id. This is data, not a model prediction.
+    """
+    rows = medians
+    for name, value in where.items():
+        rows = rows[rows[name] == value]
+    levels = rows[EXPERIENCE].to_numpy(dtype=float)
+    nearest = levels[int(np.argmin(np.abs(levels - float(experience))))]
+    rows = rows[rows[EXPERIENCE] == nearest].sort_values(["median", "cell"], kind="stable")
+    return rows.iloc[0]

@@ -1,11 +1,15 @@
 """Rendering numbers and tables as Markdown for ``report.md``.
 
-The report rounds for reading; the CSVs keep full precision.
+The report rounds for reading; the CSVs keep full precision. Every string that comes
+from the data (factor names and levels, world names, paths, notes) goes through
+:func:`text` or :func:`name`, so it can neither inject HTML nor break a table or a code
+span; :func:`csv_safe` guards the CSVs against spreadsheet formula injection.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -57,8 +61,67 @@ def fmt_num(v: object) -> str:
     return str(v)
 
 
-def _escape(text: str) -> str:
-    return text.replace("|", "\\|").replace("\n", " ")
+_CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f-\x9f]")
+_SPECIAL = re.compile(r"([\\`*\[\]|#~!$])")
+_LONE_UNDERSCORE = re.compile(r"(?<![A-Za-z0-9])_|_(?![A-Za-z0-9])")
+_SAFE_NAME = re.compile(r"[A-Za-z0-9_.:/\-\[\]^ =,+]*")
+
+
+def plain(value: object) -> str:
+    """``value`` as one line of text: control characters dropped, newlines and tabs as spaces."""
+    return _CONTROL.sub("", re.sub(r"[\r\n\t]+", " ", str(value)))
+
+
+def text(value: object) -> str:
+    """``value`` as literal Markdown text: HTML and Markdown punctuation escaped.
+
+    ``<``, ``>`` and ``&`` become entities; backslash, backtick, ``*``, ``[``, ``]``, ``|``,
+    ``#``, ``~``, ``!`` and ``$`` are backslash-escaped, and so is an ``_`` that could start
+    or end emphasis (``max_cases`` stays as it is).
+    """
+    out = plain(value)
+    out = out.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+    out = _SPECIAL.sub(r"\\\1", out)
+    return _LONE_UNDERSCORE.sub(r"\\_", out)
+
+
+def name(value: object) -> str:
+    """A name (factor, term, path) in code font when that is safe, else as escaped text."""
+    out = plain(value)
+    if out and _SAFE_NAME.fullmatch(out) and not out.startswith(" ") and not out.endswith(" "):
+        return f"`{out}`"
+    return text(out)
+
+
+_FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
+
+
+def csv_safe(frame: pd.DataFrame) -> pd.DataFrame:
+    """``frame`` with every string cell and column name that a spreadsheet would run as a
+    formula (first character ``=``, ``+``, ``-``, ``@``, tab or CR) prefixed with ``'``.
+
+    Numbers are untouched (``-1.5`` stays a number); only text cells are guarded.
+    """
+
+    def guard(v: object) -> object:
+        if isinstance(v, str) and v.startswith(_FORMULA_START):
+            return "'" + v
+        return v
+
+    out = frame.copy()
+    out.columns = [guard(str(c)) for c in out.columns]
+    for c in out.columns:
+        if pd.api.types.is_object_dtype(out[c]) or pd.api.types.is_string_dtype(out[c]):
+            out[c] = out[c].map(guard)
+    return out
+
+
+_BARE_PIPE = re.compile(r"(?<!\\)\|")
+
+
+def _escape(cell: str) -> str:
+    # text() has already escaped the pipes of data; formatter output may still hold some.
+    return _BARE_PIPE.sub(r"\\|", cell.replace("\n", " "))
 
 
 def table(
@@ -74,20 +137,23 @@ def table(
     cols = list(columns) if columns is not None else [str(c) for c in frame.columns]
     shown = frame if max_rows is None else frame.head(max_rows)
     formatters = formatters or {}
-    lines = ["| " + " | ".join(cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]
+    head = [text(c) for c in cols]
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in cols) + "|"]
     for _, row in shown.iterrows():
         cells = []
         for c in cols:
             v = row[c]
             if c in formatters:
-                text = formatters[c](v)
+                cell = formatters[c](v)
             elif c in P_COLUMNS:
-                text = fmt_p(v)
+                cell = fmt_p(v)
             elif c in NAME_COLUMNS and isinstance(v, str) and v:
-                text = f"`{v}`"
+                cell = name(v)
+            elif isinstance(v, str):
+                cell = text(v)
             else:
-                text = fmt_num(v)
-            cells.append(_escape(text))
+                cell = fmt_num(v)
+            cells.append(_escape(cell))
         lines.append("| " + " | ".join(cells) + " |")
     out = "\n".join(lines)
     if max_rows is not None and len(frame) > max_rows:

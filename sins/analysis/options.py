@@ -11,6 +11,14 @@ from typing import Any
 
 from sins.errors import InputError
 
+#: Trial columns that can be the response (``--response``), with their units.
+RESPONSES: dict[str, str] = {
+    "time": "s",
+    "path_length": "m",
+    "collisions": "",
+    "virtual_collisions": "",
+}
+
 
 @dataclass(frozen=True)
 class AnalysisOptions:
@@ -31,6 +39,11 @@ class AnalysisOptions:
     * ``ignore`` — columns never to treat as factors.
     * ``plots`` — write the PNG figures.
     * ``mixed_model`` — fit the per-trial mixed model (the slowest step).
+    * ``response`` — the trial column modelled (its median per cell and experience level):
+      one of :data:`RESPONSES`.
+    * ``min_residual_df`` — below this many residual degrees of freedom the fit is
+      (nearly) exact: the report warns, and the residual diagnostics and interval bands,
+      which would be degenerate, are skipped.
     """
 
     alpha: float = 0.05
@@ -42,6 +55,8 @@ class AnalysisOptions:
     ignore: tuple[str, ...] = ()
     plots: bool = True
     mixed_model: bool = True
+    response: str = "time"
+    min_residual_df: int = 3
 
     def __post_init__(self) -> None:
         if not 0.0 < self.alpha < 1.0:
@@ -51,6 +66,14 @@ class AnalysisOptions:
         if not 1 <= self.max_subset_terms <= 20:
             raise InputError(
                 f"max_subset_terms must be between 1 and 20, got {self.max_subset_terms}"
+            )
+        if self.response not in RESPONSES:
+            raise InputError(
+                f"response must be one of {', '.join(RESPONSES)}, got {self.response!r}"
+            )
+        if not 1 <= self.min_residual_df <= 100:
+            raise InputError(
+                f"min_residual_df must be between 1 and 100, got {self.min_residual_df}"
             )
         if self.surface_experience is not None and not self.surface_experience:
             raise InputError("surface_experience is empty; give at least one experience level")

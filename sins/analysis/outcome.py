@@ -34,7 +34,9 @@ class Outcome:
 
     ``tables`` maps a CSV stem (``coefficients`` → ``coefficients.csv``) to its table, in
     report order; ``info`` holds JSON-ready scalars; ``skipped`` maps an analysis name of
-    :data:`ANALYSES` to the reason it did not run.
+    :data:`ANALYSES` to the reason it did not run. ``observed_best`` is parallel to
+    ``surface_points``: the observed cell with the lowest median in each solved context
+    (data, beside the model's predictions in the surface points).
     """
 
     study: Study
@@ -47,6 +49,7 @@ class Outcome:
     info: dict[str, Any] = field(default_factory=dict)
     surface_points: list[SurfacePoint] = field(default_factory=list)
     contour_points: list[SurfacePoint] = field(default_factory=list)
+    observed_best: list[dict[str, Any]] = field(default_factory=list)
     labels: dict[str, str] = field(default_factory=dict)
     ran: list[str] = field(default_factory=list)
     skipped: dict[str, str] = field(default_factory=dict)

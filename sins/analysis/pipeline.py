@@ -4,12 +4,16 @@ Which analyses run depends on which factors vary:
 
 * only experience (a plain ``sins run``): the single-factor curve is the model; best
   subsets, the response surface and the categorical study are skipped;
+* a static (fixed-gain) run: experience is only the trial number, so the model is a level
+  plus a linear drift check, and the learning curve and case profile are skipped;
 * numeric design factors (``max_cases``, ``max_case_size``, …): the full paper study-1
   analysis, with the response surface (and a contour plot when there are two or more);
 * categorical design factors (``representation``, ``adaptation``, …): the categorical
   study of paper 5.7.
 
-The report says which analyses were skipped and why.
+The report says which analyses were skipped and why. A design that leaves fewer than
+``options.min_residual_df`` residual degrees of freedom is fitted (nearly) exactly: the
+report warns, and skips the diagnostics and interval bands that would be degenerate.
 """
 
 from __future__ import annotations
@@ -31,10 +35,18 @@ from sins.analysis.data import (
     censored_share,
     describe_study,
     load_trials,
+    lowest_median,
 )
 from sins.analysis.dependence import dependence_table
-from sins.analysis.design import ModelSpec, curve_terms, second_order_terms, standardise
+from sins.analysis.design import (
+    ModelSpec,
+    curve_terms,
+    main_term,
+    second_order_terms,
+    standardise,
+)
 from sins.analysis.diagnostics import residual_summary, run_diagnostics
+from sins.analysis.natural import natural_coefficients
 from sins.analysis.notes import Notes
 from sins.analysis.ols import coefficient_table, fit_ols, regression_anova, term_anova
 from sins.analysis.options import AnalysisOptions
@@ -107,23 +119,36 @@ def analyze(
     )
 
 
+def _constant_response(study: Study, medians: pd.DataFrame) -> InputError:
+    value = float(medians["median"].iloc[0])
+    unit = f" {study.unit}" if study.unit else ""
+    why = ""
+    if "reached" in study.trials.columns:
+        limited = float(study.trials["reached"].astype(str).str.lower().eq("false").mean())
+        why = f"; {100 * limited:.0f} % of trials did not reach the goal"
+    hint = ("raise the time limit or use a solvable world" if study.response == "time"
+            else "choose another response")
+    return InputError(
+        f"{study.source}: the response '{study.response}' is constant (all {len(medians)} "
+        f"medians = {value:g}{unit}{why}): there is nothing to model — {hint}"
+    )
+
+
 def run_analysis(study: Study, options: AnalysisOptions, notes: Notes | None = None) -> Outcome:
     """Compute every applicable analysis of ``study`` (no files written)."""
     notes = notes if notes is not None else Notes()
     medians = cell_medians(study)
     if float(medians["median"].max() - medians["median"].min()) == 0.0:
-        value = float(medians["median"].iloc[0])
-        limited = float(study.trials["reached"].astype(str).str.lower().eq("false").mean())
-        raise InputError(
-            f"{study.source}: the response is constant (all {len(medians)} medians = "
-            f"{value:g} s; {100 * limited:.0f} % of trials did not reach the goal): there is "
-            "nothing to model — raise the time limit or use a solvable world"
-        )
+        raise _constant_response(study, medians)
     std = standardise(medians, study.all_factors)
     factors = {f.name: f for f in study.all_factors}
     if study.factors:
         spec = ModelSpec(second_order_terms(study.all_factors), std, factors)
         kind = "second-order"
+    elif study.static:
+        # Fixed gains: the trials are replicates; the slope only checks for drift.
+        spec = ModelSpec((main_term(study.experience),), std, factors)
+        kind = "static"
     else:
         spec = ModelSpec(curve_terms(study.experience), std, factors)
         kind = "single-factor"
@@ -133,6 +158,7 @@ def run_analysis(study: Study, options: AnalysisOptions, notes: Notes | None = N
     outcome.tables["medians"] = medians
     outcome.tables["standardisation"] = std.table()
     outcome.tables["coefficients"] = coefficient_table(fit, alpha)
+    outcome.tables["coefficients_natural"] = natural_coefficients(fit, alpha, study.unit)
     outcome.tables["anova_regression"] = regression_anova(fit)
     outcome.tables["anova_terms"] = term_anova(fit)
     outcome.ran.append("model")
@@ -150,9 +176,25 @@ def run_analysis(study: Study, options: AnalysisOptions, notes: Notes | None = N
             "n_learners": study.n_learners,
             "failed_share": failed,
             "medians_at_failure": at_limit,
+            "response": study.response,
+            "static": study.static,
+            "residual_df": fit.df_resid,
+            "too_small": fit.df_resid < options.min_residual_df,
+            "curvature_not_estimable": [
+                f.name for f in study.factors if f.numeric and len(f.levels) < 3
+            ],
         }
     )
-    if np.isfinite(failed) and failed > 0:
+    if outcome.info["too_small"]:
+        notes.add("model", f"{fit.n} medians for {fit.p} parameters leave {fit.df_resid} "
+                  "residual degree(s) of freedom: the fit is nearly exact, so R² says little, "
+                  "tests have almost no power and the residual diagnostics and interval bands "
+                  "are skipped — add experience levels, learners' trials or factor levels.")
+    if study.static:
+        notes.add("model", "a static (fixed-gain) run: nothing is learned, so experience is "
+                  "only the trial number; the model is the level of the response with a "
+                  "linear drift check, and the learning curve and case profile are skipped.")
+    if np.isfinite(failed) and failed > 0 and study.response == "time":
         notes.add("data", f"{failed:.1%} of trials did not reach the goal; their time is the "
                   f"time limit (censored). {at_limit} median(s) are failures (half or more of "
                   "the learners failed), where the median is the limit, not a time to goal.")
@@ -169,6 +211,9 @@ def run_analysis(study: Study, options: AnalysisOptions, notes: Notes | None = N
 
 def _best_subsets(o: Outcome) -> None:
     m = len(o.fit.spec.terms)
+    if o.model_kind == "static":
+        o.skipped["best_subsets"] = "a static run: the model is the level and a drift check"
+        return
     if o.model_kind == "single-factor":
         o.skipped["best_subsets"] = (
             "only experience varies: the model is the single-factor curve E + E², "
@@ -189,6 +234,13 @@ def _best_subsets(o: Outcome) -> None:
 
 
 def _diagnostics(o: Outcome) -> None:
+    if o.info["too_small"]:
+        o.skipped["diagnostics"] = (
+            f"{o.fit.df_resid} residual degree(s) of freedom ({o.fit.n} medians, {o.fit.p} "
+            "parameters): the residuals are all but fixed by the design, so variance, "
+            "normality and correlation tests would be degenerate"
+        )
+        return
     cells = o.medians["cell"].to_numpy()
     exp = o.medians[EXPERIENCE].to_numpy()
     o.tables["diagnostics"] = run_diagnostics(o.fit, cells, exp, o.options.alpha, o.notes)
@@ -220,6 +272,7 @@ def _surface(o: Outcome) -> None:
         return
     others = [f for f in study.factors if f.name not in design]
     combos: list[dict[str, float | str]] = [{}]
+    wheres: list[dict[str, object]] = [{}]
     if others:
         observed = o.medians[[f.name for f in others]].drop_duplicates()
         combos = [
@@ -227,16 +280,19 @@ def _surface(o: Outcome) -> None:
              for f in others}
             for _, row in observed.iterrows()
         ]
+        wheres = [{f.name: row[f.name] for f in others} for _, row in observed.iterrows()]
     if len(combos) > MAX_CONTEXTS:
         o.notes.add("surface", f"{len(combos)} observed combinations of the other factors; the "
                     f"surface is solved for the first {MAX_CONTEXTS} only.")
         combos = combos[:MAX_CONTEXTS]
+        wheres = wheres[:MAX_CONTEXTS]
     lower = np.array([o.std.z(f, study.factor(f).levels[0]) for f in design], dtype=float)
     upper = np.array([o.std.z(f, study.factor(f).levels[-1]) for f in design], dtype=float)
     levels = [o.std.z(f, study.factor(f).levels) for f in design]
     points: list[SurfacePoint] = []
+    lowest: list[dict[str, object]] = []
     laws = []
-    for combo in combos:
+    for combo, where in zip(combos, wheres, strict=True):
         label = ", ".join(
             f"{k}={_orig(o, k, v)}" for k, v in combo.items()
         )
@@ -247,11 +303,17 @@ def _surface(o: Outcome) -> None:
                 solve_point(spec, o.fit.beta, design, ctx, e, label, lower, upper, levels,
                             o.options.ridge_tol)
             )
+            lowest.append(_lowest(o, design, where, e))
         law = stationary_law(spec, o.fit.beta, design, combo, o.std, o.options.ridge_tol)
         law.insert(0, "context", label)
         laws.append(law)
     o.surface_points = points
-    o.tables["surface"] = surface_table(points, o.std)
+    o.observed_best = lowest
+    table = surface_table(points, o.std)
+    for col in ("lowest_median_experience", *[f"lowest_median_{f}" for f in design],
+                "lowest_median", "lowest_median_predicted"):
+        table[col] = np.array([row[col] for row in lowest], dtype=float)
+    o.tables["surface"] = table
     o.tables["surface_law"] = pd.concat(laws, ignore_index=True)
     first = points[0].label
     o.contour_points = [p for p in points if p.label == first] if len(design) >= 2 else []
@@ -260,6 +322,19 @@ def _surface(o: Outcome) -> None:
                     "design factors at their centre.")
     o.info["design_factors"] = design
     o.ran.append("surface")
+
+
+def _lowest(o: Outcome, design: list[str], where: dict[str, object], e: float) -> dict[str, object]:
+    """The observed cell with the lowest median at the observed level nearest ``e``."""
+    row = lowest_median(o.medians, where, e)
+    x = o.fit.spec.matrix(row.to_frame().T)
+    out: dict[str, object] = {"lowest_median_experience": float(row[EXPERIENCE])}
+    for f in design:
+        out[f"lowest_median_{f}"] = float(row[f])
+    out["lowest_median"] = float(row["median"])
+    out["lowest_median_predicted"] = float((x @ o.fit.beta)[0])
+    out["cell"] = int(row["cell"])
+    return out
 
 
 def _orig(o: Outcome, name: str, value: float | str) -> str:
@@ -287,6 +362,10 @@ def _dependence(o: Outcome) -> None:
 
 
 def _single(o: Outcome) -> None:
+    if o.study.static:
+        o.skipped["single_factor"] = ("a static run: experience is only the trial number, "
+                                      "there is no learning curve to fit")
+        return
     fits = single_factor_fits(o.medians, o.study, o.std, o.options.alpha, o.notes)
     if fits.empty:
         o.skipped["single_factor"] = "no cell has enough experience levels for E + E²"
@@ -318,8 +397,13 @@ def _categorical(o: Outcome) -> None:
 
 
 def _profiles(o: Outcome) -> None:
+    if o.study.static:
+        o.skipped["profiles"] = ("a static (fixed-gain) run: nothing is learned and the "
+                                 "library holds no cases")
+        return
     o.tables["learning_curve"] = learning_curve(o.fit, o.medians, o.study, o.std,
-                                                o.options.alpha, o.notes)
+                                                o.options.alpha, o.notes,
+                                                intervals=not o.info["too_small"])
     cell = best_cell(o.medians)
     o.labels = {"all": "all configurations", "cell": cell_label(o.study, o.medians, cell)}
     profile = case_profile(o.study, o.medians)

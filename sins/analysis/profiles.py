@@ -9,7 +9,9 @@ Two panels when the study has more than one cell:
   its learners, the full model's prediction for it, and its own single-factor curve
   (paper Fig. 7, right).
 
-A single-cell study has the ``cell`` panel only.
+A single-cell study has the ``cell`` panel only. The case profile's ``all`` panel never
+pools configurations whose libraries are bounded differently: it has one group per cell
+(up to :data:`MAX_GROUPS` cells), else one per ``max_cases`` level.
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ from sins.analysis.notes import Notes
 from sins.analysis.ols import OLSFit, fit_ols, predict
 
 CASE_COLUMNS = ("n_cases", "mean_case_length")
+#: Up to this many cells, the case profile has one group per cell.
+MAX_GROUPS = 8
 
 
 def best_cell(medians: pd.DataFrame) -> int:
@@ -61,8 +65,13 @@ def learning_curve(
     std: Standardisation,
     alpha: float = 0.05,
     notes: Notes | None = None,
+    *,
+    intervals: bool = True,
 ) -> pd.DataFrame:
     """``learning_curve.csv``: per panel and experience level.
+
+    With ``intervals=False`` (a fit with too few residual degrees of freedom) the
+    confidence and prediction bounds are NaN rather than degenerate.
 
     Columns: ``panel, cell, experience, median, q1, q3, n, success_rate, fitted, ci_low,
     ci_high, pi_low, pi_high, fitted_single, single_ci_low, single_ci_high`` (``cell`` is
@@ -120,7 +129,11 @@ def learning_curve(
         table["single_ci_low"] = np.nan
         table["single_ci_high"] = np.nan
     frames.append(table)
-    return pd.concat(frames, ignore_index=True)
+    out = pd.concat(frames, ignore_index=True)
+    if not intervals:
+        bounds = ["ci_low", "ci_high", "pi_low", "pi_high", "single_ci_low", "single_ci_high"]
+        out[bounds] = np.nan
+    return out
 
 
 def _put(table: pd.DataFrame, *cols: np.ndarray) -> None:
@@ -129,23 +142,38 @@ def _put(table: pd.DataFrame, *cols: np.ndarray) -> None:
         table[name] = values
 
 
-def case_profile(study: Study, medians: pd.DataFrame) -> pd.DataFrame | None:
-    """``case_profile.csv``: library size and mean case length per panel and experience.
+def _groups(study: Study, medians: pd.DataFrame) -> list[tuple[str, int, pd.DataFrame]]:
+    trials = study.trials
+    if study.n_cells <= MAX_GROUPS or "max_cases" not in study.factor_names:
+        if study.n_cells > MAX_GROUPS:
+            return [("all configurations", -1, trials)]
+        cells = sorted(int(c) for c in trials["cell"].unique())
+        return [(cell_label(study, medians, c), c, trials[trials["cell"] == c]) for c in cells]
+    return [(f"max_cases={_fmt(level)}", -1, rows)
+            for level, rows in trials.groupby("max_cases", sort=True)]
 
-    Columns: ``panel, cell, experience, n``, then ``median``, ``q1``, ``q3`` of each of
-    ``n_cases`` and ``mean_case_length`` over trials (``n_cases_median`` …). ``None``
-    when trials.csv has neither column.
+
+def case_profile(study: Study, medians: pd.DataFrame) -> pd.DataFrame | None:
+    """``case_profile.csv``: library size and mean case length per panel, group and experience.
+
+    Columns: ``panel, cell, group, experience, n``, then ``median``, ``q1``, ``q3`` of each of
+    ``n_cases`` and ``mean_case_length`` over trials (``n_cases_median`` …). Panel ``all``
+    (several cells) has one group per cell, or per ``max_cases`` level with more than
+    :data:`MAX_GROUPS` cells, since the library size is bounded by ``max_cases``; panel
+    ``cell`` is the best cell. ``None`` when trials.csv has neither column.
     """
     present = [c for c in CASE_COLUMNS if c in study.trials.columns]
     if not present:
         return None
-    panels: list[tuple[str, int, pd.DataFrame]] = []
+    panels: list[tuple[str, str, int, pd.DataFrame]] = []
     if study.n_cells > 1:
-        panels.append(("all", -1, study.trials))
+        panels += [("all", group, cell_id, rows) for group, cell_id, rows in _groups(study,
+                                                                                  medians)]
     cell = best_cell(medians)
-    panels.append(("cell", cell, study.trials[study.trials["cell"] == cell]))
+    panels.append(("cell", cell_label(study, medians, cell), cell,
+                   study.trials[study.trials["cell"] == cell]))
     frames = []
-    for panel, cell_id, trials in panels:
+    for panel, group, cell_id, trials in panels:
         grouped = trials.groupby(EXPERIENCE, sort=True)
         table = pd.DataFrame({"n": grouped.size()})
         for col in present:
@@ -154,6 +182,7 @@ def case_profile(study: Study, medians: pd.DataFrame) -> pd.DataFrame | None:
             table[f"{col}_q1"] = values.quantile(0.25)
             table[f"{col}_q3"] = values.quantile(0.75)
         table = table.reset_index()
+        table.insert(0, "group", group)
         table.insert(0, "cell", cell_id)
         table.insert(0, "panel", panel)
         frames.append(table)

@@ -2,7 +2,8 @@
 
 File names and columns are a stable format, documented in ``docs/analysis.md``. Every file
 is written atomically; outputs of an earlier run that this run did not produce are
-removed, so a report directory never mixes two analyses.
+removed, so a report directory never mixes two analyses. Data-derived strings are escaped
+in ``report.md`` and guarded against formula injection in the CSVs.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import sins
 from sins.analysis import markdown as md
 from sins.analysis import plots, verdicts
 from sins.analysis.outcome import ANALYSES, Outcome
+from sins.analysis.summary import summary_items
 from sins.fileio import atomic_write_text
 
 log = logging.getLogger(__name__)
@@ -32,13 +34,14 @@ REPORT_FORMAT = "sins-analysis-report"
 REPORT_VERSION = 1
 #: CSV stems in report order (``<stem>.csv``).
 TABLES = (
-    "medians", "standardisation", "coefficients", "anova_regression", "anova_terms",
+    "medians", "standardisation", "coefficients", "coefficients_natural", "anova_regression",
+    "anova_terms",
     "best_subsets", "best_subsets_hierarchical", "subsets_all", "diagnostics", "surface",
     "surface_law", "dependence", "single_factor", "curve_comparison", "categorical",
     "categorical_tests", "learning_curve", "case_profile",
 )
-PLOTS = ("residuals_vs_fitted", "normal_probability", "contour", "learning_curve",
-         "case_profile")
+PLOTS = ("residuals_vs_fitted", "residuals_vs_factors", "normal_probability", "contour",
+         "learning_curve", "case_profile")
 #: Every file name an analysis may write.
 KNOWN_OUTPUTS = (
     *(f"{t}.csv" for t in TABLES), *(f"{p}.png" for p in PLOTS),
@@ -100,7 +103,7 @@ def write_report(o: Outcome, out_dir: Path) -> Written:
     for stem in TABLES:
         if stem in o.tables:
             path = out_dir / f"{stem}.csv"
-            atomic_write_text(path, o.tables[stem].to_csv(index=False))
+            atomic_write_text(path, md.csv_safe(o.tables[stem]).to_csv(index=False))
             files.append(path)
     if "diagnostics" in o.tables:
         path = out_dir / "diagnostics.json"
@@ -165,6 +168,19 @@ def _img(figures: dict[str, str], name: str, alt: str) -> str:
     return f"![{alt}]({figures[name]})" if name in figures else ""
 
 
+def _coefficients_md(o: Outcome) -> str:
+    """The coefficient table with the natural-unit coefficient beside the standardised one."""
+    coefs = o.tables["coefficients"].copy()
+    natural = o.tables.get("coefficients_natural")
+    if natural is None:
+        return md.table(coefs)
+    by_term = dict(zip(natural["term"], natural["coef"], strict=True))
+    units = dict(zip(natural["term"], natural["unit"], strict=True))
+    coefs["coef (natural units)"] = [by_term.get(t, float("nan")) for t in coefs["term"]]
+    coefs["unit"] = [units.get(t, "") for t in coefs["term"]]
+    return md.table(coefs.rename(columns={"coef": "coef (standardised)"}))
+
+
 def _subsets_md(o: Outcome, stem: str) -> str:
     t = o.tables[stem]
     if t.empty:
@@ -185,11 +201,13 @@ def render_markdown(o: Outcome, figures: dict[str, str]) -> str:
     a = o.options
     out: list[str] = ["# SINS analysis report", ""]
     out.append(
-        f"Input: `{s.source}` — {len(s.trials)} trials, {s.n_cells} cell(s), {s.n_learners} "
-        f"learner(s), experience {int(s.experience.levels[0])}–{int(s.experience.levels[-1])}. "
-        f"Response: the median `time` over learners per cell and experience level "
-        f"({o.fit.n} medians). Significance level {a.alpha:g}."
+        f"Input: {md.name(s.source)} — {len(s.trials)} trials, {s.n_cells} cell(s), "
+        f"{s.n_learners} learner(s), experience {int(s.experience.levels[0])}–"
+        f"{int(s.experience.levels[-1])}. Response: the median {md.name(s.response)} over "
+        f"learners per cell and experience level ({o.fit.n} medians). Significance level "
+        f"{a.alpha:g}."
     )
+    out += ["", "## Summary", "", md.bullet(summary_items(o))]
     out += ["", "## Factors", ""]
     ftab = pd.DataFrame(
         [{"factor": f.name, "kind": f.kind, "role": f.role, "levels": len(f.levels),
@@ -200,30 +218,41 @@ def render_markdown(o: Outcome, figures: dict[str, str]) -> str:
     out.append(md.table(ftab))
     if s.constant:
         out += ["", "Constant (not analysed): " + ", ".join(
-            f"`{k}` = {_level(v)}"
+            f"{md.name(k)} = {md.text(_level(v))}"
             for k, v in s.constant.items()) + "."]
     out += ["", "## Analyses", ""]
     items = [f"**ran** — {ANALYSES[k]}" for k in ANALYSES if k in o.ran]
-    items += [f"**skipped** — {ANALYSES[k]}: {why}" for k, why in o.skipped.items()]
+    items += [f"**skipped** — {ANALYSES[k]}: {md.text(why)}" for k, why in o.skipped.items()]
     out.append(md.bullet(items))
 
     out += ["", "## Medians", "", "Per cell and experience level (`medians.csv`).", ""]
     out.append(md.table(o.tables["medians"], max_rows=20))
     out += ["", "## Model", ""]
-    kind = ("full second-order model (paper Eq. 1: all main effects, two-way interactions "
-            "and squares of numeric factors; categorical factors treatment-coded)"
-            if o.model_kind == "second-order"
-            else "single-factor curve time = α₀ + α_E·E′ + α_EE·E′² (paper Eq. 4)")
+    kinds = {
+        "second-order": "full second-order model (paper Eq. 1: all main effects, two-way "
+        "interactions and squares of numeric factors with three or more levels; categorical "
+        "factors treatment-coded)",
+        "single-factor": "single-factor curve median = α₀ + α_E·E′ + α_EE·E′² (paper Eq. 4)",
+        "static": "level-and-drift model median = α₀ + α_E·E′ of a static run (α_E checks that "
+        "nothing drifts across trials)",
+    }
+    kind = kinds[o.model_kind]
     out.append(f"OLS fit of the {kind} on standardised factors, V′ = (V − mean)/sd.")
     out += ["", "### Standardisation", "", md.table(o.tables["standardisation"])]
-    paper_table = "Table 2" if o.model_kind == "second-order" else "Table 4"
-    out += ["", f"### Coefficients (paper {paper_table})", "", md.table(o.tables["coefficients"])]
+    paper_table = {"second-order": " (paper Table 2)", "single-factor": " (paper Table 4)"}.get(
+        o.model_kind, "")
+    out += ["", f"### Coefficients{paper_table}", "",
+            "Standardised coefficients (per sd of each factor, at the design centre; as the "
+            "paper) beside the same fitted polynomial in natural units (per trial, per case, …; "
+            "a lower-order natural coefficient is the effect at 0, not at the centre). "
+            "Standard errors and intervals of both are in `coefficients.csv` and "
+            "`coefficients_natural.csv`.", "", _coefficients_md(o)]
     out += ["", "### Regression ANOVA (paper Table 3)", "",
             md.table(o.tables["anova_regression"])]
     out += ["", "### Per-term ANOVA", "",
             "Sequential (type I, R `anova`) and partial (drop-one, R `drop1`) sums of squares.",
             "", md.table(o.tables["anova_terms"])]
-    out += ["", verdicts.model(o)]
+    out += ["", verdicts.model(o), "", verdicts.fit_reading(o)]
 
     if "best_subsets" in o.tables:
         out += ["", "## Best subsets (paper Table 1)", "",
@@ -235,10 +264,14 @@ def render_markdown(o: Outcome, figures: dict[str, str]) -> str:
                 "Best hierarchical model of each size:", "",
                 _subsets_md(o, "best_subsets_hierarchical"), "", verdicts.best_subsets(o)]
 
-    out += ["", "## Diagnostics (paper Fig. 5)", "", md.table(o.tables["diagnostics"]), "",
-            verdicts.diagnostics(o), "",
-            _img(figures, "residuals_vs_fitted", "residuals vs fitted"), " ",
-            _img(figures, "normal_probability", "normal probability plot")]
+    out += ["", "## Diagnostics (paper Fig. 5)", ""]
+    if "diagnostics" in o.tables:
+        out += [md.table(o.tables["diagnostics"]), "", verdicts.diagnostics(o), ""]
+    else:
+        out += [f"*Not computed: {md.text(o.skipped.get('diagnostics', ''))}.*", ""]
+    out += [_img(figures, "residuals_vs_fitted", "residuals vs fitted"), " ",
+            _img(figures, "normal_probability", "normal probability plot"), "",
+            _img(figures, "residuals_vs_factors", "residuals against each factor")]
 
     if "surface" in o.tables:
         design = o.info.get("design_factors", [])
@@ -246,13 +279,16 @@ def render_markdown(o: Outcome, figures: dict[str, str]) -> str:
         cols = ["experience", *(["context"] if has_context else []),
                 *[f"stationary_{f}" for f in design], "predicted_at_stationary",
                 *[c for c in o.tables["surface"].columns if c.startswith("eigen_")],
-                "verdict", "inside", *[f"best_{f}" for f in design], "best_predicted"]
+                "verdict", "inside", *[f"best_{f}" for f in design], "best_predicted",
+                *[f"lowest_median_{f}" for f in design], "lowest_median"]
         out += ["", "## Response surface", "",
                 "With experience (and any other factor) fixed, the model is "
                 "b₀ + gᵀx + xᵀBx in the standardised design factors x; the stationary point "
                 "is x* = −½B⁻¹g, classified by the eigenvalues of B (Hessian 2B; `rsm` "
                 f"convention, |λ| < {a.ridge_tol:g}·max|λ| counts as zero). The paper's "
-                "Eq. 2–3 are not used.", "", md.table(o.tables["surface"], columns=cols), ""]
+                "Eq. 2–3 are not used. *best_* columns are the model's predictions; "
+                "*lowest_median* columns are the observed cell with the lowest median.", "",
+                md.table(o.tables["surface"], columns=cols), ""]
         out += [verdicts.surface_point(o, pt) + "\n" for pt in o.surface_points]
         out += ["", verdicts.surface_law(o), "", _img(figures, "contour", "contour plots")]
 
@@ -279,16 +315,17 @@ def render_markdown(o: Outcome, figures: dict[str, str]) -> str:
                 md.table(o.tables["categorical_tests"]), "", md.table(o.tables["categorical"]),
                 "", verdicts.categorical(o)]
 
-    out += ["", "## Learning profiles (paper Figs. 6–7)", "",
-            _img(figures, "learning_curve", "learning curve"), "",
-            md.table(o.tables["learning_curve"], max_rows=40)]
+    if "learning_curve" in o.tables:
+        out += ["", "## Learning profiles (paper Figs. 6–7)", "",
+                _img(figures, "learning_curve", "learning curve"), "",
+                md.table(o.tables["learning_curve"], max_rows=40)]
     if "case_profile" in o.tables:
         out += ["", _img(figures, "case_profile", "case profile"), "",
                 md.table(o.tables["case_profile"], max_rows=40)]
 
     notes = o.notes.lines()
     if notes:
-        out += ["", "## Notes", "", md.bullet(notes)]
+        out += ["", "## Notes", "", md.bullet([md.text(n) for n in notes])]
     out += ["", "## Files", "",
             "Every table above is also a CSV at full precision in this directory; see "
             "`docs/analysis.md` for names and columns. `report.json` records the input's "

@@ -15,19 +15,10 @@ from itertools import product
 import numpy as np
 import pandas as pd
 
-#: Paper Table 2 (5.3), in this package's term names.
-PAPER_TABLE2: dict[str, float] = {
-    "Intercept": 72.23,
-    "experience": -11.92,
-    "max_cases": -5.79,
-    "max_case_size": 1.97,
-    "experience^2": 2.33,
-    "max_cases^2": 2.99,
-    "max_case_size^2": -0.95,
-    "max_cases:experience": -4.32,
-    "max_case_size:experience": -0.91,
-    "max_cases:max_case_size": 0.74,
-}
+from sins.paper import table2
+
+#: Paper Table 2 (5.3), in this package's term names (from ``sins/paper.yaml``).
+PAPER_TABLE2: dict[str, float] = table2()
 
 #: A study-2 truth: high-level + stochastic is best, no representation × adaptation effect.
 STUDY2_TRUTH: dict[str, float] = {

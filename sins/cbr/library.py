@@ -46,12 +46,13 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from pydantic import ValidationError
 
 from sins import __version__
 from sins.cbr.perception import INPUT_NAMES, J
-from sins.config import CBRConfig, RangesConfig
+from sins.config import MAX_LIBRARY_MEMORY, CBRConfig, RangesConfig, format_validation_error
 from sins.errors import InputError
-from sins.fileio import atomic_write_bytes
+from sins.fileio import atomic_write_bytes, check_regular_file
 from sins.params import PARAM_NAMES
 
 LIBRARY_FORMAT = "sins-library"
@@ -210,21 +211,127 @@ def save_library(library: CaseLibrary, path: Path) -> None:
     atomic_write_bytes(path, library_bytes(library))
 
 
-def _read_arrays(path: Path) -> dict[str, NDArray[Any]]:
+# Limits (docs/reliability.md, *Limits*). Together with the configuration's own limits on
+# max_cases, max_case_size and reward_bins (sins.config.MAX_LIBRARY_MEMORY), they bound
+# what loading a library can cost, whatever the file claims.
+MAX_EXPERIENCE = 10**9
+"""Most trials of experience a library may hold (a trial a second for 30 years)."""
+MAX_COUNT = 2**53
+"""Largest use count of a case (counts stay exact as float64 in running means)."""
+MAX_META_BYTES = 64 * 2**10
+"""Largest ``meta`` member (JSON text, stored as UTF-32)."""
+MAX_SCALAR_BYTES = 4 * 2**10
+"""Largest ``format``, ``version`` or ``experience`` member."""
+MAX_LIBRARY_FILE_BYTES = MAX_LIBRARY_MEMORY + 2**20
+"""Largest library file: its arrays at capacity, plus room for zip and .npy headers."""
+_NPY_HEADER = 2**12
+"""Room for one member's .npy header (numpy writes 128 bytes, or a multiple)."""
+SCALARS: tuple[str, ...] = ("format", "version", "meta", "experience")
+MEMBERS = frozenset(f"{name}.npy" for name in (*SCALARS, *ARRAYS))
+"""The members of a case library's zip; anything else is refused."""
+
+
+def _not_a_library(path: Path) -> InputError:
+    with open(path, "rb") as fh:
+        head = fh.read(4)
+    if head.startswith(b"PK"):  # a zip's signature, but no readable directory at its end
+        return InputError(f"{path}: corrupt case library (damaged or truncated zip file)")
+    return InputError(f"{path}: not a case library (not an .npz file)")
+
+
+def _member_limits(zf: zipfile.ZipFile, path: Path) -> dict[str, int]:
+    """Each member's name (``cases``) and uncompressed size, after refusing a member that
+    is not a library's or is listed twice."""
+    sizes: dict[str, int] = {}
+    if "format.npy" not in zf.namelist():
+        raise InputError(f"{path}: not a case library (no 'format' array)")
+    for info in zf.infolist():
+        if info.filename not in MEMBERS:
+            raise InputError(
+                f"{path}: not a case library (unexpected member {info.filename[:80]!r})"
+            )
+        name = info.filename.removesuffix(".npy")
+        if name in sizes:
+            raise InputError(f"{path}: corrupt case library (member {name!r} twice)")
+        sizes[name] = info.file_size
+    return sizes
+
+
+def _read_member(zf: zipfile.ZipFile, name: str, path: Path, max_bytes: int) -> NDArray[Any]:
+    """One ``.npy`` member, read only if its declared size is at most ``max_bytes`` and
+    its header's shape and dtype account for exactly that size; never unpickled."""
+    info = zf.getinfo(f"{name}.npy")
+    if info.file_size > max_bytes:
+        raise InputError(
+            f"{path}: '{name}' holds {info.file_size} bytes, more than its "
+            f"metadata allows ({max_bytes})"
+        )
+    with zf.open(info) as fh:
+        version = np.lib.format.read_magic(fh)
+        if version == (1, 0):
+            shape, fortran, dtype = np.lib.format.read_array_header_1_0(fh)
+        elif version in ((2, 0), (3, 0)):
+            shape, fortran, dtype = np.lib.format.read_array_header_2_0(fh)
+        else:
+            raise ValueError(f"unsupported .npy version {version}")
+        if dtype.hasobject:
+            raise InputError(f"{path}: refused: the file holds pickled objects")
+        if dtype.kind not in "iufU":
+            raise InputError(f"{path}: '{name}' has dtype {dtype}, expected numbers or text")
+        size = int(np.prod(shape, dtype=np.float64)) * dtype.itemsize
+        if size > max_bytes:
+            raise InputError(f"{path}: '{name}' claims shape {shape}, more than its file holds")
+        data = fh.read(size + 1)
+    if len(data) != size:
+        raise ValueError(f"'{name}' holds {len(data)} data bytes, its header says {size}")
+    array = np.frombuffer(data, dtype=dtype).reshape(shape, order="F" if fortran else "C")
+    return array.copy()
+
+
+def _read_scalars(zf: zipfile.ZipFile, path: Path) -> dict[str, NDArray[Any]]:
+    names = _member_limits(zf, path)
+    return {
+        name: _read_member(zf, name, path, MAX_META_BYTES if name == "meta" else MAX_SCALAR_BYTES)
+        for name in SCALARS
+        if name in names
+    }
+
+
+def _array_limits(shape: LibraryShape) -> dict[str, int]:
+    """Largest size of each array member a library of ``shape`` can have, in bytes."""
+    c = shape.max_cases
+    rows = {
+        "cases": shape.max_case_size * D,
+        "rewards": shape.reward_positions * K * shape.reward_bins,
+    }
+    return {name: _NPY_HEADER + 8 * c * rows.get(name, 1) for name in ARRAYS}
+
+
+def _read_library(
+    path: Path, read_shape: Callable[[dict[str, NDArray[Any]]], LibraryShape]
+) -> tuple[dict[str, NDArray[Any]], LibraryShape]:
+    """The scalars, then (bounded by the shape ``read_shape`` finds in them) the arrays."""
     if not path.exists():
         raise InputError(f"{path}: no such case library")
-    if path.is_dir():
-        raise InputError(f"{path}: is a directory, expected a case library (.npz)")
-    if not zipfile.is_zipfile(path):
-        raise InputError(f"{path}: not a case library (not an .npz file)")
+    check_regular_file(path, "a case library (.npz)", MAX_LIBRARY_FILE_BYTES)
     try:
-        with np.load(path, allow_pickle=False) as npz:
-            return {name: npz[name] for name in npz.files}
-    except ValueError as err:
-        if "allow_pickle" in str(err):
-            raise InputError(f"{path}: refused: the file holds pickled objects") from None
-        raise InputError(f"{path}: corrupt case library ({err})") from None
-    except Exception as err:  # BadZipFile (CRC), EOFError, OSError, format errors …
+        with zipfile.ZipFile(path) as zf:
+            arrays = _read_scalars(zf, path)
+            shape = read_shape(arrays)
+            present = {i.filename.removesuffix(".npy") for i in zf.infolist()}
+            for name, limit in _array_limits(shape).items():
+                if name in present:
+                    arrays[name] = _read_member(zf, name, path, limit)
+            return arrays, shape
+    except zipfile.BadZipFile as err:
+        if "CRC" in str(err) or "Bad magic" in str(err):
+            raise InputError(f"{path}: corrupt case library ({err})") from None
+        raise _not_a_library(path) from None
+    except InputError:
+        raise
+    except OSError as err:
+        raise InputError(f"{path}: cannot read ({err.strerror or err})") from None
+    except Exception as err:  # EOFError, zlib.error, .npy header errors …
         raise InputError(f"{path}: corrupt case library ({type(err).__name__}: {err})") from None
 
 
@@ -255,36 +362,11 @@ def load_library(
     With ``shape`` (the run's configuration), a library shaped differently is refused with
     a line saying which setting differs. Every problem is a one-line ``InputError``.
     """
-    arrays = _read_arrays(path)
-    if str(_scalar(arrays, "format", path)) != LIBRARY_FORMAT:
-        raise InputError(f"{path}: not a sins case library (format '{arrays['format']}')")
+    arrays, stored = _read_library(path, lambda scalars: _stored_shape(scalars, path))
     version = _integer(arrays, "version", path)
-    if version > LIBRARY_VERSION:
-        raise InputError(
-            f"{path}: case library version {version} is newer than this sins supports "
-            f"({LIBRARY_VERSION}); upgrade sins"
-        )
-    if version < 1:
-        raise InputError(f"{path}: invalid case library version {version}")
     while version < LIBRARY_VERSION:
         arrays = MIGRATIONS[version](arrays)
         version += 1
-    try:
-        meta = json.loads(str(_scalar(arrays, "meta", path)))
-        stored = LibraryShape(
-            max_cases=int(meta["max_cases"]),
-            max_case_size=int(meta["max_case_size"]),
-            representation=str(meta["representation"]),
-            reward_bins=int(meta["reward_bins"]),
-            reward_scope=str(meta["reward_scope"]),
-            ranges=tuple(tuple(float(v) for v in meta["ranges"][n]) for n in PARAM_NAMES),  # type: ignore[misc]
-        )
-    except (ValueError, KeyError, TypeError) as err:
-        raise InputError(f"{path}: case library metadata is unreadable ({err})") from None
-    if stored.reward_scope not in ("case", "position"):
-        raise InputError(f"{path}: unknown reward_scope '{stored.reward_scope}'")
-    if stored.representation not in INPUT_NAMES:
-        raise InputError(f"{path}: unknown representation '{stored.representation}'")
     if shape is not None:
         _check_compatible(path, stored, shape)
     for name in ARRAYS:
@@ -319,6 +401,8 @@ def load_library(
     for name in INTEGER_ARRAYS:
         if n and arrays[name].min() < 0:
             raise InputError(f"{path}: '{name}' holds negative counts")
+        if n and arrays[name].max() > MAX_COUNT:
+            raise InputError(f"{path}: '{name}' holds counts above the limit {MAX_COUNT}")
     if n > stored.max_cases:
         raise InputError(f"{path}: holds {n} cases, more than its max_cases {stored.max_cases}")
     lengths = arrays["lengths"]
@@ -330,8 +414,10 @@ def load_library(
     if n and (arrays["rewards"].min() < 0.0 or arrays["rewards"].max() > 1.0):
         raise InputError(f"{path}: 'rewards' holds expected rewards outside [0, 1]")
     experience = _integer(arrays, "experience", path)
-    if experience < 0:
-        raise InputError(f"{path}: negative experience {experience}")
+    if not 0 <= experience <= MAX_EXPERIENCE:
+        raise InputError(
+            f"{path}: experience {experience} is outside 0..{MAX_EXPERIENCE} (the limit)"
+        )
 
     library = CaseLibrary(stored, reward_prior)
     library.n_cases = n
@@ -339,6 +425,49 @@ def load_library(
     for name in ARRAYS:
         getattr(library, name)[:n] = arrays[name]
     return library
+
+
+def _stored_shape(scalars: dict[str, NDArray[Any]], path: Path) -> LibraryShape:
+    """The shape a library's scalars declare, checked against this sins's format and the
+    configuration's limits (a library no valid configuration could make is refused)."""
+    if str(_scalar(scalars, "format", path)) != LIBRARY_FORMAT:
+        shown = str(scalars["format"])[:80]
+        raise InputError(f"{path}: not a sins case library (format {shown!r})")
+    version = _integer(scalars, "version", path)
+    if version > LIBRARY_VERSION:
+        raise InputError(
+            f"{path}: case library version {version} is newer than this sins supports "
+            f"({LIBRARY_VERSION}); upgrade sins"
+        )
+    if version < 1:
+        raise InputError(f"{path}: invalid case library version {version}")
+    try:
+        meta = json.loads(str(_scalar(scalars, "meta", path)))
+        stored = LibraryShape(
+            max_cases=_meta_int(meta, "max_cases"),
+            max_case_size=_meta_int(meta, "max_case_size"),
+            representation=str(meta["representation"]),
+            reward_bins=_meta_int(meta, "reward_bins"),
+            reward_scope=str(meta["reward_scope"]),
+            ranges=tuple(tuple(float(v) for v in meta["ranges"][n]) for n in PARAM_NAMES),  # type: ignore[misc]
+        )
+    except (ValueError, KeyError, TypeError, RecursionError) as err:
+        raise InputError(f"{path}: case library metadata is unreadable ({err})") from None
+    fields = ("max_cases", "max_case_size", "representation", "reward_bins", "reward_scope")
+    try:
+        CBRConfig.model_validate({f: getattr(stored, f) for f in fields})
+        RangesConfig.model_validate(dict(zip(PARAM_NAMES, stored.ranges, strict=True)))
+    except ValidationError as err:
+        problem = format_validation_error(err, str(path), CBRConfig).split(": ", 1)[1]
+        raise InputError(f"{path}: case library metadata out of limits: {problem}") from None
+    return stored
+
+
+def _meta_int(meta: Any, key: str) -> int:
+    value = meta[key]
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError(f"{key} should be an integer, got {value!r}")
+    return value
 
 
 def _check_compatible(path: Path, stored: LibraryShape, wanted: LibraryShape) -> None:

@@ -46,7 +46,7 @@ import yaml
 from numpy.typing import NDArray
 from pydantic import Field, field_validator, model_validator
 
-from sins.config import Frozen, parse_model, read_yaml
+from sins.config import MAX_ROBOT_RADIUS, Frozen, parse_model, read_yaml
 
 CALIBRATION_VERSION = 1
 
@@ -103,21 +103,28 @@ class BumperCalibration(Frozen):
 
     bearings_deg: tuple[float, float] = (35.0, -35.0)
 
+    @field_validator("bearings_deg")
+    @classmethod
+    def _bearings_in_range(cls, v: tuple[float, ...]) -> tuple[float, ...]:
+        if any(not -180.0 <= b <= 180.0 for b in v):
+            raise ValueError("bearings must be within -180..180 degrees")
+        return v
+
 
 class OdometryCalibration(Frozen):
     """Drive geometry for dead reckoning from encoder counts."""
 
-    ticks_per_rev: float = Field(default=508.8, gt=0)
-    wheel_diameter_m: float = Field(default=0.072, gt=0)
-    wheelbase_m: float = Field(default=0.235, gt=0)
+    ticks_per_rev: float = Field(default=508.8, gt=0, le=1e6)
+    wheel_diameter_m: float = Field(default=0.072, gt=0, le=1.0)
+    wheelbase_m: float = Field(default=0.235, gt=0, le=2.0)
 
 
 class Calibration(Frozen):
     """Everything ``sins.robot`` needs to know about one particular robot."""
 
     version: int = CALIBRATION_VERSION
-    robot_radius_m: float = Field(default=0.174, gt=0)
-    max_range_m: float = Field(default=0.15, gt=0)
+    robot_radius_m: float = Field(default=0.174, gt=0, le=MAX_ROBOT_RADIUS)
+    max_range_m: float = Field(default=0.15, gt=0, le=10.0)
     light_bump: LightBumpCalibration = LightBumpCalibration()
     bumpers: BumperCalibration = BumperCalibration()
     odometry: OdometryCalibration = OdometryCalibration()

@@ -17,7 +17,8 @@ from typing import Annotated, Any
 
 import typer
 
-from sins.console import cli_console
+from sins.config import check_number
+from sins.console import cli_console, safe
 from sins.errors import InputError, RunFailure
 
 robot_app = typer.Typer(
@@ -46,10 +47,10 @@ def parse_goal(text: str) -> tuple[float, float]:
     return x, y
 
 
-def _check_positive(option: str, value: float) -> None:
-    """``value`` must be a finite number > 0."""
-    if not (math.isfinite(value) and value > 0):
-        raise InputError(f"{option} must be positive and finite, got {value}")
+def _check_speedup(value: float) -> None:
+    from sins.robot.config import MAX_SPEEDUP
+
+    check_number(value, "--speedup", 0.0, MAX_SPEEDUP, low_open=True)
 
 
 def _configure_logging(verbose: bool) -> None:
@@ -117,6 +118,11 @@ def robot(
     no_wait: Annotated[
         bool, typer.Option("--no-wait", help="Do not wait for Enter between trials.")
     ] = False,
+    room: Annotated[
+        str | None,
+        typer.Option(help="World YAML of the room (the emulator's --world; 'lab' for its "
+                     "built-in room), drawn under the paths."),
+    ] = None,
     verbose: Annotated[bool, typer.Option("--verbose", "-v", help="Log the serial link.")] = False,
 ) -> None:
     """Run learning trials on a Create 2 (paper study 3). Subcommands: emulate, calibration.
@@ -126,9 +132,10 @@ def robot(
     """
     if ctx.invoked_subcommand is not None:
         return
-    from sins.config import load_config
+    from sins.config import MAX_SEED, MAX_TRIALS, TrialConfig, check_field, load_config
     from sins.robot.calibration import load_calibration
-    from sins.robot.config import robot_config
+    from sins.robot.config import MAX_WHEEL_SPEED, robot_config
+    from sins.robot.emuworld import load_emu_world
     from sins.robot.session import RobotTrialsRequest, run_robot_trials
 
     if port is None or not port.strip():
@@ -138,16 +145,18 @@ def robot(
     if goal is None:
         raise InputError("--goal X,Y is required (metres in the robot's start frame)")
     goal_xy = parse_goal(goal)
-    if trials < 1:
-        raise InputError(f"--trials must be at least 1, got {trials}")
-    if seed < 0:
-        raise InputError(f"--seed must be >= 0, got {seed}")
-    if not (math.isfinite(max_speed) and 0 < max_speed <= 0.5):
-        raise InputError(f"--max-speed must be in (0, 0.5] m/s, got {max_speed}")
-    _check_positive("--time-limit", time_limit)
-    _check_positive("--speedup", speedup)
+    check_number(trials, "--trials", 1, MAX_TRIALS, integer=True)
+    check_number(seed, "--seed", 0, MAX_SEED, integer=True)
+    check_number(max_speed, "--max-speed", 0.0, MAX_WHEEL_SPEED, low_open=True, unit="m/s")
+    check_field(TrialConfig, "time_limit", time_limit, "--time-limit", unit="s")
+    _check_speedup(speedup)
     if goal_tolerance is not None:
-        _check_positive("--goal-tolerance", goal_tolerance)
+        check_field(TrialConfig, "goal_tolerance", goal_tolerance, "--goal-tolerance", unit="m")
+        if not goal_tolerance < math.hypot(*goal_xy):
+            raise InputError(
+                f"--goal-tolerance {goal_tolerance:g} m must be smaller than the distance to "
+                f"--goal ({math.hypot(*goal_xy):.2f} m): every trial would end at once"
+            )
     _configure_logging(verbose)
     cal = load_calibration(calibration)
     base = load_config(config) if config is not None else None
@@ -164,6 +173,7 @@ def robot(
         seed=seed,
         full=full,
         speedup=speedup,
+        room=None if room is None else load_emu_world(None if room == "lab" else room),
     )
 
     def on_trial(row: dict[str, Any]) -> None:
@@ -175,15 +185,30 @@ def robot(
             soft_wrap=True,
         )
 
-    wait = (lambda k: None) if no_wait else _operator_prompt(trials)
+    prompt = (lambda k: None) if no_wait else _operator_prompt(trials)
+    status = err_console.status("")  # the live line (shown on a terminal only)
+
+    def wait(k: int) -> None:
+        status.stop()
+        try:
+            prompt(k)
+        finally:
+            status.start()
+
+    def on_step(k: int, t: float, distance: float, virtual: int) -> None:
+        status.update(f"trial {k}/{trials}: {t:5.1f} s, {distance:.2f} m to the goal, "
+                      f"{virtual} virtual collisions")
+
     def on_notice(line: str) -> None:  # repairs of what a crash left
         err_console.print(f"note: {line}", highlight=False, markup=False, soft_wrap=True)
 
-    summary = run_robot_trials(
-        request, cfg, cal, wait_for_operator=wait, on_trial=on_trial, on_notice=on_notice
-    )
+    with status:
+        summary = run_robot_trials(
+            request, cfg, cal, wait_for_operator=wait, on_trial=on_trial, on_notice=on_notice,
+            on_step=on_step,
+        )
     for line in summary.messages:
-        console.print(line)
+        console.print(safe(line), highlight=False)
 
 
 @robot_app.command("emulate")
@@ -218,14 +243,15 @@ def emulate(
     """Emulate a Create 2 on a pseudo-terminal until Ctrl-C, SIGTERM or a disconnect fault."""
     import numpy as np
 
+    from sins.config import MAX_SEED
     from sins.robot.calibration import load_calibration
     from sins.robot.emulator import Emulator, EmulatorInfo
     from sins.robot.emuworld import load_emu_world
     from sins.robot.faults import parse_fault
 
-    _check_positive("--speedup", speedup)
-    if not 0 <= encoder_start <= 65535:
-        raise InputError(f"--encoder-start must be in 0..65535, got {encoder_start}")
+    _check_speedup(speedup)
+    check_number(seed, "--seed", 0, MAX_SEED, integer=True)
+    check_number(encoder_start, "--encoder-start", 0, 65535, integer=True)
     _configure_logging(verbose)
     faults = tuple(parse_fault(f) for f in (fault or []))
     emu = Emulator(
@@ -239,7 +265,7 @@ def emulate(
     )
     port = emu.start()
     info = EmulatorInfo(port, emu.world.goal_in_start_frame(), speedup, faults)
-    console.print(f"emulated Create 2 on {port}", highlight=False)
+    console.print(f"emulated Create 2 on {safe(port)}", highlight=False)
     console.print(f"drive it with:  {info.command()}", highlight=False)
     for f in faults:
         console.print(f"fault: {f.kind.value} at {f.at:g} s for {f.duration:g} s", highlight=False)
@@ -270,12 +296,12 @@ def sensors_cmd(
     ] = None,
 ) -> None:
     """Print the sensors without driving (Passive mode): a wiring check, and calibration."""
+    from sins.config import MAX_TIME_LIMIT
     from sins.robot.calibration import load_calibration
     from sins.robot.monitor import SensorSample, watch_sensors
 
-    _check_positive("--every", every)
-    if not (math.isfinite(seconds) and seconds >= 0):
-        raise InputError(f"--seconds must be >= 0 and finite (0: until Ctrl-C), got {seconds}")
+    check_number(every, "--every", 0.0, 3600.0, low_open=True, unit="s")
+    check_number(seconds, "--seconds (0: until Ctrl-C)", 0.0, MAX_TIME_LIMIT, unit="s")
     cal = load_calibration(calibration)
     _configure_logging(False)
 
@@ -325,6 +351,6 @@ def calibration_cmd(
     text = dump_calibration(cal)
     if output is not None:
         atomic_write_text(output, text)
-        console.print(f"wrote {output}")
+        console.print(f"wrote {safe(output)}")
     else:
         console.print(text, highlight=False, markup=False)

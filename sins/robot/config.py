@@ -19,6 +19,11 @@ from __future__ import annotations
 from sins.config import SinsConfig
 from sins.robot.calibration import Calibration
 
+MAX_WHEEL_SPEED = 0.5
+"""The Create 2's wheel speed limit, m/s (Open Interface: ±500 mm/s)."""
+MAX_SPEEDUP = 1000.0
+"""Most robot seconds per wall second an emulated run may take (``--speedup``)."""
+
 SAFETY_MARGIN_FRACTION = 0.2
 DENSITY_RADIUS_FRACTION = 0.8
 

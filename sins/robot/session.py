@@ -5,10 +5,14 @@
 1. waits for the operator (``wait_for_operator(k)``; the CLI waits for Enter) — the robot
    is in Passive mode, so it may be lifted and carried back to the start;
 2. arms it (Safe mode, stream on) and zeroes odometry: the start frame is the trial's;
-3. runs one trial of the SINS agent (``sins.agent.run_trial``) towards the goal;
+3. runs one trial of the SINS agent towards the goal — the simulator's trial loop,
+   :func:`sins.experiment.iter_trials`, with steps 1–2 as its body factory, so trial
+   ``k`` has the random stream and the ``trials.csv`` row (:class:`~sins.experiment.TrialRow`,
+   world ``create2``) a simulated trial would have;
 4. stops it and returns to Passive, saves the library (atomically), appends the trial's
-   row to ``OUT/trials.csv`` (the simulation's columns, so ``sins analyze`` works on it)
-   and draws ``OUT/paths/trial_NNN.png`` and ``OUT/paths.png`` from odometry.
+   row to ``OUT/trials.csv`` (so ``sins analyze`` works on it) and draws
+   ``OUT/paths/trial_NNN.png`` and ``OUT/paths.png`` from odometry (over the room, when
+   the request knows it).
 
 If a trial fails — serial link lost, a drop out of Safe mode, Ctrl-C, SIGTERM — the
 robot is stopped, the library is saved as of the last completed control interval (the
@@ -29,7 +33,6 @@ import contextlib
 import functools
 import logging
 import math
-import time as wallclock
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,12 +41,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from sins.agent import TrialResult, run_trial
+from sins.agent import StaticTuner, StepObserver, TrialResult, VirtualCollisions
+from sins.body import Percept
 from sins.cbr.library import CaseLibrary, LibraryShape, load_library, save_library
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig
 from sins.errors import InputError
-from sins.experiment import trial_rng, write_trials_csv
+from sins.experiment import iter_trials, static_tuner, write_trials_csv
 from sins.fileio import (
     check_writable_directory,
     file_lock,
@@ -51,18 +55,22 @@ from sins.fileio import (
     missing_directories,
     remove_empty_directories,
 )
-from sins.navigator import Navigator
+from sins.navigator import SchemaOutput
+from sins.params import SchemaParams
 from sins.resume import commit_trial, continue_results, discard_pending, remove_temps
 from sins.robot.body import CreateBody
 from sins.robot.calibration import Calibration
 from sins.robot.clock import Clock, WallClock
-from sins.robot.driver import CreateDriver
-from sins.robot.plots import plot_study, plot_trial_path
+from sins.robot.driver import CreateDriver, DriverStats
+from sins.robot.emuworld import EmuWorld
+from sins.robot.plots import RoomMap, plot_study, plot_trial_path
 
 logger = logging.getLogger(__name__)
 
 WORLD_NAME = "create2"
 """The ``world`` column of robot trials."""
+MODE = "learning"
+"""The ``mode`` column of robot trials: the robot always learns."""
 
 
 @dataclass(frozen=True)
@@ -80,6 +88,9 @@ class RobotTrialsRequest:
         seed: root random seed (trial streams are spawned from it and the experience).
         full: arm in Full mode instead of Safe.
         speedup: robot seconds per wall second (1 for a real robot; the emulator's factor).
+        room: the room the robot drives in, when known (the emulator's): its walls and
+            obstacles are drawn on the path plots, in the start frame. A real room has no
+            map (``None``): the plots say so.
     """
 
     port: str
@@ -91,6 +102,7 @@ class RobotTrialsRequest:
     seed: int = 0
     full: bool = False
     speedup: float = 1.0
+    room: EmuWorld | None = None
 
 
 @dataclass
@@ -106,6 +118,11 @@ class RobotRunSummary:
 
 OperatorPrompt = Callable[[int], None]
 """Called before trial ``k`` (1-based) starts; returns when the robot is on the start."""
+
+StepCallback = Callable[[int, float, float, int], None]
+"""Called every control step (``config.robot.dt`` of robot time) of trial ``k`` with
+``(k, time, distance_to_goal, virtual_collisions)``: seconds since the trial began, metres
+from the odometry pose to the goal, and virtual collisions so far."""
 
 DriverFactory = Callable[[str, bool], CreateDriver]
 
@@ -127,39 +144,6 @@ def _open_library(
         return None, False
     shape = LibraryShape.from_config(config.cbr, config.ranges)
     return load_library(path, shape, config.cbr.reward_prior), True
-
-
-def _row(
-    k: int,
-    experience: int,
-    request: RobotTrialsRequest,
-    config: SinsConfig,
-    result: TrialResult,
-    library: CaseLibrary,
-    wall_time: float,
-) -> dict[str, Any]:
-    return {
-        "trial": k,
-        "experience": experience,
-        "seed": request.seed,
-        "time": round(result.time, 6),
-        "reached": result.reached,
-        "collisions": result.collisions,
-        "virtual_collisions": result.virtual_collisions,
-        "path_length": round(result.path_length, 6),
-        "steps": result.steps,
-        "n_cases": int(library.n_cases),
-        "mean_case_length": round(float(library.mean_length), 6),
-        "mode": "learning",
-        "max_cases": config.cbr.max_cases,
-        "max_case_size": config.cbr.max_case_size,
-        "representation": config.cbr.representation,
-        "adaptation": config.cbr.adaptation,
-        "reward": config.cbr.reward,
-        "world": WORLD_NAME,
-        "clutter": "",
-        "wall_time": round(wall_time, 4),
-    }
 
 
 def _check_request(request: RobotTrialsRequest) -> None:
@@ -222,6 +206,7 @@ def run_robot_trials(
     clock: Clock | None = None,
     driver_factory: DriverFactory = _default_driver,
     on_notice: Callable[[str], None] | None = None,
+    on_step: StepCallback | None = None,
 ) -> RobotRunSummary:
     """Run ``request.trials`` learning trials on the robot; see the module docstring.
 
@@ -235,6 +220,8 @@ def run_robot_trials(
         driver_factory: opens the driver from ``(port, full)`` (tests may wrap it).
         on_notice: called with a line for each repair of what a crash left, before the
             robot is opened (default: logged as a warning).
+        on_step: called every control step of a trial (:data:`StepCallback`), e.g. for a
+            live status line; it runs in the control loop, so it must be quick.
 
     Raises:
         InputError: a bad request or output path, an incompatible library, a foreign
@@ -243,6 +230,10 @@ def run_robot_trials(
         RunFailure: the robot failed mid-run (see the module docstring).
     """
     _check_request(request)
+    if not config.cbr.enabled and request.library is not None:
+        raise InputError(
+            "the fixed navigator (cbr.enabled: false) neither loads nor saves a case library"
+        )
     notices: list[str] = []
     with _locked(request, notices):
         loaded, _ = _open_library(request, config)
@@ -257,6 +248,7 @@ def run_robot_trials(
             rows,
             wait_for_operator=wait_for_operator,
             on_trial=on_trial,
+            on_step=on_step,
             clock=clock,
             driver_factory=driver_factory,
         )
@@ -278,6 +270,97 @@ def _previous_rows(
     return [], []
 
 
+@dataclass
+class _OperatorStart:
+    """The robot session's body factory: before each trial, the operator puts the robot on
+    the start (``wait``), then the body is armed and its odometry zeroed; the same body
+    every trial. :attr:`running` is true from arming until the session has the trial."""
+
+    body: CreateBody
+    wait: OperatorPrompt
+    trial: int = 0
+    running: bool = False
+
+    def __call__(self, rng: np.random.Generator) -> CreateBody:
+        self.trial += 1
+        self.wait(self.trial)
+        self.body.begin_trial()
+        self.running = True
+        return self.body
+
+
+def _live_observers(
+    trials: int,
+    goal: NDArray[np.float64],
+    safety_margin: float,
+    on_step: StepCallback | None,
+) -> dict[int, StepObserver]:
+    """A step observer per trial that reports ``(trial, time, distance to goal, virtual
+    collisions so far)`` to ``on_step`` (none without it)."""
+    if on_step is None:
+        return {}
+
+    def observer(k: int) -> StepObserver:
+        virtual = VirtualCollisions(safety_margin)
+
+        def observe(percept: Percept, params: SchemaParams, out: SchemaOutput) -> None:
+            dx, dy = float(goal[0] - percept.pose[0]), float(goal[1] - percept.pose[1])
+            on_step(k, float(percept.time), math.hypot(dx, dy), virtual.see(percept))
+
+        return observe
+
+    return {k: observer(k) for k in range(1, trials + 1)}
+
+
+def _record_trial(
+    request: RobotTrialsRequest,
+    library: CaseLibrary | None,
+    rows: list[dict[str, Any]],
+) -> None:
+    """Write every row (the new trial's last) and the library: the library first, so the
+    next run trusts it (:func:`sins.resume.commit_trial`)."""
+    csv_path = request.out / "trials.csv"
+    if request.library is not None and library is not None:
+        commit_trial(csv_path, rows, functools.partial(save_library, library, request.library))
+    else:
+        write_trials_csv(csv_path, rows)
+
+
+def _plot_trial(
+    request: RobotTrialsRequest,
+    result: TrialResult,
+    experience: int,
+    paths: dict[int, NDArray[np.float64]],
+    rows: list[dict[str, Any]],
+    tolerance: float,
+    room: RoomMap | None,
+) -> Path:
+    """Draw ``OUT/paths/trial_NNN.png`` and redraw ``OUT/paths.png``; return the former."""
+    goal = np.array(request.goal, dtype=np.float64)
+    trial_png = request.out / "paths" / f"trial_{experience:03d}.png"
+    status = "reached" if result.reached else "not reached"
+    plot_trial_path(
+        result.path,
+        goal,
+        tolerance,
+        trial_png,
+        f"trial {experience}: {result.time:.1f} s, {status}, "
+        f"{result.virtual_collisions} virtual collisions",
+        room,
+    )
+    plot_study(
+        paths,
+        [int(r["experience"]) for r in rows],
+        [float(r["time"]) for r in rows],
+        [int(r["virtual_collisions"]) for r in rows],
+        goal,
+        tolerance,
+        request.out / "paths.png",
+        room,
+    )
+    return trial_png
+
+
 def _run_trials(
     request: RobotTrialsRequest,
     config: SinsConfig,
@@ -287,95 +370,94 @@ def _run_trials(
     *,
     wait_for_operator: OperatorPrompt,
     on_trial: Callable[[dict[str, Any]], None] | None,
+    on_step: StepCallback | None,
     clock: Clock | None,
     driver_factory: DriverFactory,
 ) -> RobotRunSummary:
-    out = request.out
-    csv_path = out / "trials.csv"
-    tuner = SinsTuner(config, loaded)
-    library = tuner.library
-    experience_start = library.experience
+    """The trials on the opened robot: :func:`sins.experiment.iter_trials`, the loop of
+    every body, with the robot as the body factory; rows, library and plots after each."""
+    tuner: SinsTuner | StaticTuner
+    if config.cbr.enabled:
+        tuner = SinsTuner(config, loaded)
+        library: CaseLibrary | None = tuner.library
+    else:  # the fixed navigator (cbr.enabled: false): no library
+        tuner, library = static_tuner(config), None
+    mode = MODE if library is not None else "static"
     goal = np.array(request.goal, dtype=np.float64)
-    tolerance = config.trial.goal_tolerance
-    summary = RobotRunSummary(trials_csv=csv_path, library=request.library)
+    room = None if request.room is None else RoomMap.from_emu_world(request.room)
+    summary = RobotRunSummary(trials_csv=request.out / "trials.csv", library=request.library)
     paths: dict[int, NDArray[np.float64]] = {}
-    body_clock = clock if clock is not None else WallClock(request.speedup)
-
     with driver_factory(request.port, request.full) as driver:
-        body = CreateBody(
-            driver,
-            calibration,
-            dt=config.robot.dt,
-            max_speed=config.robot.v_max,
-            max_accel=config.robot.max_accel,
-            clock=body_clock,
+        start = _OperatorStart(
+            CreateBody(
+                driver,
+                calibration,
+                dt=config.robot.dt,
+                max_speed=config.robot.v_max,
+                max_accel=config.robot.max_accel,
+                clock=clock if clock is not None else WallClock(request.speedup),
+            ),
+            wait_for_operator,
         )
-        for k in range(1, request.trials + 1):
-            experience = experience_start + k
-            wait_for_operator(k)
-            body.begin_trial()
-            _, agent_rng = trial_rng(request.seed, experience).spawn(2)
-            navigator = Navigator(config.navigator, body.v_max, agent_rng)
-            t0 = wallclock.perf_counter()
-            try:
-                result = run_trial(
-                    body,
-                    goal,
-                    navigator,
-                    tuner,
-                    agent_rng,
-                    time_limit=config.trial.time_limit,
-                    goal_tolerance=tolerance,
-                    safety_margin=config.navigator.safety_margin,
+        records = iter_trials(
+            WORLD_NAME,
+            config,
+            tuner,
+            trials=request.trials,
+            seed=request.seed,
+            experience_start=library.experience if library is not None else 0,
+            observers=_live_observers(
+                request.trials, goal, config.navigator.safety_margin, on_step
+            ),
+            body=start,
+            goal=goal,
+        )
+        try:
+            for record in records:
+                start.running = False
+                start.body.end_trial()
+                row = record.row(config, WORLD_NAME, mode)
+                rows.append(row)
+                _record_trial(request, library, rows)
+                paths[record.experience] = record.result.path
+                summary.plots.append(
+                    _plot_trial(
+                        request,
+                        record.result,
+                        record.experience,
+                        paths,
+                        rows,
+                        config.trial.goal_tolerance,
+                        room,
+                    )
                 )
-            except BaseException:
+                summary.rows.append(row)
+                if on_trial is not None:
+                    on_trial(row)
+        except BaseException:
+            if start.running and library is not None:  # keep what a failed trial learnt
                 _save_quietly(library, request.library)
-                raise
-            body.end_trial()
-            row = _row(
-                k, experience, request, config, result, library, wallclock.perf_counter() - t0
-            )
-            rows.append(row)
-            if request.library is not None:  # the library first: the next run trusts it
-                save = functools.partial(save_library, library, request.library)
-                commit_trial(csv_path, rows, save)
-            else:
-                write_trials_csv(csv_path, rows)
-            paths[experience] = result.path
-            trial_png = out / "paths" / f"trial_{experience:03d}.png"
-            status = "reached" if result.reached else "not reached"
-            plot_trial_path(
-                result.path,
-                goal,
-                tolerance,
-                trial_png,
-                f"trial {experience}: {result.time:.1f} s, {status}, "
-                f"{result.virtual_collisions} virtual collisions",
-            )
-            plot_study(
-                paths,
-                [int(r["experience"]) for r in rows],
-                [float(r["time"]) for r in rows],
-                [int(r["virtual_collisions"]) for r in rows],
-                goal,
-                tolerance,
-                out / "paths.png",
-            )
-            summary.plots.append(trial_png)
-            summary.rows.append(row)
-            if on_trial is not None:
-                on_trial(row)
-    summary.plots.append(out / "paths.png")
-    stats = driver.stats
-    summary.messages.append(
-        f"{len(summary.rows)} trial(s) written to {csv_path}; paths in {out / 'paths'}"
-    )
-    if request.library is not None:
-        summary.messages.append(
+            raise
+    summary.plots.append(request.out / "paths.png")
+    summary.messages += _messages(request, summary, library, driver.stats)
+    return summary
+
+
+def _messages(
+    request: RobotTrialsRequest,
+    summary: RobotRunSummary,
+    library: CaseLibrary | None,
+    stats: DriverStats,
+) -> list[str]:
+    out = request.out
+    n = len(summary.rows)
+    lines = [f"{n} trial(s) written to {out / 'trials.csv'}; paths in {out / 'paths'}"]
+    if request.library is not None and library is not None:
+        lines.append(
             f"library {request.library}: {library.n_cases} cases, experience {library.experience}"
         )
-    summary.messages.append(
+    lines.append(
         f"serial link: {stats.frames} frames, {stats.bad_frames} bad, "
         f"{stats.watchdog_stops} watchdog stop(s)"
     )
-    return summary
+    return lines

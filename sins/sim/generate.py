@@ -13,14 +13,26 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
+from sins.config import MAX_ROBOT_RADIUS, MAX_SEED, check_number
 from sins.errors import InputError
-from sins.sim.world import World
+from sins.sim.world import MAX_ARENA_SIZE, MAX_OBSTACLES, World
 
 FT = 0.3048
 """One foot in metres."""
 
 CLUTTER_TOLERANCE = 0.005
 """Generated clutter is within half a percentage point of the request."""
+
+# Limits (docs/reliability.md, *Limits*): what a generator request may ask for.
+MAX_CLUTTER = 0.6
+"""Clutter (covered fraction) must be in (0, MAX_CLUTTER)."""
+MIN_OBSTACLE_RADIUS = 0.05
+"""Smallest obstacle radius a generator draws, metres."""
+MAX_GAP = 10.0
+"""Largest gap between generated obstacles, metres."""
+MAX_GRID_CELLS = 4_000_000
+"""Most cells of the occupancy grid of the solvability check (a 200 × 200 m arena at
+0.1 m): about 150 MB of working memory."""
 
 
 def occupancy_grid(
@@ -31,6 +43,13 @@ def occupancy_grid(
     Returns the grid and its cell size. Cell ``(j, i)`` has centre
     ``((i + 0.5) * res, (j + 0.5) * res)``.
     """
+    check_number(resolution, "grid resolution", 0.0, None, low_open=True, unit="m")
+    cells = np.ceil(world.width / resolution) * np.ceil(world.height / resolution)
+    if not cells <= MAX_GRID_CELLS:
+        raise InputError(
+            f"a {world.width:g} x {world.height:g} m arena at {resolution:g} m needs a grid of "
+            f"{cells:.3g} cells, more than the limit of {MAX_GRID_CELLS:,}"
+        )
     nx = max(1, int(np.ceil(world.width / resolution)))
     ny = max(1, int(np.ceil(world.height / resolution)))
     xs = (np.arange(nx) + 0.5) * resolution
@@ -39,7 +58,13 @@ def occupancy_grid(
     blocked = (gx < inflate) | (gy < inflate)
     blocked |= (gx > world.width - inflate) | (gy > world.height - inflate)
     for x, y, r in world.circles:
-        blocked |= (gx - x) ** 2 + (gy - y) ** 2 < (r + inflate) ** 2
+        # Only the cells of the disc's bounding box can be inside it.
+        reach = r + inflate
+        i0, i1 = np.searchsorted(xs, [x - reach, x + reach])
+        j0, j1 = np.searchsorted(ys, [y - reach, y + reach])
+        dx2 = (xs[i0:i1] - x) ** 2
+        dy2 = (ys[j0:j1] - y) ** 2
+        blocked[j0:j1, i0:i1] |= dy2[:, None] + dx2[None, :] < reach**2
     for seg in world.segments()[4:]:
         blocked |= _segment_distance(gx, gy, seg) < inflate
     return blocked, resolution
@@ -115,6 +140,40 @@ def _place_clutter(
     return np.asarray(placed, dtype=np.float64).reshape(-1, 3)
 
 
+def check_clutter_request(
+    clutter: float,
+    seed: int,
+    width: float,
+    height: float,
+    r_min: float,
+    r_max: float,
+    min_gap: float,
+    robot_radius: float,
+) -> None:
+    """Refuse, with one line stating the limit, a clutter request outside the limits or
+    one that would need more than :data:`MAX_OBSTACLES` obstacles."""
+    check_number(clutter, "clutter", 0.0, MAX_CLUTTER, low_open=True, high_open=True)
+    check_number(seed, "seed", 0, MAX_SEED, integer=True)
+    check_number(width, "width", 0.0, MAX_ARENA_SIZE, low_open=True, unit="m")
+    check_number(height, "height", 0.0, MAX_ARENA_SIZE, low_open=True, unit="m")
+    check_number(r_min, "r_min", MIN_OBSTACLE_RADIUS, MAX_ARENA_SIZE, unit="m")
+    check_number(r_max, "r_max", MIN_OBSTACLE_RADIUS, MAX_ARENA_SIZE, unit="m")
+    check_number(min_gap, "min_gap", 0.0, MAX_GAP, unit="m")
+    check_number(robot_radius, "robot_radius", 0.0, MAX_ROBOT_RADIUS, low_open=True, unit="m")
+    if r_min > r_max:
+        raise InputError(f"radius range must satisfy r_min <= r_max, got [{r_min}, {r_max}]")
+    if 2 * r_max >= min(width, height):
+        raise InputError(f"r_max {r_max} does not fit in a {width} x {height} arena")
+    mean_area = np.pi * (r_min**2 + r_min * r_max + r_max**2) / 3  # E[pi r^2], r ~ U
+    needed = clutter * width * height / mean_area
+    if needed > MAX_OBSTACLES:
+        raise InputError(
+            f"clutter {clutter:g} of a {width:g} x {height:g} m arena with radii in "
+            f"[{r_min:g}, {r_max:g}] m needs about {needed:,.0f} obstacles, more than the "
+            f"limit of {MAX_OBSTACLES:,}; use larger obstacles or a smaller arena"
+        )
+
+
 def generate_clutter(
     clutter: float,
     seed: int,
@@ -136,17 +195,10 @@ def generate_clutter(
     0.68 m robot pass between any two with 16 cm to spare on each side, so pockets are
     formed by arrangements of obstacles, not by slits narrower than the robot.
 
-    Raises ``InputError`` for a clutter outside (0, 0.6), bad radii, or when no solvable
-    world at that clutter was found in ``attempts`` derived seeds.
+    Raises ``InputError`` for a request outside the limits (:func:`check_clutter_request`),
+    or when no solvable world at that clutter was found in ``attempts`` derived seeds.
     """
-    if not 0.0 < clutter < 0.6:
-        raise InputError(f"clutter must be in (0, 0.6), got {clutter}")
-    if not 0.0 < r_min <= r_max:
-        raise InputError(f"radius range must satisfy 0 < r_min <= r_max, got [{r_min}, {r_max}]")
-    if min_gap < 0:
-        raise InputError(f"min_gap must be >= 0, got {min_gap}")
-    if 2 * r_max >= min(width, height):
-        raise InputError(f"r_max {r_max} does not fit in a {width} x {height} arena")
+    check_clutter_request(clutter, seed, width, height, r_min, r_max, min_gap, robot_radius)
     target_area = clutter * width * height
     keep_free = np.array([start, goal], dtype=np.float64)
     reached = 0.0
@@ -213,6 +265,8 @@ def generate_box_canyon(
     where goal attraction and obstacle repulsion cancel: the local minimum reactive
     navigators are known for.
     """
+    check_number(width, "width", 0.0, MAX_ARENA_SIZE, low_open=True, unit="m")
+    check_number(height, "height", 0.0, MAX_ARENA_SIZE, low_open=True, unit="m")
     if width < canyon_width + 4.0 or height < canyon_depth + 12.0:
         raise InputError(
             f"a {canyon_width:g} x {canyon_depth:g} m box canyon needs an arena of at least "

@@ -35,14 +35,23 @@ from sins.fileio import atomic_write_text
 WORLD_FORMAT = "sins-world"
 WORLD_VERSION = 1
 
+# Limits (docs/reliability.md, *Limits*): a world within them is simulated, drawn and
+# checked for solvability in bounded memory and time.
+MAX_ARENA_SIZE = 200.0
+"""Largest arena width or height, metres (the solvability grid is then 2000 × 2000 cells)."""
+MAX_OBSTACLES = 10_000
+"""Most circular obstacles in a world."""
+MAX_WALL_POINTS = 10_000
+"""Most wall polyline points in a world, over all walls."""
+
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class _Arena(_Strict):
-    width: float = Field(gt=0.0)
-    height: float = Field(gt=0.0)
+    width: float = Field(gt=0.0, le=MAX_ARENA_SIZE)
+    height: float = Field(gt=0.0, le=MAX_ARENA_SIZE)
 
 
 class _Circle(_Strict):
@@ -73,8 +82,16 @@ class _WorldFile(_Strict):
     arena: _Arena
     start: tuple[float, float]
     goal: tuple[float, float]
-    obstacles: list[_Circle] = []
-    walls: list[list[tuple[float, float]]] = []
+    obstacles: list[_Circle] = Field(default_factory=list, max_length=MAX_OBSTACLES)
+    walls: list[list[tuple[float, float]]] = Field(default_factory=list, max_length=MAX_WALL_POINTS)
+
+    @field_validator("walls")
+    @classmethod
+    def _wall_points(cls, walls: list[list[tuple[float, float]]]) -> Any:
+        points = sum(len(line) for line in walls)
+        if points > MAX_WALL_POINTS:
+            raise ValueError(f"{points} wall points, more than the limit of {MAX_WALL_POINTS}")
+        return walls
 
 
 @dataclass(frozen=True)
@@ -146,6 +163,17 @@ def _check_geometry(world: World, source: str) -> None:
     for i, (x, y, _) in enumerate(world.circles):
         if not (0 <= x <= world.width and 0 <= y <= world.height):
             raise InputError(f"{source}: obstacle {i} has its centre ({x}, {y}) outside the arena")
+
+
+def check_goal_tolerance(world: World, tolerance: float) -> None:
+    """Refuse a goal tolerance that the start already meets (every trial would be
+    "reached" at 0 s): it must be below the start–goal distance."""
+    distance = float(np.hypot(*(world.goal - world.start)))
+    if not tolerance < distance:
+        raise InputError(
+            f"{world.name}: goal tolerance {tolerance:g} m must be smaller than the "
+            f"start-goal distance {distance:.2f} m"
+        )
 
 
 def world_from_dict(data: Any, source: str, name: str = "world") -> World:

@@ -8,6 +8,8 @@ function, so either module may import the other first.
 from __future__ import annotations
 
 import contextlib
+import logging
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -25,6 +27,8 @@ def summary_table(summary: SweepSummary) -> Any:
     """A rich table: median time per cell at the first and the last experience level."""
     from rich.table import Table
 
+    from sins.console import safe
+
     first = summary.cells[0].first.experience if summary.cells else 1
     last = summary.cells[0].last.experience if summary.cells else 1
     table = Table(title=f"median time (s) per cell, {summary.learners_total} learners")
@@ -37,7 +41,7 @@ def summary_table(summary: SweepSummary) -> Any:
     for cell in summary.cells:
         table.add_row(
             str(cell.cell),
-            *(str(cell.labels[name]) for name in summary.label_columns),
+            *(safe(cell.labels[name]) for name in summary.label_columns),
             f"{cell.first.median:.1f}",
             f"{cell.last.median:.1f}",
             f"{cell.last.n_reached}/{cell.last.n}",
@@ -78,6 +82,32 @@ def sweep_command(
     )
 
 
+DASK_LOGGERS = ("distributed", "tornado", "bokeh", "asyncio")
+"""Loggers a Dask client writes through (``distributed`` gives its own handlers at import)."""
+
+
+@contextlib.contextmanager
+def quiet_dask() -> Iterator[None]:
+    """Silence the Dask client's loggers for the duration: when the scheduler goes away
+    they print tracebacks of reconnection attempts, while the sweep reports the loss
+    itself in one line (``--debug`` leaves them on)."""
+    import distributed  # noqa: F401 (its import configures the loggers set here)
+
+    names = {
+        name
+        for name in (*DASK_LOGGERS, *logging.root.manager.loggerDict)
+        if name.split(".")[0] in DASK_LOGGERS
+    }
+    saved = {name: logging.getLogger(name).level for name in names}
+    try:
+        for name in names:
+            logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+        yield
+    finally:
+        for name, level in saved.items():
+            logging.getLogger(name).setLevel(level)
+
+
 def _sweep(
     ctx: typer.Context,
     grid: Path,
@@ -86,12 +116,15 @@ def _sweep(
     scheduler: str | None,
     save_libraries: bool,
 ) -> None:
-    from sins.cli import console, err_console, progress
+    from sins.cli import console, err_console, is_debug, progress
+    from sins.console import safe
     from sins.sweep.run import run_sweep
 
     target = out if out is not None else default_out(grid)
     state: dict[str, Any] = {"done": 0}
     with contextlib.ExitStack() as stack:
+        if scheduler is not None and not is_debug(ctx):
+            stack.enter_context(quiet_dask())
         # The bar starts with the first report, so bad input prints its one line alone.
         bars: dict[str, Any] = {}
 
@@ -111,7 +144,7 @@ def _sweep(
             if p.last is None:
                 return
             bar = bars["bar"]
-            bar.update(bars["learners"], completed=p.done, status=f"last: {p.last_label}")
+            bar.update(bars["learners"], completed=p.done, status=f"last: {safe(p.last_label)}")
             bar.update(
                 bars["trials"],
                 completed=p.done * trials,
@@ -130,13 +163,13 @@ def _sweep(
         except KeyboardInterrupt:
             stack.close()
             err_console.print(
-                f"{state['done']} finished learners are kept in {target}; "
+                f"{state['done']} finished learners are kept in {safe(target)}; "
                 "rerun the same command to resume"
             )
             raise
     console.print(summary_table(summary))
     for line in summary.messages:
-        console.print(line, highlight=False)
+        console.print(safe(line), highlight=False)
     if summary.learners_run:
         console.print(
             f"{summary.learners_run} learners ({summary.trials_run} trials) in "

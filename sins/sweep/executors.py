@@ -23,6 +23,7 @@ from concurrent.futures.process import BrokenProcessPool
 from itertools import islice
 from typing import Any, Protocol, TypeVar
 
+from sins.config import check_number
 from sins.errors import InputError, RunFailure
 
 log = logging.getLogger(__name__)
@@ -35,7 +36,13 @@ CONNECT_TIMEOUT = 5.0
 WORKER_TIMEOUT = 30.0
 """Seconds to wait for a Dask cluster with no workers to get one."""
 
-_ADDRESS = re.compile(r"^[a-z][a-z0-9+]*://\[?[A-Za-z0-9_.:-]+\]?:\d{1,5}$")
+MAX_WORKERS = 256
+"""Most local worker processes (each holds a simulator and a library)."""
+
+SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
+"""Protocols a Dask scheduler listens on (``http`` is its dashboard, not a scheduler)."""
+
+_ADDRESS = re.compile(r"^(?P<scheme>[a-z][a-z0-9+]*)://\[?[A-Za-z0-9_.:-]+\]?:(?P<port>\d{1,5})$")
 
 
 class TaskError(Exception):
@@ -110,8 +117,8 @@ class LocalPool:
     with forkserver (spawn where there is none) on the first :meth:`imap_unordered`."""
 
     def __init__(self, workers: int | None = None) -> None:
-        if workers is not None and workers < 1:
-            raise InputError(f"--workers must be at least 1, got {workers}")
+        if workers is not None:
+            check_number(workers, "--workers", 1, MAX_WORKERS, integer=True)
         self.workers = workers or _cores()
         self._pool: ProcessPoolExecutor | None = None
 
@@ -200,6 +207,23 @@ def _worker_versions() -> dict[str, str]:
     }
 
 
+def check_address(address: str) -> None:
+    """Refuse, at once, what cannot be a Dask scheduler's address: the form is
+    ``SCHEME://HOST:PORT`` with a scheme of :data:`SCHEMES` and a port in 1..65535."""
+    match = _ADDRESS.match(address)
+    shown = address
+    if match is None:
+        raise InputError(f"--scheduler {shown!r}: expected an address like tcp://HOST:PORT")
+    if match["scheme"] not in SCHEMES:
+        hint = " (that is the dashboard's protocol)" if match["scheme"] in ("http", "https") else ""
+        raise InputError(
+            f"--scheduler {shown}: a Dask scheduler speaks {', '.join(SCHEMES)}, "
+            f"not {match['scheme']}{hint}; give tcp://HOST:PORT (port 8786 by default)"
+        )
+    if not 1 <= int(match["port"]) <= 65535:
+        raise InputError(f"--scheduler {shown}: port {match['port']} is not in 1..65535")
+
+
 class DaskCluster:
     """An existing Dask distributed cluster at ``address`` (``tcp://HOST:PORT``).
 
@@ -214,8 +238,7 @@ class DaskCluster:
         connect_timeout: float = CONNECT_TIMEOUT,
         worker_timeout: float = WORKER_TIMEOUT,
     ) -> None:
-        if not _ADDRESS.match(address):
-            raise InputError(f"--scheduler {address!r}: expected an address like tcp://HOST:PORT")
+        check_address(address)
         from distributed import Client
 
         self.address = address
@@ -284,15 +307,34 @@ class DaskCluster:
                 try:
                     result = future.result()
                 except Exception as err:
+                    if self._lost(err):
+                        raise self._lost_failure() from None
                     raise TaskError(task, err) from err
                 future.release()
-                for new in submit(1):
-                    queue.add(new)
+                try:
+                    for new in submit(1):
+                        queue.add(new)
+                except (OSError, TimeoutError) as err:
+                    if self._lost(err):
+                        raise self._lost_failure() from None
+                    raise
                 yield result
         finally:
             if inputs:
                 with contextlib.suppress(Exception):
                     client.cancel(list(queue.futures))
+
+    def _lost(self, err: BaseException) -> bool:
+        """Whether ``err`` means the scheduler went away (not that a learner failed)."""
+        if getattr(err, "reason", None) == "scheduler-connection-lost":
+            return True
+        return getattr(self._client, "status", "running") != "running"
+
+    def _lost_failure(self) -> RunFailure:
+        return RunFailure(
+            f"lost the connection to the Dask scheduler {self.address} (it stopped, or the "
+            "network failed); finished learners are kept: rerun the same command to resume"
+        )
 
     def close(self) -> None:
         client = getattr(self, "_client", None)

@@ -34,28 +34,47 @@ import numpy as np
 import yaml
 from pydantic import Field, ValidationError, model_validator
 
-from sins.config import Frozen, SinsConfig, parse_model, read_yaml, resolve_preset
+from sins.config import (
+    MAX_SEED,
+    MAX_TIME_LIMIT,
+    MAX_TRIALS,
+    Frozen,
+    SinsConfig,
+    parse_model,
+    read_yaml,
+    resolve_preset,
+)
 from sins.errors import InputError
 from sins.experiment import TRIAL_COLUMNS
 from sins.sim.body import SimBody
+from sins.sim.world import check_goal_tolerance
 from sins.sweep.factors import check_path, column_name, csv_value, get_path, json_value, set_path
 from sins.sweep.seeding import canonical_json, cell_identity, learner_seed
-from sins.sweep.worlds import GridWorld, resolve_worlds
+from sins.sweep.worlds import GridWorld, count_worlds, resolve_worlds
 
 GRID_VERSION = 1
+
+# Limits (docs/reliability.md, *Limits*), checked before any world is generated or any
+# cell is built, so an absurd grid is refused at once.
+MAX_SWEEP_CELLS = 10_000
+"""Most cells (worlds × factor levels) in a grid."""
+MAX_SWEEP_LEARNERS = 100_000
+"""Most learners (cells × learners per cell) in a grid."""
+MAX_SWEEP_TRIALS = 1_000_000
+"""Most trials (learners × trials per learner) in a grid."""
 
 
 class GridFile(Frozen):
     """The grid file as written (worlds and factors are checked by :func:`load_grid`)."""
 
-    version: int = GRID_VERSION
+    version: int = Field(GRID_VERSION, ge=1)
     base: SinsConfig = SinsConfig()
     factors: dict[str, Any] = Field(default_factory=dict)
     worlds: list[Any] = Field(min_length=1)
-    learners: int = Field(5, ge=1, le=100_000)
-    trials: int = Field(30, ge=1, le=100_000)
-    seed: int = Field(0, ge=0)
-    time_limit: float | None = Field(None, gt=0.0)
+    learners: int = Field(5, ge=1, le=MAX_SWEEP_LEARNERS)
+    trials: int = Field(30, ge=1, le=MAX_TRIALS)
+    seed: int = Field(0, ge=0, le=MAX_SEED)
+    time_limit: float | None = Field(None, gt=0.0, le=MAX_TIME_LIMIT)
 
     @model_validator(mode="after")
     def _version(self) -> GridFile:
@@ -230,6 +249,10 @@ def _factor(path: str, raw: Any, base: dict[str, Any], source: str) -> Factor:
         )
     if not raw:
         raise InputError(f"{where}: empty list; give at least one level")
+    if len(raw) > MAX_SWEEP_CELLS:
+        raise InputError(
+            f"{where}: {len(raw)} levels, more than the limit of {MAX_SWEEP_CELLS:,} cells"
+        )
     levels: list[Any] = []
     for level in raw:
         data = copy.deepcopy(base)
@@ -264,16 +287,41 @@ def _cells(
                     f"{source}: factors: the combination {label} is not a valid configuration "
                     f"({_first_message(err)})"
                 ) from None
-            robot_key = (world.digest, canonical_json(config.robot.model_dump(mode="json")))
+            fit = {
+                "robot": config.robot.model_dump(mode="json"),
+                "goal_tolerance": config.trial.goal_tolerance,
+            }
+            robot_key = (world.digest, canonical_json(fit))
             if robot_key not in fitted:
                 try:
                     SimBody(world.world, config.robot, np.random.default_rng(0))
+                    check_goal_tolerance(world.world, config.trial.goal_tolerance)
                 except InputError as err:
                     raise InputError(f"{source}: {world.origin} with {label}: {err}") from None
                 fitted.add(robot_key)
             identity = cell_identity(config, world.digest)
             cells.append(Cell(len(cells), world, levels, config, identity))
     return tuple(cells)
+
+
+def check_size(spec: GridFile, source: str) -> None:
+    """Refuse a grid over :data:`MAX_SWEEP_CELLS`, :data:`MAX_SWEEP_LEARNERS` or
+    :data:`MAX_SWEEP_TRIALS`, counting before anything is generated or built."""
+    cells = count_worlds(spec.worlds, source)
+    for levels in spec.factors.values():
+        cells *= len(levels) if isinstance(levels, list) else 1
+    learners = cells * spec.learners
+    trials = learners * spec.trials
+    for what, n, limit in (
+        ("cells (worlds × factor levels)", cells, MAX_SWEEP_CELLS),
+        ("learners (cells × learners)", learners, MAX_SWEEP_LEARNERS),
+        ("trials (learners × trials)", trials, MAX_SWEEP_TRIALS),
+    ):
+        if n > limit:
+            raise InputError(
+                f"{source}: the grid has {n:,} {what}, more than the limit of {limit:,}; "
+                "split it into smaller sweeps"
+            )
 
 
 def load_grid(path: Path) -> Grid:
@@ -288,6 +336,7 @@ def load_grid(path: Path) -> Grid:
     if isinstance(raw, dict) and isinstance(raw.get("base"), dict):
         raw = {**raw, "base": resolve_preset(raw["base"], f"{source}: base")}
     spec = parse_model(GridFile, raw, source)
+    check_size(spec, source)
     base = _base(spec, source)
     base_data = base.model_dump()
     factors = [_factor(str(p), raw, base_data, source) for p, raw in spec.factors.items()]

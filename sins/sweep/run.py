@@ -20,9 +20,11 @@ from pathlib import Path
 from typing import Any
 
 import sins
+from sins.config import check_number
 from sins.errors import InputError, RunFailure
+from sins.fileio import check_writable_directory
 from sins.sweep.cells import CellStats, cell_stats, cells_columns
-from sins.sweep.executors import Executor, TaskError, make_executor
+from sins.sweep.executors import MAX_WORKERS, Executor, TaskError, check_address, make_executor
 from sins.sweep.grid import Grid, identity_diff, load_grid
 from sins.sweep.manifest import end_run, new_manifest, start_run
 from sins.sweep.results import ResultsDir, learner_name, write_csv
@@ -252,11 +254,14 @@ def run_sweep(
     finished learners stay on disk either way, and the same call resumes.
     """
     t0 = wallclock.perf_counter()
-    grid = load_grid(grid_path)
-    if workers is not None and workers < 1:
-        raise InputError(f"--workers must be at least 1, got {workers}")
+    if workers is not None:
+        check_number(workers, "--workers", 1, MAX_WORKERS, integer=True)
     if workers is not None and scheduler is not None:
         raise InputError("give --workers or --scheduler, not both (a cluster has its own workers)")
+    if scheduler is not None:
+        check_address(scheduler)
+    grid = load_grid(grid_path)
+    check_writable_directory(out, "--out")
     results = ResultsDir(out)
     _check_out(results, grid)
     # Connect before writing anything, so an unusable executor leaves no trace.

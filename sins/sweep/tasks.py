@@ -19,10 +19,11 @@ from typing import Any
 
 import psutil
 
+from sins.agent import StaticTuner
 from sins.cbr.library import library_bytes
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig
-from sins.experiment import TRIAL_COLUMNS, iter_trials
+from sins.experiment import TRIAL_COLUMNS, iter_trials, static_tuner
 from sins.sim.world import World
 from sins.sweep.grid import Grid
 
@@ -86,19 +87,27 @@ def peak_rss_bytes() -> int:
 
 
 def run_learner(task: LearnerTask) -> LearnerResult:
-    """Run one learner: a fresh :class:`~sins.cbr.tuner.SinsTuner` through ``task.trials``
-    trials seeded ``task.seed`` (``sins.experiment.iter_trials``)."""
+    """Run one learner: a fresh :class:`~sins.cbr.tuner.SinsTuner` (the fixed navigator
+    when ``cbr.enabled`` is false) through ``task.trials`` trials seeded ``task.seed``
+    (``sins.experiment.iter_trials``)."""
     t0, cpu0 = wallclock.perf_counter(), wallclock.process_time()
-    tuner = SinsTuner(task.config)
+    tuner: SinsTuner | StaticTuner = (
+        SinsTuner(task.config) if task.config.cbr.enabled else static_tuner(task.config)
+    )
+    mode = MODE if task.config.cbr.enabled else "static"
     head = {"cell": task.cell, "learner": task.learner}
     extra = dict(task.extra)
     rows = tuple(
-        {**head, **record.row(task.config, task.world, MODE), **extra}
+        {**head, **record.row(task.config, task.world, mode), **extra}
         for record in iter_trials(
             task.world, task.config, tuner, trials=task.trials, seed=task.seed
         )
     )
-    library = library_bytes(tuner.library) if task.save_library else None
+    library = (
+        library_bytes(tuner.library)
+        if task.save_library and isinstance(tuner, SinsTuner)
+        else None
+    )
     return LearnerResult(
         cell=task.cell,
         learner=task.learner,

@@ -16,16 +16,16 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import yaml
 from pydantic import Field
 
-from sins.config import Frozen, parse_model
+from sins.config import MAX_ROBOT_RADIUS, MAX_SEED, Frozen, parse_model
 from sins.errors import InputError
-from sins.sim.generate import generate_clutter
-from sins.sim.world import World, load_world, world_from_dict, world_to_yaml
+from sins.sim.generate import MAX_CLUTTER, MAX_GAP, MIN_OBSTACLE_RADIUS, generate_clutter
+from sins.sim.world import MAX_ARENA_SIZE, World, load_world, world_from_dict, world_to_yaml
 
 
 class ClutterWorlds(Frozen):
@@ -33,19 +33,26 @@ class ClutterWorlds(Frozen):
     (clutter, seed), named ``<name><percent>-s<seed>`` (``clutter15-s1``)."""
 
     kind: Literal["clutter"]
-    clutter: list[float] = Field(min_length=1)
-    seeds: list[int] = Field(default_factory=lambda: [0], min_length=1)
-    name: str = Field("clutter", min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
-    width: float = Field(30.0, gt=0.0)
-    height: float = Field(30.0, gt=0.0)
+    clutter: list[Annotated[float, Field(gt=0.0, lt=MAX_CLUTTER)]] = Field(min_length=1)
+    seeds: list[Annotated[int, Field(ge=0, le=MAX_SEED)]] = Field(
+        default_factory=lambda: [0], min_length=1
+    )
+    name: str = Field("clutter", min_length=1, max_length=100, pattern=r"^[A-Za-z0-9_.-]+$")
+    width: float = Field(30.0, gt=0.0, le=MAX_ARENA_SIZE)
+    height: float = Field(30.0, gt=0.0, le=MAX_ARENA_SIZE)
     start: tuple[float, float] | None = None
     """Default: ``(min(3, width/10), min(3, height/10))``, as ``sins world generate``."""
     goal: tuple[float, float] | None = None
     """Default: the start mirrored into the opposite corner."""
-    r_min: float = Field(0.4, gt=0.0)
-    r_max: float = Field(1.2, gt=0.0)
-    min_gap: float = Field(1.0, ge=0.0)
-    robot_radius: float = Field(0.34, gt=0.0)
+    r_min: float = Field(0.4, ge=MIN_OBSTACLE_RADIUS, le=MAX_ARENA_SIZE)
+    r_max: float = Field(1.2, ge=MIN_OBSTACLE_RADIUS, le=MAX_ARENA_SIZE)
+    min_gap: float = Field(1.0, ge=0.0, le=MAX_GAP)
+    robot_radius: float = Field(0.34, gt=0.0, le=MAX_ROBOT_RADIUS)
+
+    @property
+    def count(self) -> int:
+        """How many worlds the spec makes."""
+        return len(self.clutter) * len(self.seeds)
 
 
 @dataclass(frozen=True)
@@ -125,30 +132,46 @@ def _from_file(entry: str, base_dir: Path, source: str, where: str) -> GridWorld
     return GridWorld(world.name, world, world_digest(world), text, f"{where}: {entry}")
 
 
+def parse_world_entries(entries: Any, source: str) -> list[str | ClutterWorlds]:
+    """Validate a grid's ``worlds`` list without loading or generating anything: file
+    names stay strings, generator specs become :class:`ClutterWorlds`."""
+    if not isinstance(entries, list) or not entries:
+        raise InputError(
+            f"{source}: worlds: give a list of world files and/or generator specs "
+            "such as {kind: clutter, clutter: [0.15], seeds: [1]}"
+        )
+    parsed: list[str | ClutterWorlds] = []
+    for i, entry in enumerate(entries):
+        if isinstance(entry, str):
+            parsed.append(entry)
+        elif isinstance(entry, dict):
+            parsed.append(parse_model(ClutterWorlds, entry, source, prefix=("worlds", i)))
+        else:
+            raise InputError(
+                f"{source}: worlds[{i}]: expected a world file name or a generator spec "
+                f"mapping, got {type(entry).__name__}"
+            )
+    return parsed
+
+
+def count_worlds(entries: Any, source: str) -> int:
+    """How many worlds a grid's ``worlds`` list makes (nothing is loaded or generated)."""
+    return sum(1 if isinstance(e, str) else e.count for e in parse_world_entries(entries, source))
+
+
 def resolve_worlds(entries: Any, base_dir: Path, source: str) -> tuple[GridWorld, ...]:
     """Load or generate every world of a grid's ``worlds`` list, in order.
 
     Raises a one-line :class:`InputError` naming the grid file and the entry for a
     missing or invalid file, a bad generator spec, or two worlds with the same name.
     """
-    if not isinstance(entries, list) or not entries:
-        raise InputError(
-            f"{source}: worlds: give a list of world files and/or generator specs "
-            "such as {kind: clutter, clutter: [0.15], seeds: [1]}"
-        )
     worlds: list[GridWorld] = []
-    for i, entry in enumerate(entries):
+    for i, entry in enumerate(parse_world_entries(entries, source)):
         where = f"worlds[{i}]"
         if isinstance(entry, str):
             worlds.append(_from_file(entry, base_dir, source, where))
-        elif isinstance(entry, dict):
-            spec = parse_model(ClutterWorlds, entry, source, prefix=("worlds", i))
-            worlds.extend(_generated(spec, source, where))
         else:
-            raise InputError(
-                f"{source}: {where}: expected a world file name or a generator spec "
-                f"mapping, got {type(entry).__name__}"
-            )
+            worlds.extend(_generated(entry, source, where))
     seen: dict[str, GridWorld] = {}
     for w in worlds:
         if w.name in seen:

@@ -11,6 +11,7 @@ import pytest
 from sins.analysis import AnalysisOptions, analyze
 from sins.analysis.data import cell_medians, describe_study, load_trials
 from sins.analysis.design import standardise
+from sins.analysis.notes import Notes
 from sins.analysis.synthetic import make_single_run, make_study1, make_study2
 from sins.errors import InputError
 
@@ -199,19 +200,64 @@ def test_blank_clutter_of_hand_made_worlds_is_not_a_factor(tmp_path: Path) -> No
     assert study.factor_names == ["world"] and "clutter" in study.constant
 
 
+def _with_run_columns(trials: pd.DataFrame, goal_gain: float = 1.25,
+                      digest: str = "0123456789ab") -> pd.DataFrame:
+    """``trials`` with the columns sins.experiment.TrialRow adds to the synthetic ones."""
+    return trials.assign(obstacle_gain=0.5, goal_gain=goal_gain, noise_gain=0.5,
+                         noise_persistence=10.5, config_digest=digest)
+
+
 def test_the_trials_csv_that_sins_run_writes(tmp_path: Path) -> None:
     """The real column set (sins.experiment.TRIAL_COLUMNS): no learner, blank clutter."""
     from sins.experiment import TRIAL_COLUMNS
 
-    trials = make_single_run(4, experiences=12)
+    trials = _with_run_columns(make_single_run(4, experiences=12))
     trials["clutter"] = ""
     assert set(TRIAL_COLUMNS) <= set(trials.columns)
     trials[list(TRIAL_COLUMNS)].to_csv(tmp_path / "trials.csv", index=False)
     study = describe_study(load_trials(tmp_path), tmp_path / "trials.csv")
     assert study.factors == ()  # trial and wall_time are measurements, not factors
-    assert {"clutter", "mode", "world"} <= set(study.constant)
+    assert {"clutter", "mode", "world", "goal_gain", "noise_persistence"} <= set(study.constant)
+    assert "config_digest" not in study.constant
     result = analyze(tmp_path, options=AnalysisOptions(plots=False))
     assert "single_factor" in result.ran
+
+
+def test_the_config_digest_is_bookkeeping_never_a_factor(tmp_path: Path) -> None:
+    a = _with_run_columns(make_single_run(1, experiences=6, learner_column=True), digest="a" * 12)
+    b = _with_run_columns(make_single_run(2, experiences=6, learner_column=True), digest="b" * 12)
+    b["max_cases"] = 10
+    study = describe_study(pd.concat([a, b]), tmp_path / "trials.csv")
+    assert study.factor_names == ["max_cases"]
+
+
+def test_a_varying_starting_gain_is_a_factor(tmp_path: Path) -> None:
+    a = _with_run_columns(make_single_run(1, experiences=6, learner_column=True), goal_gain=1.0)
+    b = _with_run_columns(make_single_run(2, experiences=6, learner_column=True), goal_gain=1.5)
+    study = describe_study(pd.concat([a, b]), tmp_path / "trials.csv")
+    assert study.factor_names == ["goal_gain"]
+    assert study.factor("goal_gain").levels == (1.0, 1.5)
+
+
+def test_a_recorded_gain_beside_the_sweep_factor_it_repeats_is_used_once(tmp_path: Path) -> None:
+    """A sweep over params.goal_gain writes that column and the goal_gain record: one factor."""
+    frames = []
+    for i, gain in enumerate((1.0, 1.5)):
+        one = _with_run_columns(make_single_run(i, experiences=6, learner_column=True), gain)
+        frames.append(one.assign(**{"params.goal_gain": gain}))
+    notes = Notes()
+    study = describe_study(pd.concat(frames), tmp_path / "trials.csv", notes=notes)
+    assert study.factor_names == ["params.goal_gain"]
+    assert any("'goal_gain' varies with the factor 'params.goal_gain'" in text
+               for _, text in notes.items)
+
+
+def test_gains_blank_on_rows_of_an_older_sins_are_not_a_factor(tmp_path: Path) -> None:
+    old = make_single_run(1, experiences=6, learner_column=True)
+    new = _with_run_columns(make_single_run(1, experiences=6, learner_column=True))
+    new["experience"] += 6  # a library continued by a newer sins
+    study = describe_study(pd.concat([old, new]), tmp_path / "trials.csv")
+    assert study.factor_names == []
 
 
 def test_too_few_observations(tmp_path: Path) -> None:

@@ -17,11 +17,13 @@ from sins.analysis import AnalysisOptions, AnalysisResult, analyze
 from sins.analysis.synthetic import make_single_run, make_study1, make_study2
 
 STUDY1_FILES = {
-    "medians.csv", "standardisation.csv", "coefficients.csv", "anova_regression.csv",
+    "medians.csv", "standardisation.csv", "coefficients.csv", "coefficients_natural.csv",
+    "anova_regression.csv",
     "anova_terms.csv", "best_subsets.csv", "best_subsets_hierarchical.csv", "subsets_all.csv",
     "diagnostics.csv", "diagnostics.json", "surface.csv", "surface_law.csv", "dependence.csv",
     "single_factor.csv", "curve_comparison.csv", "learning_curve.csv", "case_profile.csv",
-    "residuals_vs_fitted.png", "normal_probability.png", "contour.png", "learning_curve.png",
+    "residuals_vs_fitted.png", "residuals_vs_factors.png", "normal_probability.png",
+    "contour.png", "learning_curve.png",
     "case_profile.png", "report.md", "report.json",
 }
 COLUMNS = {
@@ -41,8 +43,11 @@ COLUMNS = {
         "predicted_at_stationary", "eigen_1", "eigen_2", "verdict", "inside",
         "best_max_cases_std", "best_max_cases", "best_max_case_size_std", "best_max_case_size",
         "best_predicted", "best_on_boundary", "best_observed_max_cases",
-        "best_observed_max_case_size", "best_observed_predicted",
+        "best_observed_max_case_size", "best_observed_predicted", "lowest_median_experience",
+        "lowest_median_max_cases", "lowest_median_max_case_size", "lowest_median",
+        "lowest_median_predicted",
     ],
+    "coefficients_natural.csv": ["term", "coef", "se", "ci_low", "ci_high", "unit"],
     "surface_law.csv": ["context", "factor", "intercept_std", "slope_std", "intercept", "slope"],
     "dependence.csv": ["term", "coef_ols", "se_ols", "p_ols", "se_cluster_cell",
                        "p_cluster_cell", "coef_trial", "se_cluster_learner",
@@ -55,9 +60,9 @@ COLUMNS = {
     "learning_curve.csv": ["panel", "cell", "experience", "median", "q1", "q3", "n",
                            "success_rate", "fitted", "ci_low", "ci_high", "pi_low", "pi_high",
                            "fitted_single", "single_ci_low", "single_ci_high"],
-    "case_profile.csv": ["panel", "cell", "experience", "n", "n_cases_median", "n_cases_q1",
-                         "n_cases_q3", "mean_case_length_median", "mean_case_length_q1",
-                         "mean_case_length_q3"],
+    "case_profile.csv": ["panel", "cell", "group", "experience", "n", "n_cases_median",
+                         "n_cases_q1", "n_cases_q3", "mean_case_length_median",
+                         "mean_case_length_q1", "mean_case_length_q3"],
 }
 
 

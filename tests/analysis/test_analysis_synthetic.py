@@ -47,4 +47,5 @@ def test_formatting() -> None:
     assert fmt_num(np.int64(9)) == "9"
     assert fmt_num(True) == "yes"
     md = table(pd.DataFrame({"term": ["a|b"], "p": [0.5]}))
-    assert md.splitlines()[2] == "| `a\\|b` | 0.5000 |"
+    # A name that could break the table is escaped text, not a code span.
+    assert md.splitlines()[2] == "| a\\|b | 0.5000 |"

@@ -11,7 +11,7 @@ from robot_helpers import EmulatorFactory
 
 from sins.cbr.library import load_library
 from sins.errors import InputError, RunFailure
-from sins.experiment import TRIAL_COLUMNS
+from sins.experiment import TRIAL_COLUMNS, config_digest
 from sins.robot.calibration import default_calibration
 from sins.robot.config import robot_config
 from sins.robot.emuworld import lab_world
@@ -96,3 +96,55 @@ def test_disconnect_mid_trial_keeps_the_library(
     assert after.experience == before.experience == 1  # the broken trial is not counted
     assert after.n_cases >= before.n_cases
     assert len(_rows(tmp_path / "trials.csv")) == 1
+
+
+def test_rows_are_the_simulators_schema_and_steps_are_reported_live(
+    make_emulator: EmulatorFactory, tmp_path: Path
+) -> None:
+    room = lab_world()
+    emu = make_emulator(world=room, speedup=SPEEDUP)
+    steps: list[tuple[int, float, float, int]] = []
+    req = RobotTrialsRequest(
+        port=emu.slave_path, goal=GOAL, trials=1, out=tmp_path, speedup=SPEEDUP, seed=7,
+        room=room,
+    )
+    summary = run_robot_trials(
+        req, CONFIG, CAL, on_step=lambda *step: steps.append(step)  # type: ignore[arg-type]
+    )
+    (row,) = summary.rows
+    assert tuple(row) == TRIAL_COLUMNS
+    assert row["seed"] == 7 and row["world"] == "create2" and row["mode"] == "learning"
+    assert row["goal_gain"] == CONFIG.params.goal_gain
+    assert row["config_digest"] == config_digest(CONFIG)
+    assert _rows(tmp_path / "trials.csv")[0]["config_digest"] == config_digest(CONFIG)
+    assert len(steps) == row["steps"] and {s[0] for s in steps} == {1}
+    times = [s[1] for s in steps]
+    assert times == sorted(times) and times[0] < 0.5
+    assert steps[0][2] == pytest.approx(1.5, abs=0.05)  # the goal, 1.5 m ahead at the start
+    assert steps[-1][2] < steps[0][2] and steps[-1][3] <= row["virtual_collisions"]
+    assert (tmp_path / "paths.png").stat().st_size > 0
+
+
+def test_the_fixed_navigator_drives_the_robot_without_a_library(
+    make_emulator: EmulatorFactory, tmp_path: Path
+) -> None:
+    fixed = CONFIG.model_copy(update={"cbr": CONFIG.cbr.model_copy(update={"enabled": False})})
+    emu = make_emulator(world=lab_world(), speedup=SPEEDUP)
+    with pytest.raises(InputError, match="neither loads nor saves"):
+        run_robot_trials(
+            RobotTrialsRequest(port=emu.slave_path, goal=GOAL, trials=1,
+                               library=tmp_path / "lib.npz", out=tmp_path, speedup=SPEEDUP),
+            fixed, CAL,
+        )
+    assert not (tmp_path / "lib.npz").exists()
+    summary = run_robot_trials(
+        RobotTrialsRequest(port=emu.slave_path, goal=GOAL, trials=2, out=tmp_path,
+                           speedup=SPEEDUP),
+        fixed, CAL,
+    )
+    rows = _rows(tmp_path / "trials.csv")
+    assert [r["mode"] for r in rows] == ["static", "static"]
+    assert [r["n_cases"] for r in rows] == ["0", "0"]
+    assert [r["experience"] for r in rows] == ["1", "2"]
+    assert all(r["goal_gain"] == str(CONFIG.params.goal_gain) for r in rows)
+    assert len(summary.rows) == 2

@@ -111,7 +111,7 @@ def test_unreachable_clutter_fails_with_a_clear_message():
 
 @pytest.mark.parametrize("clutter", [0.0, -0.1, 0.6, 0.7, 1.0])
 def test_clutter_outside_the_open_interval_is_rejected(clutter):
-    with pytest.raises(InputError, match=r"clutter must be in \(0, 0.6\)"):
+    with pytest.raises(InputError, match=r"clutter must be a finite number in \(0, 0.6\)"):
         generate_clutter(clutter, 0)
 
 

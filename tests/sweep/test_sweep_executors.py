@@ -54,7 +54,7 @@ def test_local_pool_reports_the_failing_task() -> None:
 
 
 def test_options_are_checked() -> None:
-    with pytest.raises(InputError, match="at least 1"):
+    with pytest.raises(InputError, match=r"--workers must be an integer in \[1, 256\], got 0"):
         LocalPool(0)
     with pytest.raises(InputError, match="not both"):
         make_executor(2, "tcp://127.0.0.1:8786")

@@ -1,0 +1,103 @@
+"""SINS' fixed gains and SINS' learned gains through the same Gymnasium environment.
+
+Both policies drive ``sins/Navigation-v0`` on the same episodes (the same seeds): the
+fixed gains of ``config.params``, and a SINS learner whose tuner sees every body step
+and sets the gains each control interval, learning across the episodes. A policy of
+your own (an RL agent) can be compared with them by running it through the same
+``episodes``::
+
+    python examples/gym_fixed_vs_learned.py --world worlds/clutter15.yaml --episodes 10
+
+Requires ``pip install sins[gym]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import gymnasium
+import numpy as np
+
+import sins
+import sins.gym
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One episode: its return (sum of 1 − ρ), simulated time (s) and outcome."""
+
+    ret: float
+    time: float
+    reached: bool
+
+
+class Policy(Protocol):
+    """What :func:`run_episode` drives: :class:`sins.gym.SinsPolicy`, or your own."""
+
+    def begin(self, env: sins.gym.NavigationEnv, rng: np.random.Generator) -> np.ndarray:
+        """The first action of an episode ``env`` was just reset for."""
+        ...
+
+    def act(self, env: sins.gym.NavigationEnv) -> np.ndarray:
+        """The next action (``env`` has just stepped)."""
+        ...
+
+    def end(self, reached: bool) -> None:
+        """The episode is over."""
+        ...
+
+
+def run_episode(env: sins.gym.NavigationEnv, policy: Policy, seed: int) -> Episode:
+    """One episode of ``policy`` on ``env`` reset with ``seed`` (the policy's own
+    random stream is spawned from the seed too)."""
+    env.reset(seed=seed)
+    action = policy.begin(env, np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1,))))
+    total = 0.0
+    while True:
+        _, reward, terminated, truncated, info = env.step(action)
+        total += reward
+        if terminated or truncated:
+            policy.end(terminated)
+            return Episode(total, info["time"], terminated)
+        action = policy.act(env)
+
+
+def compare(
+    world: str | Path, episodes: int = 10, seed: int = 1, config: sins.Config | None = None
+) -> dict[str, list[Episode]]:
+    """``episodes`` episodes each of SINS' fixed gains (``"fixed"``) and of a SINS learner
+    (``"learned"``) on the same seeds ``seed, seed + 1, …``."""
+    config = config if config is not None else sins.Config()
+    env = gymnasium.make(sins.gym.ENV_ID, world=world, config=config).unwrapped
+    assert isinstance(env, sins.gym.NavigationEnv)
+    policies: dict[str, Policy] = {
+        "fixed": sins.gym.SinsPolicy(sins.FixedGains(config)),
+        "learned": sins.gym.SinsPolicy(sins.Learner(config)),
+    }
+    results = {
+        name: [run_episode(env, policy, seed + k) for k in range(episodes)]
+        for name, policy in policies.items()
+    }
+    env.close()
+    return results
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--world", default="worlds/clutter15.yaml")
+    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=1)
+    args = parser.parse_args()
+    for name, runs in compare(args.world, args.episodes, args.seed).items():
+        print(
+            f"{name:8s} mean return {np.mean([r.ret for r in runs]):7.2f}   "
+            f"mean time {np.mean([r.time for r in runs]):6.1f} s   "
+            f"reached {sum(r.reached for r in runs)}/{len(runs)}"
+        )
+
+
+if __name__ == "__main__":
+    main()

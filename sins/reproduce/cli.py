@@ -1,0 +1,71 @@
+"""``sins reproduce --out DIR``: parse options, call :func:`sins.reproduce.reproduce`,
+show one progress bar over the whole plan, print where the report is.
+
+Registered on the ``sins`` app as ``app.command("reproduce")(reproduce_command)``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+
+def reproduce_command(
+    out: Annotated[
+        Path, typer.Option(help="Output directory; rerun the same command to resume.")
+    ] = Path("out/reproduction"),
+    quick: Annotated[
+        bool,
+        typer.Option("--quick", help="The same plan at a reduced size (minutes), to check "
+                     "the pipeline."),
+    ] = False,
+    config: Annotated[
+        str,
+        typer.Option(help="Configuration reproduced: paper, default, cautious or a YAML "
+                     "file."),
+    ] = "paper",
+    workers: Annotated[
+        int | None, typer.Option(min=1, help="Local worker processes (default: every core).")
+    ] = None,
+    scheduler: Annotated[
+        str | None, typer.Option(help="Run the sweeps on a Dask cluster: tcp://HOST:PORT.")
+    ] = None,
+    alpha: Annotated[
+        float, typer.Option(help="Significance level of the verdicts and intervals.")
+    ] = 0.05,
+) -> None:
+    """Reproduce the paper's section 5 (studies 1–3, 5.5, 5.9, Fig. 2) and write
+    DIR/reproduction.md: each finding beside the paper's, with a verdict."""
+    from sins.cli import handle_errors
+
+    handle_errors(_reproduce)(out=out, quick=quick, config=config, workers=workers,
+                              scheduler=scheduler, alpha=alpha)
+
+
+def _reproduce(*, out: Path, quick: bool, config: str, workers: int | None,
+               scheduler: str | None, alpha: float) -> None:
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from sins.cli import console, err_console
+    from sins.errors import InputError
+    from sins.reproduce import ReproduceProgress, reproduce
+
+    if workers is not None and scheduler is not None:
+        raise InputError("give --workers or --scheduler, not both (a cluster has its own workers)")
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+               TextColumn("trials"), TimeElapsedColumn())
+    with Progress(*columns, console=err_console, transient=False) as bar:
+        task = bar.add_task("reproduce", total=None)
+
+        def on_progress(p: ReproduceProgress) -> None:
+            bar.update(task, completed=p.done, total=p.total, description=p.stage)
+
+        result = reproduce(out, quick=quick, config=config, workers=workers,
+                           scheduler=scheduler, alpha=alpha, progress=on_progress)
+    counts = result.findings["verdict"].value_counts().to_dict()
+    shown = ", ".join(f"{n} {k}" for k, n in counts.items())
+    console.print(f"{len(result.findings)} findings: {shown}", soft_wrap=True, highlight=False)
+    console.print(f"wrote {result.report} ({result.wall_time / 60:.1f} min)", soft_wrap=True,
+                  highlight=False, markup=False)
