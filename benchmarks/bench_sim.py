@@ -14,14 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
-from sins.agent import StaticTuner, Tuner
 from sins.cbr.tuner import SinsTuner
 from sins.config import CBRConfig, SinsConfig
-from sins.experiment import run_one_trial, trial_rng
 from sins.navigator import Navigator
 from sins.params import SchemaParams
 from sins.sim.body import SimBody
 from sins.sim.world import load_world
+from sins.trial import StaticTuner, Tuner
+from sins.trials import run_one_trial, trial_rng
 
 WORLD = Path(__file__).resolve().parent.parent / "worlds" / "clutter15.yaml"
 

@@ -312,7 +312,7 @@ def _report(
 def _plot(results: dict[str, ArmResult], path: Path) -> None:
     import matplotlib.pyplot as plt
 
-    from sins.plots import save_figure
+    from sins.viz.plots import save_figure
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(13, 5), layout="constrained")
     x = np.arange(1, TRIALS + 1)

@@ -32,14 +32,14 @@ from typing import Any
 
 import numpy as np
 
-from sins.agent import StaticTuner
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig, resolve_preset
-from sins.experiment import iter_trials
 from sins.params import PARAM_NAMES, SchemaParams
 from sins.sim.generate import generate_clutter
 from sins.sim.world import World, load_world
 from sins.sweep.factors import set_path
+from sins.trial import StaticTuner
+from sins.trials import iter_trials
 
 ROOT = Path(__file__).resolve().parent.parent
 TUNING_WORLD = ROOT / "worlds" / "clutter15.yaml"

@@ -29,11 +29,13 @@ Where each part of the paper lives:
 * ``sins.body`` — the ``Body`` protocol (sense / act / clock) the agent drives;
 * ``sins.sim`` — worlds, world generation, sonar ray casting and the pymunk body;
 * ``sins.cbr`` — continuous case-based reasoning (paper 4);
-* ``sins.agent`` — Algorithm 1: one trial of navigation with on-line tuning;
-* ``sins.experiment`` — trials of one learner, results rows and ``trials.csv``;
+* ``sins.trial`` — Algorithm 1: one trial of navigation with on-line tuning;
+* ``sins.trials`` — trials of one learner, results rows and ``trials.csv``;
+* ``sins.run`` — what ``sins run`` does: locks, the case library, resumable outputs;
 * ``sins.sweep`` — batch experiments over a grid (paper 5.2);
 * ``sins.analysis`` — regression / ANOVA reports (paper 5.3–5.7);
 * ``sins.robot`` — an iRobot Create 2 over its serial Open Interface (paper 5.8);
+* ``sins.viz`` — plots of worlds, paths and traces, and the animation of a trial;
 * ``sins.cli`` — the ``sins`` command, a thin layer over the above.
 """
 

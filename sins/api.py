@@ -2,7 +2,7 @@
 
 A thin layer over the library (nothing here computes): worlds and configurations are
 loaded by :mod:`sins.sim.world` and :mod:`sins.config`, trials run in
-:func:`sins.experiment.iter_trials`, learning is :class:`sins.cbr.tuner.SinsTuner`, the
+:func:`sins.trials.iter_trials`, learning is :class:`sins.cbr.tuner.SinsTuner`, the
 library file format is :mod:`sins.cbr.library`, and the analysis is
 :func:`sins.analysis.pipeline.run_analysis`::
 
@@ -25,15 +25,15 @@ from numbers import Integral
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from sins.agent import StaticTuner, Tuner
 from sins.cbr import library as _library
 from sins.cbr.library import LibraryShape, load_library, save_library
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig, load_config
 from sins.errors import InputError
-from sins.experiment import BodyFactory, TrialRow, iter_trials, static_tuner
 from sins.sim import world as _world
 from sins.sim.world import World
+from sins.trial import StaticTuner, Tuner
+from sins.trials import BodyFactory, TrialRow, iter_trials, static_tuner
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -267,7 +267,7 @@ def run_trials(
         ``params``, ``ranges`` and ``cbr`` must not.
     body : callable, optional
         Makes each trial's body from the trial's body random stream
-        (:data:`sins.experiment.BodyFactory`), for a real robot or a wrapped simulator;
+        (:data:`sins.trials.BodyFactory`), for a real robot or a wrapped simulator;
         defaults to a fresh simulated robot at ``world.start``.
 
     Returns

@@ -8,6 +8,7 @@ Every constant of the paper is here with the paper's value as default.
 from __future__ import annotations
 
 import difflib
+import json
 import math
 import numbers
 import typing
@@ -45,6 +46,8 @@ MAX_TIME_LIMIT = 86_400.0
 MAX_GOAL_TOLERANCE = 5.0
 """Largest goal tolerance, metres (it must also be below the start–goal distance)."""
 MAX_ROBOT_RADIUS = 2.0
+ROBOT_RADIUS = 0.34
+"""The robot's radius, m (a Denning MRV-III: 0.68 m across); ``robot.radius``'s default."""
 """Largest robot radius, metres."""
 MAX_LIBRARY_MEMORY = 256 * 2**20
 """Bytes a case library may take in memory at capacity (``max_cases`` × case size and
@@ -179,7 +182,7 @@ class RobotConfig(Frozen):
     ``v_max`` is the navigator's speed limit; ``dt`` the fixed control / physics step.
     """
 
-    radius: float = Field(0.34, gt=0.0, le=MAX_ROBOT_RADIUS)
+    radius: float = Field(ROBOT_RADIUS, gt=0.0, le=MAX_ROBOT_RADIUS)
     v_max: float = Field(0.5, gt=0.0, le=10.0)
     dt: float = Field(0.1, gt=0.0, le=1.0)
     max_accel: float = Field(2.0, gt=0.0, le=100.0)
@@ -209,16 +212,22 @@ class NavigatorConfig(Frozen):
         return self
 
 
+_DEFAULT_GAINS = SchemaParams()
+"""The default gains are :class:`~sins.params.SchemaParams`'s (declared once, there)."""
+
+
 class ParamsConfig(Frozen):
     """Fixed schema parameters (the static navigator, and the CBR's starting point).
 
     The defaults are the midpoints of the default ranges: a deliberately untuned
     starting point, not the best gains for any world."""
 
-    obstacle_gain: float = Field(0.5, ge=0.0, le=MAX_GAIN)
-    goal_gain: float = Field(1.25, ge=0.0, le=MAX_GAIN)
-    noise_gain: float = Field(0.5, ge=0.0, le=MAX_GAIN)
-    noise_persistence: float = Field(10.5, ge=1.0, le=MAX_PERSISTENCE)
+    obstacle_gain: float = Field(_DEFAULT_GAINS.obstacle_gain, ge=0.0, le=MAX_GAIN)
+    goal_gain: float = Field(_DEFAULT_GAINS.goal_gain, ge=0.0, le=MAX_GAIN)
+    noise_gain: float = Field(_DEFAULT_GAINS.noise_gain, ge=0.0, le=MAX_GAIN)
+    noise_persistence: float = Field(
+        _DEFAULT_GAINS.noise_persistence, ge=1.0, le=MAX_PERSISTENCE
+    )
 
     def to_params(self) -> SchemaParams:
         return SchemaParams(**self.model_dump())
@@ -259,7 +268,7 @@ class CBRConfig(Frozen):
     reward: Literal["external", "none"] = "external"
     control_interval: float = Field(1.0, gt=0.0, le=3600.0)
     """T, seconds of robot time between CBR cycles."""
-    history_depth: int = Field(20, ge=1, le=1000)
+    history_depth: int = Field(20, ge=2, le=1000)
     """How many associations the environment history E holds."""
     alpha: float = Field(0.5, ge=0.0, le=1e6)
     beta: float = Field(1.0, ge=0.0, le=1e6)
@@ -332,8 +341,6 @@ class CBRConfig(Frozen):
 
     @model_validator(mode="after")
     def _sizes(self) -> CBRConfig:
-        if self.history_depth < 2:
-            raise ValueError("history_depth must be at least 2")
         need = library_memory(self)
         if need > MAX_LIBRARY_MEMORY:
             raise ValueError(
@@ -376,6 +383,19 @@ class SinsConfig(Frozen):
             raise ValueError(
                 f"config version {self.version} is newer than this sins ({CONFIG_VERSION})"
             )
+        return self
+
+    @model_validator(mode="after")
+    def _gains_in_ranges(self) -> SinsConfig:
+        # The static navigator would use a gain outside its range as given and SINS would
+        # clip it to the range: the same setting would mean two runs. Refuse it.
+        for name in PARAM_NAMES:
+            value = getattr(self.params, name)
+            low, high = getattr(self.ranges, name)
+            if not low <= value <= high:
+                raise ValueError(
+                    f"params.{name} {value:g} lies outside ranges.{name} [{low:g}, {high:g}]"
+                )
         return self
 
 
@@ -472,6 +492,12 @@ def find_model(annotation: Any) -> type[BaseModel] | None:
     return None
 
 
+def canonical_json(data: Any) -> str:
+    """JSON with sorted keys and no whitespace: equal data ⇒ equal text (the basis of every
+    digest: configurations, sweep cells, grids)."""
+    return json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
 def format_validation_error(
     err: ValidationError, source: str, model: type[BaseModel], prefix: tuple[Any, ...] = ()
 ) -> str:
@@ -497,6 +523,8 @@ def format_validation_error(
         msg = msg[len("Value error, ") :]
     more = len(errors) - 1
     tail = f" (and {more} more problem{'s' if more > 1 else ''})" if more else ""
+    if not loc and not prefix:  # a check of the whole model names its own fields
+        return f"{source}: {msg}{tail}"
     return f"{source}: {path}: {msg}{tail}"
 
 

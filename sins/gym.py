@@ -10,7 +10,7 @@
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 
 The task is the one :func:`sins.run_trials` runs, through the same trial loop
-(:class:`sins.agent.TrialRun`) on the same simulated robot; only who sets the gains
+(:class:`sins.trial.TrialRun`) on the same simulated robot; only who sets the gains
 changes. One step is one control interval (``cbr.control_interval``, 1 s: the interval
 at which SINS adapts them):
 
@@ -43,7 +43,6 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from sins.agent import StaticTuner, TrialResult, TrialRun
 from sins.api import FixedGains, Learner
 from sins.body import Body, Percept
 from sins.cbr import learning
@@ -53,6 +52,7 @@ from sins.navigator import Navigator
 from sins.params import SchemaParams, denormalise, normalise
 from sins.sim.body import SimBody
 from sins.sim.world import World, load_world
+from sins.trial import StaticTuner, TrialResult, TrialRun
 
 ENV_ID = "sins/Navigation-v0"
 
@@ -138,7 +138,7 @@ class NavigationEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float64], dict[str, Any]]:
         """A new episode: the robot at the world's start, the body and navigator streams
-        spawned from the seed as :func:`sins.experiment.run_one_trial` spawns them from
+        spawned from the seed as :func:`sins.trials.run_one_trial` spawns them from
         its ``rng`` (same seed ⇒ same episode for the same actions). The observation
         holds the first percept's inputs (no motion yet)."""
         super().reset(seed=seed)

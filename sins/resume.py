@@ -33,8 +33,8 @@ from pathlib import Path
 from typing import Any
 
 from sins.errors import InputError
-from sins.experiment import TRIAL_COLUMNS, rows_to_csv
 from sins.fileio import atomic_write_text, remove_stale_temps, write_target
+from sins.trials import TRIAL_COLUMNS, rows_to_csv
 
 Row = dict[str, Any]
 

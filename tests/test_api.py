@@ -13,8 +13,8 @@ import pytest
 
 import sins
 from sins.body import Body
-from sins.experiment import TRIAL_COLUMNS, sim_body
-from sins.runner import RunRequest, execute_run, prepare_run
+from sins.run import RunRequest, execute_run, prepare_run
+from sins.trials import TRIAL_COLUMNS, sim_body
 
 REPO = Path(__file__).resolve().parents[1]
 WORLD = REPO / "worlds" / "clutter15.yaml"

@@ -235,13 +235,16 @@ def test_error_text_is_printed_verbatim_not_as_rich_markup(tmp_path):
     assert str(missing) in err, err
 
 
-def test_debug_shows_the_exception(tmp_path):
-    """``--debug`` re-raises instead of printing one line. ``sins.cli.is_debug`` reads the
-    flag from the root command's context object, which it is handed: typer >= 0.22 vendors
-    click (``typer._click``), so ``click.get_current_context`` would never see it."""
+def test_debug_shows_the_traceback_and_keeps_the_exit_code(tmp_path):
+    """``--debug`` prints the traceback before the error line, and bad input still exits 2.
+    ``sins.cli.support.is_debug`` reads the flag from the root command's context object,
+    which it is handed: typer >= 0.22 vendors click (``typer._click``), so
+    ``click.get_current_context`` would never see it."""
     result = invoke("--debug", "world", "show", tmp_path / "nope.yaml", "-o", tmp_path / "x.png")
-    assert result.exit_code != 0
-    assert result.exception is not None and "no such file" in str(result.exception)
+    assert result.exit_code == 2, result.output
+    assert "Traceback (most recent call last)" in result.stderr
+    assert result.stderr.rstrip().splitlines()[-1].startswith("error: ")
+    assert "no such file" in result.stderr
 
 
 # ---------------------------------------------------------------- run

@@ -178,3 +178,93 @@ def test_normalise_clips_to_the_unit_interval():
     out = normalise(np.array([-1.0, 100.0, 0.5, 1.0]), ranges)
     np.testing.assert_allclose(out, [0.0, 1.0, 0.5, 0.0])
     assert SchemaParams.from_array(SchemaParams().as_array()) == SchemaParams()
+
+
+# ---------------------------------------------------------------- one configuration
+
+
+@pytest.mark.parametrize(
+    ("params", "ranges"),
+    [
+        ({"obstacle_gain": 5.0}, {}),
+        ({"goal_gain": 0.2}, {}),
+        ({"noise_persistence": 25.0}, {}),
+        ({"obstacle_gain": 0.9}, {"obstacle_gain": [0.0, 0.5]}),
+    ],
+)
+def test_a_gain_outside_its_range_is_refused_in_one_line(
+    write_yaml, params: dict[str, float], ranges: dict[str, list[float]]
+) -> None:
+    """Before, SINS clipped such a gain to its range and the static navigator used it as
+    given: one setting, two runs."""
+    path = write_yaml("c.yaml", {"params": params, "ranges": ranges})
+    with pytest.raises(InputError) as info:
+        load_config(path)
+    (name,) = params
+    message = str(info.value)
+    assert "\n" not in message
+    assert f"params.{name}" in message and f"ranges.{name}" in message and "outside" in message
+
+
+def test_a_widened_range_admits_the_gain() -> None:
+    """``sins.reproduce.emulated`` starts at goal_gain 0 with ranges.goal_gain [0, 2]."""
+    cfg = SinsConfig.model_validate(
+        {"params": {"goal_gain": 0.0}, "ranges": {"goal_gain": [0.0, 2.0]}}
+    )
+    assert cfg.params.goal_gain == 0.0
+
+
+def test_the_gain_defaults_are_written_once() -> None:
+    from sins.config import ParamsConfig
+
+    assert ParamsConfig().to_params() == SchemaParams()
+    for name in PARAM_NAMES:
+        low, high = DEFAULT_RANGES[name]
+        assert low <= getattr(SchemaParams(), name) <= high
+
+
+def test_history_depth_one_is_refused_by_its_field(write_yaml) -> None:
+    path = write_yaml("c.yaml", {"cbr": {"history_depth": 1}})
+    with pytest.raises(InputError, match=r"cbr\.history_depth: .*greater than or equal to 2"):
+        load_config(path)
+
+
+def test_the_robot_radius_is_one_constant() -> None:
+    import inspect
+
+    from sins.config import ROBOT_RADIUS, RobotConfig
+    from sins.sim.generate import generate_clutter
+    from sins.sweep.worlds import ClutterWorlds
+
+    assert RobotConfig().radius == ROBOT_RADIUS
+    assert ClutterWorlds.model_fields["robot_radius"].default == ROBOT_RADIUS
+    assert inspect.signature(generate_clutter).parameters["robot_radius"].default == ROBOT_RADIUS
+
+
+def test_one_canonical_json() -> None:
+    import hashlib
+
+    from sins.config import canonical_json
+    from sins.trials import config_digest
+
+    cfg = SinsConfig()
+    text = canonical_json(cfg.model_dump(mode="json"))
+    assert config_digest(cfg) == hashlib.sha256(text.encode()).hexdigest()[:12]
+    assert canonical_json({"b": 1, "a": [1.5]}) == '{"a":[1.5],"b":1}'
+
+
+def test_run_overrides_are_validated_with_the_whole_configuration(tmp_path) -> None:
+    """``sins.run.resolve_config`` validates ``params`` and ``time_limit`` again (it
+    used ``model_copy(update=…)``, which validates nothing)."""
+    from sins.cli.support import error_line
+    from sins.run import RunRequest, resolve_config
+
+    request = RunRequest(tmp_path / "w.yaml", params={"obstacle_gain": 5.0})
+    with pytest.raises(InputError) as info:
+        resolve_config(request)
+    assert str(info.value).startswith("params: params.obstacle_gain 5 lies outside")
+    assert error_line(info.value).startswith("--params: params.obstacle_gain 5")
+    with pytest.raises(InputError, match=r"^time_limit must be a finite number in \(0, "):
+        resolve_config(RunRequest(tmp_path / "w.yaml", time_limit=-1.0))
+    cfg = resolve_config(RunRequest(tmp_path / "w.yaml", params={"goal_gain": 2.0}, time_limit=7))
+    assert cfg.params.goal_gain == 2.0 and cfg.trial.time_limit == 7.0

@@ -1,4 +1,4 @@
-"""``sins.console``: command output is never wrapped when it does not go to a terminal.
+"""``sins.cli.console``: command output is never wrapped when it does not go to a terminal.
 
 rich wraps at 80 columns (or ``$COLUMNS``) when its stream is not a terminal, which split
 error and status lines — and the paths in them — in pipes and logs.
@@ -14,7 +14,7 @@ from pathlib import Path
 
 from rich.table import Table
 
-from sins.console import CliConsole
+from sins.cli.console import CliConsole
 
 LONG = "/".join(["a_rather_long_directory_name"] * 5)
 

@@ -18,10 +18,10 @@ from gymnasium.utils.env_checker import check_env
 import sins
 import sins.gym
 from sins.cbr.trace import CycleRecord
-from sins.experiment import run_one_trial
 from sins.gym import NavigationEnv, SinsPolicy
 from sins.params import SchemaParams
 from sins.sim.world import World
+from sins.trials import run_one_trial
 
 REPO = Path(__file__).resolve().parents[1]
 WORLD = REPO / "worlds" / "clutter15.yaml"

@@ -109,6 +109,34 @@ def test_yaml_that_is_not_a_small_regular_file_is_not_read(tmp_path: Path, targe
         load_config(path)
 
 
+@pytest.mark.parametrize("target", ["/dev/zero", "fifo"])
+@pytest.mark.parametrize("command", ["analyze", "trace"])
+def test_csv_that_is_not_a_regular_file_is_not_read(
+    tmp_path: Path, target: str, command: str
+) -> None:
+    """``sins analyze`` and ``sins trace plot`` read CSVs as config files are read: a
+    regular file of bounded size, never a device or a FIFO (which would read forever)."""
+    path = tmp_path / ("trials.csv" if command == "analyze" else "trace.csv")
+    if target == "fifo":
+        os.mkfifo(path)
+    else:
+        path.symlink_to(target)
+    if command == "analyze":
+        result = invoke("analyze", tmp_path, "--out", tmp_path / "report")
+    else:
+        result = invoke("trace", "plot", path, "-o", tmp_path / "t.png")
+    one_line_error(result, "not a regular file")
+
+
+def test_a_csv_over_its_limit_is_not_read(tmp_path: Path, monkeypatch: Any) -> None:
+    from sins.analysis.data import load_trials
+
+    monkeypatch.setattr("sins.analysis.data.MAX_TRIALS_CSV_BYTES", 10)
+    (tmp_path / "trials.csv").write_text("trial,time\n1,2.0\n")
+    with pytest.raises(InputError, match=r"limit for a trials\.csv"):
+        load_trials(tmp_path)
+
+
 def test_booleans_are_not_numbers_in_a_config(write_yaml: Any) -> None:
     path = write_yaml("c.yaml", {"cbr": {"max_cases": True}})
     with pytest.raises(InputError, match=r"cbr\.max_cases: expected a number, got a boolean"):
@@ -228,9 +256,11 @@ def test_a_goal_tolerance_the_start_already_meets_is_refused(
     config = write_yaml("c.yaml", {"trial": {"goal_tolerance": 4.99}})
     big = write_yaml("big.yaml", {"format": "sins-world", "arena": {"width": 3, "height": 3},
                                   "start": [0.5, 0.5], "goal": [2.5, 2.5]})  # fmt: skip
-    result = invoke("run", big, "--config", config, "--out", tmp_path / "o")
+    lib = tmp_path / "libs" / "lib.npz"
+    result = invoke("run", big, "--config", config, "--out", tmp_path / "o", "--library", lib)
     one_line_error(result, "goal tolerance 4.99 m must be smaller than the start-goal distance")
-    assert not (tmp_path / "o" / "trials.csv").exists()
+    # Refused in sins.run.prepare_run before anything is locked or created.
+    assert not (tmp_path / "o").exists() and not (tmp_path / "libs").exists()
 
 
 def test_experience_at_the_int64_limit_is_refused_on_load(

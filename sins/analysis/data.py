@@ -8,6 +8,7 @@ values; the response is the median ``time`` over the learners of a cell at each
 
 from __future__ import annotations
 
+import io
 import logging
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -20,14 +21,17 @@ import pandas as pd
 from sins.analysis.notes import Notes
 from sins.analysis.options import RESPONSES, AnalysisOptions
 from sins.errors import InputError
-from sins.experiment import BOOKKEEPING_COLUMNS, GAIN_COLUMNS, OUTCOME_COLUMNS
+from sins.fileio import read_regular_file
+from sins.trials import BOOKKEEPING_COLUMNS, GAIN_COLUMNS, OUTCOME_COLUMNS
 
 log = logging.getLogger(__name__)
 
 TRIALS_FILE = "trials.csv"
+MAX_TRIALS_CSV_BYTES = 1024 * 2**20
+"""Largest ``trials.csv`` read (a sweep's largest, 1,000,000 trials, is about 400 MiB)."""
 
 #: Columns that are measurements or bookkeeping, never factors: those of ``trials.csv``
-#: (:class:`sins.experiment.TrialRow`; ``config_digest`` differs between every two
+#: (:class:`sins.trials.TrialRow`; ``config_digest`` differs between every two
 #: configurations, so it would alias the real factors) and a sweep's ``learner``, ``cell``.
 MEASUREMENT_COLUMNS: frozenset[str] = frozenset(
     {"learner", "cell", *OUTCOME_COLUMNS, *BOOKKEEPING_COLUMNS}
@@ -129,13 +133,15 @@ class Study:
 def load_trials(results_dir: Path) -> pd.DataFrame:
     """Read ``results_dir/trials.csv``; raise :class:`InputError` if it is absent or unreadable."""
     path = Path(results_dir) / TRIALS_FILE
-    if not path.is_file():
+    if not path.exists():
         raise InputError(
-            f"no {TRIALS_FILE} in {results_dir}; point `sins analyze` at a results directory "
-            "written by `sins run --out DIR` or `sins sweep`"
+            f"no {TRIALS_FILE} in {results_dir}; give a results directory that `sins run` "
+            "or `sins sweep` wrote (a run's or a sweep's output directory)"
         )
+    # A regular file of bounded size only: a link to /dev/zero or a FIFO is refused.
+    data = read_regular_file(path, f"a {TRIALS_FILE}", MAX_TRIALS_CSV_BYTES)
     try:
-        frame = pd.read_csv(path)
+        frame = pd.read_csv(io.BytesIO(data))
     except pd.errors.EmptyDataError:
         raise InputError(f"{path} is empty; re-run the experiment that writes it") from None
     except (pd.errors.ParserError, UnicodeDecodeError, ValueError) as err:
@@ -266,6 +272,14 @@ def describe_study(
                 f"fill them or pass it in ignore"
             )
         kind = _classify(name, series)
+        if kind == "numeric":
+            numbers = pd.to_numeric(series, errors="coerce").to_numpy(dtype=float)
+            bad = ~np.isfinite(numbers)
+            if bad.any():
+                raise InputError(
+                    f"{path}: factor column '{name}' has {int(bad.sum())} value(s) that are not "
+                    f"finite numbers (e.g. {numbers[bad][0]:g}); fix them or pass it in ignore"
+                )
         levels = _levels(series, kind)
         if len(levels) < 2:
             if options.factors is not None:

@@ -51,7 +51,7 @@ from pydantic import ValidationError
 from sins import __version__
 from sins.cbr.perception import INPUT_NAMES, J
 from sins.config import MAX_LIBRARY_MEMORY, CBRConfig, RangesConfig, format_validation_error
-from sins.errors import InputError
+from sins.errors import InputError, param
 from sins.fileio import atomic_write_bytes, check_regular_file
 from sins.params import PARAM_NAMES
 
@@ -484,5 +484,6 @@ def _check_compatible(path: Path, stored: LibraryShape, wanted: LibraryShape) ->
         if have != want:
             raise InputError(
                 f"{path}: library was built with {field}={have!r} but this run's config "
-                f"has {field}={want!r} (use a matching --config, or --fresh to start over)"
+                f"has {field}={want!r} (use a matching {param('config')}, or {param('fresh')} "
+                "to start over)"
             )

@@ -9,7 +9,7 @@ import numpy as np
 
 from sins.cbr.library import CaseLibrary
 from sins.cbr.perception import INPUT_LABELS, INPUT_NAMES
-from sins.errors import InputError
+from sins.errors import InputError, param
 from sins.params import PARAM_LABELS, PARAM_NAMES
 
 
@@ -46,14 +46,14 @@ def library_summary(lib: CaseLibrary, limit: int = 20) -> tuple[list[str], list[
 
 def plot_library_case(lib: CaseLibrary, path: Path, case: int | None = None) -> int:
     """Draw case ``case`` (default: the most used) as Fig. 3; returns its index."""
-    from sins.plots import plot_case
+    from sins.viz.plots import plot_case
 
     if lib.n_cases == 0:
         raise InputError("the library holds no cases yet")
     if case is None:
         case = int(np.argmax(lib.match_used[: lib.n_cases]))
     if not 0 <= case < lib.n_cases:
-        raise InputError(f"--case {case}: the library has cases 0..{lib.n_cases - 1}")
+        raise InputError(f"{param('case')} {case}: the library has cases 0..{lib.n_cases - 1}")
     rep = lib.shape.representation
     plot_case(
         lib.cases[case, : lib.lengths[case]],

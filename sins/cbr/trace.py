@@ -104,19 +104,16 @@ def trace_csv(rows: list[dict[str, Any]]) -> str:
 
 def read_trace(path: Path) -> pd.DataFrame:
     """Read and check a ``trace.csv``; every problem is one ``InputError`` line."""
+    import io
+
     import pandas as pd
 
-    if not path.exists():
-        raise InputError(f"{path}: no such file")
-    if not path.is_file():
-        raise InputError(f"{path}: not a regular file")
-    size = path.stat().st_size
-    if size > MAX_TRACE_BYTES:
-        raise InputError(
-            f"{path}: {size} bytes is larger than a trace may be ({MAX_TRACE_BYTES} bytes)"
-        )
+    from sins.fileio import read_regular_file
+
+    # A regular file of bounded size only, read at most once: never /dev/zero or a FIFO.
+    data = read_regular_file(path, "a trace (.csv)", MAX_TRACE_BYTES)
     try:
-        frame = pd.read_csv(path)
+        frame = pd.read_csv(io.BytesIO(data))
     except (OSError, ValueError, UnicodeDecodeError) as err:
         raise InputError(f"{path}: not a readable CSV file ({str(err).splitlines()[0]})") from None
     missing = [c for c in TRACE_COLUMNS if c not in frame.columns]

@@ -109,7 +109,7 @@ def _finished(directory: Path, trials: int) -> bool:
 def run_emulated(plan: Plan, stage: Stage, out: Path,
                  tell: Callable[[int], None]) -> Any:
     """Run (or finish) the emulated learners of ``stage`` into ``out/learner-K``."""
-    from sins.reproduce.run import StageResult
+    from sins.reproduce.plan import StageResult
 
     size = plan.size
     jobs = [(out / f"learner-{k}", 1000 + k, size.emulated_trials, False)
@@ -138,4 +138,5 @@ def run_emulated(plan: Plan, stage: Stage, out: Path,
     trials = pd.concat(frames, ignore_index=True)
     atomic_write_text(out / "trials.csv", trials.to_csv(index=False))
     return StageResult(stage, out, trials, extra={"speedup": SPEEDUP, "start": START_PARAMS,
-                                                  "goal_range": GOAL_RANGE})
+                                                  "goal_range": GOAL_RANGE,
+                                                  "ran": bool(todo)})

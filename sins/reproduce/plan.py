@@ -21,9 +21,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal
 
 from sins.config import load_config, preset_names
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 STUDY1_WORLD = {"kind": "clutter", "clutter": [0.15], "seeds": [7]}
 """The 15 % world of study 1 (``worlds/clutter15.yaml``)."""
@@ -259,3 +263,15 @@ def build_plan(size: PlanSize, config: str = "paper") -> Plan:
               t + 1),
     )
     return Plan(size=size, config=config, base=base, stages=stages)
+
+
+@dataclass
+class StageResult:
+    """What one stage of a plan left: its directory, its trials and, if analysed, the analysis."""
+
+    stage: Stage
+    directory: Path
+    trials: pd.DataFrame
+    analysis: Any | None = None
+    """A :class:`sins.analysis.AnalysisResult`."""
+    extra: dict[str, Any] = field(default_factory=dict)

@@ -649,7 +649,7 @@ def _no_reward(res: Any, alpha: float) -> tuple[list[Finding], str]:
 def _study3(res: Any, figures: Path, alpha: float) -> tuple[list[Finding], str]:
     import matplotlib.pyplot as plt
 
-    from sins.plots import save_figure
+    from sins.viz.plots import save_figure
 
     ref = paper()["study3"]
     everything = res.trials
@@ -703,6 +703,12 @@ def _study3(res: Any, figures: Path, alpha: float) -> tuple[list[Finding], str]:
                                 f"{_p(cf.p)}", Verdict.NEW))
         fixed_line = (f" The fixed navigator at the same start takes {cf.a:.1f} s (median of "
                       f"{len(fixed)} trials, {100 * reached_fixed.mean():.0f} % reached).")
+        if reached_fixed.mean() < 0.5 and reached_first >= len(first_two) / 2:
+            fixed_line += (" SINS leaves that start within its first trial: within-trial "
+                           "adaptation (new cases recommend other gains within seconds) does "
+                           "what the paper's robot needed two failed trials and ten more to "
+                           "learn, so there is no across-trial curve left to see — the "
+                           "finding rows above are judged on that flat curve.")
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), layout="constrained")
     if len(fixed):
         axes[0].axhline(float(fixed["time"].median()), color="0.3", ls="--",
@@ -756,7 +762,7 @@ def _study3(res: Any, figures: Path, alpha: float) -> tuple[list[Finding], str]:
 def _fig2(res: Any, figures: Path) -> str:
     import matplotlib.pyplot as plt
 
-    from sins.plots import draw_world, save_figure
+    from sins.viz.plots import draw_world, save_figure
 
     world = res.extra["world"]
     paths = res.extra["paths"]
@@ -790,7 +796,7 @@ def _beyond(results: dict[str, Any], context: dict[str, Any], figures: Path,
             alpha: float) -> tuple[list[Finding], str]:
     import matplotlib.pyplot as plt
 
-    from sins.plots import save_figure
+    from sins.viz.plots import save_figure
 
     sins_t = results["unseen_sins"].trials
     fixed_d = results["fixed_default"].trials
@@ -930,8 +936,9 @@ def write_report(plan: Plan, results: dict[str, Any], context: dict[str, Any], o
         "",
         f"Written by `sins reproduce` ({plan.size.name} plan, configuration "
         f"`{esc(plan.config)}`) — sins {sins.__version__}, git {_git_revision()}, "
-        f"{_machine()}; {stamp}; {plan.total_trials} trials in {wall_time / 60:.1f} min "
-        "(wall time of the last invocation; a resumed run counts only its own part).",
+        f"{_machine()}; {stamp}. {plan.total_trials} trials; the stages took "
+        f"{sum(context.get('stage_seconds', {}).values()) / 60:.1f} min of wall time when "
+        "they ran (table at the end).",
         "",
         "**Read this first.** Absolute times are not comparable with the paper's: another "
         "robot model, arena, world generator and simulator. What is compared is the sign "
@@ -951,7 +958,7 @@ def write_report(plan: Plan, results: dict[str, Any], context: dict[str, Any], o
     ]
     seconds = context.get("stage_seconds", {})
     plan_rows = [{"stage": s.name, "paper": s.section, "what": s.title, "trials": s.trials,
-                  "wall time (this invocation)": f"{seconds[s.name] / 60:.1f} min"
+                  "wall time": f"{seconds[s.name] / 60:.1f} min"
                   if s.name in seconds else "—",
                   "grid": f"`grids/{s.name}.yaml`" if s.kind == "sweep" else "—"}
                  for s in plan.stages]

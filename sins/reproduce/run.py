@@ -14,7 +14,7 @@ import json
 import logging
 import time as wallclock
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -23,11 +23,20 @@ import yaml
 
 from sins.errors import InputError
 from sins.fileio import atomic_write_text, file_lock
-from sins.reproduce.plan import Plan, PlanSize, Stage, build_plan, robustness_experience
+from sins.reproduce.plan import (
+    Plan,
+    PlanSize,
+    Stage,
+    StageResult,
+    build_plan,
+    robustness_experience,
+)
 
 log = logging.getLogger(__name__)
 
 PLAN_FILE = "plan.json"
+TIMINGS_FILE = "timings.json"
+"""Wall seconds of each stage when it last ran trials (a resumed stage keeps its time)."""
 LOCK_FILE = ".reproduce.lock"
 REPORT_FILE = "reproduction.md"
 
@@ -46,18 +55,6 @@ ProgressCallback = Callable[[ReproduceProgress], None]
 
 
 @dataclass
-class StageResult:
-    """What one stage left: its directory, its trials and, if analysed, the analysis."""
-
-    stage: Stage
-    directory: Path
-    trials: pd.DataFrame
-    analysis: Any | None = None
-    """A :class:`sins.analysis.AnalysisResult`."""
-    extra: dict[str, Any] = field(default_factory=dict)
-
-
-@dataclass
 class Reproduction:
     """What :func:`reproduce` wrote."""
 
@@ -69,6 +66,17 @@ class Reproduction:
     findings: pd.DataFrame
     files: list[Path]
     wall_time: float
+
+
+def _read_timings(path: Path) -> dict[str, float]:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    if not isinstance(data, dict):
+        return {}
+    return {str(k): float(v) for k, v in data.items()
+            if isinstance(v, int | float) and 0 <= v < 1e7}
 
 
 def _plan_identity(plan: Plan) -> dict[str, Any]:
@@ -146,6 +154,8 @@ class _Runner:
         self.results: dict[str, StageResult] = {}
         self.context: dict[str, Any] = {}
         self.offset = 0
+        self.ran = False
+        """Whether the current stage ran anything (not only resumed)."""
 
     def tell(self, stage: Stage, done_in_stage: int) -> None:
         if self.progress is not None:
@@ -154,9 +164,12 @@ class _Runner:
                                             self.plan.total_trials))
 
     def run(self) -> None:
-        seconds: dict[str, float] = self.context.setdefault("stage_seconds", {})
+        timings = self.out / TIMINGS_FILE
+        seconds: dict[str, float] = _read_timings(timings)
+        self.context["stage_seconds"] = seconds
         for stage in self.plan.stages:
             t0 = wallclock.perf_counter()
+            self.ran = False
             self.tell(stage, 0)
             if stage.kind == "sweep":
                 result = self.sweep(stage)
@@ -167,6 +180,7 @@ class _Runner:
                     self.tell(s, k)
 
                 result = run_emulated(self.plan, stage, self.out / stage.name, tell)
+                self.ran = bool(result.extra.get("ran"))
             else:
                 from sins.reproduce.paths import run_paths
 
@@ -176,7 +190,9 @@ class _Runner:
             self.decide(stage.name, result)
             self.tell(stage, stage.trials)
             self.offset += stage.trials
-            seconds[stage.name] = wallclock.perf_counter() - t0
+            if self.ran or stage.name not in seconds:
+                seconds[stage.name] = wallclock.perf_counter() - t0
+                atomic_write_text(timings, json.dumps(seconds, indent=2) + "\n")
 
     def sweep(self, stage: Stage) -> StageResult:
         from sins.analysis import AnalysisOptions, analyze
@@ -192,8 +208,10 @@ class _Runner:
         def on_progress(p: Any) -> None:
             self.tell(stage, p.done * p.trials_per_learner)
 
-        run_sweep(grid_path, directory, workers=self.workers, scheduler=self.scheduler,
-                  save_libraries=stage.save_libraries, progress=on_progress)
+        summary = run_sweep(grid_path, directory, workers=self.workers,
+                            scheduler=self.scheduler, save_libraries=stage.save_libraries,
+                            progress=on_progress)
+        self.ran = summary.learners_run > 0
         trials = pd.read_csv(directory / "trials.csv")
         analysis = None
         if stage.analyse:

@@ -17,6 +17,7 @@ Modules and their public names:
 * ``sins.robot.plots`` — ``plot_trial_path``, ``plot_study``;
 * ``sins.robot.monitor`` — ``watch_sensors``: the sensors in Passive mode (calibration);
 * ``sins.robot.emuworld``, ``sins.robot.physics``, ``sins.robot.faults``,
-  ``sins.robot.emulator`` — ``Emulator``: a byte-level Create 2 on a pseudo-terminal;
-* ``sins.robot.cli`` — ``robot_app``, the ``sins robot`` commands (``python -m sins.robot``).
+  ``sins.robot.emulator`` — ``Emulator``: a byte-level Create 2 on a pseudo-terminal.
+
+The ``sins robot`` commands live in ``sins.cli.robot`` (``python -m sins.robot`` runs them).
 """

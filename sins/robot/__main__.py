@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import sys
 
-from sins.cli import main as sins_main
-
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``sins robot`` with ``argv`` (default: the command line); return the exit code."""
+    from sins.cli import main as sins_main
+
     args = sys.argv[1:] if argv is None else argv
     debug = [a for a in args if a == "--debug"]
     rest = [a for a in args if a != "--debug"]

@@ -39,7 +39,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from types import FrameType, TracebackType
+from types import TracebackType
 from typing import Protocol
 
 import serial
@@ -175,8 +175,6 @@ class CreateDriver:
         arm_timeout: seconds to wait for a frame confirming Safe/Full mode after arming.
         watchdog_period: seconds between two runs of :meth:`check_watchdog` by its thread.
         serial_factory: opens the port (tests may inject one); default :func:`open_serial`.
-        handle_sigterm: while open, turn SIGTERM into a ``RunFailure`` so the context
-            manager's exit runs (only when opened from the main thread).
         clock: seconds, monotonic, for frame stamps, the watchdog and staleness (default
             ``time.monotonic``; tests pass a fake clock). Kept as :attr:`clock`.
     """
@@ -191,7 +189,6 @@ class CreateDriver:
         arm_timeout: float = 2.0,
         watchdog_period: float = 0.005,
         serial_factory: Callable[[str], SerialLike] = open_serial,
-        handle_sigterm: bool = True,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.port = port
@@ -201,7 +198,6 @@ class CreateDriver:
         self.arm_timeout = arm_timeout
         self.watchdog_period = watchdog_period
         self._serial_factory = serial_factory
-        self._handle_sigterm = handle_sigterm
         self.clock = clock
 
         self._ser: SerialLike | None = None
@@ -220,8 +216,6 @@ class CreateDriver:
         self._threads: list[threading.Thread] = []
         self._listeners: list[Callable[[Reading], None]] = []
         self._watchdog_reasons: list[str] = []
-        self._old_sigterm: Callable[[int, FrameType | None], object] | int | None = None
-        self._sigterm_installed = False
 
     # --- lifecycle -----------------------------------------------------------------------
 
@@ -246,7 +240,6 @@ class CreateDriver:
         """
         self._ser = self._serial_factory(self.port)
         try:
-            self._install_sigterm()
             self._reset_input()
             self._write(oi.start())
             time.sleep(0.02)
@@ -257,7 +250,6 @@ class CreateDriver:
             self._start_threads()
         except BaseException:
             self._close_port()
-            self._restore_sigterm()
             raise
 
     def close(self) -> None:
@@ -280,7 +272,6 @@ class CreateDriver:
                     t.join(timeout=1.0)
                 self._threads.clear()
                 self._close_port()
-                self._restore_sigterm()
 
     def _shutdown_robot(self) -> None:
         for cmd in (oi.STOP_WHEELS, oi.pause_resume_stream(False), oi.start()):
@@ -609,21 +600,6 @@ class CreateDriver:
         _leave_signals_to_main_thread()
         while not self._stop_event.wait(self.watchdog_period):
             self.check_watchdog()
-
-    def _install_sigterm(self) -> None:
-        if not self._handle_sigterm or threading.current_thread() is not threading.main_thread():
-            return
-
-        def on_sigterm(signum: int, frame: FrameType | None) -> None:
-            raise RunFailure("stopped by SIGTERM; robot stopped and returned to Passive")
-
-        self._old_sigterm = signal.signal(signal.SIGTERM, on_sigterm)
-        self._sigterm_installed = True
-
-    def _restore_sigterm(self) -> None:
-        if self._sigterm_installed:
-            signal.signal(signal.SIGTERM, self._old_sigterm or signal.SIG_DFL)
-            self._sigterm_installed = False
 
 
 _SHUTDOWN_SIGNALS = {signal.SIGINT, signal.SIGTERM}

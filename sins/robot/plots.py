@@ -27,8 +27,8 @@ from matplotlib.patches import Circle
 from matplotlib.ticker import MaxNLocator
 from numpy.typing import NDArray
 
-from sins.plots import save_figure
 from sins.robot.emuworld import EmuWorld
+from sins.viz.plots import save_figure
 
 LEGEND_TRIALS = 8
 """Up to this many paths are named in a legend; more are coloured by a trial colour bar."""

@@ -6,8 +6,8 @@
    is in Passive mode, so it may be lifted and carried back to the start;
 2. arms it (Safe mode, stream on) and zeroes odometry: the start frame is the trial's;
 3. runs one trial of the SINS agent towards the goal — the simulator's trial loop,
-   :func:`sins.experiment.iter_trials`, with steps 1–2 as its body factory, so trial
-   ``k`` has the random stream and the ``trials.csv`` row (:class:`~sins.experiment.TrialRow`,
+   :func:`sins.trials.iter_trials`, with steps 1–2 as its body factory, so trial
+   ``k`` has the random stream and the ``trials.csv`` row (:class:`~sins.trials.TrialRow`,
    world ``create2``) a simulated trial would have;
 4. stops it and returns to Passive, saves the library (atomically), appends the trial's
    row to ``OUT/trials.csv`` (so ``sins analyze`` works on it) and draws
@@ -41,13 +41,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from sins.agent import StaticTuner, StepObserver, TrialResult, VirtualCollisions
 from sins.body import Percept
 from sins.cbr.library import CaseLibrary, LibraryShape, load_library, save_library
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig
-from sins.errors import InputError
-from sins.experiment import iter_trials, static_tuner, write_trials_csv
+from sins.errors import InputError, param
 from sins.fileio import (
     check_writable_directory,
     file_lock,
@@ -64,6 +62,8 @@ from sins.robot.clock import Clock, WallClock
 from sins.robot.driver import CreateDriver, DriverStats
 from sins.robot.emuworld import EmuWorld
 from sins.robot.plots import RoomMap, plot_study, plot_trial_path
+from sins.trial import StaticTuner, StepObserver, TrialResult, VirtualCollisions
+from sins.trials import iter_trials, static_tuner, write_trials_csv
 
 logger = logging.getLogger(__name__)
 
@@ -112,8 +112,13 @@ class RobotRunSummary:
     rows: list[dict[str, Any]] = field(default_factory=list)
     trials_csv: Path | None = None
     library: Path | None = None
+    """The case library saved after each trial (``None``: learnt in memory only)."""
+    library_cases: int = 0
+    library_experience: int = 0
     plots: list[Path] = field(default_factory=list)
-    messages: list[str] = field(default_factory=list)
+    """One path plot per trial (``OUT/paths/``), then ``OUT/paths.png``."""
+    link: DriverStats | None = None
+    """What happened on the serial link over the run."""
 
 
 OperatorPrompt = Callable[[int], None]
@@ -159,12 +164,14 @@ def _check_request(request: RobotTrialsRequest) -> None:
         raise InputError(f"speedup must be positive and finite, got {request.speedup}")
     out = request.out
     if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a directory")
-    check_writable_directory(out, "--out")
+        raise InputError(f"{param('out')} {out}: exists and is not a directory")
+    check_writable_directory(out, param("out"))
     if request.library is not None:
         if request.library.is_dir():
-            raise InputError(f"--library {request.library}: is a directory, expected a .npz file")
-        check_writable_directory(request.library.parent, "--library")
+            raise InputError(
+                f"{param('library')} {request.library}: is a directory, expected a .npz file"
+            )
+        check_writable_directory(request.library.parent, param("library"))
 
 
 @contextlib.contextmanager
@@ -265,7 +272,8 @@ def _previous_rows(
     if csv_path.exists() and not request.fresh:
         raise InputError(
             f"{csv_path} already holds trials of another learner; "
-            "pass --fresh to replace it, continue its --library, or choose another --out"
+            f"pass {param('fresh')} to replace it, continue its {param('library')}, or choose "
+            f"another {param('out')}"
         )
     return [], []
 
@@ -374,7 +382,7 @@ def _run_trials(
     clock: Clock | None,
     driver_factory: DriverFactory,
 ) -> RobotRunSummary:
-    """The trials on the opened robot: :func:`sins.experiment.iter_trials`, the loop of
+    """The trials on the opened robot: :func:`sins.trials.iter_trials`, the loop of
     every body, with the robot as the body factory; rows, library and plots after each."""
     tuner: SinsTuner | StaticTuner
     if config.cbr.enabled:
@@ -439,25 +447,8 @@ def _run_trials(
                 _save_quietly(library, request.library)
             raise
     summary.plots.append(request.out / "paths.png")
-    summary.messages += _messages(request, summary, library, driver.stats)
-    return summary
-
-
-def _messages(
-    request: RobotTrialsRequest,
-    summary: RobotRunSummary,
-    library: CaseLibrary | None,
-    stats: DriverStats,
-) -> list[str]:
-    out = request.out
-    n = len(summary.rows)
-    lines = [f"{n} trial(s) written to {out / 'trials.csv'}; paths in {out / 'paths'}"]
     if request.library is not None and library is not None:
-        lines.append(
-            f"library {request.library}: {library.n_cases} cases, experience {library.experience}"
-        )
-    lines.append(
-        f"serial link: {stats.frames} frames, {stats.bad_frames} bad, "
-        f"{stats.watchdog_stops} watchdog stop(s)"
-    )
-    return lines
+        summary.library_cases = library.n_cases
+        summary.library_experience = library.experience
+    summary.link = driver.stats
+    return summary

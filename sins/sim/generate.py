@@ -13,8 +13,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
-from sins.config import MAX_ROBOT_RADIUS, MAX_SEED, check_number
-from sins.errors import InputError
+from sins.config import MAX_ROBOT_RADIUS, MAX_SEED, ROBOT_RADIUS, check_number
+from sins.errors import InputError, param
 from sins.sim.world import MAX_ARENA_SIZE, MAX_OBSTACLES, World
 
 FT = 0.3048
@@ -186,7 +186,7 @@ def generate_clutter(
     r_max: float = 1.2,
     free_radius: float = 1.5,
     min_gap: float = 1.0,
-    robot_radius: float = 0.34,
+    robot_radius: float = ROBOT_RADIUS,
     attempts: int = 50,
 ) -> World:
     """A random world whose disjoint circles cover ``clutter`` of the arena (±0.5 pp).
@@ -248,7 +248,7 @@ def generate_clutter(
     )
     raise InputError(
         f"clutter {clutter:.3f} is unreachable: no solvable world in {attempts} attempts "
-        f"({why}); lower --clutter or the radius range"
+        f"({why}); lower {param('clutter')} or the radius range"
     )
 
 

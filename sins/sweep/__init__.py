@@ -14,9 +14,9 @@ Public names:
 * ``Executor``, ``LocalPool``, ``DaskCluster``, ``make_executor`` (``executors``) — where
   tasks run;
 * ``ResultsDir`` (``results``), ``cell_stats`` (``cells``), ``new_manifest``
-  (``manifest``) — the results directory, ``cells.csv`` and ``manifest.json``;
-* ``sweep_command`` (``cli``) — the ``sins sweep`` command (imported from
-  ``sins.sweep.cli``, not here).
+  (``manifest``) — the results directory, ``cells.csv`` and ``manifest.json``.
+
+The ``sins sweep`` command lives in ``sins.cli.sweep`` (``python -m sins.sweep`` runs it).
 
 The format of grid files and results is documented in ``docs/sweep.md``.
 """

@@ -5,14 +5,23 @@ they finish (in any order). Both implementations keep a bounded window of tasks 
 flight (twice the worker slots), so neither the parent nor the scheduler holds more
 than a few learners' results at a time, and both stop everything still running when the
 caller stops iterating (Ctrl-C, an error).
+
+Given ``on_event``, a task function is called as ``fn(task, send)``: whatever picklable
+event it passes to ``send`` (a finished trial) reaches ``on_event`` in the parent, in the
+thread that iterates the results, before the task's own result. Through a
+``multiprocessing`` manager queue for the local pool, a ``distributed.Queue`` on a Dask
+cluster. Events carry progress only: results never pass through them.
 """
 
 from __future__ import annotations
 
 import contextlib
+import functools
 import logging
 import multiprocessing
+import multiprocessing.managers
 import os
+import queue as queues
 import re
 import signal
 import threading
@@ -24,7 +33,7 @@ from itertools import islice
 from typing import Any, Protocol, TypeVar
 
 from sins.config import check_number
-from sins.errors import InputError, RunFailure
+from sins.errors import InputError, RunFailure, param
 
 log = logging.getLogger(__name__)
 
@@ -41,6 +50,12 @@ MAX_WORKERS = 256
 
 SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
 """Protocols a Dask scheduler listens on (``http`` is its dashboard, not a scheduler)."""
+
+EVENT_PERIOD = 0.1
+"""Seconds between two looks at a task's events while its results are awaited."""
+
+EventCallback = Callable[[Any], None]
+"""Receives, in the parent, each event a task sent (see the module docstring)."""
 
 _ADDRESS = re.compile(r"^(?P<scheme>[a-z][a-z0-9+]*)://\[?[A-Za-z0-9_.:-]+\]?:(?P<port>\d{1,5})$")
 
@@ -66,10 +81,15 @@ class Executor(Protocol):
         """How many tasks run at once."""
         ...
 
-    def imap_unordered(self, fn: Callable[[T], R], tasks: Iterable[T]) -> Iterator[R]:
+    def imap_unordered(
+        self,
+        fn: Callable[..., R],
+        tasks: Iterable[T],
+        on_event: EventCallback | None = None,
+    ) -> Iterator[R]:
         """Results of ``fn`` over ``tasks`` in completion order; raises :class:`TaskError`
         for a task that raised, :class:`~sins.errors.RunFailure` when a worker is lost
-        for good."""
+        for good. With ``on_event``, ``fn(task, send)``: see the module docstring."""
         ...
 
     def close(self) -> None:
@@ -118,7 +138,7 @@ class LocalPool:
 
     def __init__(self, workers: int | None = None) -> None:
         if workers is not None:
-            check_number(workers, "--workers", 1, MAX_WORKERS, integer=True)
+            check_number(workers, param("workers"), 1, MAX_WORKERS, integer=True)
         self.workers = workers or _cores()
         self._pool: ProcessPoolExecutor | None = None
 
@@ -130,7 +150,13 @@ class LocalPool:
     def slots(self) -> int:
         return self.workers
 
-    def imap_unordered(self, fn: Callable[[T], R], tasks: Iterable[T]) -> Iterator[R]:
+    def imap_unordered(
+        self,
+        fn: Callable[..., R],
+        tasks: Iterable[T],
+        on_event: EventCallback | None = None,
+    ) -> Iterator[R]:
+        events = _LocalEvents() if on_event is not None else None
         pool = ProcessPoolExecutor(
             max_workers=self.workers,
             mp_context=_context(),
@@ -143,13 +169,17 @@ class LocalPool:
 
         def submit(n: int) -> None:
             for task in islice(source, n):
-                pending[pool.submit(fn, task)] = task
+                args = (task,) if events is None else (task, events.send)
+                pending[pool.submit(fn, *args)] = task
 
         finished = False
         try:
             submit(2 * self.workers)
             while pending:
-                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                period = None if events is None else EVENT_PERIOD
+                done, _ = wait(pending, timeout=period, return_when=FIRST_COMPLETED)
+                if events is not None and on_event is not None:
+                    events.drain(on_event)
                 for future in done:
                     task = pending.pop(future)
                     try:
@@ -166,6 +196,8 @@ class LocalPool:
             finished = True
         finally:
             self._shutdown(graceful=finished)
+            if events is not None:
+                events.close()
 
     def _shutdown(self, graceful: bool) -> None:
         pool, self._pool = self._pool, None
@@ -186,6 +218,42 @@ class LocalPool:
 
     def close(self) -> None:
         self._shutdown(graceful=False)
+
+
+def _put(channel: Any, event: Any) -> None:
+    channel.put(event)
+
+
+class _LocalEvents:
+    """A queue in a manager process that the pool's workers put events on (a manager's
+    proxy can be handed to a task; a plain ``multiprocessing.Queue`` cannot). The manager
+    ignores Ctrl-C and exits with the sweep, as the workers do."""
+
+    def __init__(self) -> None:
+        self._manager = multiprocessing.managers.SyncManager(ctx=_context())
+        self._manager.start(_ignore_sigint, (os.getpid(),))
+        self._queue: Any = self._manager.Queue()
+        self.send = functools.partial(_put, self._queue)
+
+    def drain(self, on_event: EventCallback) -> None:
+        """Hand every event waiting to ``on_event``."""
+        while True:
+            try:
+                event = self._queue.get_nowait()
+            except queues.Empty:
+                return
+            on_event(event)
+
+    def close(self) -> None:
+        with contextlib.suppress(Exception):
+            self._manager.shutdown()
+
+
+def _dask_put(name: str, event: Any) -> None:
+    """On a Dask worker: put ``event`` on the cluster's queue ``name``."""
+    from distributed import Queue
+
+    Queue(name).put(event)
 
 
 def _worker_versions() -> dict[str, str]:
@@ -213,15 +281,15 @@ def check_address(address: str) -> None:
     match = _ADDRESS.match(address)
     shown = address
     if match is None:
-        raise InputError(f"--scheduler {shown!r}: expected an address like tcp://HOST:PORT")
+        raise InputError(f"{param('scheduler')} {shown!r}: expected an address like tcp://HOST:PORT")
     if match["scheme"] not in SCHEMES:
         hint = " (that is the dashboard's protocol)" if match["scheme"] in ("http", "https") else ""
         raise InputError(
-            f"--scheduler {shown}: a Dask scheduler speaks {', '.join(SCHEMES)}, "
+            f"{param('scheduler')} {shown}: a Dask scheduler speaks {', '.join(SCHEMES)}, "
             f"not {match['scheme']}{hint}; give tcp://HOST:PORT (port 8786 by default)"
         )
     if not 1 <= int(match["port"]) <= 65535:
-        raise InputError(f"--scheduler {shown}: port {match['port']} is not in 1..65535")
+        raise InputError(f"{param('scheduler')} {shown}: port {match['port']} is not in 1..65535")
 
 
 class DaskCluster:
@@ -246,7 +314,7 @@ class DaskCluster:
             self._client: Any = Client(address, timeout=connect_timeout, set_as_default=False)
         except (OSError, TimeoutError) as err:
             raise InputError(
-                f"--scheduler {address}: no Dask scheduler answered within "
+                f"{param('scheduler')} {address}: no Dask scheduler answered within "
                 f"{connect_timeout:g} s ({type(err).__name__}); start one with `dask scheduler` "
                 "or check the address"
             ) from None
@@ -255,7 +323,7 @@ class DaskCluster:
         except (OSError, TimeoutError):
             self.close()
             raise InputError(
-                f"--scheduler {address}: the scheduler has no workers (waited "
+                f"{param('scheduler')} {address}: the scheduler has no workers (waited "
                 f"{worker_timeout:g} s); start some with `dask worker {address}`"
             ) from None
         self._check_versions()
@@ -270,7 +338,7 @@ class DaskCluster:
             if bad:
                 self.close()
                 raise InputError(
-                    f"--scheduler {self.address}: worker {worker} runs {', '.join(bad)}; "
+                    f"{param('scheduler')} {self.address}: worker {worker} runs {', '.join(bad)}; "
                     "results would not be reproducible — install the same versions there"
                 )
 
@@ -284,25 +352,64 @@ class DaskCluster:
         workers = self._client.scheduler_info().get("workers", {})
         return f"dask {self.address}, {len(workers)} workers, {self.slots} threads"
 
-    def imap_unordered(self, fn: Callable[[T], R], tasks: Iterable[T]) -> Iterator[R]:
-        from distributed import as_completed
+    def imap_unordered(
+        self,
+        fn: Callable[..., R],
+        tasks: Iterable[T],
+        on_event: EventCallback | None = None,
+    ) -> Iterator[R]:
+        import uuid
+
+        from distributed import Queue, as_completed
 
         client = self._client
         source = iter(tasks)
         inputs: dict[str, T] = {}
         window = 2 * self.slots
+        events: Any = None
+        extra: tuple[Any, ...] = ()
+        if on_event is not None:
+            name = f"sins-events-{uuid.uuid4().hex}"
+            events = Queue(name, client=client)
+            extra = (functools.partial(_dask_put, name),)
 
         def submit(n: int) -> list[Any]:
             futures = []
             for task in islice(source, n):
-                future = client.submit(fn, task, pure=False)
+                future = client.submit(fn, task, *extra, pure=False)
                 inputs[future.key] = task
                 futures.append(future)
             return futures
 
+        def drain() -> None:
+            if events is None or on_event is None:
+                return
+            try:
+                waiting = events.get(batch=True)
+            except Exception as err:  # progress only: a lost scheduler is reported below
+                if self._lost(err):
+                    raise self._lost_failure() from None
+                log.debug("sweep events unavailable: %s", err)
+                return
+            for event in waiting:
+                on_event(event)
+
+        def completed(queue: Any) -> Iterator[Any]:
+            if events is None:
+                yield from queue
+                return
+            while not queue.is_empty():
+                if not queue.has_ready():
+                    drain()
+                    time.sleep(EVENT_PERIOD)
+                    continue
+                future = next(queue)
+                drain()  # the task's events come before its result
+                yield future
+
         queue = as_completed(submit(window), loop=client.loop)
         try:
-            for future in queue:
+            for future in completed(queue):
                 task = inputs.pop(future.key)
                 try:
                     result = future.result()
@@ -323,6 +430,9 @@ class DaskCluster:
             if inputs:
                 with contextlib.suppress(Exception):
                     client.cancel(list(queue.futures))
+            if events is not None:
+                with contextlib.suppress(Exception):
+                    events.close()
 
     def _lost(self, err: BaseException) -> bool:
         """Whether ``err`` means the scheduler went away (not that a learner failed)."""
@@ -348,7 +458,10 @@ def make_executor(workers: int | None, scheduler: str | None) -> LocalPool | Das
     """The executor the options ask for: a Dask cluster with ``scheduler``, else a local
     pool of ``workers`` processes (default every core)."""
     if scheduler is not None and workers is not None:
-        raise InputError("give --workers or --scheduler, not both (a cluster has its own workers)")
+        raise InputError(
+            f"give {param('workers')} or {param('scheduler')}, not both (a cluster has its "
+            "own workers)"
+        )
     if scheduler is not None:
         return DaskCluster(scheduler)
     return LocalPool(workers)

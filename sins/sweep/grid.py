@@ -40,17 +40,18 @@ from sins.config import (
     MAX_TRIALS,
     Frozen,
     SinsConfig,
+    canonical_json,
     parse_model,
     read_yaml,
     resolve_preset,
 )
 from sins.errors import InputError
-from sins.experiment import TRIAL_COLUMNS
 from sins.sim.body import SimBody
 from sins.sim.world import check_goal_tolerance
 from sins.sweep.factors import check_path, column_name, csv_value, get_path, json_value, set_path
-from sins.sweep.seeding import canonical_json, cell_identity, learner_seed
+from sins.sweep.seeding import cell_identity, learner_seed
 from sins.sweep.worlds import GridWorld, count_worlds, resolve_worlds
+from sins.trials import TRIAL_COLUMNS
 
 GRID_VERSION = 1
 
@@ -144,7 +145,7 @@ class Grid:
 
     @property
     def extra_columns(self) -> tuple[str, ...]:
-        """Factor columns that ``sins.experiment.TRIAL_COLUMNS`` does not already hold."""
+        """Factor columns that ``sins.trials.TRIAL_COLUMNS`` does not already hold."""
         return tuple(f.column for f in self.factors if f.column not in TRIAL_COLUMNS)
 
     @property
@@ -322,6 +323,20 @@ def check_size(spec: GridFile, source: str) -> None:
                 f"{source}: the grid has {n:,} {what}, more than the limit of {limit:,}; "
                 "split it into smaller sweeps"
             )
+
+
+GRID_KEYS = frozenset({"factors", "worlds", "learners"})
+"""Top-level keys that only a grid file has (a world file has none of them)."""
+
+
+def looks_like_grid(path: Path) -> bool:
+    """Whether ``path`` reads as a sweep's grid file rather than a world: a YAML mapping
+    with a ``worlds`` key or another key only grids have. Unreadable files are not."""
+    try:
+        data = read_yaml(path)
+    except InputError:
+        return False
+    return isinstance(data, dict) and bool(GRID_KEYS & set(data))
 
 
 def load_grid(path: Path) -> Grid:

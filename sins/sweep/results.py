@@ -26,10 +26,10 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from sins.errors import InputError, RunFailure
-from sins.experiment import rows_to_csv
+from sins.errors import InputError, RunFailure, param
 from sins.fileio import atomic_open, atomic_write_bytes, atomic_write_text, file_lock
 from sins.sweep.tasks import LearnerResult
+from sins.trials import rows_to_csv
 
 MANIFEST = "manifest.json"
 GRID = "grid.yaml"
@@ -70,7 +70,7 @@ class ResultsDir:
         a sweep's, so a typo in ``--out`` cannot litter or mix into unrelated files.
         """
         if self.root.exists() and not self.root.is_dir():
-            raise InputError(f"--out {self.root}: is a file, expected a directory")
+            raise InputError(f"{param('out')} {self.root}: is a file, expected a directory")
         if self.manifest.is_file():
             return True
         if self.root.is_dir():
@@ -82,8 +82,8 @@ class ResultsDir:
             if foreign or any(self.learners.glob("*.csv")):
                 shown = ", ".join(foreign[:3]) or "learners/"
                 raise InputError(
-                    f"--out {self.root}: not empty and not a sweep's results directory (holds "
-                    f"{shown}, no {MANIFEST}); choose a new --out"
+                    f"{param('out')} {self.root}: not empty and not a sweep's results directory "
+                    f"(holds {shown}, no {MANIFEST}); choose a new {param('out')}"
                 )
         return False
 
@@ -91,9 +91,13 @@ class ResultsDir:
         try:
             data = json.loads(self.manifest.read_text(encoding="utf-8"))
         except (OSError, ValueError) as err:
-            raise InputError(f"{self.manifest}: unreadable ({err}); choose a new --out") from None
+            raise InputError(
+                f"{self.manifest}: unreadable ({err}); choose a new {param('out')}"
+            ) from None
         if not isinstance(data, dict) or data.get("format") != "sins-sweep-manifest":
-            raise InputError(f"{self.manifest}: not a sins sweep manifest; choose a new --out")
+            raise InputError(
+                f"{self.manifest}: not a sins sweep manifest; choose a new {param('out')}"
+            )
         return data
 
     def write_manifest(self, data: dict[str, Any]) -> None:
@@ -129,8 +133,8 @@ class ResultsDir:
         ``DIR/.sweep.lock``: released by the OS even on kill -9)."""
         self.root.mkdir(parents=True, exist_ok=True)
         busy = (
-            f"--out {self.root}: another sweep is writing there now; wait for it to finish "
-            "or choose another --out"
+            f"{param('out')} {self.root}: another sweep is writing there now; wait for it to "
+            f"finish or choose another {param('out')}"
         )
         with file_lock(self.root / LOCK, busy):
             yield

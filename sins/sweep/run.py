@@ -11,17 +11,15 @@ resumes: finished learners are kept, never redone.
 from __future__ import annotations
 
 import logging
-import signal
-import threading
 import time as wallclock
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import sins
 from sins.config import check_number
-from sins.errors import InputError, RunFailure
+from sins.errors import InputError, RunFailure, param
 from sins.fileio import check_writable_directory
 from sins.sweep.cells import CellStats, cell_stats, cells_columns
 from sins.sweep.executors import MAX_WORKERS, Executor, TaskError, check_address, make_executor
@@ -31,6 +29,7 @@ from sins.sweep.results import ResultsDir, learner_name, write_csv
 from sins.sweep.tasks import (
     LearnerResult,
     LearnerTask,
+    TrialDone,
     learner_tasks,
     run_learner,
     sweep_columns,
@@ -41,8 +40,9 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class SweepProgress:
-    """What the progress callback is told: once at the start (``last`` is ``None``),
-    then after each learner is safely on disk."""
+    """What the progress callback is told: once at the start (``event`` ``"start"``,
+    ``last`` is ``None``), after each trial a worker finishes (``"trial"``), and after each
+    learner is safely on disk (``"learner"``)."""
 
     total: int
     """Learners in the grid."""
@@ -56,7 +56,11 @@ class SweepProgress:
     """``(cell, learner)`` that just finished."""
     last_label: str = ""
     last_time: float | None = None
-    """Its time at its last experience level (simulated s)."""
+    """The time of its trial just finished (``"trial"``), or at its last experience level
+    (``"learner"``), simulated s."""
+    event: Literal["start", "trial", "learner"] = "start"
+    trials_done: int = 0
+    """Trials finished, counting those of learners finished earlier."""
 
 
 ProgressCallback = Callable[[SweepProgress], None]
@@ -112,7 +116,13 @@ class SweepSummary:
     label_columns: tuple[str, ...]
     workers: dict[str, WorkerStats] = field(default_factory=dict)
     files: tuple[Path, ...] = ()
-    messages: tuple[str, ...] = ()
+    """``trials.csv``, ``cells.csv``, ``grid.yaml`` and ``manifest.json``, in that order."""
+    trials_total: int = 0
+    """Rows of ``trials.csv`` (every learner's trials)."""
+    started_by: str | None = None
+    """The sins version that started this directory, when it is not this one."""
+    libraries_missing: int = 0
+    """With ``save_libraries``: learners finished earlier without a saved library."""
 
     @property
     def trials_run(self) -> int:
@@ -129,8 +139,8 @@ def _check_out(results: ResultsDir, grid: Grid) -> bool:
         diff = identity_diff(old, grid.identity()) if isinstance(old, dict) else []
         what = f" (differs in: {', '.join(diff[:6])})" if diff else ""
         raise InputError(
-            f"--out {results.root}: holds a sweep of a different grid{what}; rerun that grid "
-            f"({results.grid} is a copy) or choose a new --out"
+            f"{param('out')} {results.root}: holds a sweep of a different grid{what}; rerun that "
+            f"grid ({results.grid} is a copy) or choose a new {param('out')}"
         )
     return True
 
@@ -197,15 +207,17 @@ def _run_learners(
     save_libraries: bool,
     report: ProgressCallback,
     tally: _Tally,
+    per_trial: bool = False,
 ) -> None:
-    """Run the learners ``keys``, writing each to disk as it arrives."""
+    """Run the learners ``keys``, writing each to disk as it arrives; ``per_trial``: also
+    report every trial as the workers finish it."""
     columns = sweep_columns(grid.extra_columns)
     resumed = grid.n_learners - len(keys)
     description = executor.description
-    for result in executor.imap_unordered(run_learner, learner_tasks(grid, keys, save_libraries)):
-        results.write_learner(result, columns)
-        tally.learners_run += 1
-        tally.workers.setdefault(result.worker, WorkerStats()).add(result)
+    trials: dict[tuple[int, int], int] = {}
+    """Trials finished per running learner (a task run again reports its trials again)."""
+
+    def progress(event: Literal["trial", "learner"], key: tuple[int, int], time: float) -> None:
         report(
             SweepProgress(
                 grid.n_learners,
@@ -213,24 +225,33 @@ def _run_learners(
                 resumed,
                 grid.trials,
                 description,
-                last=result.key,
-                last_label=grid.cells[result.cell].label(),
-                last_time=float(result.rows[-1]["time"]),
+                last=key,
+                last_label=grid.cells[key[0]].label(),
+                last_time=time,
+                event=event,
+                trials_done=resumed * grid.trials + sum(trials.values()),
             )
         )
 
+    def on_trial(done: TrialDone) -> None:
+        trials[done.key] = max(trials.get(done.key, 0), done.experience)
+        progress("trial", done.key, done.time)
 
-def _open_manifest(results: ResultsDir, grid: Grid, messages: list[str]) -> dict[str, Any]:
+    tasks = learner_tasks(grid, keys, save_libraries)
+    events = on_trial if per_trial else None
+    for result in executor.imap_unordered(run_learner, tasks, on_event=events):
+        results.write_learner(result, columns)
+        tally.learners_run += 1
+        tally.workers.setdefault(result.worker, WorkerStats()).add(result)
+        trials[result.key] = grid.trials
+        progress("learner", result.key, float(result.rows[-1]["time"]))
+
+
+def _open_manifest(results: ResultsDir, grid: Grid) -> dict[str, Any]:
     """The manifest of an existing sweep of ``grid``, or of a newly initialised one."""
     if not _check_out(results, grid):
         return _initialise(results, grid)
-    manifest = results.read_manifest()
-    if manifest.get("sins_version") != sins.__version__:
-        messages.append(
-            f"note: {results.root} was started by sins {manifest.get('sins_version')}, "
-            f"this is {sins.__version__}"
-        )
-    return manifest
+    return results.read_manifest()
 
 
 def run_sweep(
@@ -246,7 +267,8 @@ def run_sweep(
 
     ``workers``: local processes (default every core); ``scheduler``: a Dask scheduler
     address instead. ``save_libraries`` also writes each learner's final library.
-    ``progress`` is called at the start and after each learner is written.
+    ``progress`` is called at the start, after each trial a worker finishes and after
+    each learner is written (:class:`SweepProgress`).
 
     Raises :class:`InputError` (nothing run) for a bad grid, a directory holding another
     grid's sweep or something else, an unreachable scheduler; :class:`RunFailure` when a
@@ -255,23 +277,27 @@ def run_sweep(
     """
     t0 = wallclock.perf_counter()
     if workers is not None:
-        check_number(workers, "--workers", 1, MAX_WORKERS, integer=True)
+        check_number(workers, param("workers"), 1, MAX_WORKERS, integer=True)
     if workers is not None and scheduler is not None:
-        raise InputError("give --workers or --scheduler, not both (a cluster has its own workers)")
+        raise InputError(
+            f"give {param('workers')} or {param('scheduler')}, not both (a cluster has its "
+            "own workers)"
+        )
     if scheduler is not None:
         check_address(scheduler)
     grid = load_grid(grid_path)
-    check_writable_directory(out, "--out")
+    check_writable_directory(out, param("out"))
     results = ResultsDir(out)
     _check_out(results, grid)
     # Connect before writing anything, so an unusable executor leaves no trace.
     missing = set(grid.learner_keys()) - results.finished()
     executor: Executor | None = make_executor(workers, scheduler) if missing else None
-    messages: list[str] = []
     tally = _Tally()
     try:
         with results.lock():
-            manifest = _open_manifest(results, grid, messages)
+            manifest = _open_manifest(results, grid)
+            version = manifest.get("sins_version")
+            started_by = None if version == sins.__version__ else str(version)
             results.remove_stale_temps()
             finished = results.finished()
             keys = [k for k in grid.learner_keys() if k not in finished]
@@ -282,14 +308,29 @@ def run_sweep(
             run = start_run(manifest, description, workers, scheduler, len(keys), resumed)
             results.write_manifest(manifest)
             report = progress or (lambda _: None)
-            report(SweepProgress(grid.n_learners, resumed, resumed, grid.trials, description))
+            report(
+                SweepProgress(
+                    grid.n_learners,
+                    resumed,
+                    resumed,
+                    grid.trials,
+                    description,
+                    trials_done=resumed * grid.trials,
+                )
+            )
             status = "failed"
-            # SIGTERM ends a sweep like Ctrl-C: workers stopped, manifest says interrupted.
-            main = threading.current_thread() is threading.main_thread()
-            previous_term = signal.signal(signal.SIGTERM, _terminate) if main else None
             try:
                 if executor is not None and keys:
-                    _run_learners(executor, grid, results, keys, save_libraries, report, tally)
+                    _run_learners(
+                        executor,
+                        grid,
+                        results,
+                        keys,
+                        save_libraries,
+                        report,
+                        tally,
+                        per_trial=progress is not None,
+                    )
                 cells = _assemble(results, grid)
                 status = "complete"
             except TaskError as err:
@@ -298,31 +339,17 @@ def run_sweep(
                 status = "interrupted"
                 raise
             finally:
-                if main:
-                    signal.signal(signal.SIGTERM, previous_term)
                 end_run(run, status, tally.learners_run)
                 results.write_manifest(manifest)
     finally:
         if executor is not None:
             executor.close()
-    if resumed:
-        messages.insert(
-            0, f"resumed: {resumed} of {grid.n_learners} learners were already finished"
-        )
+    lacking = 0
     if save_libraries:
         lacking = sum(
             not (results.libraries / f"{learner_name(*k)}.npz").exists()
             for k in grid.learner_keys()
         )
-        if lacking:
-            messages.append(
-                f"note: {lacking} learner(s) finished in an earlier run without "
-                "--save-libraries have no library"
-            )
-    messages.append(
-        f"wrote {results.trials} ({grid.n_trials} trials) and {results.cells} "
-        f"({len(grid.cells)} cells × {grid.trials} experience levels)"
-    )
     return SweepSummary(
         out=out,
         grid_sha256=grid.sha256,
@@ -336,9 +363,8 @@ def run_sweep(
         label_columns=grid.label_columns,
         workers=tally.workers,
         files=(results.trials, results.cells, results.grid, results.manifest),
-        messages=tuple(messages),
+        trials_total=grid.n_trials,
+        started_by=started_by,
+        libraries_missing=lacking,
     )
 
-
-def _terminate(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt(f"signal {signum}")

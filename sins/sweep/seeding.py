@@ -10,25 +10,18 @@ JSON of the full configuration and the world digest). So adding a level to a fac
 reordering factors or running a cell in another grid does not reseed any other cell: the
 same configuration in the same world with the same root seed always gets the same
 learners. The seed is a 63-bit integer (it fits CSV readers' int64) and is what
-``sins.experiment.iter_trials`` takes: ``sins run WORLD --seed SEED --trials N`` with the
+``sins.trials.iter_trials`` takes: ``sins run WORLD --seed SEED --trials N`` with the
 cell's configuration replays one learner exactly.
 """
 
 from __future__ import annotations
 
 import hashlib
-import json
 import struct
-from typing import Any
 
 import numpy as np
 
-from sins.config import SinsConfig
-
-
-def canonical_json(data: Any) -> str:
-    """JSON with sorted keys and no whitespace: equal data ⇒ equal text."""
-    return json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
+from sins.config import SinsConfig, canonical_json
 
 
 def cell_identity(config: SinsConfig, world_digest: str) -> str:

@@ -13,19 +13,19 @@ import resource
 import socket
 import sys
 import time as wallclock
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
 import psutil
 
-from sins.agent import StaticTuner
 from sins.cbr.library import library_bytes
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig
-from sins.experiment import TRIAL_COLUMNS, iter_trials, static_tuner
 from sins.sim.world import World
 from sins.sweep.grid import Grid
+from sins.trial import StaticTuner
+from sins.trials import TRIAL_COLUMNS, iter_trials, static_tuner
 
 MODE = "learning"
 """The ``mode`` column of every sweep trial: a SINS learner."""
@@ -80,16 +80,34 @@ class LearnerResult:
         return self.cell, self.learner
 
 
+@dataclass(frozen=True)
+class TrialDone:
+    """What a running learner reports after each trial (progress only, not a result)."""
+
+    cell: int
+    learner: int
+    experience: int
+    time: float
+    """The trial's time (simulated s)."""
+
+    @property
+    def key(self) -> tuple[int, int]:
+        return self.cell, self.learner
+
+
 def peak_rss_bytes() -> int:
     """This process's peak resident set size (``ru_maxrss``; KiB on Linux, bytes on macOS)."""
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return int(peak if sys.platform == "darwin" else peak * 1024)
 
 
-def run_learner(task: LearnerTask) -> LearnerResult:
+def run_learner(
+    task: LearnerTask, report: Callable[[TrialDone], None] | None = None
+) -> LearnerResult:
     """Run one learner: a fresh :class:`~sins.cbr.tuner.SinsTuner` (the fixed navigator
     when ``cbr.enabled`` is false) through ``task.trials`` trials seeded ``task.seed``
-    (``sins.experiment.iter_trials``)."""
+    (``sins.trials.iter_trials``). ``report`` hears of each trial as it ends; it cannot
+    change what is computed."""
     t0, cpu0 = wallclock.perf_counter(), wallclock.process_time()
     tuner: SinsTuner | StaticTuner = (
         SinsTuner(task.config) if task.config.cbr.enabled else static_tuner(task.config)
@@ -97,12 +115,12 @@ def run_learner(task: LearnerTask) -> LearnerResult:
     mode = MODE if task.config.cbr.enabled else "static"
     head = {"cell": task.cell, "learner": task.learner}
     extra = dict(task.extra)
-    rows = tuple(
-        {**head, **record.row(task.config, task.world, mode), **extra}
-        for record in iter_trials(
-            task.world, task.config, tuner, trials=task.trials, seed=task.seed
-        )
-    )
+    rows: list[dict[str, Any]] = []
+    for record in iter_trials(task.world, task.config, tuner, trials=task.trials, seed=task.seed):
+        row = {**head, **record.row(task.config, task.world, mode), **extra}
+        rows.append(row)
+        if report is not None:
+            report(TrialDone(task.cell, task.learner, int(row["experience"]), float(row["time"])))
     library = (
         library_bytes(tuner.library)
         if task.save_library and isinstance(tuner, SinsTuner)
@@ -111,7 +129,7 @@ def run_learner(task: LearnerTask) -> LearnerResult:
     return LearnerResult(
         cell=task.cell,
         learner=task.learner,
-        rows=rows,
+        rows=tuple(rows),
         library=library,
         wall_time=wallclock.perf_counter() - t0,
         cpu_time=wallclock.process_time() - cpu0,

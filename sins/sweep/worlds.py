@@ -22,7 +22,7 @@ import numpy as np
 import yaml
 from pydantic import Field
 
-from sins.config import MAX_ROBOT_RADIUS, MAX_SEED, Frozen, parse_model
+from sins.config import MAX_ROBOT_RADIUS, MAX_SEED, ROBOT_RADIUS, Frozen, parse_model
 from sins.errors import InputError
 from sins.sim.generate import MAX_CLUTTER, MAX_GAP, MIN_OBSTACLE_RADIUS, generate_clutter
 from sins.sim.world import MAX_ARENA_SIZE, World, load_world, world_from_dict, world_to_yaml
@@ -47,7 +47,7 @@ class ClutterWorlds(Frozen):
     r_min: float = Field(0.4, ge=MIN_OBSTACLE_RADIUS, le=MAX_ARENA_SIZE)
     r_max: float = Field(1.2, ge=MIN_OBSTACLE_RADIUS, le=MAX_ARENA_SIZE)
     min_gap: float = Field(1.0, ge=0.0, le=MAX_GAP)
-    robot_radius: float = Field(0.34, gt=0.0, le=MAX_ROBOT_RADIUS)
+    robot_radius: float = Field(ROBOT_RADIUS, gt=0.0, le=MAX_ROBOT_RADIUS)
 
     @property
     def count(self) -> int:

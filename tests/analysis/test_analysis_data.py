@@ -202,14 +202,14 @@ def test_blank_clutter_of_hand_made_worlds_is_not_a_factor(tmp_path: Path) -> No
 
 def _with_run_columns(trials: pd.DataFrame, goal_gain: float = 1.25,
                       digest: str = "0123456789ab") -> pd.DataFrame:
-    """``trials`` with the columns sins.experiment.TrialRow adds to the synthetic ones."""
+    """``trials`` with the columns sins.trials.TrialRow adds to the synthetic ones."""
     return trials.assign(obstacle_gain=0.5, goal_gain=goal_gain, noise_gain=0.5,
                          noise_persistence=10.5, config_digest=digest)
 
 
 def test_the_trials_csv_that_sins_run_writes(tmp_path: Path) -> None:
-    """The real column set (sins.experiment.TRIAL_COLUMNS): no learner, blank clutter."""
-    from sins.experiment import TRIAL_COLUMNS
+    """The real column set (sins.trials.TRIAL_COLUMNS): no learner, blank clutter."""
+    from sins.trials import TRIAL_COLUMNS
 
     trials = _with_run_columns(make_single_run(4, experiences=12))
     trials["clutter"] = ""
@@ -279,3 +279,12 @@ def test_bad_options() -> None:
         AnalysisOptions(alpha=1.5)
     with pytest.raises(InputError, match="ridge_tol"):
         AnalysisOptions(ridge_tol=-1)
+
+
+@pytest.mark.parametrize("bad", [float("inf"), float("-inf")])
+def test_a_factor_value_that_is_not_finite_is_bad_input(tmp_path: Path, bad: float) -> None:
+    trials = make_study1(1, experiences=4)
+    trials["max_cases"] = trials["max_cases"].astype(float)
+    trials.loc[trials.index[:3], "max_cases"] = bad
+    with pytest.raises(InputError, match=r"'max_cases' has 3 value.s. that are not finite"):
+        analyze(write(tmp_path, trials), tmp_path / "report")

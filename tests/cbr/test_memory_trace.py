@@ -15,8 +15,8 @@ from sins.cbr.trace import TRACE_COLUMNS, CycleRecord, TraceRecorder, read_trace
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig, TrialConfig, load_config, preset_names
 from sins.errors import InputError
-from sins.experiment import iter_trials
 from sins.sim.world import World
+from sins.trials import iter_trials
 
 
 def config(**cbr: object) -> SinsConfig:
@@ -124,7 +124,7 @@ def test_trace_csv_round_trip_and_refusals(tiny_world: World, tmp_path: Path) ->
         (tmp_path / "bad.csv").write_text(bad)
         with pytest.raises(InputError, match="unknown action 'teleport'"):
             read_trace(tmp_path / "bad.csv")
-    with pytest.raises(InputError, match="not a regular file"):
+    with pytest.raises(InputError, match="is a directory"):
         read_trace(tmp_path)
 
 

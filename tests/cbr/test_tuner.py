@@ -19,9 +19,9 @@ from sins.body import Body, Percept
 from sins.cbr.library import CaseLibrary, LibraryShape, library_bytes
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig, TrialConfig, resolve_preset
-from sins.experiment import iter_trials
 from sins.params import SchemaParams
 from sins.sim.world import World
+from sins.trials import iter_trials
 
 DT = 0.1
 V_MAX = 0.5

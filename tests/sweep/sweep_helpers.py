@@ -48,3 +48,29 @@ def assert_same_results(a: Path, b: Path) -> None:
     """Two results directories hold identical trials (bit for bit except wall_time)."""
     assert numeric_rows(a / "trials.csv") == numeric_rows(b / "trials.csv")
     assert (a / "cells.csv").read_bytes() == (b / "cells.csv").read_bytes()
+
+
+class ProgressLog:
+    """A sweep's progress callback that keeps every report, and checks what per-trial
+    progress promises: every trial reported once per run of its learner, each learner's
+    trials before the learner itself, and a trial count that only grows to the total."""
+
+    def __init__(self) -> None:
+        self.reports: list[Any] = []
+
+    def __call__(self, p: Any) -> None:
+        self.reports.append(p)
+
+    def check(self, learners: int, trials: int) -> None:
+        assert self.reports[0].event == "start"
+        events = [p for p in self.reports if p.event == "trial"]
+        assert len(events) >= learners * trials
+        done = [p.trials_done for p in self.reports]
+        assert done == sorted(done) and done[-1] == learners * trials
+        seen: dict[Any, int] = {}
+        for p in self.reports[1:]:
+            if p.event == "trial":
+                seen[p.last] = seen.get(p.last, 0) + 1
+            else:
+                assert seen.get(p.last, 0) >= trials, (p.last, seen)
+        assert sum(p.event == "learner" for p in self.reports) == learners

@@ -1,5 +1,5 @@
 """``sins sweep`` through typer's test runner, on a throwaway app holding the command
-(as ``sins.cli`` registers it: ``app.command("sweep")(sweep_command)``)."""
+(as ``sins.cli.app`` registers it)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import typer
 from click.testing import Result
 from typer.testing import CliRunner
 
-from sins.sweep.cli import default_out, sweep_command
+from sins.cli.sweep import default_out, sweep_command
 
 app = typer.Typer(add_completion=False, pretty_exceptions_enable=False)
 

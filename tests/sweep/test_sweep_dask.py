@@ -13,7 +13,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from sweep_helpers import assert_same_results
+from sweep_helpers import ProgressLog, assert_same_results
 
 from sins.errors import InputError
 from sins.sweep import SweepSummary, run_sweep
@@ -104,6 +104,20 @@ def test_dask_cluster_gives_identical_results(
     assert run["scheduler"] == dask_cluster and run["status"] == "complete"
     (worker,) = summary.workers  # one worker process ran every learner
     assert summary.workers[worker].learners == ref.learners_total
+
+
+@pytest.mark.slow
+def test_dask_workers_report_every_trial(
+    reference: Reference, dask_cluster: str, tmp_path: Path
+) -> None:
+    """Per-trial progress from Dask workers (a ``distributed.Queue``): every trial arrives
+    before its learner, and the results are those of a run without progress."""
+    grid, ref_out, ref = reference
+    out = tmp_path / "dask"
+    log = ProgressLog()
+    run_sweep(grid, out, workers=None, scheduler=dask_cluster, save_libraries=False, progress=log)
+    log.check(ref.learners_total, ref.trials_per_learner)
+    assert_same_results(ref_out, out)
 
 
 def test_malformed_scheduler_address(reference: Reference, tmp_path: Path) -> None:

@@ -15,7 +15,7 @@ import pytest
 import yaml
 from test_sweep_dask import DASK, _free_port, _stop, _wait_listening
 
-from sins.sweep.cli import quiet_dask
+from sins.cli.sweep import quiet_dask
 
 SINS = Path(sys.executable).with_name("sins")
 

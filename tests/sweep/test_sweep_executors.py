@@ -29,11 +29,13 @@ class InProcess:
     def __init__(self, fail_on: tuple[int, int] | None = None) -> None:
         self.fail_on = fail_on
 
-    def imap_unordered(self, fn: Callable[[T], R], tasks: Iterable[T]) -> Iterator[R]:
+    def imap_unordered(
+        self, fn: Callable[..., R], tasks: Iterable[T], on_event: Any = None
+    ) -> Iterator[R]:
         for task in reversed(list(tasks)):
             if getattr(task, "key", None) == self.fail_on:
                 raise TaskError(task, ZeroDivisionError("division by zero"))
-            yield fn(task)
+            yield fn(task) if on_event is None else fn(task, on_event)
 
     def close(self) -> None:
         pass
@@ -54,10 +56,16 @@ def test_local_pool_reports_the_failing_task() -> None:
 
 
 def test_options_are_checked() -> None:
-    with pytest.raises(InputError, match=r"--workers must be an integer in \[1, 256\], got 0"):
+    """Errors name the parameters (``workers``), never a command-line flag; the CLI
+    spells them as its options (``--workers``)."""
+    from sins.cli.support import error_line
+
+    with pytest.raises(InputError, match=r"^workers must be an integer in \[1, 256\], got 0"):
         LocalPool(0)
-    with pytest.raises(InputError, match="not both"):
+    with pytest.raises(InputError, match="not both") as info:
         make_executor(2, "tcp://127.0.0.1:8786")
+    assert str(info.value).startswith("give workers or scheduler, not both")
+    assert error_line(info.value).startswith("give --workers or --scheduler, not both")
 
 
 def test_any_executor_gives_the_same_results(

@@ -8,9 +8,9 @@ from pathlib import Path
 import pandas as pd
 
 from sins.config import SinsConfig
-from sins.experiment import iter_trials, static_tuner
 from sins.sim.world import load_world
 from sins.sweep import load_grid, run_sweep
+from sins.trials import iter_trials, static_tuner
 
 
 def test_a_disabled_cbr_is_the_fixed_navigator(make_grid: Callable[..., Path],

@@ -104,11 +104,14 @@ def test_external_kill_of_the_cli(make_grid: Callable[..., Path], tmp_path: Path
     _resume_and_check(grid, out, ref_out, 12)
 
 
-def test_ctrl_c_stops_workers_and_resumes(make_grid: Callable[..., Path], tmp_path: Path) -> None:
+def _stop_the_cli_midway(
+    grid: Path, out: Path, send: Callable[[subprocess.Popen[bytes]], None]
+) -> None:
+    """Run ``python -m sins.sweep`` on two workers, ``send`` it a signal once two learners
+    are on disk, and check it stopped as an interruption: exit 130, the line saying how to
+    resume, no worker left, the manifest saying ``interrupted``."""
     import psutil
 
-    grid = make_grid(learners=6)
-    out = tmp_path / "interrupted"
     process = subprocess.Popen(
         [sys.executable, "-m", "sins.sweep", str(grid), "--out", str(out), "--workers", "2"],
         start_new_session=True,
@@ -121,18 +124,38 @@ def test_ctrl_c_stops_workers_and_resumes(make_grid: Callable[..., Path], tmp_pa
             assert process.poll() is None, "the sweep ended before it could be interrupted"
             time.sleep(0.002)
         children = psutil.Process(process.pid).children(recursive=True)
-        os.killpg(process.pid, signal.SIGINT)  # what Ctrl-C in a terminal sends
+        send(process)
         _, stderr = process.communicate(timeout=30)
     finally:
         _kill_group(process)
-    assert process.returncode == 130
+    assert process.returncode == 130, stderr
     assert b"rerun the same command to resume" in stderr
     _, alive = psutil.wait_procs(children, timeout=10)
     assert not alive, "worker processes outlived the interrupted sweep"
     status = json.loads((out / "manifest.json").read_text())["runs"][-1]["status"]
     assert status == "interrupted"
+
+
+def test_ctrl_c_stops_workers_and_resumes(make_grid: Callable[..., Path], tmp_path: Path) -> None:
+    grid = make_grid(learners=6)
+    out = tmp_path / "interrupted"
+    # What Ctrl-C in a terminal sends: SIGINT to the whole process group.
+    _stop_the_cli_midway(grid, out, lambda p: os.killpg(p.pid, signal.SIGINT))
     ref_out = tmp_path / "uninterrupted"
     run_sweep(grid, ref_out, workers=2, scheduler=None, save_libraries=False, progress=None)
     summary = run_sweep(grid, out, workers=1, scheduler=None, save_libraries=False, progress=None)
     assert summary.learners_resumed >= 2
+    assert_same_results(ref_out, out)
+
+
+def test_sigterm_stops_the_cli_like_ctrl_c(make_grid: Callable[..., Path], tmp_path: Path) -> None:
+    """SIGTERM (a job scheduler's stop) to the ``sins sweep`` process alone: the CLI turns
+    it into an interruption (``run_sweep`` installs no handler), so the workers go, the
+    manifest says ``interrupted`` and the directory resumes to the uninterrupted result."""
+    grid = make_grid(learners=6)
+    out = tmp_path / "terminated"
+    _stop_the_cli_midway(grid, out, lambda p: p.send_signal(signal.SIGTERM))
+    ref_out = tmp_path / "uninterrupted"
+    run_sweep(grid, ref_out, workers=2, scheduler=None, save_libraries=False, progress=None)
+    run_sweep(grid, out, workers=1, scheduler=None, save_libraries=False, progress=None)
     assert_same_results(ref_out, out)

@@ -52,9 +52,11 @@ class SerialExecutor:
     description = "serial (test)"
     slots = 1
 
-    def imap_unordered(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
+    def imap_unordered(
+        self, fn: Callable[..., Any], tasks: Iterable[Any], on_event: Any = None
+    ) -> Iterator[Any]:
         for task in tasks:
-            yield fn(task)
+            yield fn(task) if on_event is None else fn(task, on_event)
 
     def close(self) -> None:
         pass

@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from sweep_helpers import TINY_GRID, assert_same_results, numeric_rows
+from sweep_helpers import TINY_GRID, ProgressLog, assert_same_results, numeric_rows
 
 from sins.cbr.library import load_library
 from sins.cbr.tuner import SinsTuner
 from sins.errors import InputError
-from sins.experiment import TRIAL_COLUMNS, iter_trials
 from sins.sweep import SweepProgress, SweepSummary, load_grid, run_sweep
+from sins.trials import TRIAL_COLUMNS, iter_trials
 
 Reference = tuple[Path, Path, SweepSummary]
 
@@ -207,3 +207,17 @@ def test_trials_csv_shape_matches_cells(reference: Reference) -> None:
     assert (
         len(numeric_rows(out / "trials.csv")) == summary.learners_total * summary.trials_per_learner
     )
+
+
+def test_pool_workers_report_every_trial(reference: Reference, tmp_path: Path) -> None:
+    """Per-trial progress from the local pool's workers (a manager queue): the trials bar
+    moves with each trial, not with each learner, and the numbers do not change."""
+    grid_path, ref_out, ref = reference
+    out = tmp_path / "out"
+    log = ProgressLog()
+    run_sweep(grid_path, out, workers=2, scheduler=None, save_libraries=False, progress=log)
+    log.check(ref.learners_total, ref.trials_per_learner)
+    assert_same_results(ref_out, out)
+    resumed = ProgressLog()  # nothing left to run: the count starts at the total
+    run_sweep(grid_path, out, workers=2, scheduler=None, save_libraries=False, progress=resumed)
+    assert [p.trials_done for p in resumed.reports] == [ref.learners_total * ref.trials_per_learner]

@@ -18,25 +18,15 @@ from __future__ import annotations
 import contextlib
 import functools
 import logging
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import ValidationError
 
-from sins.agent import StepObserver, Tuner
-from sins.config import ParamsConfig, SinsConfig, format_validation_error, load_config
-from sins.errors import InputError
-from sins.experiment import (
-    TRIAL_COLUMNS,
-    config_yaml,
-    iter_trials,
-    static_tuner,
-    write_trials_csv,
-)
+from sins.config import SinsConfig, TrialConfig, check_field, load_config, parse_model
+from sins.errors import InputError, param
 from sins.fileio import (
     atomic_write_text,
     check_writable_directory,
@@ -46,7 +36,15 @@ from sins.fileio import (
     remove_empty_directories,
 )
 from sins.resume import commit_trial, continue_results, discard_pending, remove_temps
-from sins.sim.world import World, load_world
+from sins.sim.world import World, check_goal_tolerance, load_world
+from sins.trial import StepObserver, Tuner
+from sins.trials import (
+    TRIAL_COLUMNS,
+    config_yaml,
+    iter_trials,
+    static_tuner,
+    write_trials_csv,
+)
 
 log = logging.getLogger(__name__)
 
@@ -83,40 +81,52 @@ FrameProgress = Callable[[int, int], None]
 
 @dataclass
 class RunSummary:
-    """What a run produced: its rows (``trials.csv`` mappings, this run's only) and a line
-    per file written."""
+    """What a run produced: its rows (``trials.csv`` mappings, this run's only) and the
+    files it wrote (``None``: not asked for)."""
 
-    rows: list[dict[str, Any]] = field(default_factory=list)
-    messages: list[str] = field(default_factory=list)
-    config_file: Path | None = None
+    trials_csv: Path
+    config_file: Path
     """The resolved configuration written beside ``trials.csv``."""
+    rows: list[dict[str, Any]] = field(default_factory=list)
+    columns: int = len(TRIAL_COLUMNS)
+    """Columns of ``trials.csv``."""
+    library: Path | None = None
+    """The case library saved after each trial."""
+    library_experience: int = 0
+    library_cases: int = 0
+    trace: Path | None = None
+    trace_cycles: int = 0
+    """Control intervals in the trace."""
+    plot: Path | None = None
+    animation: Path | None = None
+    animated_experience: int = 0
+    """The experience of the trial the animation shows."""
 
 
 def resolve_config(request: RunRequest) -> SinsConfig:
-    """The run's configuration: the config file, then command-line overrides."""
+    """The run's configuration: the config file, then the request's ``params`` and
+    ``time_limit``, the whole validated again (a gain outside its range is refused)."""
     config = load_config(request.config_file)
-    if request.params:
-        merged = {**config.params.model_dump(), **request.params}
-        try:
-            params = ParamsConfig.model_validate(merged)
-        except ValidationError as err:
-            raise InputError(format_validation_error(err, "--params", ParamsConfig)) from None
-        config = config.model_copy(update={"params": params})
     if request.time_limit is not None:
-        if not (math.isfinite(request.time_limit) and request.time_limit > 0):
-            raise InputError(f"--time-limit must be positive and finite, got {request.time_limit}")
-        config = config.model_copy(
-            update={"trial": config.trial.model_copy(update={"time_limit": request.time_limit})}
-        )
-    return config
+        check_field(TrialConfig, "time_limit", request.time_limit, param("time_limit"), unit="s")
+    if not request.params and request.time_limit is None:
+        return config
+    data = config.model_dump()
+    source = param("config") if request.config_file is not None else "configuration"
+    if request.params:
+        data["params"] = {**data["params"], **request.params}
+        source = param("params")
+    if request.time_limit is not None:
+        data["trial"]["time_limit"] = request.time_limit
+    return parse_model(SinsConfig, data, source)
 
 
 def _check_out_dir(out: Path) -> None:
     if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a directory")
-    check_writable_directory(out, "--out")
+        raise InputError(f"{param('out')} {out}: exists and is not a directory")
+    check_writable_directory(out, param("out"))
     if (out / "manifest.json").exists():
-        raise InputError(f"--out {out}: holds a sweep's results; choose another directory")
+        raise InputError(f"{param('out')} {out}: holds a sweep's results; choose another directory")
 
 
 def _check_previous_results(
@@ -136,8 +146,8 @@ def _check_previous_results(
     discard_pending(csv_path)
     if csv_path.exists() and not request.fresh:
         raise InputError(
-            f"--out {request.out}: already holds a trials.csv of another run; choose another "
-            "directory, or --fresh to replace it"
+            f"{param('out')} {request.out}: already holds a trials.csv of another run; choose "
+            f"another directory, or {param('fresh')} to replace it"
         )
     return [], []
 
@@ -153,13 +163,13 @@ def make_tuner(request: RunRequest, config: SinsConfig) -> tuple[Tuner, int]:
         return SinsTuner(config), 0
     path = request.library
     if path.exists() and path.is_dir():
-        raise InputError(f"--library {path}: is a directory, expected a .npz file")
+        raise InputError(f"{param('library')} {path}: is a directory, expected a .npz file")
     if path.exists() and not request.fresh:
         shape = LibraryShape.from_config(config.cbr, config.ranges)
         library = load_library(path, shape, config.cbr.reward_prior)
         return SinsTuner(config, library), library.experience
     if path.suffix != ".npz":
-        raise InputError(f"--library {path}: a case library file must end in .npz")
+        raise InputError(f"{param('library')} {path}: a case library file must end in .npz")
     return SinsTuner(config), 0
 
 
@@ -178,8 +188,9 @@ class PreparedRun:
     experience: int
     previous_rows: list[dict[str, Any]] = field(default_factory=list)
     """Rows of an existing ``trials.csv`` this run continues."""
-    messages: list[str] = field(default_factory=list)
-    """What was repaired on the way: one line each (stale temp files, ``trials.csv``)."""
+    repairs: list[str] = field(default_factory=list)
+    """What was repaired on the way, one description each (stale temp files removed,
+    ``trials.csv`` made to agree with the library)."""
     locks: contextlib.ExitStack = field(default_factory=contextlib.ExitStack)
 
     @property
@@ -209,33 +220,36 @@ def prepare_run(
     :class:`~sins.errors.LockBusy`, or with ``request.wait`` call ``on_wait`` with the
     reason and wait for it. Repairs under the locks: temp files of interrupted writes are
     removed and ``trials.csv`` is made to agree with the library; each is a line in
-    :attr:`PreparedRun.messages`.
+    :attr:`PreparedRun.repairs`.
     """
     world: World = load_world(request.world_file)
     config = resolve_config(request)
+    check_goal_tolerance(world, config.trial.goal_tolerance)
     _check_out_dir(request.out)
+    animate, library, trace = param("animate"), param("library"), param("trace")
     if request.animate is not None:
         if request.animate.suffix.lower() != ".gif":
             raise InputError(
-                f"--animate {request.animate}: the animation is written as a .gif file"
+                f"{animate} {request.animate}: the animation is written as a .gif file"
             )
         if request.animate.is_dir():
-            raise InputError(f"--animate {request.animate}: is a directory")
+            raise InputError(f"{animate} {request.animate}: is a directory")
     if request.library is not None and request.library.exists() and request.library.is_dir():
-        raise InputError(f"--library {request.library}: is a directory, expected a .npz file")
+        raise InputError(f"{library} {request.library}: is a directory, expected a .npz file")
+    static = param("static")
     if request.static and request.library is not None:
-        raise InputError("--static runs fixed gains: it neither loads nor saves a --library")
+        raise InputError(f"{static} runs fixed gains: it neither loads nor saves a {library}")
     if request.static and request.trace is not None:
-        raise InputError("--static runs fixed gains: there are no learning cycles to --trace")
+        raise InputError(f"{static} runs fixed gains: there are no learning cycles to {trace}")
     if request.trace is not None:
         if request.trace.suffix.lower() != ".csv":
-            raise InputError(f"--trace {request.trace}: the trace is written as a .csv file")
+            raise InputError(f"{trace} {request.trace}: the trace is written as a .csv file")
         if request.trace.is_dir():
-            raise InputError(f"--trace {request.trace}: is a directory")
+            raise InputError(f"{trace} {request.trace}: is a directory")
     for label, path in (
-        ("--animate", request.animate),
-        ("--library", request.library),
-        ("--trace", request.trace),
+        (animate, request.animate),
+        (library, request.library),
+        (trace, request.trace),
     ):
         if path is not None:
             check_writable_directory(path.parent, label)
@@ -245,19 +259,19 @@ def prepare_run(
     SimBody(world, config.robot, np.random.default_rng(0))
     locks = contextlib.ExitStack()
     try:
-        messages: list[str] = []
-        library = request.library if not request.static else None
+        repairs: list[str] = []
+        library_path = request.library if not request.static else None
         # Locking creates the directories; a run that ends with them empty removes them.
         created = missing_directories(request.out)
-        if library is not None:
-            created += missing_directories(library.parent)
+        if library_path is not None:
+            created += missing_directories(library_path.parent)
         locks.callback(remove_empty_directories, created)
-        if library is not None:  # lock, clean, then load
-            busy = f"{library}: another run is using this case library"
+        if library_path is not None:  # lock, clean, then load
+            busy = f"{library_path}: another run is using this case library"
             locks.enter_context(
-                file_lock(lock_file_for(library), busy, wait=request.wait, on_wait=on_wait)
+                file_lock(lock_file_for(library_path), busy, wait=request.wait, on_wait=on_wait)
             )
-            messages += remove_temps([library])
+            repairs += remove_temps([library_path])
         tuner, experience = make_tuner(request, config)
         busy = f"{request.out}: another run is writing its results there"
         locks.enter_context(
@@ -268,13 +282,13 @@ def prepare_run(
                 on_wait=on_wait,
             )
         )
-        messages += remove_temps([request.out, request.trace, request.animate])
-        previous, repairs = _check_previous_results(request, experience)
-        messages += repairs
+        repairs += remove_temps([request.out, request.trace, request.animate])
+        previous, fixed = _check_previous_results(request, experience)
+        repairs += fixed
     except BaseException:
         locks.close()
         raise
-    return PreparedRun(request, world, config, tuner, experience, previous, messages, locks)
+    return PreparedRun(request, world, config, tuner, experience, previous, repairs, locks)
 
 
 def execute_run(
@@ -298,8 +312,8 @@ def _execute(
 ) -> RunSummary:
     request, world, config = prepared.request, prepared.world, prepared.config
     tuner, experience, mode = prepared.tuner, prepared.experience, prepared.mode
-    summary = RunSummary(config_file=request.out / CONFIG_FILE)
     csv_path = request.out / "trials.csv"
+    summary = RunSummary(trials_csv=csv_path, config_file=request.out / CONFIG_FILE)
     atomic_write_text(request.out / CONFIG_FILE, config_yaml(config))
     stale_plot = request.out / "paths.png"
     if not request.plot and stale_plot.exists():
@@ -308,7 +322,7 @@ def _execute(
     recorder = None
     observers: dict[int, StepObserver] = {}
     if request.animate is not None:
-        from sins.animation import TraceRecorder
+        from sins.viz.animation import TraceRecorder
 
         recorder = TraceRecorder()
         observers[request.trials] = recorder
@@ -344,19 +358,15 @@ def _execute(
             write_trials_csv(csv_path, rows)
         if on_trial is not None:
             on_trial(row)
-    summary.messages.append(
-        f"wrote {csv_path} ({len(summary.rows)} trial{'' if len(summary.rows) == 1 else 's'}, "
-        f"columns: {len(TRIAL_COLUMNS)}) and its configuration {request.out / CONFIG_FILE}"
-    )
     if request.library is not None and not request.static:
-        summary.messages.append(
-            f"saved {request.library} (experience {tuner.library.experience}, "  # type: ignore[attr-defined]
-            f"{tuner.library.n_cases} cases)"  # type: ignore[attr-defined]
-        )
+        summary.library = request.library
+        summary.library_experience = tuner.library.experience  # type: ignore[attr-defined]
+        summary.library_cases = tuner.library.n_cases  # type: ignore[attr-defined]
     if cycles is not None:
-        summary.messages.append(f"wrote {request.trace} ({len(cycles.rows)} control intervals)")
+        summary.trace = request.trace
+        summary.trace_cycles = len(cycles.rows)
     if request.plot:
-        from sins.plots import plot_paths
+        from sins.viz.plots import plot_paths
 
         png = request.out / "paths.png"
         labels = [f"trial {r['experience']} ({r['time']:.0f} s)" for r in summary.rows]
@@ -368,10 +378,11 @@ def _execute(
             times=[r["time"] for r in summary.rows],
             title=f"{world.name}: {mode}, {len(paths)} trials",
         )
-        summary.messages.append(f"wrote {png}")
+        summary.plot = png
     if request.animate is not None and recorder is not None:
-        from sins.animation import render_gif
+        from sins.viz.animation import render_gif
 
         render_gif(world, recorder, request.animate, config.robot.radius, progress=on_frame)
-        summary.messages.append(f"wrote {request.animate} (trial {summary.rows[-1]['experience']})")
+        summary.animation = request.animate
+        summary.animated_experience = int(summary.rows[-1]["experience"])
     return summary

@@ -1,4 +1,4 @@
-"""The agent loop (paper Algorithm 1) over any ``Body``.
+"""One trial: the agent loop of the paper's Algorithm 1, over any ``Body``.
 
 Every step: sense, let the tuner see the percept (every control interval the SINS tuner
 runs perceive → outcome → learn → retrieve/create → adapt and hands back new schema

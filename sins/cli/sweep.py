@@ -1,8 +1,8 @@
 """``sins sweep GRID``: parse options, call :func:`sins.sweep.run_sweep`, render.
 
-Register it on the ``sins`` app with ``app.command("sweep")(sweep_command)``; it is also
-runnable alone as ``python -m sins.sweep GRID …``. ``sins.cli`` is imported inside the
-function, so either module may import the other first.
+Registered on the ``sins`` app by :mod:`sins.cli.app`; ``python -m sins.sweep GRID …``
+runs it too. SIGTERM stops a sweep as Ctrl-C does: its workers go, finished learners stay
+and the same command resumes.
 """
 
 from __future__ import annotations
@@ -15,6 +15,16 @@ from typing import Annotated, Any
 
 import typer
 
+import sins
+from sins.cli.support import (
+    console,
+    err_console,
+    handle_errors,
+    is_debug,
+    progress,
+    safe,
+    sigterm_as_interrupt,
+)
 from sins.sweep.run import SweepProgress, SweepSummary
 
 
@@ -26,8 +36,6 @@ def default_out(grid: Path) -> Path:
 def summary_table(summary: SweepSummary) -> Any:
     """A rich table: median time per cell at the first and the last experience level."""
     from rich.table import Table
-
-    from sins.console import safe
 
     first = summary.cells[0].first.experience if summary.cells else 1
     last = summary.cells[0].last.experience if summary.cells else 1
@@ -49,6 +57,33 @@ def summary_table(summary: SweepSummary) -> Any:
     return table
 
 
+def summary_lines(summary: SweepSummary) -> list[str]:
+    """What a sweep resumed and wrote, one line each."""
+    lines = []
+    if summary.learners_resumed:
+        lines.append(
+            f"resumed: {summary.learners_resumed} of {summary.learners_total} learners were "
+            "already finished"
+        )
+    if summary.started_by is not None:
+        lines.append(
+            f"note: {summary.out} was started by sins {summary.started_by}, this is "
+            f"{sins.__version__}"
+        )
+    if summary.libraries_missing:
+        lines.append(
+            f"note: {summary.libraries_missing} learner(s) finished in an earlier run without "
+            "--save-libraries have no library"
+        )
+    trials_csv, cells_csv = summary.files[0], summary.files[1]
+    lines.append(
+        f"wrote {trials_csv} ({summary.trials_total} trials) and {cells_csv} "
+        f"({len(summary.cells)} cells × {summary.trials_per_learner} experience levels)"
+    )
+    return lines
+
+
+@handle_errors
 def sweep_command(
     ctx: typer.Context,
     grid: Annotated[Path, typer.Argument(help="Grid file (.yaml): factors, worlds, learners.")],
@@ -70,16 +105,8 @@ def sweep_command(
     ] = False,
 ) -> None:
     """Run a grid of independent learners (per cell, 5 by default → median); resumable."""
-    from sins.cli import handle_errors
-
-    handle_errors(_sweep)(
-        ctx=ctx,
-        grid=grid,
-        out=out,
-        workers=workers,
-        scheduler=scheduler,
-        save_libraries=save_libraries,
-    )
+    with sigterm_as_interrupt():
+        _sweep(ctx, grid, out, workers, scheduler, save_libraries)
 
 
 DASK_LOGGERS = ("distributed", "tornado", "bokeh", "asyncio")
@@ -116,8 +143,6 @@ def _sweep(
     scheduler: str | None,
     save_libraries: bool,
 ) -> None:
-    from sins.cli import console, err_console, is_debug, progress
-    from sins.console import safe
     from sins.sweep.run import run_sweep
 
     target = out if out is not None else default_out(grid)
@@ -139,16 +164,19 @@ def _sweep(
                     "learners", total=p.total, completed=p.done, status=p.executor
                 )
                 bars["trials"] = bar.add_task(
-                    "trials", total=p.total * trials, completed=p.done * trials, status=resumed
+                    "trials", total=p.total * trials, completed=p.trials_done, status=resumed
                 )
-            if p.last is None:
+            if p.event == "start":
                 return
             bar = bars["bar"]
-            bar.update(bars["learners"], completed=p.done, status=f"last: {safe(p.last_label)}")
+            if p.event == "learner":
+                bar.update(
+                    bars["learners"], completed=p.done, status=f"last: {safe(p.last_label)}"
+                )
             bar.update(
                 bars["trials"],
-                completed=p.done * trials,
-                status=f"its last trial {p.last_time:.1f} s",
+                completed=p.trials_done,
+                status=f"last trial {p.last_time:.1f} s",
             )
 
         try:
@@ -168,7 +196,7 @@ def _sweep(
             )
             raise
     console.print(summary_table(summary))
-    for line in summary.messages:
+    for line in summary_lines(summary):
         console.print(safe(line), highlight=False)
     if summary.learners_run:
         console.print(

@@ -1,7 +1,7 @@
 """``sins reproduce --out DIR``: parse options, call :func:`sins.reproduce.reproduce`,
 show one progress bar over the whole plan, print where the report is.
 
-Registered on the ``sins`` app as ``app.command("reproduce")(reproduce_command)``.
+Registered on the ``sins`` app by :mod:`sins.cli.app`.
 """
 
 from __future__ import annotations
@@ -11,8 +11,12 @@ from typing import Annotated
 
 import typer
 
+from sins.cli.support import console, err_console, handle_errors, sigterm_as_interrupt
 
+
+@handle_errors
 def reproduce_command(
+    ctx: typer.Context,
     out: Annotated[
         Path, typer.Option(help="Output directory; rerun the same command to resume.")
     ] = Path("out/reproduction"),
@@ -38,17 +42,8 @@ def reproduce_command(
 ) -> None:
     """Reproduce the paper's section 5 (studies 1–3, 5.5, 5.9, Fig. 2) and write
     DIR/reproduction.md: each finding beside the paper's, with a verdict."""
-    from sins.cli import handle_errors
-
-    handle_errors(_reproduce)(out=out, quick=quick, config=config, workers=workers,
-                              scheduler=scheduler, alpha=alpha)
-
-
-def _reproduce(*, out: Path, quick: bool, config: str, workers: int | None,
-               scheduler: str | None, alpha: float) -> None:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from sins.cli import console, err_console
     from sins.errors import InputError
     from sins.reproduce import ReproduceProgress, reproduce
 
@@ -56,7 +51,7 @@ def _reproduce(*, out: Path, quick: bool, config: str, workers: int | None,
         raise InputError("give --workers or --scheduler, not both (a cluster has its own workers)")
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                TextColumn("trials"), TimeElapsedColumn())
-    with Progress(*columns, console=err_console, transient=False) as bar:
+    with sigterm_as_interrupt(), Progress(*columns, console=err_console, transient=False) as bar:
         task = bar.add_task("reproduce", total=None)
 
         def on_progress(p: ReproduceProgress) -> None:

@@ -19,12 +19,12 @@ from numpy.typing import NDArray
 from PIL import Image
 
 from sins.body import Percept
-from sins.errors import InputError
+from sins.errors import InputError, param
 from sins.fileio import atomic_write_bytes
 from sins.navigator import SchemaOutput
 from sins.params import SchemaParams
-from sins.plots import draw_world
 from sins.sim.world import World
+from sins.viz.plots import draw_world
 
 
 class TraceRecorder:
@@ -82,7 +82,7 @@ def render_gif(
     clipped to the arena. ``progress(done, total)`` is called after every frame.
     """
     if path.suffix.lower() != ".gif":
-        raise InputError(f"--animate {path}: the animation is written as a .gif file")
+        raise InputError(f"{param('animate')} {path}: the animation is written as a .gif file")
     if not len(trace):
         raise InputError("nothing to animate: the trial took no steps")
     frames = np.unique(np.linspace(0, len(trace) - 1, min(max_frames, len(trace))).astype(int))

@@ -13,7 +13,6 @@ import dataclasses
 import functools
 import hashlib
 import io
-import json
 import time as wallclock
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -24,13 +23,13 @@ import numpy as np
 import yaml
 from numpy.typing import ArrayLike, NDArray
 
-from sins.agent import StaticTuner, StepObserver, TrialResult, Tuner, run_trial
 from sins.body import Body
-from sins.config import SinsConfig
+from sins.config import SinsConfig, canonical_json
 from sins.fileio import atomic_write_text
 from sins.navigator import Navigator
 from sins.sim.body import SimBody
 from sins.sim.world import World
+from sins.trial import StaticTuner, StepObserver, TrialResult, Tuner, run_trial
 
 
 @dataclass(frozen=True)
@@ -121,9 +120,7 @@ def config_digest(config: SinsConfig) -> str:
     """A short fingerprint of everything in ``config``: the first 12 hex digits of the
     SHA-256 of its canonical JSON (sorted keys, no whitespace). Equal configurations
     give equal digests; any changed value changes it (with overwhelming probability)."""
-    text = json.dumps(
-        config.model_dump(mode="json"), sort_keys=True, separators=(",", ":"), allow_nan=False
-    )
+    text = canonical_json(config.model_dump(mode="json"))
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 

@@ -11,16 +11,16 @@ import pytest
 from matplotlib.figure import Figure
 from PIL import Image
 
-import sins.plots as splots
+import sins.viz.plots as splots
 from sins.analysis import plots as aplots
 from sins.analysis.data import describe_study
 from sins.analysis.options import AnalysisOptions
 from sins.analysis.pipeline import run_analysis
 from sins.analysis.synthetic import make_study1
-from sins.animation import TraceRecorder, render_gif
 from sins.sim.world import World, load_world
+from sins.viz.animation import TraceRecorder, render_gif
 
-WORLD = Path(__file__).resolve().parents[1] / "worlds" / "clutter15.yaml"
+WORLD = Path(__file__).resolve().parents[2] / "worlds" / "clutter15.yaml"
 
 
 @pytest.fixture

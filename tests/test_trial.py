@@ -8,13 +8,13 @@ from collections.abc import Sequence
 import numpy as np
 import pytest
 
-from sins.agent import StaticTuner, TrialResult, run_trial
 from sins.body import Body, Percept
 from sins.config import NavigatorConfig, RobotConfig, SinsConfig, SonarConfig, TrialConfig
-from sins.experiment import iter_trials, run_one_trial, trial_rng
 from sins.navigator import Navigator
 from sins.params import SchemaParams
 from sins.sim.body import SimBody
+from sins.trial import StaticTuner, TrialResult, run_trial
+from sins.trials import iter_trials, run_one_trial, trial_rng
 
 STRAIGHT = SchemaParams(obstacle_gain=0.5, goal_gain=1.5, noise_gain=0.0, noise_persistence=1.0)
 

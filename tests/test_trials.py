@@ -11,7 +11,9 @@ import numpy as np
 import pytest
 
 from sins.config import ParamsConfig, SinsConfig, TrialConfig, load_config
-from sins.experiment import (
+from sins.run import CONFIG_FILE, RunRequest, execute_run, prepare_run
+from sins.sim.world import World
+from sins.trials import (
     BOOKKEEPING_COLUMNS,
     CONFIG_COLUMNS,
     GAIN_COLUMNS,
@@ -25,8 +27,6 @@ from sins.experiment import (
     static_tuner,
     trial_rng,
 )
-from sins.runner import CONFIG_FILE, RunRequest, execute_run, prepare_run
-from sins.sim.world import World
 
 
 def _rows(path: Path) -> list[dict[str, str]]:
@@ -51,7 +51,7 @@ def test_the_digest_is_short_stable_and_follows_every_value() -> None:
 
 
 def test_config_yaml_reads_back_to_the_same_configuration(tmp_path: Path) -> None:
-    config = SinsConfig(params=ParamsConfig(goal_gain=0.1 + 0.2, noise_persistence=3.0))
+    config = SinsConfig(params=ParamsConfig(goal_gain=0.7 + 0.2 + 0.1, noise_persistence=3.0))
     path = tmp_path / "config.yaml"
     path.write_text(config_yaml(config), encoding="utf-8")
     again = load_config(path)

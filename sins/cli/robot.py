@@ -2,33 +2,34 @@
 
 Thin: every command parses and validates its options, calls one library function and
 renders with rich. Errors are raised as ``InputError`` (exit 2) / ``RunFailure`` (exit 1).
-Mounted by ``sins.cli`` as ``app.add_typer(robot_app, name="robot")``; also runnable
-alone as ``python -m sins.robot``.
+Mounted by :mod:`sins.cli.app` as ``sins robot``; also runnable as ``python -m sins.robot``.
 """
 
 from __future__ import annotations
 
 import logging
 import math
-import signal
 from pathlib import Path
-from types import FrameType
 from typing import Annotated, Any
 
 import typer
 
+from sins.cli.support import (
+    command,
+    console,
+    err_console,
+    handle_errors,
+    safe,
+    sigterm_as_interrupt,
+    sigterm_raises,
+    sins_typer,
+)
 from sins.config import check_number
-from sins.console import cli_console, safe
 from sins.errors import InputError, RunFailure
 
-robot_app = typer.Typer(
-    help="Drive an iRobot Create 2 over its serial Open Interface, or emulate one.",
-    add_completion=False,
-    pretty_exceptions_enable=False,
+robot_app = sins_typer(
+    help="Drive an iRobot Create 2 over its serial Open Interface, or emulate one."
 )
-
-console = cli_console()
-err_console = cli_console(stderr=True)
 
 
 def parse_goal(text: str) -> tuple[float, float]:
@@ -81,6 +82,7 @@ def _operator_prompt(total: int) -> Any:
 
 
 @robot_app.callback(invoke_without_command=True)
+@handle_errors
 def robot(
     ctx: typer.Context,
     port: Annotated[
@@ -202,16 +204,36 @@ def robot(
     def on_notice(line: str) -> None:  # repairs of what a crash left
         err_console.print(f"note: {line}", highlight=False, markup=False, soft_wrap=True)
 
-    with status:
+    stopped = "stopped by SIGTERM; robot stopped and returned to Passive"
+    with status, sigterm_raises(lambda: RunFailure(stopped)):
         summary = run_robot_trials(
             request, cfg, cal, wait_for_operator=wait, on_trial=on_trial, on_notice=on_notice,
             on_step=on_step,
         )
-    for line in summary.messages:
+    for line in summary_lines(summary, out):
         console.print(safe(line), highlight=False)
 
 
-@robot_app.command("emulate")
+def summary_lines(summary: Any, out: Path) -> list[str]:
+    """What a robot run wrote (a :class:`sins.robot.session.RobotRunSummary`), and its link."""
+    n = len(summary.rows)
+    lines = [f"{n} trial(s) written to {out / 'trials.csv'}; paths in {out / 'paths'}"]
+    if summary.library is not None:
+        lines.append(
+            f"library {summary.library}: {summary.library_cases} cases, experience "
+            f"{summary.library_experience}"
+        )
+    if summary.link is not None:
+        link = summary.link
+        lines.append(
+            f"serial link: {link.frames} frames, {link.bad_frames} bad, "
+            f"{link.watchdog_stops} watchdog stop(s)"
+        )
+    return lines
+
+
+@command(robot_app, "emulate")
+@handle_errors
 def emulate(
     world: Annotated[
         Path | None, typer.Option(help="World YAML (default: the paper's lab room, built in).")
@@ -270,23 +292,20 @@ def emulate(
     for f in faults:
         console.print(f"fault: {f.kind.value} at {f.at:g} s for {f.duration:g} s", highlight=False)
 
-    def on_sigterm(signum: int, frame: FrameType | None) -> None:
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGTERM, on_sigterm)
     try:
-        while not emu.wait(0.25):
-            pass
+        with sigterm_as_interrupt():
+            while not emu.wait(0.25):
+                pass
         if emu.disconnected:
             console.print("emulator disconnected (fault injected)")
     except KeyboardInterrupt:
         console.print("emulator stopped")
     finally:
         emu.close()
-        signal.signal(signal.SIGTERM, previous)
 
 
-@robot_app.command("sensors")
+@command(robot_app, "sensors")
+@handle_errors
 def sensors_cmd(
     port: Annotated[str, typer.Option(help="Serial port or pyserial URL.")],
     seconds: Annotated[float, typer.Option(help="How long to watch (0: until Ctrl-C).")] = 10.0,
@@ -334,7 +353,8 @@ def sensors_cmd(
         console.print("stopped")
 
 
-@robot_app.command("calibration")
+@command(robot_app, "calibration")
+@handle_errors
 def calibration_cmd(
     output: Annotated[
         Path | None, typer.Option("-o", "--output", help="Write the defaults to this YAML file.")

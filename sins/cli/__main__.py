@@ -1,0 +1,5 @@
+"""``python -m sins.cli …``: the same as ``sins …``."""
+
+from sins.cli.app import main
+
+main()

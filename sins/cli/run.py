@@ -1,0 +1,237 @@
+"""``sins run WORLD_FILE``: trials of one agent in one world (:mod:`sins.run`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.table import Table
+
+from sins.cli.support import console, err_console, error_line, handle_errors, progress, safe
+from sins.errors import InputError
+
+
+def parse_params(text: str) -> dict[str, float]:
+    """``--params`` as ``0.5,1.5,0.5,10`` or ``obstacle_gain=0.5,goal_gain=1.5`` (short
+    names ``Go, Gg, Gn, Pn`` work too)."""
+    from sins.config import ParamsConfig, check_field
+    from sins.params import PARAM_NAMES
+
+    short = dict(zip(("go", "gg", "gn", "pn"), PARAM_NAMES, strict=True))
+    parts = [p.strip() for p in text.split(",") if p.strip()]
+    if not parts:
+        raise InputError(
+            f"--params {text!r}: no values; give {len(PARAM_NAMES)} numbers "
+            f"({', '.join(PARAM_NAMES)}) or name=value pairs"
+        )
+    if all("=" not in p for p in parts):
+        if len(parts) != len(PARAM_NAMES):
+            raise InputError(
+                f"--params needs {len(PARAM_NAMES)} numbers ({', '.join(PARAM_NAMES)}), "
+                f"got {len(parts)}"
+            )
+        pairs = list(zip(PARAM_NAMES, parts, strict=True))
+    else:
+        pairs = []
+        for p in parts:
+            if "=" not in p:
+                raise InputError(f"--params: '{p}' is not name=value")
+            k, v = (s.strip() for s in p.split("=", 1))
+            pairs.append((short.get(k.lower(), k), v))
+    out: dict[str, float] = {}
+    for k, v in pairs:
+        if k not in PARAM_NAMES:
+            import difflib
+
+            close = difflib.get_close_matches(k, PARAM_NAMES, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise InputError(
+                f"--params: unknown parameter '{k}'{hint} (parameters: {', '.join(PARAM_NAMES)})"
+            )
+        if k in out:
+            raise InputError(f"--params: {k} is given twice")
+        try:
+            value = float(v)
+        except ValueError:
+            raise InputError(f"--params: {k}={v!r} is not a number") from None
+        out[k] = check_field(ParamsConfig, k, value, f"--params {k}")
+    return out
+
+
+@handle_errors
+def run(
+    ctx: typer.Context,
+    world_file: Annotated[Path, typer.Argument(help="World file (.yaml).")],
+    trials: Annotated[int, typer.Option(min=1, help="Number of trials.")] = 1,
+    seed: Annotated[int, typer.Option(min=0, help="Root random seed.")] = 0,
+    out: Annotated[Path, typer.Option(help="Output directory.")] = Path("out/run"),
+    static: Annotated[
+        bool,
+        typer.Option("--static", help="Fixed gains, no learning (the non-learning navigator)."),
+    ] = False,
+    library: Annotated[
+        Path | None,
+        typer.Option(help="Case library (.npz): loaded if it exists, saved after each trial."),
+    ] = None,
+    fresh: Annotated[
+        bool,
+        typer.Option(
+            "--fresh", help="Start --library from empty and replace results already in --out."
+        ),
+    ] = False,
+    config: Annotated[
+        Path | None,
+        typer.Option(
+            help="Configuration file (.yaml), or the name of a shipped one: 'paper' (the "
+            "paper's learning rules; see docs/design.md)."
+        ),
+    ] = None,
+    params: Annotated[
+        str | None,
+        typer.Option(
+            help="Gains: 'Go,Gg,Gn,Pn' (obstacle, goal, noise gain, noise persistence) or "
+            "'obstacle_gain=0.3,Gg=2,...'. The static navigator's gains; SINS starts from them."
+        ),
+    ] = None,
+    time_limit: Annotated[
+        float | None, typer.Option(help="Seconds per trial (overrides config).")
+    ] = None,
+    plot: Annotated[
+        bool, typer.Option("--plot", help="Write paths.png (paths + learning curve).")
+    ] = False,
+    animate: Annotated[
+        Path | None, typer.Option(help="Render the last trial as an animated GIF.")
+    ] = None,
+    trace: Annotated[
+        Path | None,
+        typer.Option(
+            help="Write the learner's control cycles (case, ρ, decision, gains) as a CSV; "
+            "draw it with 'sins trace plot'."
+        ),
+    ] = None,
+    wait: Annotated[
+        bool,
+        typer.Option(
+            "--wait",
+            help="If another run is using --library or --out, wait for it to finish "
+            "instead of refusing.",
+        ),
+    ] = False,
+) -> None:
+    """Run trials of one agent in a world, learning across them (--static: fixed gains).
+
+    With --library the case library is loaded if it exists and saved after every trial, so
+    learning continues across invocations; without it, it lives for this run only. After a
+    crash, the same command continues (see docs/reliability.md).
+    """
+    from sins.config import MAX_SEED, MAX_TRIALS, TrialConfig, check_field, check_number
+    from sins.errors import LockBusy
+    from sins.run import RunRequest, execute_run, prepare_run
+
+    check_number(trials, "--trials", 1, MAX_TRIALS, integer=True)
+    check_number(seed, "--seed", 0, MAX_SEED, integer=True)
+    if time_limit is not None:
+        check_field(TrialConfig, "time_limit", time_limit, "--time-limit", unit="s")
+    request = RunRequest(
+        world_file=world_file,
+        trials=trials,
+        seed=seed,
+        out=out,
+        static=static,
+        library=library,
+        fresh=fresh,
+        config_file=config,
+        params=parse_params(params) if params else None,
+        time_limit=time_limit,
+        plot=plot,
+        animate=animate,
+        trace=trace,
+        wait=wait,
+    )
+
+    def on_wait(reason: str) -> None:
+        err_console.print(f"waiting: {safe(reason)}", highlight=False, soft_wrap=True)
+
+    try:
+        prepared = prepare_run(request, on_wait=on_wait)
+    except LockBusy as err:
+        raise LockBusy(f"{error_line(err)}; rerun with --wait to wait for it") from None
+    except InputError as err:
+        raise _sweep_hint(world_file, err) from None
+    for line in prepared.repairs:  # repairs of what a crash left
+        err_console.print(f"note: {safe(line)}", highlight=False, soft_wrap=True)
+    table = Table(title=f"sins run {safe(world_file)}", show_lines=False)
+    for col in (
+        "trial",
+        "exp",
+        "time (s)",
+        "reached",
+        "collisions",
+        "virtual",
+        "path (m)",
+        "cases",
+    ):
+        table.add_column(col, justify="right")
+    with prepared, progress() as bar:  # the run's locks are held until it ends
+        task = bar.add_task("trials", total=trials, status="")
+
+        def on_trial(row: dict[str, Any]) -> None:
+            table.add_row(
+                str(row["trial"]),
+                "–" if row["mode"] == "static" else str(row["experience"]),
+                f"{row['time']:.1f}",
+                "yes" if row["reached"] else "[red]no[/]",
+                str(row["collisions"]),
+                str(row["virtual_collisions"]),
+                f"{row['path_length']:.1f}",
+                str(row["n_cases"]),
+            )
+            bar.update(task, advance=1, status=f"last {row['time']:.1f} s")
+
+        frames: list[Any] = []  # the GIF's bar, made at its first frame
+
+        def on_frame(done: int, total: int) -> None:
+            if not frames:
+                frames.append(bar.add_task("GIF frames", total=total, status=""))
+            bar.update(frames[0], completed=done)
+
+        summary = execute_run(prepared, on_trial=on_trial,
+                              on_frame=on_frame if animate is not None else None)
+    console.print(table)
+    for line in summary_lines(summary):
+        console.print(safe(line), highlight=False)
+
+
+def summary_lines(summary: Any) -> list[str]:
+    """What a run wrote (a :class:`sins.run.RunSummary`), one line per file."""
+    n = len(summary.rows)
+    lines = [
+        f"wrote {summary.trials_csv} ({n} trial{'' if n == 1 else 's'}, columns: "
+        f"{summary.columns}) and its configuration {summary.config_file}"
+    ]
+    if summary.library is not None:
+        lines.append(
+            f"saved {summary.library} (experience {summary.library_experience}, "
+            f"{summary.library_cases} cases)"
+        )
+    if summary.trace is not None:
+        lines.append(f"wrote {summary.trace} ({summary.trace_cycles} control intervals)")
+    if summary.plot is not None:
+        lines.append(f"wrote {summary.plot}")
+    if summary.animation is not None:
+        lines.append(f"wrote {summary.animation} (trial {summary.animated_experience})")
+    return lines
+
+
+def _sweep_hint(world_file: Path, err: InputError) -> InputError:
+    """``err``, or — when ``world_file`` is a sweep's grid, not a world — a pointer to
+    ``sins sweep``."""
+    from sins.sweep.grid import looks_like_grid
+
+    if not looks_like_grid(world_file):
+        return err
+    return InputError(
+        f"{world_file}: is a sweep grid (factors, worlds, learners), not a world file; "
+        f"run it with: sins sweep {world_file}"
+    )

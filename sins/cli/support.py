@@ -1,0 +1,250 @@
+"""What every ``sins`` command shares: its consoles, progress bars, errors and help layout.
+
+* :data:`console` (results, stdout) and :data:`err_console` (errors, status, progress;
+  stderr) never wrap a line when they do not write to a terminal (:mod:`sins.cli.console`).
+* :func:`handle_errors` turns a :class:`~sins.errors.SinsError` into one line on stderr
+  and its exit code (``InputError`` 2, ``RunFailure`` 1, Ctrl-C 130); with ``sins
+  --debug`` it prints the traceback too and keeps the exit code. The parameters a library
+  error names (:func:`sins.errors.param`) are shown as the options they came from.
+* :class:`SinsGroup` and :class:`SinsCommand`, the click classes of every command: a flag
+  shows no value in the help, an argument reads ``WORLD_FILE`` in the usage line, and a
+  usage error (an unknown option, ``--seed -1``) is one line and exit 2.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import inspect
+import signal
+import sys
+import traceback
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from types import FrameType
+from typing import Any, TypeVar
+
+import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+from typer._click.exceptions import ClickException, UsageError
+from typer.core import TyperArgument, TyperCommand, TyperGroup, TyperOption
+from typer.exceptions import Abort
+
+from sins.cli.console import cli_console, safe
+from sins.errors import SinsError
+
+console = cli_console()
+err_console = cli_console(stderr=True)  # unwrapped lines in a pipe: see sins.cli.console
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def flag(name: str) -> str:
+    """The option a library parameter comes from: ``time_limit`` → ``--time-limit``."""
+    return "--" + name.replace("_", "-")
+
+
+def error_line(err: SinsError) -> str:
+    """The one line a library error is shown as, its parameters spelt as options."""
+    return err.render(flag)
+
+
+def is_debug(ctx: typer.Context | None) -> bool:
+    """Whether ``sins --debug`` was given (the root command's context holds it)."""
+    if ctx is None:
+        return False
+    obj = ctx.find_root().obj
+    return bool(isinstance(obj, dict) and obj.get("debug"))
+
+
+def report_error(message: str, exit_code: int) -> typer.Exit:
+    """Print one line on stderr (verbatim: no rich markup) and return the exit to raise."""
+    err_console.print(f"[bold red]error:[/] {safe(message)}", highlight=False, soft_wrap=True)
+    return typer.Exit(exit_code)
+
+
+def _traceback() -> None:
+    """The traceback of the exception being handled, on stderr (``--debug``)."""
+    print(traceback.format_exc(), file=sys.stderr, end="")
+
+
+def handle_errors(func: F) -> F:
+    """Turn ``SinsError`` into one line on stderr and its exit code; ``--debug`` prints the
+    traceback before that line, with the same exit code.
+
+    A command that takes ``ctx: typer.Context`` can see ``--debug``.
+    """
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        ctx = kwargs.get("ctx")
+        try:
+            return func(*args, **kwargs)
+        except SinsError as err:
+            if is_debug(ctx):
+                _traceback()
+            raise report_error(error_line(err), err.exit_code) from None
+        except KeyboardInterrupt:
+            err_console.print("interrupted")
+            raise typer.Exit(130) from None
+        except (typer.Exit, typer.Abort):
+            raise
+        except Exception as err:  # a bug: still one line, but say how to see more
+            if is_debug(ctx):
+                _traceback()
+                raise report_error(f"internal error: {type(err).__name__}: {err}", 1) from None
+            raise report_error(
+                f"internal error: {type(err).__name__}: {err} "
+                "(rerun with --debug for the traceback)",
+                1,
+            ) from None
+
+    return wrapper  # type: ignore[return-value]
+
+
+def progress() -> Progress:
+    """The progress bars of a command, on stderr: description, bar, n/total, status, ETA."""
+    return Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[status]}"),
+        TimeRemainingColumn(),
+        console=err_console,
+        transient=False,
+    )
+
+
+@contextmanager
+def sigterm_raises(error: Callable[[], BaseException]) -> Iterator[None]:
+    """While the block runs, SIGTERM raises ``error()`` in it, so the library's clean-up
+    runs as for any error (the library installs no signal handler itself). Outside the
+    main thread, nothing changes."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def on_sigterm(signum: int, frame: FrameType | None) -> None:
+        raise error()
+
+    previous = signal.signal(signal.SIGTERM, on_sigterm)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def sigterm_as_interrupt() -> contextlib.AbstractContextManager[None]:
+    """SIGTERM ends the block like Ctrl-C (``KeyboardInterrupt``): a sweep stops its
+    workers, records that it was interrupted and leaves a directory to resume."""
+    return sigterm_raises(lambda: KeyboardInterrupt("SIGTERM"))
+
+
+# ---------------------------------------------------------------- help and usage
+
+
+def _tidy(params: Sequence[Any]) -> None:
+    """A flag takes no value, so its help shows none (typer prints ``<bool>``); an
+    argument is named in capitals, as click does (``WORLD_FILE``)."""
+    for p in params:
+        if isinstance(p, TyperOption) and (p.is_flag or p.count):
+            p.metavar = ""
+        elif isinstance(p, TyperArgument) and p.metavar is None and p.name:
+            p.metavar = p.name.upper()
+
+
+def _usage_pieces(command: Any, ctx: Any) -> list[str]:
+    """``[OPTIONS] WORLD_FILE``: arguments as click writes them (typer braces them)."""
+    pieces = [command.options_metavar] if command.options_metavar else []
+    for p in command.get_params(ctx):
+        if not isinstance(p, TyperArgument):
+            continue
+        name = p.metavar or (p.name or "").upper()
+        if not p.required:
+            name = f"[{name}]"
+        pieces.append(name + ("..." if p.nargs != 1 else ""))
+    return pieces
+
+
+def _reflow(help_text: str | None) -> str | None:
+    """Each paragraph of a docstring as one line, for the help to wrap to the terminal
+    (typer keeps a docstring's line breaks after its first paragraph)."""
+    if not help_text:
+        return help_text
+    paragraphs = inspect.cleandoc(help_text).split("\n\n")
+    return "\n\n".join(
+        p if p.startswith("\b") else " ".join(line.strip() for line in p.splitlines())
+        for p in paragraphs
+    )
+
+
+class _SinsHelp:
+    """What :class:`SinsCommand` and :class:`SinsGroup` share: tidy parameters, reflowed
+    help, a help option without a value."""
+
+    params: list[Any]
+    help: str | None
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        _tidy(self.params)
+        self.help = _reflow(self.help)
+
+    def get_help_option(self, ctx: Any) -> Any:
+        option = super().get_help_option(ctx)  # type: ignore[misc]
+        if option is not None:
+            _tidy([option])
+        return option
+
+
+class SinsCommand(_SinsHelp, TyperCommand):
+    """A ``sins`` command: see the module docstring."""
+
+    def collect_usage_pieces(self, ctx: Any) -> list[str]:
+        return _usage_pieces(self, ctx)
+
+
+class SinsGroup(_SinsHelp, TyperGroup):
+    """A ``sins`` command group (``sins``, ``sins world``, …): see the module docstring.
+
+    As the root, its :meth:`main` prints a usage error as one line, exit 2, unless
+    ``--debug`` is among the arguments (then click's full usage message).
+    """
+
+    def collect_usage_pieces(self, ctx: Any) -> list[str]:
+        return [*_usage_pieces(self, ctx), self.subcommand_metavar]
+
+    def main(self, args: Sequence[str] | None = None, *pos: Any, **kwargs: Any) -> Any:
+        argv = list(sys.argv[1:] if args is None else args)
+        if "--debug" in argv or kwargs.get("standalone_mode", True) is False:
+            return super().main(argv, *pos, **kwargs)
+        kwargs["standalone_mode"] = False
+        try:
+            code = super().main(argv, *pos, **kwargs)
+        except UsageError as err:
+            where = err.ctx.command_path if err.ctx is not None else "sins"
+            message = f"{err.format_message()} (see '{where} --help')"
+            err_console.print(f"[bold red]error:[/] {safe(message)}", highlight=False,
+                              soft_wrap=True)
+            sys.exit(err.exit_code)
+        except ClickException as err:
+            err_console.print(f"[bold red]error:[/] {safe(err.format_message())}",
+                              highlight=False, soft_wrap=True)
+            sys.exit(err.exit_code)
+        except Abort:
+            err_console.print("aborted")
+            sys.exit(1)
+        sys.exit(code if isinstance(code, int) else 0)
+
+
+def command(app: typer.Typer, name: str | None = None, **kwargs: Any) -> Callable[[F], F]:
+    """``app.command(name)`` with the ``sins`` help layout (:class:`SinsCommand`)."""
+    return app.command(name, cls=SinsCommand, **kwargs)
+
+
+def sins_typer(**kwargs: Any) -> typer.Typer:
+    """A ``typer.Typer`` with the ``sins`` help layout and no shell completion."""
+    return typer.Typer(cls=SinsGroup, add_completion=False, pretty_exceptions_enable=False,
+                       **kwargs)
