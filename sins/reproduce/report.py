@@ -13,7 +13,6 @@ import math
 import os
 import platform
 import shutil
-import subprocess
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
@@ -28,6 +27,7 @@ from sins.fileio import atomic_write_text
 from sins.paper import paper
 from sins.reproduce import verdicts as v
 from sins.reproduce.plan import Plan, robustness_experience
+from sins.reproduce.provenance import git_revision
 from sins.reproduce.stats import compare, trend
 from sins.reproduce.verdicts import Verdict
 
@@ -872,19 +872,6 @@ def _beyond(results: dict[str, Any], context: dict[str, Any], figures: Path,
 # --- the whole report -------------------------------------------------------------------
 
 
-def _git_revision() -> str:
-    root = Path(__file__).resolve().parents[2]
-    try:
-        out = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
-                             capture_output=True, text=True, timeout=5, check=False)
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--", "sins"],
-                               capture_output=True, text=True, timeout=5, check=False)
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    rev = out.stdout.strip() or "unknown"
-    return rev + (" (with local changes)" if dirty.stdout.strip() else "")
-
-
 def _machine() -> str:
     return (f"{platform.system()} {platform.machine()}, {os.cpu_count()} cores, "
             f"Python {platform.python_version()}")
@@ -935,10 +922,11 @@ def write_report(plan: Plan, results: dict[str, Any], context: dict[str, Any], o
         "# Reproducing Ram & Santamaria (1997), section 5",
         "",
         f"Written by `sins reproduce` ({plan.size.name} plan, configuration "
-        f"`{esc(plan.config)}`) — sins {sins.__version__}, git {_git_revision()}, "
-        f"{_machine()}; {stamp}. {plan.total_trials} trials; the stages took "
-        f"{sum(context.get('stage_seconds', {}).values()) / 60:.1f} min of wall time when "
-        "they ran (table at the end).",
+        f"`{esc(plan.config)}`) — sins {sins.__version__}, git {esc(git_revision())}, "
+        f"{_machine()}; {stamp}. {plan.total_trials} trials, run by git "
+        f"{esc(', '.join(sorted(set(context.get('stage_revisions', {}).values()))) or '?')}; "
+        f"the stages took {sum(context.get('stage_seconds', {}).values()) / 60:.1f} min of "
+        "wall time when they ran (table at the end).",
         "",
         "**Read this first.** Absolute times are not comparable with the paper's: another "
         "robot model, arena, world generator and simulator. What is compared is the sign "

@@ -31,11 +31,14 @@ from sins.reproduce.plan import (
     build_plan,
     robustness_experience,
 )
+from sins.reproduce.provenance import git_revision
 
 log = logging.getLogger(__name__)
 
 PLAN_FILE = "plan.json"
 TIMINGS_FILE = "timings.json"
+REVISIONS_FILE = "revisions.json"
+"""The git revision that last ran each stage's trials."""
 """Wall seconds of each stage when it last ran trials (a resumed stage keeps its time)."""
 LOCK_FILE = ".reproduce.lock"
 REPORT_FILE = "reproduction.md"
@@ -77,6 +80,16 @@ def _read_timings(path: Path) -> dict[str, float]:
         return {}
     return {str(k): float(v) for k, v in data.items()
             if isinstance(v, int | float) and 0 <= v < 1e7}
+
+
+def _read_revisions(path: Path) -> dict[str, str]:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    if not isinstance(data, dict):
+        return {}
+    return {str(k): str(v)[:64] for k, v in data.items()}
 
 
 def _plan_identity(plan: Plan) -> dict[str, Any]:
@@ -167,6 +180,8 @@ class _Runner:
         timings = self.out / TIMINGS_FILE
         seconds: dict[str, float] = _read_timings(timings)
         self.context["stage_seconds"] = seconds
+        revisions = _read_revisions(self.out / REVISIONS_FILE)
+        self.context["stage_revisions"] = revisions
         for stage in self.plan.stages:
             t0 = wallclock.perf_counter()
             self.ran = False
@@ -193,6 +208,9 @@ class _Runner:
             if self.ran or stage.name not in seconds:
                 seconds[stage.name] = wallclock.perf_counter() - t0
                 atomic_write_text(timings, json.dumps(seconds, indent=2) + "\n")
+                revisions[stage.name] = git_revision()
+                atomic_write_text(self.out / REVISIONS_FILE,
+                                  json.dumps(revisions, indent=2) + "\n")
 
     def sweep(self, stage: Stage) -> StageResult:
         from sins.analysis import AnalysisOptions, analyze
