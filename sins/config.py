@@ -443,7 +443,11 @@ def parse_yaml(text: str, source: str) -> Any:
     """Parse YAML text safely (bounded depth and size); every failure is a one-line
     ``InputError`` naming ``source``."""
     try:
-        return yaml.load(text, Loader=_BoundedLoader)
+        loader = _BoundedLoader(text)  # a SafeLoader: plain data only, never objects
+        try:
+            return loader.get_single_data()
+        finally:
+            loader.dispose()
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""

@@ -46,7 +46,8 @@ robustness:                 # 5.5: the best configuration of study 1 on a 20 % w
   section: "5.5"
   clutter: 0.20
   experience: 20            # the configuration optimises the model at E = 20 (E' = 0.52)
-  config: {max_cases: 43, max_case_size: 11}   # C' = 1.19, S' = 0.26
+  config: {max_cases: 43, max_case_size: 11}
+  config_std: {max_cases: 1.19, max_case_size: 0.26, experience: 0.52}   # C', S', E' (5.5)
   table4:                   # Eq. 4: T = α0 + α_E E' + α_EE E'^2
     Intercept:    {symbol: "α0",   value: 80.2, se: 0.71, p: 0.000, ci: [78.57, 81.47]}
     experience:   {symbol: "α_E",  value: -2.86, se: 0.48, p: 0.000, ci: [-3.84, -1.87]}
@@ -60,7 +61,8 @@ study2:                     # 5.7: input representation x adaptation method, 15 
   best_experience: 15
   interaction: false        # "no interaction between ... input representations and ... adaptation"
   high_better: true         # high-level inputs help independent of the adaptation method
-  select_best_faster: true  # stochastic converges more slowly (beta = -12.79 s/experience) ...
+  select_best_faster: true  # stochastic converges more slowly ...
+  stochastic_rate: -12.79   # ... (beta = -12.79 s/experience)
   stochastic_better_late: true   # ... but ends better
   r2: 65.3                  # 5.9
 

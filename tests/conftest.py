@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -92,3 +92,25 @@ def make_world() -> Callable[..., World]:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(12345)
+
+
+class SerialExecutor:
+    """The sweep executor protocol in this process: no worker start-up in a unit test."""
+
+    description = "serial (test)"
+    slots = 1
+
+    def imap_unordered(
+        self, fn: Callable[..., Any], tasks: Iterable[Any], on_event: Any = None
+    ) -> Iterator[Any]:
+        for task in tasks:
+            yield fn(task) if on_event is None else fn(task, on_event)
+
+    def close(self) -> None:
+        pass
+
+
+@pytest.fixture
+def serial_sweeps(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Sweeps run in this process (:class:`SerialExecutor`) instead of a worker pool."""
+    monkeypatch.setattr("sins.sweep.run.make_executor", lambda *a, **k: SerialExecutor())

@@ -150,22 +150,6 @@ def test_run_options(workdir: Path, tiny_world_file: Path, option: str) -> None:
 # ------------------------------------------------------------------ sins sweep
 
 
-class SerialExecutor:
-    """The executor protocol, in this process: a sweep's valid values run quickly."""
-
-    description = "serial (test)"
-    slots = 1
-
-    def imap_unordered(
-        self, fn: Callable[..., Any], tasks: Iterable[Any], on_event: Any = None
-    ) -> Iterator[Any]:
-        for task in tasks:
-            yield fn(task) if on_event is None else fn(task, on_event)
-
-    def close(self) -> None:
-        pass
-
-
 GRID_VALUES: dict[str, st.SearchStrategy[Any]] = {
     "learners": st.one_of(ANY_NUMBER.filter(outside(2, 10**6)), st.just(1)),
     "trials": st.one_of(ANY_NUMBER.filter(outside(2, 10**6)), st.just(1)),
@@ -200,8 +184,8 @@ def grid_with(key: str, value: Any) -> dict[str, Any]:
 
 
 @pytest.mark.parametrize("key", sorted(GRID_VALUES))
-def test_sweep_grid_values(workdir: Path, monkeypatch: pytest.MonkeyPatch, key: str) -> None:
-    monkeypatch.setattr("sins.sweep.run.make_executor", lambda *a, **k: SerialExecutor())
+@pytest.mark.usefixtures("serial_sweeps")
+def test_sweep_grid_values(workdir: Path, key: str) -> None:
     count = iter(range(10**6))
 
     @FUZZ

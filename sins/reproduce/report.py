@@ -171,7 +171,8 @@ def _study1(res: Any, figures: Path, alpha: float) -> tuple[list[Finding], str]:
         if len(first):
             one = str(first.iloc[0]["terms"])
             findings.append(Finding("5.3 Table 1", "experience alone is the best one-term "
-                                    "model", "`experience` (R²adj 53.8 %)", f"`{esc(one)}` "
+                                    "model", f"`experience` (R²adj {ref['table1'][0]['r2_adj']} %)",
+                                    f"`{esc(one)}` "
                                     f"(R²adj {100 * float(first.iloc[0]['r2_adj']):.1f} %)",
                                     v.choice(("experience",), (one,))))
         paper_by_k = {int(r["k"]): r for r in ref["table1"]}
@@ -299,6 +300,8 @@ def _surface(res: Any, plan: Plan, context: dict[str, Any]) -> tuple[list[Findin
 
     t2 = {k: float(e["value"]) for k, e in paper()["study1"]["table2"].items()}
     ref = paper()["study1"]
+    rob = paper()["robustness"]
+    std5 = rob["config_std"]
     bC, bS = t2["max_cases"], t2["max_case_size"]
     bCC, bSS, bCS = t2["max_cases^2"], t2["max_case_size^2"], t2["max_cases:max_case_size"]
     bCE, bSE = t2["max_cases:experience"], t2["max_case_size:experience"]
@@ -335,8 +338,9 @@ def _surface(res: Any, plan: Plan, context: dict[str, Any]) -> tuple[list[Findin
         f"gives {_line(*eq3_printed)} (the paper's "
         f"{_line(ref['eq3']['intercept'], ref['eq3']['slope'])}); solved correctly, "
         f"S′ = {_line(*solved_s)}. The configuration "
-        "of 5.5 (S′ = 0.26 at E′ = 0.52) came from the misprint; the corrected S′ there is "
-        f"{solved_s[0] + 0.52 * solved_s[1]:.2f}.",
+        f"of 5.5 (S′ = {std5['max_case_size']} at E′ = {std5['experience']}) came from the "
+        f"misprint; the corrected S′ there is "
+        f"{solved_s[0] + std5['experience'] * solved_s[1]:.2f}.",
         f"* The stationary point is not an optimum at all: the quadratic part "
         f"[[2β_CC, β_CS], [β_CS, 2β_SS]] has eigenvalues {eig[0]:+.2f} and {eig[1]:+.2f}, "
         f"a **{kind}** (β_SS < 0 makes the surface fall away along S). The best "
@@ -370,7 +374,8 @@ def _surface(res: Any, plan: Plan, context: dict[str, Any]) -> tuple[list[Findin
             "",
             f"The robustness study below runs the best configuration at E = {e_rob}, as the "
             f"paper did: max cases {chosen.get('max_cases')}, max case size "
-            f"{chosen.get('max_case_size')} (the paper's: 43 and 11).",
+            f"{chosen.get('max_case_size')} (the paper's: {rob['config']['max_cases']} and "
+            f"{rob['config']['max_case_size']}).",
             "",
         ]
     return findings, "\n".join(md)
@@ -413,9 +418,9 @@ def _robustness(res: Any, alpha: float) -> tuple[list[Finding], str]:
                             f"{_pct(ci[1])}), {_p(_f(ae['p']))}",
                             v.signed_effect(pv, est, ci, _f(ae["p"]), alpha)))
     # Fig. 7 (right): the chosen configuration learns on the 15 % world; the paper's rate
-    # there is Table 2 at C' = 1.19, S' = 0.26, against the model's time at E' = 0
+    # there is Table 2 at 5.5's C' and S', against the model's time at E' = 0
     t2 = {k: float(e["value"]) for k, e in paper()["study1"]["table2"].items()}
-    c_, s_ = 1.19, 0.26
+    c_, s_ = ref["config_std"]["max_cases"], ref["config_std"]["max_case_size"]
     paper_i15 = (t2["Intercept"] + t2["max_cases"] * c_ + t2["max_case_size"] * s_
                  + t2["max_cases^2"] * c_**2 + t2["max_case_size^2"] * s_**2
                  + t2["max_cases:max_case_size"] * c_ * s_)
@@ -448,7 +453,8 @@ def _robustness(res: Any, alpha: float) -> tuple[list[Finding], str]:
     e15 = _f(low.loc["experience", "coef"])
     e20 = _f(ae["coef"])
     if math.isfinite(rate_p):
-        findings.append(Finding("5.5", "clutter slows learning (α_E from −17.30 to −2.86)",
+        findings.append(Finding("5.5", "clutter slows learning (α_E falls in size from 15 % "
+                                "to 20 %)",
                                 f"{ref['alpha_e_15']:+.2f} → {t4['experience']['value']:+.2f} s",
                                 f"{e15:+.2f} → {e20:+.2f} s; curves differ: {_p(rate_p)}",
                                 _direction(+1, e20 - e15, rate_p, alpha)))
@@ -517,7 +523,8 @@ def _study2(res: Any, alpha: float) -> tuple[list[Finding], str]:
             sto_rate = _slope(trials, "adaptation", "stochastic")
             sel_rate = _slope(trials, "adaptation", "select-best")
             findings.append(Finding("5.7", "select-best converges faster than stochastic",
-                                    "stochastic slower (β = −12.79 s/experience)",
+                                    f"stochastic slower (β = {ref['stochastic_rate']} "
+                                    "s/experience)",
                                     f"first-third vs last-third drop: stochastic "
                                     f"{sto_rate:.1f} s, select-best {sel_rate:.1f} s; learning"
                                     f" rates differ: {_p(p_rate)}",
@@ -803,8 +810,6 @@ def _beyond(results: dict[str, Any], context: dict[str, Any], figures: Path,
     fixed_t = results["fixed_tuned"].trials
     emax = int(sins_t["experience"].max())
     k = max(1, emax // 6)
-    late = sins_t["experience"] > emax - k
-    early = sins_t["experience"] <= k
     learn = sins_t[sins_t["cbr.memory"] == "learn"]
     reset = sins_t[sins_t["cbr.memory"] == "reset"]
     l_late = learn[learn["experience"] > emax - k]["time"]
@@ -865,7 +870,6 @@ def _beyond(results: dict[str, Any], context: dict[str, Any], figures: Path,
         "Goal reached: " + ", ".join(f"{k2} {val:.0f} %" for k2, val in reached.items()) + ".",
         "",
     ]
-    del early, late
     return findings, "\n".join(md)
 
 

@@ -4,7 +4,7 @@ addresses are refused at once with one line and exit 2; data text prints inert."
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -44,22 +44,6 @@ def grid_file(tmp_path: Path) -> Callable[[dict[str, Any]], Path]:
         return path
 
     return write
-
-
-class SerialExecutor:
-    """The executor protocol in this process (no worker start-up in a unit test)."""
-
-    description = "serial (test)"
-    slots = 1
-
-    def imap_unordered(
-        self, fn: Callable[..., Any], tasks: Iterable[Any], on_event: Any = None
-    ) -> Iterator[Any]:
-        for task in tasks:
-            yield fn(task) if on_event is None else fn(task, on_event)
-
-    def close(self) -> None:
-        pass
 
 
 @pytest.mark.parametrize(
@@ -209,10 +193,8 @@ def test_a_scheduler_address_that_cannot_work_is_refused_at_once(
     one_line_error(result, fragment)
 
 
-def test_world_names_from_data_print_inert(
-    tmp_path: Path, tiny_world_file: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    monkeypatch.setattr("sins.sweep.run.make_executor", lambda *a, **k: SerialExecutor())
+@pytest.mark.usefixtures("serial_sweeps")
+def test_world_names_from_data_print_inert(tmp_path: Path, tiny_world_file: Path) -> None:
     hostile = tmp_path / "\x1b]0;pwned\x07[red]w.yaml"
     hostile.write_bytes(tiny_world_file.read_bytes())
     grid = tmp_path / "grid.yaml"
