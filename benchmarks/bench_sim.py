@@ -108,12 +108,12 @@ def tour_sonar(path: Path, config: SinsConfig) -> float:
     for k, y in enumerate(np.arange(r, world.height - r, 0.5)):
         for x in xs if k % 2 == 0 else xs[::-1]:
             point = np.array([x, y])
-            if probe._caster.cast(point).min() > r + 0.05:  # room for the robot here
+            if probe.fleet.caster.cast(point).min() > r + 0.05:  # room for the robot here
                 tour.append(point)
     body = SimBody(world, config.robot, np.random.default_rng(0))
     t0 = time.thread_time()
     for point in tour:
-        body._position[:] = point  # teleported: sonar only
+        body.fleet.position[0] = point  # teleported: sonar only
         body.sense()
     return (time.thread_time() - t0) / len(tour) * 1e6
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -27,7 +28,156 @@ from sins.params import SchemaParams
 
 def away_vectors(bearings: NDArray[np.float64]) -> NDArray[np.float64]:
     """Unit vectors ``(S, 2)`` pointing away from each bearing."""
-    return np.stack([-np.cos(bearings), -np.sin(bearings)], axis=1)
+    return np.ascontiguousarray(np.stack([-np.cos(bearings), -np.sin(bearings)], axis=1))
+
+
+# The schemas' arithmetic, compiled without fastmath: IEEE operations in a fixed order
+# (sums in sensor order, no BLAS), so a robot's numbers are the same on any CPU and in a
+# batch of any size. `schemas` runs them for a batch; the functions below for one robot.
+
+
+@numba.njit(cache=True, inline="always")
+def _avoid(
+    ranges: NDArray[np.float64],
+    away: NDArray[np.float64],
+    gain: float,
+    sphere: float,
+    margin: float,
+    margin_magnitude: float,
+    use_max: bool,
+) -> tuple[float, float]:  # pragma: no cover - compiled
+    scale = gain / (sphere - margin)
+    x = y = 0.0
+    best, best_i = -1.0, 0
+    for s in range(ranges.shape[0]):
+        r = ranges[s]
+        m = margin_magnitude if r <= margin else max(sphere - r, 0.0) * scale
+        if use_max:
+            if m > best:
+                best, best_i = m, s
+        else:
+            x += m * away[s, 0]
+            y += m * away[s, 1]
+    if use_max:
+        return away[best_i, 0] * best, away[best_i, 1] * best
+    return x, y
+
+
+@numba.njit(cache=True, inline="always")
+def _to_goal(px: float, py: float, gx: float, gy: float, gain: float) -> tuple[float, float]:
+    dx, dy = gx - px, gy - py
+    dist = math.sqrt(dx * dx + dy * dy)
+    if dist < 1e-9:
+        return 0.0, 0.0
+    return dx * gain / dist, dy * gain / dist
+
+
+@numba.njit(cache=True, inline="always")
+def _combine(x: float, y: float, v_max: float) -> tuple[float, float]:
+    norm = math.sqrt(x * x + y * y)
+    scale = v_max / norm if norm > 1.0 else v_max
+    return x * scale, y * scale
+
+
+@numba.njit(cache=True)
+def _schemas_kernel(
+    ranges: NDArray[np.float64],
+    away: NDArray[np.float64],
+    position: NDArray[np.float64],
+    goal: NDArray[np.float64],
+    gains: NDArray[np.float64],
+    noise: NDArray[np.float64],
+    v_max: NDArray[np.float64],
+    sphere: float,
+    margin: float,
+    margin_magnitude: float,
+    use_max: bool,
+    live: NDArray[np.bool_],
+    out: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled
+    for i in range(ranges.shape[0]):
+        if not live[i]:
+            for k in range(8):
+                out[i, k] = 0.0
+            continue
+        ax, ay = _avoid(ranges[i], away, gains[i, 0], sphere, margin, margin_magnitude, use_max)
+        gx, gy = _to_goal(position[i, 0], position[i, 1], goal[i, 0], goal[i, 1], gains[i, 1])
+        nx, ny = noise[i, 0] * gains[i, 2], noise[i, 1] * gains[i, 2]
+        vx, vy = _combine(ax + gx + nx, ay + gy + ny, v_max[i])
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = vx, vy, ax, ay
+        out[i, 4], out[i, 5], out[i, 6], out[i, 7] = gx, gy, nx, ny
+
+
+def schemas(
+    ranges: NDArray[np.float64],
+    away: NDArray[np.float64],
+    position: NDArray[np.float64],
+    goal: NDArray[np.float64],
+    gains: NDArray[np.float64],
+    noise_direction: NDArray[np.float64],
+    v_max: NDArray[np.float64],
+    config: NavigatorConfig,
+    live: NDArray[np.bool_] | None = None,
+    out: NDArray[np.float64] | None = None,
+) -> NDArray[np.float64]:
+    """The three schemas for a batch of ``B`` robots at once.
+
+    Args:
+        ranges: ``(B, S)`` echo clearances (m); ``away``: ``(S, 2)`` :func:`away_vectors`.
+        position, goal: ``(B, 2)`` (m). ``gains``: ``(B, 3)`` obstacle, goal and noise
+            gains. ``noise_direction``: ``(B, 2)`` unit noise vectors. ``v_max``: ``(B,)``.
+        live: which rows to compute (others read 0); default all.
+
+    Returns:
+        ``(B, 8)``: the commanded velocity (m/s), then the avoid, goal and noise vectors
+        (units of ``v_max``), two columns each.
+    """
+    b = ranges.shape[0]
+    if out is None:
+        out = np.empty((b, 8))
+    if live is None:
+        live = np.ones(b, dtype=np.bool_)
+    _schemas_kernel(
+        ranges,
+        away,
+        position,
+        goal,
+        gains,
+        noise_direction,
+        v_max,
+        config.sphere_of_influence,
+        config.safety_margin,
+        config.margin_magnitude,
+        config.aggregation == "max",
+        live,
+        out,
+    )
+    return out
+
+
+@numba.njit(cache=True)
+def _avoid_one(
+    ranges: NDArray[np.float64],
+    away: NDArray[np.float64],
+    gain: float,
+    sphere: float,
+    margin: float,
+    margin_magnitude: float,
+    use_max: bool,
+) -> tuple[float, float]:  # pragma: no cover - compiled
+    return _avoid(ranges, away, gain, sphere, margin, margin_magnitude, use_max)
+
+
+@numba.njit(cache=True)
+def _to_goal_one(
+    px: float, py: float, gx: float, gy: float, gain: float
+) -> tuple[float, float]:  # pragma: no cover - compiled
+    return _to_goal(px, py, gx, gy, gain)
+
+
+@numba.njit(cache=True)
+def _combine_one(x: float, y: float, v_max: float) -> tuple[float, float]:  # pragma: no cover
+    return _combine(x, y, v_max)
 
 
 def avoid_obstacles(
@@ -43,37 +193,36 @@ def avoid_obstacles(
     """AVOID-STATIC-OBSTACLE vector ``(2,)`` from echoes at clearances ``ranges`` ``(S,)``
     (m) in directions ``bearings`` ``(S,)`` (rad). ``away`` may pass precomputed
     ``away_vectors(bearings)``."""
-    magnitude = np.where(
-        ranges <= margin,
-        margin_magnitude,
-        np.maximum(sphere - ranges, 0.0) * (gain / (sphere - margin)),
-    )
     if away is None:
         away = away_vectors(bearings)
-    if aggregation == "max":
-        i = int(np.argmax(magnitude))
-        return away[i] * magnitude[i]
-    return magnitude @ away
+    x, y = _avoid_one(
+        np.ascontiguousarray(ranges, dtype=np.float64),
+        np.ascontiguousarray(away, dtype=np.float64),
+        float(gain),
+        float(sphere),
+        float(margin),
+        float(margin_magnitude),
+        aggregation == "max",
+    )
+    return np.array([x, y])
 
 
 def move_to_goal(
     position: NDArray[np.float64], goal: NDArray[np.float64], gain: float
 ) -> NDArray[np.float64]:
     """MOVE-TO-GOAL vector ``(2,)``: ``gain`` times the unit vector towards ``goal``."""
-    dx, dy = float(goal[0] - position[0]), float(goal[1] - position[1])
-    dist = math.hypot(dx, dy)
-    if dist < 1e-9:
-        return np.zeros(2)
-    return np.array([dx * gain / dist, dy * gain / dist])
+    x, y = _to_goal_one(
+        float(position[0]), float(position[1]), float(goal[0]), float(goal[1]), float(gain)
+    )
+    return np.array([x, y])
 
 
 def combine(vectors: tuple[NDArray[np.float64], ...], v_max: float) -> NDArray[np.float64]:
     """Sum schema vectors (each ``(2,)``), clip the length to 1, scale to m/s."""
     x = sum(float(v[0]) for v in vectors)
     y = sum(float(v[1]) for v in vectors)
-    norm = math.hypot(x, y)
-    scale = v_max / norm if norm > 1.0 else v_max
-    return np.array([x * scale, y * scale])
+    vx, vy = _combine_one(x, y, float(v_max))
+    return np.array([vx, vy])
 
 
 @dataclass
@@ -86,50 +235,88 @@ class SchemaOutput:
     noise: NDArray[np.float64]
 
 
+def advance_noise(
+    age: NDArray[np.int64],
+    direction: NDArray[np.float64],
+    persistence: NDArray[np.float64],
+    rngs: list[np.random.Generator],
+    live: NDArray[np.bool_],
+) -> None:
+    """One step of the NOISE schema's persistence for a batch: each live robot whose
+    direction has aged out draws a new one from its own stream (a uniform angle) and keeps
+    it for ``max(1, round(P_n))`` steps; every live robot's direction ages one step."""
+    due = _age_kernel(age, live)
+    for i in due.tolist():
+        angle = float(rngs[i].uniform(0.0, 2.0 * np.pi))
+        direction[i, 0], direction[i, 1] = math.cos(angle), math.sin(angle)
+        age[i] = max(1, round(float(persistence[i]))) - 1
+
+
+@numba.njit(cache=True)
+def _age_kernel(age: NDArray[np.int64], live: NDArray[np.bool_]) -> NDArray[np.intp]:
+    """Age every live direction one step; return the robots whose direction is due
+    (aged out before this step: they draw a new one and do not age it here)."""
+    due = np.empty(age.shape[0], dtype=np.intp)
+    n = 0
+    for i in range(age.shape[0]):
+        if not live[i]:
+            continue
+        if age[i] <= 0:
+            due[n] = i
+            n += 1
+        else:
+            age[i] -= 1
+    return due[:n]
+
+
 class Navigator:
-    """The three motor schemas with their state (the persistent noise direction)."""
+    """The three motor schemas with their state (the persistent noise direction), for one
+    robot: :func:`schemas` and :func:`advance_noise` on a batch of one."""
 
     def __init__(self, config: NavigatorConfig, v_max: float, rng: np.random.Generator) -> None:
         self.config = config
         self.v_max = v_max
-        self._rng = rng
-        self._noise_dir = np.zeros(2)
-        self._noise_age = 0
+        self._rngs = [rng]
+        self._noise_dir = np.zeros((1, 2))
+        self._noise_age = np.zeros(1, dtype=np.int64)
         self._bearings: NDArray[np.float64] | None = None
         self._away = np.zeros((0, 2))
+        self._v_max = np.array([v_max])
+        self._live = np.ones(1, dtype=np.bool_)
+        self._out = np.empty((1, 8))
+        self._gains = np.zeros((1, 3))
+        self._persistence = np.zeros(1)
+        self._position = np.zeros((1, 2))
+        self._goal = np.zeros((1, 2))
 
     def reset(self, rng: np.random.Generator) -> None:
         """Start a new trial with a new random stream."""
-        self._rng = rng
-        self._noise_age = 0
-
-    def _noise(self, gain: float, persistence: float) -> NDArray[np.float64]:
-        if self._noise_age <= 0:
-            angle = float(self._rng.uniform(0.0, 2.0 * np.pi))
-            self._noise_dir = np.array([math.cos(angle), math.sin(angle)])
-            self._noise_age = max(1, round(persistence))
-        self._noise_age -= 1
-        return self._noise_dir * gain
+        self._rngs = [rng]
+        self._noise_age[0] = 0
 
     def step(
         self, percept: Percept, goal: NDArray[np.float64], params: SchemaParams
     ) -> SchemaOutput:
         """Schema vectors for one step, and the velocity to command."""
-        cfg = self.config
         if percept.bearings is not self._bearings:  # a body's ring rarely changes
             self._bearings = percept.bearings
             self._away = away_vectors(percept.bearings)
-        avoid = avoid_obstacles(
-            percept.ranges,
-            percept.bearings,
-            params.obstacle_gain,
-            cfg.sphere_of_influence,
-            cfg.safety_margin,
-            cfg.margin_magnitude,
-            cfg.aggregation,
+        self._persistence[0] = params.noise_persistence
+        advance_noise(self._noise_age, self._noise_dir, self._persistence, self._rngs, self._live)
+        gains = self._gains[0]
+        gains[0], gains[1], gains[2] = params.obstacle_gain, params.goal_gain, params.noise_gain
+        self._position[0] = percept.pose[:2]
+        self._goal[0] = goal
+        out = schemas(
+            np.ascontiguousarray(percept.ranges, dtype=np.float64).reshape(1, -1),
             self._away,
-        )
-        to_goal = move_to_goal(percept.pose[:2], goal, params.goal_gain)
-        noise = self._noise(params.noise_gain, params.noise_persistence)
-        velocity = combine((avoid, to_goal, noise), self.v_max)
-        return SchemaOutput(velocity, avoid, to_goal, noise)
+            self._position,
+            self._goal,
+            self._gains,
+            self._noise_dir,
+            self._v_max,
+            self.config,
+            self._live,
+            self._out,
+        )[0]
+        return SchemaOutput(out[0:2].copy(), out[2:4].copy(), out[4:6].copy(), out[6:8].copy())

@@ -8,11 +8,11 @@ body is simulated or a real robot.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -94,6 +94,47 @@ class VirtualCollisions:
         return self.count
 
 
+# Compiled without fastmath: the same numbers for a trial alone (``TrialRun``) and among
+# many (``sins.engine``), on any CPU.
+@numba.njit(cache=True)
+def arrive_kernel(
+    pose: NDArray[np.float64],
+    time: NDArray[np.float64],
+    goal: NDArray[np.float64],
+    goal_tolerance: NDArray[np.float64],
+    time_limit: NDArray[np.float64],
+    live: NDArray[np.bool_],
+    steps: NDArray[np.int64],
+    path: NDArray[np.float64],
+    path_length: NDArray[np.float64],
+    reached: NDArray[np.bool_],
+    done: NDArray[np.bool_],
+) -> None:  # pragma: no cover - compiled
+    """Where each live trial's robot is now (``pose`` ``(B, ≥2)`` odometry, ``time``
+    ``(B,)`` body clock): append it to ``path`` ``(B, cap, 2)`` at row ``steps``, add the
+    distance from the previous row to ``path_length``, and mark the trial ``reached`` and
+    ``done`` within ``goal_tolerance`` of ``goal`` (``done`` also at ``time_limit``)."""
+    for i in range(pose.shape[0]):
+        if not live[i]:
+            continue
+        x, y = pose[i, 0], pose[i, 1]
+        k = steps[i]
+        if k > 0:
+            dx, dy = x - path[i, k - 1, 0], y - path[i, k - 1, 1]
+            path_length[i] += np.sqrt(dx * dx + dy * dy)
+        path[i, k, 0], path[i, k, 1] = x, y
+        gx, gy = goal[i, 0] - x, goal[i, 1] - y
+        if np.sqrt(gx * gx + gy * gy) <= goal_tolerance[i]:
+            done[i] = reached[i] = True
+        elif time[i] >= time_limit[i] - 1e-9:
+            done[i] = True
+
+
+def path_capacity(time_limit: float, dt: float) -> int:
+    """Rows a trial's path can need: its start and one per step up to the limit."""
+    return int(np.ceil(time_limit / dt + 1e-9)) + 2
+
+
 class TrialRun:
     """One trial in progress: the agent loop of Algorithm 1, one body step at a time.
 
@@ -135,8 +176,16 @@ class TrialRun:
         """The latest percept (``None`` before :meth:`begin`)."""
         self._virtual = VirtualCollisions(safety_margin)
         self._contacts0 = 0
-        self._path: list[tuple[float, float]] = []
-        self._path_length = 0.0
+        # A batch of one for the engine's bookkeeping kernel (sins.engine).
+        self._goal = np.asarray(goal, dtype=np.float64).reshape(1, 2)
+        self._tolerance = np.array([goal_tolerance])
+        self._limit = np.array([time_limit])
+        self._live = np.ones(1, dtype=np.bool_)
+        self._rows = np.zeros(1, dtype=np.int64)
+        self._path = np.zeros((1, path_capacity(time_limit, body.dt), 2))
+        self._path_length = np.zeros(1)
+        self._reached = np.zeros(1, dtype=np.bool_)
+        self._done = np.zeros(1, dtype=np.bool_)
 
     def begin(self, rng: np.random.Generator) -> Percept:
         """Start the trial; ``rng`` is split into the navigator's and the tuner's streams.
@@ -168,14 +217,23 @@ class TrialRun:
     def _arrive(self, percept: Percept) -> None:
         """Record where ``percept`` finds the robot; end the trial at the goal or the limit."""
         self.percept = percept
-        x, y = float(percept.pose[0]), float(percept.pose[1])
-        if self._path:
-            self._path_length += math.hypot(x - self._path[-1][0], y - self._path[-1][1])
-        self._path.append((x, y))
-        if math.hypot(float(self.goal[0]) - x, float(self.goal[1]) - y) <= self.goal_tolerance:
-            self.done = self.reached = True
-        elif percept.time >= self.time_limit - 1e-9:
-            self.done = True
+        if self._rows[0] >= self._path.shape[1]:  # a body whose clock outruns its steps
+            self._path = np.concatenate([self._path, np.zeros_like(self._path)], axis=1)
+        arrive_kernel(
+            np.ascontiguousarray(percept.pose, dtype=np.float64).reshape(1, -1),
+            np.array([percept.time], dtype=np.float64),
+            self._goal,
+            self._tolerance,
+            self._limit,
+            self._live,
+            self._rows,
+            self._path,
+            self._path_length,
+            self._reached,
+            self._done,
+        )
+        self._rows[0] += 1
+        self.done, self.reached = bool(self._done[0]), bool(self._reached[0])
 
     def finish(self) -> TrialResult:
         """Stop the body, end the tuner's trial and return the outcome (also when stopped
@@ -190,9 +248,9 @@ class TrialRun:
             reached=self.reached,
             collisions=percept.contacts - self._contacts0,
             virtual_collisions=self._virtual.count,
-            path_length=self._path_length,
+            path_length=float(self._path_length[0]),
             steps=self.steps,
-            path=np.asarray(self._path, dtype=np.float64).reshape(-1, 2),
+            path=self._path[0, : int(self._rows[0])].copy(),
         )
 
 

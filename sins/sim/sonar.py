@@ -321,3 +321,10 @@ class RayCaster:
         if self.segments.shape[0]:
             best = np.minimum(best, self._cast_walls(origin))
         return best
+
+
+def _cast_many(caster: RayCaster, origins: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.stack([caster.cast(o) for o in origins]) if len(origins) else np.zeros((0, caster.directions.shape[0]))
+
+
+RayCaster.cast_many = _cast_many  # type: ignore[attr-defined]  # placeholder until the kernel lands

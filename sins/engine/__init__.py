@@ -1,0 +1,18 @@
+"""The batched engine: many learners' trials advanced in lockstep in one process.
+
+* :class:`Learner` — one learner's job: a world, a configuration, a tuner carried through
+  ``trials`` trials seeded ``seed`` (what :func:`sins.trials.iter_trials` takes).
+* :func:`iter_lockstep` — every learner at once, one step for all of them per loop: each
+  world's robots share one pymunk space (:class:`sins.sim.fleet.Fleet`), the sonar of all
+  of them is one ray-casting call, the motor schemas one kernel call
+  (:func:`sins.navigator.schemas`), the bookkeeping one more
+  (:func:`sins.trial.arrive_kernel`). Tuners see each step's percept as they do in
+  :class:`sins.trial.TrialRun`. A learner whose trial ends starts its next trial at once.
+
+A learner's rows are identical to :func:`sins.trials.iter_trials`' for the same seed,
+whatever else runs beside it: the kernels are the scalar path's own, batches of one there.
+"""
+
+from sins.engine.lockstep import MAX_BATCH, Learner, iter_lockstep, run_lockstep
+
+__all__ = ["MAX_BATCH", "Learner", "iter_lockstep", "run_lockstep"]

@@ -1,0 +1,420 @@
+"""Many simulated robots in one world: one pymunk space, robots that pass through each other.
+
+A :class:`Fleet` holds a world's obstacles once (static discs and segments) and up to
+``size`` robots, one per *lane*, each a dynamic disc that collides with the obstacles but
+not with the other robots (they share a non-zero ``ShapeFilter`` group). One
+:meth:`Fleet.act` advances every robot one fixed step: the commands are slewed
+(bounded acceleration) and stripped of their components into whatever each robot touches
+by one compiled kernel, handed to pymunk in one batch (``pymunk.batch``), the space takes
+one step, and the new positions come back in one batch for the odometry. One
+:meth:`Fleet.sense` casts every robot's sonar ring at once (``RayCaster.cast_many``).
+
+A robot's numbers do not depend on the others: pymunk solves each contact against the
+static body (infinite mass), so the impulses of one robot's contacts never reach another
+robot, and the order in which one robot's own contacts are found and solved comes from the
+static shapes' tree alone. ``SimBody`` is a fleet of one; ``tests/sim/test_sim_fleet.py``
+checks that a robot's trajectory is bit-identical alone and among others.
+
+The ring does not rotate: a Denning MRV-III is synchro-drive, its sonar turret keeps its
+orientation while the wheels steer, so a velocity is applied holonomically and sensor 0
+always points along +x.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+
+import numba
+import numpy as np
+import pymunk
+import pymunk.batch as pb
+from numpy.typing import NDArray
+
+from sins.config import RobotConfig
+from sins.errors import InputError
+from sins.sim.sonar import RayCaster, ring_directions
+from sins.sim.world import World
+
+ROBOT_TYPE = 1
+OBSTACLE_TYPE = 2
+WALL_RADIUS = 0.02
+"""Physical half-thickness of wall segments (m)."""
+
+ROBOT_GROUP = 1
+"""The ``ShapeFilter`` group of every robot: shapes of one group never collide."""
+
+MAX_FLEET = 4096
+"""Most robots one fleet holds (a batch of learners in one world)."""
+
+_CASTERS: dict[tuple[int, int, float], tuple[weakref.ref[World], RayCaster]] = {}
+"""One ray caster per (world, ring, range), shared by every fleet in it: the caster's
+per-cell candidates are built once per world rather than once per trial."""
+
+
+def shared_caster(world: World, directions: NDArray[np.float64], max_range: float) -> RayCaster:
+    """The :class:`RayCaster` of ``world`` (immutable: read-only arrays) for this ray fan and
+    range, made on first use. Its answers do not depend on what it has cached."""
+    key = (id(world), directions.shape[0], float(max_range))
+    entry = _CASTERS.get(key)
+    if entry is not None and entry[0]() is world:
+        return entry[1]
+    for k in [k for k, (ref, _) in _CASTERS.items() if ref() is None]:
+        del _CASTERS[k]  # worlds gone: their ids may be reused
+    caster = RayCaster(
+        world.width,
+        world.height,
+        np.ascontiguousarray(world.circles),
+        np.ascontiguousarray(world.segments()[4:]),
+        directions,
+        max_range,
+    )
+    _CASTERS[key] = (weakref.ref(world), caster)
+    return caster
+
+
+def check_start(world: World, radius: float) -> None:
+    """Raise :class:`~sins.errors.InputError` unless a robot of ``radius`` fits at
+    ``world.start`` (clear of every disc, wall segment and the arena wall)."""
+    r = radius
+    start = world.start
+    circles = world.circles
+    if len(circles):
+        gap = np.hypot(*(circles[:, :2] - start).T) - circles[:, 2]
+        if np.any(gap < r):
+            raise InputError(
+                f"{world.name}: the robot (radius {r} m) does not fit at the start "
+                f"{start.tolist()}: an obstacle is {float(gap.min()):.2f} m away"
+            )
+    segments = world.segments()[4:]
+    if len(segments):
+        p, e = segments[:, :2], segments[:, 2:] - segments[:, :2]
+        t = np.clip(((start - p) * e).sum(1) / np.maximum((e * e).sum(1), 1e-12), 0.0, 1.0)
+        gap = np.hypot(*(p + t[:, None] * e - start).T) - WALL_RADIUS
+        if np.any(gap < r):
+            raise InputError(
+                f"{world.name}: the robot (radius {r} m) does not fit at the start "
+                f"{start.tolist()}: a wall is {float(gap.min()):.2f} m away"
+            )
+    if min(start[0], start[1], world.width - start[0], world.height - start[1]) < r:
+        raise InputError(f"{world.name}: the start is closer than {r} m to the arena wall")
+
+
+# Compiled without fastmath or threads: IEEE arithmetic in a fixed order, the same
+# numbers on any CPU, for any number of robots, in any worker process.
+@numba.njit(cache=True)
+def _command_kernel(
+    command: NDArray[np.float64],
+    velocity: NDArray[np.float64],
+    live: NDArray[np.bool_],
+    max_dv: float,
+    contact_lane: NDArray[np.intp],
+    contact_normal: NDArray[np.float64],
+    out: NDArray[np.float64],
+    order: NDArray[np.intp],
+    rows: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled
+    """Slew each live robot's velocity towards its command by at most ``max_dv`` (m/s),
+    keep it in ``velocity``, and write to ``out`` that velocity less its components into
+    each contact normal of the robot (outwards from it), in the contacts' order: an
+    obstacle stops the wheels' motion into it and the robot slides along it. ``rows``
+    gets ``out`` in pymunk's body order ``order`` (lane, or -1 for the static body: 0)."""
+    for i in range(command.shape[0]):
+        if not live[i]:
+            out[i, 0] = 0.0
+            out[i, 1] = 0.0
+            continue
+        vx, vy = velocity[i, 0], velocity[i, 1]
+        dvx, dvy = command[i, 0] - vx, command[i, 1] - vy
+        norm = math.sqrt(dvx * dvx + dvy * dvy)
+        if norm > max_dv:
+            dvx, dvy = dvx * max_dv / norm, dvy * max_dv / norm
+        vx, vy = vx + dvx, vy + dvy
+        velocity[i, 0], velocity[i, 1] = vx, vy
+        out[i, 0], out[i, 1] = vx, vy
+    for a in range(contact_lane.shape[0]):
+        i = contact_lane[a]
+        if i < 0 or not live[i]:
+            continue
+        nx, ny = contact_normal[a, 0], contact_normal[a, 1]
+        into = out[i, 0] * nx + out[i, 1] * ny
+        if into > 0.0:
+            out[i, 0] -= into * nx
+            out[i, 1] -= into * ny
+    for r in range(order.shape[0]):
+        i = order[r]
+        rows[r, 0] = out[i, 0] if i >= 0 else 0.0
+        rows[r, 1] = out[i, 1] if i >= 0 else 0.0
+
+
+@numba.njit(cache=True)
+def _moved_kernel(
+    rows: NDArray[np.float64],
+    order: NDArray[np.intp],
+    position: NDArray[np.float64],
+    live: NDArray[np.bool_],
+    path_length: NDArray[np.float64],
+    steps: NDArray[np.int64],
+    moved: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled
+    """For each live robot, from its new position in ``rows`` (pymunk's body order
+    ``order``): its displacement into ``moved`` (dx, dy, length), the length added to
+    ``path_length``, ``position`` set to the new one, one more step."""
+    for i in range(moved.shape[0]):
+        moved[i, 0] = moved[i, 1] = moved[i, 2] = 0.0
+    for r in range(order.shape[0]):
+        i = order[r]
+        if i < 0 or not live[i]:
+            continue
+        mx, my = rows[r, 0] - position[i, 0], rows[r, 1] - position[i, 1]
+        dist = math.sqrt(mx * mx + my * my)
+        position[i, 0], position[i, 1] = rows[r, 0], rows[r, 1]
+        path_length[i] += dist
+        steps[i] += 1
+        moved[i, 0], moved[i, 1], moved[i, 2] = mx, my, dist
+
+
+@numba.njit(cache=True)
+def _odometry_kernel(
+    moved: NDArray[np.float64], odometry: NDArray[np.float64]
+) -> None:  # pragma: no cover - compiled
+    for i in range(moved.shape[0]):
+        odometry[i, 0] += moved[i, 0]
+        odometry[i, 1] += moved[i, 1]
+
+
+@numba.njit(cache=True)
+def _clearance_kernel(
+    ranges: NDArray[np.float64], radius: float, max_range: float, live: NDArray[np.bool_]
+) -> None:  # pragma: no cover - compiled
+    """In place: hit distance less the robot's radius, within [0, max_range]; rows of
+    empty lanes read max_range."""
+    for i in range(ranges.shape[0]):
+        for s in range(ranges.shape[1]):
+            r = ranges[i, s] - radius if live[i] else max_range
+            ranges[i, s] = min(max(r, 0.0), max_range)
+
+
+class Fleet:
+    """Up to ``size`` simulated Denning-class robots in ``world`` (one pymunk space).
+
+    A lane holds a robot after :meth:`place` (a fresh robot at ``world.start``, its own
+    random stream for sonar and odometry noise) until :meth:`clear`. Per-lane state is in
+    arrays indexed by lane: true :attr:`position` ``(size, 2)``, :attr:`odometry`
+    ``(size, 3)`` (x, y, heading), :attr:`steps`, :attr:`contacts` (bump events since
+    placed) and :attr:`path_length` (true metres travelled).
+    """
+
+    def __init__(self, world: World, config: RobotConfig, size: int = 1) -> None:
+        if not 1 <= size <= MAX_FLEET:
+            raise ValueError(f"a fleet holds 1..{MAX_FLEET} robots, not {size}")
+        check_start(world, config.radius)
+        self.world = world
+        self.config = config
+        self.size = size
+        self.bearings, directions = ring_directions(config.sonar.count)
+        self.bearings.setflags(write=False)
+        self.caster = shared_caster(world, directions, config.sonar.max_range + config.radius)
+
+        # One static body holds every obstacle; pymunk's default bounding-box tree indexes
+        # them (its spatial hash, `use_spatial_hash`, measured slower for an imported map's
+        # hundreds of segments of mixed lengths, as pymunk's docs expect).
+        self.space = pymunk.Space()
+        self.space.iterations = 10
+        # pymunk's defaults suit pixels at 60 Hz; in metres at 10 Hz they let the robot
+        # sink a fifth of a metre into what it pushes against.
+        self.space.collision_slop = 0.005
+        self.space.collision_bias = pow(0.5, 60)
+        static = self.space.static_body
+        shapes: list[pymunk.Shape] = []
+        for x, y, r in np.ascontiguousarray(world.circles):
+            shapes.append(pymunk.Circle(static, float(r), (float(x), float(y))))
+        for x0, y0, x1, y1 in np.ascontiguousarray(world.segments()):
+            shapes.append(pymunk.Segment(static, (x0, y0), (x1, y1), WALL_RADIUS))
+        for s in shapes:
+            s.collision_type = OBSTACLE_TYPE
+            s.friction = 0.0
+            s.elasticity = 0.0
+        self.space.add(*shapes)
+        self.space.on_collision(ROBOT_TYPE, OBSTACLE_TYPE, begin=self._on_contact)
+
+        self.position = np.zeros((size, 2))
+        self.odometry = np.zeros((size, 3))
+        self.velocity = np.zeros((size, 2))
+        """The slewed velocity of each robot (m/s), before contacts strip it."""
+        self.steps = np.zeros(size, dtype=np.int64)
+        self.contacts = np.zeros(size, dtype=np.int64)
+        self.path_length = np.zeros(size)
+        self.live = np.zeros(size, dtype=np.bool_)
+        self._bodies: list[pymunk.Body | None] = [None] * size
+        self._rngs: list[np.random.Generator | None] = [None] * size
+        self._lane_of_shape: dict[pymunk.Shape, int] = {}
+        self._lane_of_body: dict[int, int] = {}
+        self._order = np.zeros(0, dtype=np.intp)
+        """Lanes in pymunk's native body order (what the batch calls read and write)."""
+        self._out = np.zeros((size, 2))
+        self._moved = np.zeros((size, 3))
+        self._contact_lane = np.zeros(0, dtype=np.intp)
+        self._contact_normal = np.zeros((0, 2))
+        self._buffer = pb.Buffer()
+        self._setter = pb.Buffer()
+        self._rows = np.zeros((0, 2))
+        self._any = False
+
+    # ---------------------------------------------------------------- lanes
+
+    def place(self, lane: int, rng: np.random.Generator) -> None:
+        """Put a fresh robot at rest at ``world.start`` in ``lane`` (replacing any robot
+        there); ``rng`` is its sonar and odometry noise stream (unused without noise)."""
+        self.clear(lane)
+        start = self.world.start
+        body = pymunk.Body(1.0, float("inf"))
+        body.position = (float(start[0]), float(start[1]))
+        shape = pymunk.Circle(body, self.config.radius)
+        shape.collision_type = ROBOT_TYPE
+        shape.friction = 0.0
+        shape.elasticity = 0.0
+        shape.filter = pymunk.ShapeFilter(group=ROBOT_GROUP)
+        self.space.add(body, shape)
+        self._bodies[lane] = body
+        self._rngs[lane] = rng
+        self._lane_of_shape[shape] = lane
+        self._lane_of_body[body.id] = lane
+        self.position[lane] = start
+        self.odometry[lane] = (start[0], start[1], 0.0)
+        self.velocity[lane] = 0.0
+        self.steps[lane] = 0
+        self.contacts[lane] = 0
+        self.path_length[lane] = 0.0
+        self.live[lane] = True
+        self._reorder()
+
+    def clear(self, lane: int) -> None:
+        """Take the robot out of ``lane`` (if any)."""
+        body = self._bodies[lane]
+        if body is None:
+            return
+        for shape in list(body.shapes):
+            self._lane_of_shape.pop(shape, None)
+        self._lane_of_body.pop(body.id, None)
+        self.space.remove(body, *body.shapes)
+        self._bodies[lane] = None
+        self._rngs[lane] = None
+        self.live[lane] = False
+        self._contact_lane = np.where(self._contact_lane == lane, -1, self._contact_lane)
+        self._reorder()
+
+    def stop(self, lane: int) -> None:
+        """Zero ``lane``'s velocity (end of trial, or an emergency)."""
+        self.velocity[lane] = 0.0
+        body = self._bodies[lane]
+        if body is not None:
+            body.velocity = (0.0, 0.0)
+
+    def _reorder(self) -> None:
+        buf = self._buffer
+        buf.clear()
+        pb.get_space_bodies(self.space, pb.BodyFields.BODY_ID, buf)
+        ids = np.frombuffer(buf.int_buf(), dtype=np.uintp).tolist()
+        # The batch calls visit every body, the static one included (lane -1).
+        self._order = np.array([self._lane_of_body.get(i, -1) for i in ids], dtype=np.intp)
+        self._rows = np.zeros((self._order.size, 2))
+        self._any = bool(self.live.any())
+
+    def _on_contact(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
+        self.contacts[self._lane_of_shape[arbiter.shapes[0]]] += 1
+
+    # ---------------------------------------------------------------- sense, act
+
+    def ranges(self) -> NDArray[np.float64]:
+        """``(size, S)`` sonar clearances from each robot's surface, capped at the
+        sonar's range, noise added per robot (rows of empty lanes: the range)."""
+        sonar = self.config.sonar
+        ranges = self.caster.cast_many(self.position)
+        if sonar.noise_sd > 0.0:
+            ranges -= self.config.radius
+            for lane in np.flatnonzero(self.live):
+                rng = self._rngs[lane]
+                assert rng is not None
+                ranges[lane] += rng.normal(0.0, sonar.noise_sd, ranges.shape[1])
+            np.clip(ranges, 0.0, sonar.max_range, out=ranges)
+            ranges[~self.live] = sonar.max_range
+            return ranges
+        _clearance_kernel(ranges, self.config.radius, sonar.max_range, self.live)
+        return ranges
+
+    def ranges_of(self, lane: int) -> NDArray[np.float64]:
+        """``(S,)``: :meth:`ranges` of one robot (the same numbers, the same noise draws)."""
+        sonar = self.config.sonar
+        ranges = self.caster.cast_many(self.position[lane : lane + 1])
+        live = self.live[lane : lane + 1]
+        if sonar.noise_sd > 0.0 and live[0]:
+            rng = self._rngs[lane]
+            assert rng is not None
+            ranges -= self.config.radius
+            ranges[0] += rng.normal(0.0, sonar.noise_sd, ranges.shape[1])
+            np.clip(ranges, 0.0, sonar.max_range, out=ranges)
+            return ranges[0]
+        _clearance_kernel(ranges, self.config.radius, sonar.max_range, live)
+        return ranges[0]
+
+    def act(self, command: NDArray[np.float64]) -> None:
+        """Command every live robot's velocity ``(size, 2)`` (m/s, odometry frame) and
+        advance the whole fleet one step."""
+        cfg = self.config
+        rows = self._rows
+        _command_kernel(
+            np.ascontiguousarray(command, dtype=np.float64),
+            self.velocity,
+            self.live,
+            cfg.max_accel * cfg.dt,
+            self._contact_lane,
+            self._contact_normal,
+            self._out,
+            self._order,
+            rows,
+        )
+        if self._any:
+            self._setter.set_float_buf(rows.reshape(-1))
+            pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, self._setter)
+        self.space.step(cfg.dt)
+        self._read_back()
+
+    def _read_back(self) -> None:
+        """New positions into the odometry; the contacts the next command must respect."""
+        buf, order, moved = self._buffer, self._order, self._moved
+        if not self._any:
+            return
+        buf.clear()
+        pb.get_space_bodies(self.space, pb.BodyFields.POSITION, buf)
+        got = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 2)
+        _moved_kernel(got, order, self.position, self.live, self.path_length, self.steps, moved)
+        noise = self.config.odometry_noise
+        if noise > 0.0:
+            for lane in np.flatnonzero(self.live & (moved[:, 2] > 0.0)):
+                rng = self._rngs[lane]
+                assert rng is not None
+                moved[lane, :2] *= 1.0 + float(rng.normal(0.0, noise))
+        _odometry_kernel(moved, self.odometry)
+
+        buf.clear()
+        fields = pb.ArbiterFields.BODY_A_ID | pb.ArbiterFields.BODY_B_ID | pb.ArbiterFields.NORMAL
+        pb.get_space_arbiters(self.space, fields, buf)
+        normals = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 2)
+        if normals.shape[0] == 0:
+            self._contact_lane = np.zeros(0, dtype=np.intp)
+            return
+        ids = np.frombuffer(buf.int_buf(), dtype=np.uintp).reshape(-1, 2)
+        lanes = np.full(ids.shape[0], -1, dtype=np.intp)
+        signs = np.ones(ids.shape[0])
+        for a, (body_a, body_b) in enumerate(ids.tolist()):
+            if body_a in self._lane_of_body:
+                lanes[a] = self._lane_of_body[body_a]
+            elif body_b in self._lane_of_body:  # the normal points from A to B: flip it
+                lanes[a], signs[a] = self._lane_of_body[body_b], -1.0
+        normals = normals * signs[:, None]
+        # pymunk lists a robot's contacts in an order that depends on the other robots in
+        # the space; sorted by lane and normal they are the same alone or among many.
+        order = np.lexsort((normals[:, 1], normals[:, 0], lanes))
+        self._contact_lane = np.ascontiguousarray(lanes[order])
+        self._contact_normal = np.ascontiguousarray(normals[order])

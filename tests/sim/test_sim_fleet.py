@@ -1,0 +1,101 @@
+"""A robot moves identically alone and among others in one fleet (sins.sim.fleet)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sins.config import RobotConfig
+from sins.sim.body import SimBody
+from sins.sim.fleet import MAX_FLEET, Fleet
+from sins.sim.world import load_world
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def commands(seed: int, steps: int, towards: float = 0.0) -> np.ndarray:
+    """Random velocity commands (m/s) wandering about the direction ``towards`` (rad), so
+    robots run into things and slide along them."""
+    rng = np.random.default_rng(seed)
+    heading = towards + np.cumsum(rng.normal(0.0, 0.3, steps)) * 0.3
+    speed = rng.uniform(0.2, 0.6, steps)
+    return np.stack([speed * np.cos(heading), speed * np.sin(heading)], axis=1)
+
+
+def towards_goal(world) -> float:
+    d = world.goal - world.start
+    return float(np.arctan2(d[1], d[0]))
+
+
+def alone(world, config, seed: int, steps: int) -> tuple[np.ndarray, int, np.ndarray]:
+    body = SimBody(world, config, np.random.default_rng(0))
+    path, ranges = [], []
+    for v in commands(seed, steps, towards_goal(world)):
+        body.act(v)
+        percept = body.sense()
+        path.append(percept.pose[:2])
+        ranges.append(percept.ranges)
+    return np.array(path), body.sense().contacts, np.array(ranges)
+
+
+@pytest.mark.parametrize("name", ["clutter20.yaml", "box-canyon.yaml", "turtlebot3.yaml"])
+def test_a_robot_among_others_moves_bit_identically_to_one_alone(name):
+    world = load_world(ROOT / "worlds" / name)
+    config = RobotConfig(radius=0.105, v_max=0.22) if name == "turtlebot3.yaml" else RobotConfig()
+    steps, size = 500, 7
+    fleet = Fleet(world, config, size)
+    # Lanes start at different steps (a lane placed later is a later trial), and lane 3 is
+    # replaced half-way: the others must not notice.
+    starts = [0, 0, 40, 0, 75, 10, 0]
+    seeds = list(range(size))
+    plans = {lane: commands(seeds[lane], steps, towards_goal(world)) for lane in range(size)}
+    paths: dict[int, list[np.ndarray]] = {lane: [] for lane in range(size)}
+    ranges: dict[int, list[np.ndarray]] = {lane: [] for lane in range(size)}
+    cmd = np.zeros((size, 2))
+    for t in range(steps + max(starts)):
+        for lane in range(size):
+            if t == starts[lane]:
+                fleet.place(lane, np.random.default_rng(0))
+        if t == 250:
+            fleet.place(3, np.random.default_rng(0))  # a new trial in lane 3
+            seeds[3], starts[3] = 99, 250
+            plans[3] = commands(99, steps, towards_goal(world))
+            paths[3], ranges[3] = [], []
+        for lane in range(size):
+            k = t - starts[lane]
+            cmd[lane] = plans[lane][k] if 0 <= k < steps else 0.0
+        fleet.act(cmd)
+        sonar = fleet.ranges()
+        for lane in range(size):
+            k = t - starts[lane]
+            if 0 <= k < steps:
+                paths[lane].append(fleet.odometry[lane, :2].copy())
+                ranges[lane].append(sonar[lane].copy())
+                if k == steps - 1:
+                    path, contacts, rings = alone(world, config, seeds[lane], steps)
+                    np.testing.assert_array_equal(np.array(paths[lane]), path)
+                    np.testing.assert_array_equal(np.array(ranges[lane]), rings)
+                    assert fleet.contacts[lane] == contacts
+    assert fleet.contacts.sum() > 0, "the commands should make some robots bump into things"
+
+
+def test_an_empty_lane_stays_empty_and_reads_nothing():
+    world = load_world(ROOT / "worlds" / "clutter15.yaml")
+    fleet = Fleet(world, RobotConfig(), 3)
+    fleet.place(1, np.random.default_rng(0))
+    fleet.act(np.array([[0.3, 0.0], [0.3, 0.0], [0.3, 0.0]]))
+    assert fleet.steps.tolist() == [0, 1, 0]
+    assert fleet.path_length[0] == fleet.path_length[2] == 0.0
+    assert (fleet.ranges()[[0, 2]] == RobotConfig().sonar.max_range).all()
+    fleet.clear(1)
+    fleet.act(np.zeros((3, 2)))
+    assert not fleet.live.any()
+
+
+@pytest.mark.parametrize("size", [0, -1, MAX_FLEET + 1])
+def test_a_fleet_size_out_of_range_is_refused(size):
+    world = load_world(ROOT / "worlds" / "clutter15.yaml")
+    with pytest.raises(ValueError, match="fleet holds"):
+        Fleet(world, RobotConfig(), size)
