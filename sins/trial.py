@@ -10,13 +10,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
 
 from sins.body import Body, Percept
+from sins.cbr.perception import Perceiver
 from sins.navigator import Navigator, SchemaOutput
 from sins.params import SchemaParams
 
@@ -36,6 +37,25 @@ class Tuner(Protocol):
 
     def end_trial(self, reached: bool) -> None:
         """The trial is over."""
+        ...
+
+
+@runtime_checkable
+class IntervalTuner(Tuner, Protocol):
+    """A tuner that only perceives between the ends of its control intervals (SINS,
+    Learning Momentum): its :meth:`~Tuner.observe` adds each step to :attr:`perceiver`
+    and, every :attr:`interval_steps` steps after the first, calls :meth:`end_interval`.
+    The batched engine does those additions for many tuners at once and calls
+    :meth:`end_interval` itself."""
+
+    @property
+    def interval_steps(self) -> int: ...
+
+    @property
+    def perceiver(self) -> Perceiver | None: ...
+
+    def end_interval(self, percept: Percept) -> SchemaParams:
+        """The interval ``percept`` closes is over (its step already perceived): adapt."""
         ...
 
 

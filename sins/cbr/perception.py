@@ -19,6 +19,7 @@ the goal direction, over the sensor's maximum range, averaged over the interval.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -53,8 +54,88 @@ def sector_minima(
     return out[[0, 2, 3, 1]]
 
 
+@numba.njit(cache=True)
+def _add_high(
+    src: NDArray[np.intp],
+    dst: NDArray[np.intp],
+    pose: NDArray[np.float64],
+    ranges: NDArray[np.float64],
+    bumps: NDArray[np.int64],
+    last: NDArray[np.float64],
+    travelled: NDArray[np.float64],
+    contacts: NDArray[np.int64],
+    steps: NDArray[np.int64],
+    sums: NDArray[np.float64],
+    unit_step: NDArray[np.float64],
+    radius: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled
+    """One step of high-level perception for each pair ``(src[k], dst[k])``: the step's
+    pose, ranges and bumps in row ``src[k]`` added to interval ``dst[k]``. Compiled
+    without fastmath: the same numbers alone and in a batch, on any CPU."""
+    n_sensors = ranges.shape[1]
+    for k in range(src.shape[0]):
+        s, d = src[k], dst[k]
+        px, py = pose[s, 0], pose[s, 1]
+        step = np.hypot(px - last[d, 0], py - last[d, 1])
+        travelled[d] += step
+        last[d, 0], last[d, 1] = px, py
+        contacts[d] += bumps[s]
+        steps[d] += 1
+        near = 0
+        for j in range(n_sensors):
+            if ranges[s, j] < radius[d]:
+                near += 1
+        sums[d, 0] += near / n_sensors
+        sums[d, 1] += step / unit_step[d]
+
+
+class PerceptionBatch:
+    """The control intervals of ``size`` robots being accumulated, as arrays indexed by
+    row (each row is one :class:`Perceiver`'s state): the batched engine adds a step of
+    every robot with one call of :meth:`add`."""
+
+    def __init__(self, size: int) -> None:
+        self.goal = np.zeros((size, 2))
+        self.start = np.zeros((size, 2))
+        self.last = np.zeros((size, 2))
+        self.steps = np.zeros(size, dtype=np.int64)
+        self.travelled = np.zeros(size)
+        self.sums = np.zeros((size, J))
+        self.contacts = np.zeros(size, dtype=np.int64)
+        self.unit_step = np.ones(size)
+        """``v_max · dt``: one step at full speed (m)."""
+        self.radius = np.zeros(size)
+        """Obstacle-Density's radius (m)."""
+
+    def add(
+        self,
+        rows: NDArray[np.intp],
+        pose: NDArray[np.float64],
+        ranges: NDArray[np.float64],
+        bumps: NDArray[np.int64],
+    ) -> None:
+        """Add one step of the high-level perceivers ``rows``: ``pose`` ``(size, ≥2)``,
+        ``ranges`` ``(size, S)`` and ``bumps`` ``(size,)`` (collisions during the step) of
+        every row, read at those rows."""
+        _add_high(
+            rows, rows, pose, ranges, bumps, self.last, self.travelled, self.contacts,
+            self.steps, self.sums, self.unit_step, self.radius,
+        )
+
+    def adopt(self, row: int, perceiver: Perceiver) -> None:
+        """Move ``perceiver``'s state into ``row``; from now on it reads and writes there."""
+        old, i = perceiver.batch, perceiver.row
+        for name in ("goal", "start", "last", "steps", "travelled", "sums", "contacts",
+                     "unit_step", "radius"):
+            getattr(self, name)[row] = getattr(old, name)[i]
+        perceiver.batch, perceiver.row = self, row
+
+
 class Perceiver:
-    """Accumulates one control interval of sensor values (allocation-free per step)."""
+    """Accumulates one control interval of sensor values (allocation-free per step).
+
+    Its state is a row of a :class:`PerceptionBatch` (its own batch of one unless the
+    batched engine has adopted it into a row of the engine's)."""
 
     def __init__(self, representation: str, v_max: float, dt: float, density_radius: float) -> None:
         if representation not in INPUT_NAMES:
@@ -63,38 +144,82 @@ class Perceiver:
         self.v_max = v_max
         self.dt = dt
         self.density_radius = density_radius
-        self.goal = np.zeros(2)
+        self.batch = PerceptionBatch(1)
+        self.row = 0
+        self.batch.unit_step[0] = v_max * dt
+        self.batch.radius[0] = density_radius
+        self._src = np.zeros(1, dtype=np.intp)
+        self._bumps = np.zeros(1, dtype=np.int64)
         self.reset(np.zeros(2), np.zeros(2))
+
+    @property
+    def goal(self) -> NDArray[np.float64]:
+        return self.batch.goal[self.row]
+
+    @property
+    def start(self) -> NDArray[np.float64]:
+        """Where the interval began ``(2,)`` (m)."""
+        return self.batch.start[self.row]
+
+    @property
+    def last(self) -> NDArray[np.float64]:
+        """Where the interval's last step ended ``(2,)`` (m)."""
+        return self.batch.last[self.row]
+
+    @property
+    def steps(self) -> int:
+        return int(self.batch.steps[self.row])
+
+    @property
+    def travelled(self) -> float:
+        """Metres moved over the interval's steps."""
+        return float(self.batch.travelled[self.row])
+
+    @property
+    def sums(self) -> NDArray[np.float64]:
+        return self.batch.sums[self.row]
+
+    @property
+    def contacts(self) -> int:
+        """Bumps during the interval."""
+        return int(self.batch.contacts[self.row])
 
     def reset(self, position: NDArray[np.float64], goal: NDArray[np.float64]) -> None:
         """Begin a new interval at ``position`` (and, at a trial's start, a new goal)."""
-        self.goal = np.asarray(goal, dtype=np.float64)
-        self.start = np.array(position, dtype=np.float64)
-        self.last = self.start.copy()
-        self.steps = 0
-        self.travelled = 0.0
-        self.sums = np.zeros(J)
-        self.contacts = 0
+        b, i = self.batch, self.row
+        b.goal[i] = goal
+        b.start[i] = position
+        b.last[i] = position
+        b.steps[i] = 0
+        b.travelled[i] = 0.0
+        b.sums[i] = 0.0
+        b.contacts[i] = 0
 
     def add(self, percept: Percept, contacts: int) -> None:
         """One step's sensor values; ``contacts`` are the bumps during that step."""
-        pos = percept.pose[:2]
-        step = float(np.hypot(pos[0] - self.last[0], pos[1] - self.last[1]))
-        self.travelled += step
-        self.last[0], self.last[1] = pos[0], pos[1]
-        self.contacts += contacts
-        self.steps += 1
+        b, i = self.batch, self.row
         if self.representation == "high":
-            self.sums[0] += (
-                np.count_nonzero(percept.ranges < self.density_radius) / percept.ranges.size
+            self._bumps[0] = contacts
+            _add_high(
+                self._src,
+                np.array([i], dtype=np.intp),
+                np.ascontiguousarray(percept.pose, dtype=np.float64).reshape(1, -1),
+                np.ascontiguousarray(percept.ranges, dtype=np.float64).reshape(1, -1),
+                self._bumps,
+                b.last, b.travelled, b.contacts, b.steps, b.sums, b.unit_step, b.radius,
             )
-            self.sums[1] += step / (self.v_max * self.dt)
-        else:
-            delta = self.goal - pos
-            minima = sector_minima(
-                percept.ranges, percept.bearings, float(np.arctan2(delta[1], delta[0]))
-            )
-            self.sums += np.minimum(minima, percept.max_range) / percept.max_range
+            return
+        pos = percept.pose[:2]
+        step = float(np.hypot(pos[0] - b.last[i, 0], pos[1] - b.last[i, 1]))
+        b.travelled[i] += step
+        b.last[i] = pos
+        b.contacts[i] += contacts
+        b.steps[i] += 1
+        delta = b.goal[i] - pos
+        minima = sector_minima(
+            percept.ranges, percept.bearings, float(np.arctan2(delta[1], delta[0]))
+        )
+        b.sums[i] += np.minimum(minima, percept.max_range) / percept.max_range
 
     def goal_progress(self) -> float:
         """Reduction of the distance to the goal over the interval (m)."""
@@ -105,14 +230,15 @@ class Perceiver:
     def inputs(self) -> NDArray[np.float64]:
         """The interval's ``(J,)`` normalised inputs."""
         n = max(1, self.steps)
+        sums = self.sums
         if self.representation == "low":
-            return np.clip(self.sums / n, 0.0, 1.0)
+            return np.clip(sums / n, 0.0, 1.0)
         span = self.v_max * self.dt * n
         net = float(np.hypot(*(self.last - self.start)))
         values = np.array(
             [
-                self.sums[0] / n,
-                self.sums[1] / n,
+                sums[0] / n,
+                sums[1] / n,
                 net / span,
                 0.5 + 0.5 * self.goal_progress() / span,
             ]

@@ -149,15 +149,33 @@ class SinsTuner:
     def observe(self, percept: Percept) -> SchemaParams:
         perceiver = self._perceiver
         assert perceiver is not None, "begin_trial first"
-        if self._steps and self._steps % self._interval_steps == 0:
+        if self._steps:
             perceiver.add(percept, percept.contacts - self._contacts)
             self._contacts = percept.contacts
-            self._cycle(perceiver, percept.time)
-            perceiver.reset(percept.pose[:2], perceiver.goal)
-        elif self._steps:
-            perceiver.add(percept, percept.contacts - self._contacts)
-            self._contacts = percept.contacts
+            if self._steps % self._interval_steps == 0:
+                self.end_interval(percept)
         self._steps += 1
+        return self._params
+
+    @property
+    def interval_steps(self) -> int:
+        """Body steps per control interval (set by ``begin_trial``)."""
+        return self._interval_steps
+
+    @property
+    def perceiver(self) -> Perceiver | None:
+        """The current interval's perception (``None`` before the first trial)."""
+        return self._perceiver
+
+    def end_interval(self, percept: Percept) -> SchemaParams:
+        """The control interval ``percept`` closes is over, its step already added to
+        :attr:`perceiver`: run the CBR cycle and begin the next interval. What
+        :meth:`observe` does every ``interval_steps`` steps; the batched engine adds the
+        steps itself and calls this."""
+        perceiver = self._perceiver
+        assert perceiver is not None, "begin_trial first"
+        self._cycle(perceiver, percept.time)
+        perceiver.reset(percept.pose[:2], perceiver.goal)
         return self._params
 
     def end_trial(self, reached: bool) -> None:

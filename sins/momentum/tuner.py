@@ -68,13 +68,31 @@ class MomentumTuner:
             perceiver.add(percept, percept.contacts - self._contacts)
             self._contacts = percept.contacts
             if self._steps % self._interval_steps == 0:
-                situation = interval_situation(perceiver, self.momentum)
-                self.counts[situation] += 1
-                self._set(adjust(self._unit, self.table[situation], self._rng))
-                if self.on_adjust is not None:
-                    self.on_adjust(percept.time, situation, self._params)
-                perceiver.reset(percept.pose[:2], perceiver.goal)
+                self.end_interval(percept)
         self._steps += 1
+        return self._params
+
+    @property
+    def interval_steps(self) -> int:
+        """Body steps per adjustment interval (set by ``begin_trial``)."""
+        return self._interval_steps
+
+    @property
+    def perceiver(self) -> Perceiver | None:
+        """The current interval's perception (``None`` before the first trial)."""
+        return self._perceiver
+
+    def end_interval(self, percept: Percept) -> SchemaParams:
+        """The interval ``percept`` closes is over, its step already added to
+        :attr:`perceiver`: judge its situation, adjust the gains, begin the next one."""
+        perceiver = self._perceiver
+        assert perceiver is not None, "begin_trial first"
+        situation = interval_situation(perceiver, self.momentum)
+        self.counts[situation] += 1
+        self._set(adjust(self._unit, self.table[situation], self._rng))
+        if self.on_adjust is not None:
+            self.on_adjust(percept.time, situation, self._params)
+        perceiver.reset(percept.pose[:2], perceiver.goal)
         return self._params
 
     def end_trial(self, reached: bool) -> None:

@@ -1,0 +1,304 @@
+"""Trials in lockstep: the loop of :class:`sins.trial.TrialRun` for many robots of one world.
+
+A :class:`Lanes` holds ``size`` lanes; a lane runs one trial at a time, each with its own
+tuner, random streams, goal, time limit and observer. :meth:`Lanes.step` is one step of
+every running trial at once: count virtual collisions, let each tuner see its percept,
+age the noise directions, run the motor schemas, act (one pymunk step for the whole
+fleet), sense (one ray cast for the whole fleet) and book where each robot arrived. It
+calls the kernels ``TrialRun`` calls on a batch of one, in the same order, so a trial's
+numbers are the same in a lane as alone.
+
+Tuners that perceive only between interval ends (:class:`sins.trial.IntervalTuner`,
+high-level inputs) are not called every step: their perceivers become rows of the lanes'
+:class:`~sins.cbr.perception.PerceptionBatch`, every step of all of them is one kernel
+call, and their ``end_interval`` runs when an interval ends.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sins.body import Percept
+from sins.cbr.perception import PerceptionBatch
+from sins.config import NavigatorConfig, RobotConfig
+from sins.navigator import SchemaOutput, advance_noise, away_vectors, schemas
+from sins.params import SchemaParams
+from sins.sim.fleet import Fleet
+from sins.sim.world import World
+from sins.trial import (
+    IntervalTuner,
+    StaticTuner,
+    StepObserver,
+    TrialResult,
+    Tuner,
+    arrive_kernel,
+    path_capacity,
+)
+
+
+class LaneBody:
+    """One lane of a fleet as a :class:`sins.body.Body`: what a tuner's ``begin_trial``
+    reads (the step, speed limit and a percept). The engine drives it, not the tuner."""
+
+    def __init__(self, lanes: Lanes, lane: int) -> None:
+        self._lanes = lanes
+        self._lane = lane
+
+    @property
+    def dt(self) -> float:
+        return self._lanes.robot.dt
+
+    @property
+    def radius(self) -> float:
+        return self._lanes.robot.radius
+
+    @property
+    def v_max(self) -> float:
+        return self._lanes.robot.v_max
+
+    def sense(self) -> Percept:
+        lanes, i = self._lanes, self._lane
+        return lanes.percept(i, lanes.fleet.ranges_of(i))
+
+    def act(self, velocity: NDArray[np.float64]) -> None:
+        raise RuntimeError("a lane's robot is driven by the engine")
+
+    def clock(self) -> float:
+        return float(self._lanes.fleet.steps[self._lane]) * self._lanes.robot.dt
+
+    def stop(self) -> None:
+        self._lanes.fleet.stop(self._lane)
+
+
+class Lanes:
+    """``size`` trials at a time in ``world``, with one robot and navigator configuration.
+
+    Per-lane state is in arrays indexed by lane: :attr:`live` (a trial is running),
+    :attr:`done` and :attr:`reached` (set by the step that ends it), :attr:`steps`.
+    """
+
+    def __init__(
+        self, world: World, robot: RobotConfig, navigator: NavigatorConfig, size: int
+    ) -> None:
+        self.world, self.robot, self.navigator = world, robot, navigator
+        self.size = b = size
+        self.fleet = Fleet(world, robot, b)
+        self.away = away_vectors(self.fleet.bearings)
+        self.v_max = np.full(b, robot.v_max)
+        self.goal = np.tile(np.asarray(world.goal, dtype=np.float64), (b, 1))
+        self.time_limit = np.zeros(b)
+        self.tolerance = np.zeros(b)
+        self.margin = np.zeros(b)
+        self.path = np.zeros((b, 2, 2))
+        self.rows = np.zeros(b, dtype=np.int64)
+        self.path_length = np.zeros(b)
+        self.reached = np.zeros(b, dtype=np.bool_)
+        self.done = np.zeros(b, dtype=np.bool_)
+        self.live = np.zeros(b, dtype=np.bool_)
+        self.steps = np.zeros(b, dtype=np.int64)
+        self.virtual = np.zeros(b, dtype=np.int64)
+        self.inside = np.zeros(b, dtype=np.bool_)
+        self.gains = np.zeros((b, 3))
+        self.persistence = np.zeros(b)
+        self.noise_age = np.zeros(b, dtype=np.int64)
+        self.noise_dir = np.zeros((b, 2))
+        self.nav_rngs: list[np.random.Generator] = [np.random.default_rng(0)] * b
+        self.tuners: list[Tuner | None] = [None] * b
+        self.static = np.zeros(b, dtype=np.bool_)
+        self.perception = PerceptionBatch(b)
+        self.batched = np.zeros(b, dtype=np.bool_)
+        """Lanes whose tuner perceives through :attr:`perception` (see the module)."""
+        self.interval = np.ones(b, dtype=np.int64)
+        self.observed = np.zeros(b, dtype=np.int64)
+        """Steps each batched lane's tuner has seen this trial (its ``observe`` count)."""
+        self.seen_contacts = np.zeros(b, dtype=np.int64)
+        self.ranges = np.full((b, robot.sonar.count), robot.sonar.max_range)
+        self.out = np.zeros((b, 8))
+        self.observers: list[StepObserver | None] = [None] * b
+
+    def percept(self, lane: int, ranges: NDArray[np.float64] | None = None) -> Percept:
+        """What lane ``lane``'s robot senses now (``ranges``: its latest sonar)."""
+        fleet = self.fleet
+        return Percept(
+            time=float(fleet.steps[lane]) * self.robot.dt,
+            pose=fleet.odometry[lane].copy(),
+            ranges=self.ranges[lane] if ranges is None else ranges,
+            bearings=fleet.bearings,
+            max_range=self.robot.sonar.max_range,
+            contacts=int(fleet.contacts[lane]),
+        )
+
+    def set_gains(self, lane: int, params: SchemaParams) -> None:
+        """The schema parameters lane ``lane`` uses from its next step on."""
+        g = self.gains[lane]
+        g[0], g[1], g[2] = params.obstacle_gain, params.goal_gain, params.noise_gain
+        self.persistence[lane] = params.noise_persistence
+
+    def begin(
+        self,
+        lane: int,
+        tuner: Tuner,
+        body_rng: np.random.Generator,
+        agent_rng: np.random.Generator,
+        *,
+        time_limit: float,
+        goal_tolerance: float,
+        safety_margin: float,
+        observer: StepObserver | None = None,
+    ) -> Percept:
+        """Start a trial in ``lane`` (a fresh robot at the start): what
+        :func:`sins.trials.run_one_trial` does with ``body_rng`` and ``agent_rng``, up to
+        ``TrialRun.begin``. Returns the first percept."""
+        if self.live[lane]:
+            raise RuntimeError(f"lane {lane} is running a trial")
+        if self.path.shape[1] < path_capacity(time_limit, self.robot.dt):
+            grown = np.zeros((self.size, path_capacity(time_limit, self.robot.dt), 2))
+            grown[:, : self.path.shape[1]] = self.path
+            self.path = grown
+        self.fleet.place(lane, body_rng)
+        nav_rng, tuner_rng = agent_rng.spawn(2)
+        self.nav_rngs[lane] = nav_rng
+        self.noise_age[lane] = 0
+        self.time_limit[lane] = time_limit
+        self.tolerance[lane] = goal_tolerance
+        self.margin[lane] = safety_margin
+        self.tuners[lane] = tuner
+        params = tuner.begin_trial(self.goal[lane].copy(), LaneBody(self, lane), tuner_rng)
+        self.static[lane] = isinstance(tuner, StaticTuner)
+        self.batched[lane] = False
+        if self.static[lane]:
+            self.set_gains(lane, tuner.observe(self.percept(lane)))
+        elif isinstance(tuner, IntervalTuner):
+            perceiver = tuner.perceiver
+            if perceiver is not None and perceiver.representation == "high":
+                self.perception.adopt(lane, perceiver)
+                self.batched[lane] = True
+                self.interval[lane] = tuner.interval_steps
+                self.observed[lane] = 0
+                self.seen_contacts[lane] = self.fleet.contacts[lane]
+                self.set_gains(lane, params)
+        self.observers[lane] = observer
+        self.ranges[lane] = self.fleet.ranges_of(lane)
+        self.rows[lane] = 0
+        self.steps[lane] = 0
+        self.path_length[lane] = 0.0
+        self.reached[lane] = self.done[lane] = False
+        self.virtual[lane] = 0
+        self.inside[lane] = False
+        self.live[lane] = True
+        self._arrive()
+        return self.percept(lane)
+
+    def _arrive(self) -> None:
+        fleet = self.fleet
+        arriving = self.live & (self.rows == fleet.steps)
+        arrive_kernel(
+            fleet.odometry,
+            np.asarray(fleet.steps * self.robot.dt, dtype=np.float64),
+            self.goal,
+            self.tolerance,
+            self.time_limit,
+            arriving,
+            self.rows,
+            self.path,
+            self.path_length,
+            self.reached,
+            self.done,
+        )
+        self.rows[arriving] += 1
+
+    def step(self) -> NDArray[np.intp]:
+        """One step of every running trial (``TrialRun.step``); returns the lanes whose
+        trial is now done (call :meth:`finish` on each)."""
+        live = self.live
+        ranges = self.ranges
+        near = ranges.min(axis=1) <= self.margin
+        self.virtual += live & near & ~self.inside
+        self.inside = np.where(live, near, self.inside)
+        fleet = self.fleet
+        percepts: dict[int, Percept] = {}
+        batched = live & self.batched
+        for lane in np.flatnonzero(live & ~batched & ~self.static).tolist():
+            tuner = self.tuners[lane]
+            assert tuner is not None
+            percept = self.percept(lane, ranges[lane])
+            percepts[lane] = percept
+            self.set_gains(lane, tuner.observe(percept))
+        adding = batched & (self.observed > 0)
+        if adding.any():
+            bumps = fleet.contacts - self.seen_contacts
+            self.seen_contacts = np.where(adding, fleet.contacts, self.seen_contacts)
+            rows = np.flatnonzero(adding)
+            self.perception.add(rows, fleet.odometry, ranges, bumps)
+            for lane in rows[self.observed[rows] % self.interval[rows] == 0].tolist():
+                percept = self.percept(lane, ranges[lane])
+                percepts[lane] = percept
+                tuner = self.tuners[lane]
+                self.set_gains(lane, tuner.end_interval(percept))
+        self.observed[batched] += 1
+        advance_noise(self.noise_age, self.noise_dir, self.persistence, self.nav_rngs, live)
+        out = schemas(
+            ranges,
+            self.away,
+            np.ascontiguousarray(fleet.odometry[:, :2]),
+            self.goal,
+            self.gains,
+            self.noise_dir,
+            self.v_max,
+            self.navigator,
+            live,
+            self.out,
+        )
+        for lane in np.flatnonzero(live).tolist():
+            observer = self.observers[lane]
+            if observer is not None:
+                self._observe(observer, lane, percepts.get(lane), out[lane])
+        fleet.act(out[:, :2])
+        self.steps[live] += 1
+        self.ranges = fleet.ranges()
+        self._arrive()
+        return np.flatnonzero(live & self.done)
+
+    def _observe(
+        self,
+        observer: StepObserver,
+        lane: int,
+        percept: Percept | None,
+        out: NDArray[np.float64],
+    ) -> None:
+        g = self.gains[lane]
+        params = SchemaParams(float(g[0]), float(g[1]), float(g[2]), float(self.persistence[lane]))
+        observer(
+            percept or self.percept(lane),
+            params,
+            SchemaOutput(out[0:2].copy(), out[2:4].copy(), out[4:6].copy(), out[6:8].copy()),
+        )
+
+    def finish(self, lane: int) -> TrialResult:
+        """``TrialRun.finish``: stop the robot, end the tuner's trial, return the outcome.
+        The lane is free for :meth:`begin` (its robot stays until then, or :meth:`clear`)."""
+        fleet = self.fleet
+        tuner = self.tuners[lane]
+        assert tuner is not None
+        fleet.stop(lane)
+        reached = bool(self.reached[lane])
+        tuner.end_trial(reached)
+        limit = float(self.time_limit[lane])
+        now = float(fleet.steps[lane]) * self.robot.dt
+        rows = int(self.rows[lane])
+        self.live[lane] = False
+        return TrialResult(
+            time=min(now, limit) if reached else limit,
+            reached=reached,
+            collisions=int(fleet.contacts[lane]),
+            virtual_collisions=int(self.virtual[lane]),
+            path_length=float(self.path_length[lane]),
+            steps=int(self.steps[lane]),
+            path=self.path[lane, :rows].copy(),
+        )
+
+    def clear(self, lane: int) -> None:
+        """Take lane ``lane``'s robot out of the world (the lane stays free)."""
+        self.live[lane] = False
+        self.fleet.clear(lane)
