@@ -109,10 +109,17 @@ def sweep_command(
         bool,
         typer.Option("--save-libraries", help="Also keep each learner's final library (.npz)."),
     ] = False,
+    batch: Annotated[
+        int | None,
+        typer.Option(
+            help="Learners each worker runs at once, in lockstep (default: up to 16); "
+            "changes no result, only the speed."
+        ),
+    ] = None,
 ) -> None:
     """Run a grid of independent learners (per cell, 5 by default → median); resumable."""
     with sigterm_as_interrupt():
-        _sweep(ctx, grid, out, workers, scheduler, save_libraries)
+        _sweep(ctx, grid, out, workers, scheduler, save_libraries, batch)
 
 
 DASK_LOGGERS = ("distributed", "tornado", "bokeh", "asyncio")
@@ -148,6 +155,7 @@ def _sweep(
     workers: int | None,
     scheduler: str | None,
     save_libraries: bool,
+    batch: int | None = None,
 ) -> None:
     from sins.filekind import FileKind
     from sins.sweep.run import run_sweep
@@ -195,6 +203,7 @@ def _sweep(
                 scheduler=scheduler,
                 save_libraries=save_libraries,
                 progress=on_progress,
+                batch=batch,
             )
         except KeyboardInterrupt:
             stack.close()

@@ -13,6 +13,7 @@ A learner's rows are identical to :func:`sins.trials.iter_trials`' for the same 
 whatever else runs beside it: the kernels are the scalar path's own, batches of one there.
 """
 
-from sins.engine.lockstep import MAX_BATCH, Learner, iter_lockstep, run_lockstep
+from sins.engine.lanes import Lanes
+from sins.engine.lockstep import MAX_BATCH, Learner, LearnerError, iter_lockstep, run_lockstep
 
-__all__ = ["MAX_BATCH", "Learner", "iter_lockstep", "run_lockstep"]
+__all__ = ["MAX_BATCH", "Lanes", "Learner", "LearnerError", "iter_lockstep", "run_lockstep"]

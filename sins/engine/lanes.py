@@ -37,6 +37,15 @@ from sins.trial import (
 )
 
 
+class LaneError(Exception):
+    """A lane's tuner or observer raised during :meth:`Lanes.step`: ``lane`` is which,
+    ``__cause__`` the error."""
+
+    def __init__(self, lane: int) -> None:
+        super().__init__(f"lane {lane}")
+        self.lane = lane
+
+
 class LaneBody:
     """One lane of a fleet as a :class:`sins.body.Body`: what a tuner's ``begin_trial``
     reads (the step, speed limit and a percept). The engine drives it, not the tuner."""
@@ -217,43 +226,50 @@ class Lanes:
         self.virtual += live & near & ~self.inside
         self.inside = np.where(live, near, self.inside)
         fleet = self.fleet
-        percepts: dict[int, Percept] = {}
-        batched = live & self.batched
-        for lane in np.flatnonzero(live & ~batched & ~self.static).tolist():
-            tuner = self.tuners[lane]
-            assert tuner is not None
-            percept = self.percept(lane, ranges[lane])
-            percepts[lane] = percept
-            self.set_gains(lane, tuner.observe(percept))
-        adding = batched & (self.observed > 0)
-        if adding.any():
-            bumps = fleet.contacts - self.seen_contacts
-            self.seen_contacts = np.where(adding, fleet.contacts, self.seen_contacts)
-            rows = np.flatnonzero(adding)
-            self.perception.add(rows, fleet.odometry, ranges, bumps)
-            for lane in rows[self.observed[rows] % self.interval[rows] == 0].tolist():
+        lane = -1
+        try:
+            percepts: dict[int, Percept] = {}
+            batched = live & self.batched
+            for lane in np.flatnonzero(live & ~batched & ~self.static).tolist():
+                tuner = self.tuners[lane]
+                assert tuner is not None
                 percept = self.percept(lane, ranges[lane])
                 percepts[lane] = percept
-                tuner = self.tuners[lane]
-                self.set_gains(lane, tuner.end_interval(percept))
-        self.observed[batched] += 1
-        advance_noise(self.noise_age, self.noise_dir, self.persistence, self.nav_rngs, live)
-        out = schemas(
-            ranges,
-            self.away,
-            np.ascontiguousarray(fleet.odometry[:, :2]),
-            self.goal,
-            self.gains,
-            self.noise_dir,
-            self.v_max,
-            self.navigator,
-            live,
-            self.out,
-        )
-        for lane in np.flatnonzero(live).tolist():
-            observer = self.observers[lane]
-            if observer is not None:
-                self._observe(observer, lane, percepts.get(lane), out[lane])
+                self.set_gains(lane, tuner.observe(percept))
+            adding = batched & (self.observed > 0)
+            if adding.any():
+                bumps = fleet.contacts - self.seen_contacts
+                self.seen_contacts = np.where(adding, fleet.contacts, self.seen_contacts)
+                rows = np.flatnonzero(adding)
+                self.perception.add(rows, fleet.odometry, ranges, bumps)
+                for lane in rows[self.observed[rows] % self.interval[rows] == 0].tolist():
+                    percept = self.percept(lane, ranges[lane])
+                    percepts[lane] = percept
+                    tuner = self.tuners[lane]
+                    self.set_gains(lane, tuner.end_interval(percept))
+            self.observed[batched] += 1
+            lane = -1
+            advance_noise(self.noise_age, self.noise_dir, self.persistence, self.nav_rngs, live)
+            out = schemas(
+                ranges,
+                self.away,
+                np.ascontiguousarray(fleet.odometry[:, :2]),
+                self.goal,
+                self.gains,
+                self.noise_dir,
+                self.v_max,
+                self.navigator,
+                live,
+                self.out,
+            )
+            for lane in np.flatnonzero(live).tolist():
+                observer = self.observers[lane]
+                if observer is not None:
+                    self._observe(observer, lane, percepts.get(lane), out[lane])
+        except Exception as err:
+            if lane < 0:
+                raise
+            raise LaneError(lane) from err
         fleet.act(out[:, :2])
         self.steps[live] += 1
         self.ranges = fleet.ranges()

@@ -8,6 +8,7 @@ trial ends starts its next one at once, while the others go on.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import time as wallclock
 from collections.abc import Iterator, Mapping, Sequence
@@ -16,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sins.config import SinsConfig
-from sins.engine.lanes import Lanes
+from sins.engine.lanes import LaneError, Lanes
 from sins.sim.world import World
 from sins.trial import StepObserver, Tuner
 from sins.trials import TrialRecord, library_profile, trial_rng
@@ -41,6 +42,14 @@ class Learner:
     observers: Mapping[int, StepObserver] | None = None
 
 
+class LearnerError(Exception):
+    """Learner ``index`` (of the learners given) raised; ``__cause__`` is its error."""
+
+    def __init__(self, index: int, error: BaseException) -> None:
+        super().__init__(f"{type(error).__name__}: {error}")
+        self.index = index
+
+
 class _Group:
     """The learners of one world, robot and navigator, one lane each."""
 
@@ -54,7 +63,18 @@ class _Group:
         self.started = [0.0] * len(learners)
         for lane, learner in enumerate(self.learners):
             if learner.trials > 0:
-                self._begin(lane)
+                with self._blame(lane):
+                    self._begin(lane)
+
+    @contextlib.contextmanager
+    def _blame(self, lane: int) -> Iterator[None]:
+        """Errors raised inside are the learner's in ``lane``."""
+        try:
+            yield
+        except LearnerError:
+            raise
+        except Exception as err:
+            raise LearnerError(self.index[lane], err) from err
 
     @property
     def active(self) -> bool:
@@ -81,8 +101,15 @@ class _Group:
 
     def step(self) -> Iterator[tuple[int, TrialRecord]]:
         """One step of every running trial; yields the trials that ended with it."""
-        for lane in self.lanes.step().tolist():
-            yield self.index[lane], self._finish(lane)
+        try:
+            ended = self.lanes.step().tolist()
+        except LaneError as err:
+            cause = err.__cause__ or err
+            raise LearnerError(self.index[err.lane], cause) from cause
+        for lane in ended:
+            with self._blame(lane):
+                record = self._finish(lane)
+            yield self.index[lane], record
 
     def _finish(self, lane: int) -> TrialRecord:
         """``iter_trials``' record of the lane's trial; then its next trial, if any."""

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import sins
+from sins.engine import MAX_BATCH, LearnerError
 from sins.config import check_number
 from sins.errors import InputError, RunFailure, param
 from sins.fileio import check_writable_directory
@@ -30,8 +31,9 @@ from sins.sweep.tasks import (
     LearnerResult,
     LearnerTask,
     TrialDone,
+    learner_batches,
     learner_tasks,
-    run_learner,
+    run_learners,
     sweep_columns,
 )
 
@@ -161,12 +163,32 @@ def _initialise(results: ResultsDir, grid: Grid) -> dict[str, object]:
 
 
 def _describe_failure(err: TaskError, grid: Grid) -> RunFailure:
-    task = err.task
-    where = "a learner"
+    task, cause = err.task, err.__cause__
+    where, message = "a learner", str(err)
+    if isinstance(task, tuple) and isinstance(cause, LearnerError) and cause.index < len(task):
+        task = task[cause.index]
+        inner = cause.__cause__ or cause
+        message = f"{type(inner).__name__}: {inner}"
+    elif isinstance(task, tuple) and len(task) == 1:
+        task = task[0]
     if isinstance(task, LearnerTask):
         cell = grid.cells[task.cell]
         where = f"learner {learner_name(task.cell, task.learner)} ({cell.label()})"
-    return RunFailure(f"{where} failed: {err}; fix it and rerun to resume")
+    return RunFailure(f"{where} failed: {message}; fix it and rerun to resume")
+
+
+DEFAULT_BATCH = 16
+"""Most learners one executor task runs in lockstep when ``batch`` is not given
+(``benchmarks/results.md``, batched engine: the speed-up per learner levels off near it)."""
+
+
+def batch_size(batch: int | None, learners: int, slots: int) -> int:
+    """Learners per executor task: ``batch`` if given, else :data:`DEFAULT_BATCH` or fewer,
+    so that every one of ``slots`` workers gets a task."""
+    if batch is not None:
+        check_number(batch, param("batch"), 1, MAX_BATCH, integer=True)
+        return batch
+    return max(1, min(DEFAULT_BATCH, -(-learners // max(1, slots))))
 
 
 def _assemble(results: ResultsDir, grid: Grid) -> tuple[CellSummary, ...]:
@@ -207,10 +229,11 @@ def _run_learners(
     save_libraries: bool,
     report: ProgressCallback,
     tally: _Tally,
+    batch: int,
     per_trial: bool = False,
 ) -> None:
-    """Run the learners ``keys``, writing each to disk as it arrives; ``per_trial``: also
-    report every trial as the workers finish it."""
+    """Run the learners ``keys`` in batches of ``batch``, writing each learner to disk as
+    its batch arrives; ``per_trial``: also report every trial as the workers finish it."""
     columns = sweep_columns(grid.extra_columns)
     resumed = grid.n_learners - len(keys)
     description = executor.description
@@ -237,14 +260,15 @@ def _run_learners(
         trials[done.key] = max(trials.get(done.key, 0), done.experience)
         progress("trial", done.key, done.time)
 
-    tasks = learner_tasks(grid, keys, save_libraries)
+    batches = learner_batches(learner_tasks(grid, keys, save_libraries), batch)
     events = on_trial if per_trial else None
-    for result in executor.imap_unordered(run_learner, tasks, on_event=events):
-        results.write_learner(result, columns)
-        tally.learners_run += 1
-        tally.workers.setdefault(result.worker, WorkerStats()).add(result)
-        trials[result.key] = grid.trials
-        progress("learner", result.key, float(result.rows[-1]["time"]))
+    for finished in executor.imap_unordered(run_learners, batches, on_event=events):
+        for result in finished:
+            results.write_learner(result, columns)
+            tally.learners_run += 1
+            tally.workers.setdefault(result.worker, WorkerStats()).add(result)
+            trials[result.key] = grid.trials
+            progress("learner", result.key, float(result.rows[-1]["time"]))
 
 
 def _open_manifest(results: ResultsDir, grid: Grid) -> dict[str, Any]:
@@ -262,11 +286,14 @@ def run_sweep(
     scheduler: str | None = None,
     save_libraries: bool = False,
     progress: ProgressCallback | None = None,
+    batch: int | None = None,
 ) -> SweepSummary:
     """Run (or finish) the sweep of ``grid_path`` into ``out``.
 
     ``workers``: local processes (default every core); ``scheduler``: a Dask scheduler
-    address instead. ``save_libraries`` also writes each learner's final library.
+    address instead. ``batch``: learners per task, run in lockstep by one worker
+    (:mod:`sins.engine`; default :func:`batch_size`); it changes no number, only the speed.
+    ``save_libraries`` also writes each learner's final library.
     ``progress`` is called at the start, after each trial a worker finishes and after
     each learner is written (:class:`SweepProgress`).
 
@@ -278,6 +305,8 @@ def run_sweep(
     t0 = wallclock.perf_counter()
     if workers is not None:
         check_number(workers, param("workers"), 1, MAX_WORKERS, integer=True)
+    if batch is not None:
+        check_number(batch, param("batch"), 1, MAX_BATCH, integer=True)
     if workers is not None and scheduler is not None:
         raise InputError(
             f"give {param('workers')} or {param('scheduler')}, not both (a cluster has its "
@@ -306,6 +335,8 @@ def run_sweep(
             description = executor.description if executor is not None else "nothing to run"
             resumed = grid.n_learners - len(keys)
             run = start_run(manifest, description, workers, scheduler, len(keys), resumed)
+            size = batch_size(batch, len(keys), executor.slots if executor is not None else 1)
+            run["batch"] = size
             results.write_manifest(manifest)
             report = progress or (lambda _: None)
             report(
@@ -329,6 +360,7 @@ def run_sweep(
                         save_libraries,
                         report,
                         tally,
+                        size,
                         per_trial=progress is not None,
                     )
                 cells = _assemble(results, grid)

@@ -1,9 +1,10 @@
 """The unit of work: one learner, from an empty library through its trials in order.
 
-:func:`run_learner` is the one task function every executor runs (a local process or a
-Dask worker). It takes everything it needs in its :class:`LearnerTask` (configuration,
-world, seed), touches no file and no global state, and returns the learner's rows, so
-where it runs cannot change what it computes.
+:func:`run_learners` is the one task function every executor runs (a local process or a
+Dask worker): a batch of learners in lockstep (:mod:`sins.engine`). It takes everything
+it needs in its :class:`LearnerTask` s (configuration, world, seed), touches no file and
+no global state, and returns the learners' rows, so neither where it runs nor which
+learners share its batch can change what it computes.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import resource
 import socket
 import sys
 import time as wallclock
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,9 +23,10 @@ import psutil
 from sins.cbr.library import library_bytes
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig
+from sins.engine import MAX_BATCH, Learner, iter_lockstep
 from sins.sim.world import World
 from sins.sweep.grid import Grid
-from sins.trials import TRIAL_COLUMNS, iter_trials
+from sins.trials import TRIAL_COLUMNS
 from sins.tuners import make_tuner, tuner_mode
 
 MODE = "learning"
@@ -105,39 +107,81 @@ def peak_rss_bytes() -> int:
 def run_learner(
     task: LearnerTask, report: Callable[[TrialDone], None] | None = None
 ) -> LearnerResult:
-    """Run one learner: a fresh tuner of the kind its configuration asks for
-    (:func:`sins.tuners.make_tuner`: SINS, Learning Momentum with ``tuner: momentum``, the
-    fixed navigator when ``cbr.enabled`` is false) through ``task.trials`` trials seeded
-    ``task.seed``
-    (``sins.trials.iter_trials``). ``report`` hears of each trial as it ends; it cannot
-    change what is computed."""
+    """Run one learner: :func:`run_learners` on a batch of one."""
+    return run_learners((task,), report)[0]
+
+
+def run_learners(
+    batch: Sequence[LearnerTask], report: Callable[[TrialDone], None] | None = None
+) -> tuple[LearnerResult, ...]:
+    """Run a batch of learners in lockstep (:func:`sins.engine.iter_lockstep`), each a fresh
+    tuner of the kind its configuration asks for (:func:`sins.tuners.make_tuner`: SINS,
+    Learning Momentum with ``tuner: momentum``, the fixed navigator when ``cbr.enabled``
+    is false) through ``task.trials`` trials seeded ``task.seed``: each learner's rows are
+    those of ``sins.trials.iter_trials`` for it alone, whatever the batch. ``report``
+    hears of each trial as it ends; it cannot change what is computed.
+
+    The results come in the batch's order. A learner's ``wall_time`` and ``cpu_time`` are
+    the batch's shared equally among its learners; a learner that raises fails the batch
+    with :class:`~sins.engine.LearnerError` naming it."""
+    if not 1 <= len(batch) <= MAX_BATCH:
+        raise ValueError(f"a batch holds 1..{MAX_BATCH} learners, not {len(batch)}")
     t0, cpu0 = wallclock.perf_counter(), wallclock.process_time()
-    tuner = make_tuner(task.config)
-    mode = tuner_mode(task.config)
-    head = {"cell": task.cell, "learner": task.learner}
-    extra = dict(task.extra)
-    rows: list[dict[str, Any]] = []
-    for record in iter_trials(task.world, task.config, tuner, trials=task.trials, seed=task.seed):
-        row = {**head, **record.row(task.config, task.world, mode), **extra}
-        rows.append(row)
+    tuners = [make_tuner(task.config) for task in batch]
+    learners = [
+        Learner(task.world, task.config, tuner, task.trials, task.seed)
+        for task, tuner in zip(batch, tuners, strict=True)
+    ]
+    modes = [tuner_mode(task.config) for task in batch]
+    rows: list[list[dict[str, Any]]] = [[] for _ in batch]
+    for i, record in iter_lockstep(learners):
+        task = batch[i]
+        row = {
+            "cell": task.cell,
+            "learner": task.learner,
+            **record.row(task.config, task.world, modes[i]),
+            **dict(task.extra),
+        }
+        rows[i].append(row)
         if report is not None:
             report(TrialDone(task.cell, task.learner, int(row["experience"]), float(row["time"])))
-    library = (
-        library_bytes(tuner.library)
-        if task.save_library and isinstance(tuner, SinsTuner)
-        else None
+    share = 1.0 / len(batch)
+    wall = (wallclock.perf_counter() - t0) * share
+    cpu = (wallclock.process_time() - cpu0) * share
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+    rss, peak = int(psutil.Process().memory_info().rss), peak_rss_bytes()
+    return tuple(
+        LearnerResult(
+            cell=task.cell,
+            learner=task.learner,
+            rows=tuple(rows[i]),
+            library=(
+                library_bytes(tuner.library)
+                if task.save_library and isinstance(tuner, SinsTuner)
+                else None
+            ),
+            wall_time=wall,
+            cpu_time=cpu,
+            worker=worker,
+            rss=rss,
+            peak_rss=peak,
+        )
+        for i, (task, tuner) in enumerate(zip(batch, tuners, strict=True))
     )
-    return LearnerResult(
-        cell=task.cell,
-        learner=task.learner,
-        rows=tuple(rows),
-        library=library,
-        wall_time=wallclock.perf_counter() - t0,
-        cpu_time=wallclock.process_time() - cpu0,
-        worker=f"{socket.gethostname()}:{os.getpid()}",
-        rss=int(psutil.Process().memory_info().rss),
-        peak_rss=peak_rss_bytes(),
-    )
+
+
+def learner_batches(tasks: Iterable[LearnerTask], size: int) -> Iterator[tuple[LearnerTask, ...]]:
+    """``tasks`` in consecutive batches of ``size`` (the last may be smaller)."""
+    if not 1 <= size <= MAX_BATCH:
+        raise ValueError(f"a batch holds 1..{MAX_BATCH} learners, not {size}")
+    batch: list[LearnerTask] = []
+    for task in tasks:
+        batch.append(task)
+        if len(batch) == size:
+            yield tuple(batch)
+            batch = []
+    if batch:
+        yield tuple(batch)
 
 
 def learner_tasks(
