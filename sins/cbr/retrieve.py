@@ -1,4 +1,4 @@
-"""Exhaustive case retrieval (paper 4.2): the similarity kernel and ``retrieve``.
+"""Exhaustive case retrieval (paper 4.2): ``retrieve`` and the ``similarity_matrix`` kernel.
 
 Shapes and index conventions
 ----------------------------
@@ -19,9 +19,32 @@ The similarity of case ``C`` at position ``p`` (``0 <= p <= l_C``; ``C(p)`` is a
 
 The divisor stays ``p + 1`` even when ``l_E < p`` and fewer than ``p + 1`` terms are summed.
 
-How it is computed
-------------------
-Expanding the square, ``(p + 1) * SM = A[p] + B[n, p] - 2 X[n, p]`` with
+How ``retrieve`` computes it
+----------------------------
+One compiled loop (numba) evaluates the formula literally at every case ``n`` and position
+``p <= l_C``, always in the same order: for each lag ``i = 0, 1, ..., min(p, l_E)`` the term
+``t_i = sum_d w_d * (E[i, d] - C[p - i, d])**2`` (``d`` ascending, ``w_d`` times the
+square), then ``t_0 + t_1 + ...`` in increasing ``i``, then one division by ``p + 1``. It
+uses only IEEE additions, subtractions, multiplications and that division, with no fused
+multiply-add and no reassociation (no ``fastmath``), so ``sm_best`` is the same bits on
+every CPU and equals a plain-Python loop doing the same operations. The scan keeps the first
+strict minimum: ties go to the lowest ``n``, then the lowest ``p``. Every ``t_i >= 0``, so
+the partial sums never decrease: a position is abandoned as soon as its partial sum divided
+by ``p + 1`` reaches the best so far, as it could then only tie (and lose the tie) or lose.
+That early exit changes the work, never the answer; its worst case (every position within
+round-off of the best, e.g. a library of identical cases) scores every term.
+
+Errors: NaN/inf in a valid ``env`` row or bad ``lengths``/``weights`` raise ``ValueError``,
+as does a valid case row that is not finite: the lag-0 term pairs ``E(0)`` with every valid
+case row, over every ``d`` (``0 * inf`` is NaN, so zero weights are no hiding place), and a
+term that is not finite names its case (which also catches finite values whose squared
+difference with ``E(0)`` overflows). ``SM(0)`` is that term alone, so ``sm_best`` is always
+finite; a position whose later terms overflow scores inf (or NaN, which never wins).
+
+How ``similarity_matrix`` computes it
+-------------------------------------
+The whole ``(N, L)`` matrix, for analysis and tests, by BLAS. Expanding the square,
+``(p + 1) * SM = A[p] + B[n, p] - 2 X[n, p]`` with
 
 * ``A[p] = sum_{i <= min(p, l_E)} sum_d w_d E[i, d]**2`` (one row per call),
 * ``B[n, p] = sum_{i <= min(p, l_E)} c2[n, p - i]`` with ``c2[n, q] = sum_d w_d C[n, q, d]**2``
@@ -42,27 +65,27 @@ so a block whose ``c2`` (or a zero-weight column) is not finite is recomputed fr
 with its garbage rows zeroed: NaN/inf padding is correct but slower than zero (or any
 finite) padding. NaN/inf in *valid* rows raise ``ValueError``.
 
-``retrieve`` takes the minimum of the kernel's matrix, then re-evaluates every ``(n, p)``
-within a rigorous round-off bound of it with the literal formula (a handful of
-``(l_E + 1) x D`` differences). The returned ``sm_best`` is therefore the directly computed
-``SM`` (exactly 0 for a perfect match) and ties are decided on directly computed values:
-lowest ``n``, then lowest ``p``. ``similarity_matrix`` returns the kernel's values: each
-within ``kappa * (A + B) / (p + 1)`` of the literal formula, ``kappa = 4 eps (L*D + K + D + 8)``
-(about ``2e-13`` times the largest ``w . E(i)**2 + w . C(q)**2`` for ``L = 20, D = 8``).
+Its values are each within ``kappa * (A + B) / (p + 1)`` of the literal formula,
+``kappa = 4 eps (L*D + K + D + 8)`` (about ``2e-13`` times the largest
+``w . E(i)**2 + w . C(q)**2`` for ``L = 20, D = 8``), and their rounding depends on the
+BLAS and the CPU: ``retrieve`` does not use them.
 """
 
 from __future__ import annotations
 
 import functools
-from typing import Final, NamedTuple
+import math
+from typing import Any, Final, NamedTuple, TypeVar, cast
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["DEFAULT_BLOCK_CASES", "retrieve", "similarity_matrix"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
+_S = TypeVar("_S", bound=np.generic)
 
 DEFAULT_BLOCK_CASES: Final = 256
 """Cases per block: a block of ``L=20, D=8`` cases (~330 kB) and its square stay in L2."""
@@ -70,23 +93,26 @@ DEFAULT_BLOCK_CASES: Final = 256
 _POSITION_CHUNK: Final = 10
 """Positions per matrix-product chunk; smaller skips more zeros of ``T`` but costs calls."""
 
-_RESCORE_CHUNK: Final = 4096
-"""Most candidates re-evaluated at once by the literal formula (``chunk * K * D`` floats)."""
+# Status codes of the compiled checks and scan (0: fine), turned into messages by _message.
+_OK: Final = 0
+_BAD_LENGTH: Final = 1
+_BAD_ENV: Final = 2
+_BAD_WEIGHT: Final = 3
+_BAD_CASE: Final = 4
 
-_EPS: Final = float(np.finfo(np.float64).eps)
 
-
-def _validate(
+def _shapes(
     cases: ArrayLike,
     lengths: ArrayLike,
     env: ArrayLike,
     env_length: int,
     weights: ArrayLike,
 ) -> tuple[NDArray[np.floating], IntArray, FloatArray, FloatArray]:
-    """Check shapes and ranges; return ``(cases, lengths, E, w)``.
+    """Check shapes and dtypes (not values); return ``(cases, lengths, E, w)``.
 
-    ``E`` is ``env[:K]`` as float64 with ``K = min(env_length, L)``: older environment rows
-    can never be paired (``i <= p <= L - 1``).
+    ``E`` is ``env[:K]`` with ``K = min(env_length, L)``: older environment rows can never
+    be paired (``i <= p <= L - 1``). ``lengths``, ``E`` and ``w`` come back in the compiled
+    kernels' one layout (see ``_kernel_layout``); ``cases`` as any floating array.
     """
     c = np.asarray(cases)
     if c.ndim != 3:
@@ -99,14 +125,11 @@ def _validate(
     if max_len == 0 or n_dims == 0:
         raise ValueError(f"cases must have L >= 1 and D >= 1, got {c.shape}")
 
-    lens_in = np.asarray(lengths)
-    if lens_in.shape != (n_cases,):
-        raise ValueError(f"lengths must have shape ({n_cases},), got {lens_in.shape}")
-    if lens_in.dtype.kind not in "iu":
-        raise ValueError(f"lengths must be integers, got dtype {lens_in.dtype}")
-    lens = lens_in.astype(np.intp, copy=False)
-    if lens.min() < 1 or lens.max() > max_len:
-        raise ValueError(f"every length must lie in 1..{max_len}")
+    lens = np.asarray(lengths)
+    if lens.shape != (n_cases,):
+        raise ValueError(f"lengths must have shape ({n_cases},), got {lens.shape}")
+    if lens.dtype.kind not in "iu":
+        raise ValueError(f"lengths must be integers, got dtype {lens.dtype}")
 
     e = np.asarray(env, dtype=np.float64)
     if e.ndim != 2 or e.shape[1] != n_dims:
@@ -114,15 +137,77 @@ def _validate(
     h = int(env_length)
     if h != env_length or not 1 <= h <= e.shape[0]:
         raise ValueError(f"env_length must be an integer in 1..{e.shape[0]}, got {env_length}")
-    env_used = e[: min(h, max_len)]
-    if not np.isfinite(env_used).all():
-        raise ValueError("env has non-finite values in its valid rows")
 
     w = np.asarray(weights, dtype=np.float64)
     if w.shape != (n_dims,):
         raise ValueError(f"weights must have shape ({n_dims},), got {w.shape}")
-    if not (np.isfinite(w).all() and (w >= 0).all()):
-        raise ValueError("weights must be finite and non-negative")
+    return (
+        c,
+        _kernel_layout(lens, np.intp),
+        _kernel_layout(e[: min(h, max_len)], np.float64),
+        _kernel_layout(w, np.float64),
+    )
+
+
+def _kernel_layout(a: NDArray[Any], dtype: type[_S]) -> NDArray[_S]:
+    """``a`` as ``dtype``, C-contiguous, aligned and writeable: copied only if it is not.
+
+    numba compiles one machine-code version per argument type, and layout, alignment and
+    read-only-ness are part of the type: one layout means one compilation per process.
+    """
+    f = a.flags
+    if a.dtype == dtype and f.c_contiguous and f.aligned and f.writeable:
+        return cast("NDArray[_S]", a)
+    return np.array(a, dtype=dtype, order="C")
+
+
+@njit(cache=True)
+def _check_values(
+    lengths: IntArray, max_len: int, env_used: FloatArray, w: FloatArray
+) -> tuple[int, int]:
+    """``(status, index)``: the first length outside ``1..max_len`` (a huge unsigned length
+    arrives wrapped to a negative ``intp``), then the first non-finite ``env_used`` row,
+    then the first weight not finite and ``>= 0``; ``(_OK, -1)`` if none."""
+    for n in range(lengths.shape[0]):
+        if lengths[n] < 1 or lengths[n] > max_len:
+            return _BAD_LENGTH, n
+    for i in range(env_used.shape[0]):
+        for d in range(env_used.shape[1]):
+            if not abs(env_used[i, d]) < math.inf:  # written so that NaN fails too
+                return _BAD_ENV, i
+    for d in range(w.shape[0]):
+        if not (w[d] >= 0.0 and w[d] < math.inf):
+            return _BAD_WEIGHT, d
+    return _OK, -1
+
+
+def _message(status: int, index: int, max_len: int) -> str:
+    """The ``ValueError`` text for a status of ``_check_values`` or ``_scan``."""
+    if status == _BAD_LENGTH:
+        return f"every length must lie in 1..{max_len} (lengths[{index}] does not)"
+    if status == _BAD_ENV:
+        return f"env has non-finite values in its valid rows (row {index})"
+    if status == _BAD_WEIGHT:
+        return f"weights must be finite and non-negative (weights[{index}] is not)"
+    return (
+        "non-finite or overflowing values in the valid rows of case "
+        f"{index}: every C[n, :lengths[n]] must be finite"
+    )
+
+
+def _validate(
+    cases: ArrayLike,
+    lengths: ArrayLike,
+    env: ArrayLike,
+    env_length: int,
+    weights: ArrayLike,
+) -> tuple[NDArray[np.floating], IntArray, FloatArray, FloatArray]:
+    """``_shapes`` and the value checks of lengths, env and weights (``ValueError``);
+    case values are checked by the kernel that reads them."""
+    c, lens, env_used, w = _shapes(cases, lengths, env, env_length, weights)
+    status, index = _check_values(lens, c.shape[1], env_used, w)
+    if status != _OK:
+        raise ValueError(_message(status, index, c.shape[1]))
     return c, lens, env_used, w
 
 
@@ -311,23 +396,65 @@ def similarity_matrix(
     return sm
 
 
-def _direct_sm(
-    cases: NDArray[np.floating],
-    env_used: FloatArray,
-    w: FloatArray,
-    n_idx: IntArray,
-    p_idx: IntArray,
-) -> FloatArray:
-    """The literal formula at the given ``(n, p)`` pairs (each ``p <= l_C``), shape ``(M,)``."""
+# The scan is compiled without fastmath (which would let LLVM fuse a*b + c into one FMA and
+# reorder sums: CPU-dependent bits) and without parallel=True (each machine runs two worker
+# processes, one core each, and a thread pool per learner would only contend). cache=True
+# keeps the compiled code on disk next to this file; nothing is compiled at import time,
+# and _kernel_layout keeps the argument types to one signature, so a process compiles (or
+# loads) the scan once, at its first retrieval.
+
+
+# inline="always": as a called function the scan runs ~2-3x slower (numba's call wrapper).
+@njit(cache=True, inline="always")
+def _lag_term(
+    cases: FloatArray, n: int, q: int, env_used: FloatArray, i: int, w: FloatArray
+) -> float:
+    """``sum_d w_d * (E[i, d] - C[n, q, d])**2``, ``d`` ascending."""
+    t = 0.0
+    for d in range(w.shape[0]):
+        diff = env_used[i, d] - cases[n, q, d]
+        t += w[d] * (diff * diff)
+    return t
+
+
+@njit(cache=True)
+def _scan(
+    cases: FloatArray, lengths: IntArray, env_used: FloatArray, w: FloatArray
+) -> tuple[int, int, int, float]:
+    """``(status, n_best, p_best, sm_best)`` over every case and position (module docstring).
+
+    ``status`` is ``_OK`` or the first failed check: ``_check_values``'s (``n_best`` then
+    holds its index) or ``_BAD_CASE`` (``n_best``: the case whose lag-0 term at ``p_best``
+    is not finite). ``sm_best`` is finite: ``SM(0)`` of every case is its finite lag-0 term.
+    """
+    max_len = cases.shape[1]
+    status, index = _check_values(lengths, max_len, env_used, w)
+    if status != _OK:
+        return status, index, -1, math.nan
     k = env_used.shape[0]
-    lag = np.arange(k)
-    q = p_idx[:, None] - lag[None, :]  # (M, K): case row paired with E(i)
-    used = q >= 0  # i <= p; i <= l_E holds because K <= env_length
-    rows = cases[n_idx[:, None], np.maximum(q, 0)].astype(np.float64, copy=False)
-    diff = env_used[None, :, :] - rows
-    per_lag = np.where(used, (diff * diff) @ w, 0.0)
-    result: FloatArray = per_lag.sum(axis=1) / (p_idx + 1.0)
-    return result
+    best = math.inf
+    best_n = -1
+    best_p = -1
+    for n in range(cases.shape[0]):
+        for p in range(lengths[n]):
+            acc = _lag_term(cases, n, p, env_used, 0, w)
+            if not acc < math.inf:  # NaN fails too
+                return _BAD_CASE, n, p, acc
+            divisor = p + 1.0
+            cheap = best * divisor  # skips most divisions below; the division decides
+            abandoned = False
+            for i in range(1, min(p, k - 1) + 1):
+                if acc > cheap and acc / divisor >= best:
+                    abandoned = True
+                    break
+                acc += _lag_term(cases, n, p - i, env_used, i, w)
+            if not abandoned:
+                sm = acc / divisor
+                if sm < best:
+                    best = sm
+                    best_n = n
+                    best_p = p
+    return _OK, best_n, best_p, best
 
 
 def retrieve(
@@ -336,48 +463,22 @@ def retrieve(
     env: ArrayLike,
     env_length: int,
     weights: ArrayLike,
-    *,
-    block_size: int = DEFAULT_BLOCK_CASES,
 ) -> tuple[int, int, float]:
     """Best-matching case and position: ``(n_best, p_best, sm_best)``.
 
     Exhaustive over every case ``n`` and every position ``0 <= p <= l_C``; lowest ``SM``
     wins, ties go to the lowest ``n`` and then the lowest ``p``. ``sm_best`` is the literal
-    formula's value at ``(n_best, p_best)`` (dimensionless, in the squared units of the
-    normalised associations). Arguments and errors are as for ``similarity_matrix``.
+    formula's value at ``(n_best, p_best)``, evaluated in the fixed order of the module
+    docstring, so the same bits on any CPU (dimensionless, in the squared units of the
+    normalised associations). Arguments are as in the module docstring; ``cases`` that are
+    not C-contiguous float64 (a slice ``cases[:n]`` of one is) are copied first.
+
+    Raises ``ValueError`` on bad shapes/ranges, ``N == 0``, NaN/inf in valid data or values
+    whose squares overflow (module docstring).
     """
-    c, lens, env_used, w = _validate(cases, lengths, env, env_length, weights)
-    max_len, n_dims = c.shape[1], c.shape[2]
-    k = env_used.shape[0]
-    ops = _Operators(env_used, w, max_len)
-    sm, first = _similarities(c, lens, w, ops, block_size)
-    flat = sm.reshape(-1)
-    t_first = float(
-        _direct_sm(c, env_used, w, np.array([first // max_len]), np.array([first % max_len]))[0]
-    )
-
-    # Which entries could beat t_first once evaluated literally? Every rounding above is
-    # relative to S = (A + B)/(p + 1), so |kernel - SM| <= kappa * S (kappa: L*D + K + D + 8
-    # roundings, x4 for safety and higher-order terms). Cauchy-Schwarz gives |X| <= sqrt(AB),
-    # hence S <= a_max + (sqrt(a_max) + sqrt(SM))**2: any entry with SM <= t_first has a
-    # kernel value <= t_first + kappa * that bound. t_hi widens t_first by the literal
-    # formula's own round-off.
-    kappa = 4.0 * _EPS * (max_len * n_dims + k + n_dims + 8)
-    t_hi = t_first * (1.0 + 4.0 * _EPS * (k * n_dims + 4))
-    s_bound = ops.a_max + (np.sqrt(ops.a_max) + np.sqrt(t_hi)) ** 2
-    cand = np.flatnonzero(flat <= t_hi + kappa * s_bound)
-
-    # Many candidates only arise with exact ties (e.g. duplicated cases); chunking keeps the
-    # literal formula's (chunk, K, D) temporary no larger than the library itself.
-    chunk = max(1, min(_RESCORE_CHUNK, c.shape[0] * max_len // k))
-    best_val = np.inf
-    best_flat = -1
-    for lo in range(0, cand.size, chunk):
-        part = cand[lo : lo + chunk]
-        exact = _direct_sm(c, env_used, w, part // max_len, part % max_len)
-        j = int(np.argmin(exact))
-        # Strict '<' keeps the earliest (lowest n, then p) candidate among equals.
-        if exact[j] < best_val:
-            best_val = float(exact[j])
-            best_flat = int(part[j])
-    return best_flat // max_len, best_flat % max_len, best_val
+    c, lens, env_used, w = _shapes(cases, lengths, env, env_length, weights)
+    c64 = _kernel_layout(c, np.float64)
+    status, n, p, sm = _scan(c64, lens, env_used, w)
+    if status != _OK:
+        raise ValueError(_message(status, n, c.shape[1]))
+    return int(n), int(p), float(sm)

@@ -3,13 +3,19 @@
 from __future__ import annotations
 
 import math
+import os
+import platform
+import re
+import subprocess
+import sys
 
+import numba
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from sins.cbr.retrieve import _block_finite, retrieve, similarity_matrix
+from sins.cbr.retrieve import _block_finite, _scan, retrieve, similarity_matrix
 
 GARBAGE_VALUES = (np.nan, np.inf, -np.inf, 1e300, -1e300, 0.0, 7.0)
 
@@ -29,6 +35,45 @@ def sm_reference(case_rows, env, env_length, weights, p):
             inner += (float(env[i][d]) - float(case_rows[p - i][d])) ** 2 / (p + 1)
         total += float(weights[d]) * inner
     return total
+
+
+def sm_literal(case_rows, env, env_length, weights, p):
+    """SM(p) in ``retrieve``'s fixed order: per lag i ascending the sum over d ascending of
+    w_d * diff**2, those lag sums added in increasing i, then one division by p + 1."""
+    total = 0.0
+    for i in range(min(p, env_length - 1) + 1):
+        lag = 0.0
+        for d in range(len(weights)):
+            diff = float(env[i][d]) - float(case_rows[p - i][d])
+            lag += float(weights[d]) * (diff * diff)
+        total += lag
+    return total / (p + 1)
+
+
+def retrieve_literal(cases, lengths, env, env_length, weights):
+    """Every (n, p) scored in full by ``sm_literal``; strict '<' keeps the lowest n, then p."""
+    best = (-1, -1, math.inf)
+    for n in range(len(cases)):
+        for p in range(int(lengths[n])):
+            sm = sm_literal(cases[n], env, env_length, weights, p)
+            if sm < best[2]:
+                best = (n, p, sm)
+    return best
+
+
+def sm_main(cases, lengths, env, env_length, weights):
+    """SM (N, L) as main's retrieve rescored its candidates before the compiled scan (numpy,
+    a BLAS product per lag); its answer was the first minimum of these values."""
+    n_cases, max_len, _ = np.shape(cases)
+    k = min(env_length, max_len)
+    out = np.full((n_cases, max_len), np.inf)
+    for n in range(n_cases):
+        for p in range(int(lengths[n])):
+            q = p - np.arange(k)  # case row paired with E(i); only q >= 0 counts
+            diff = env[:k] - cases[n, np.maximum(q, 0)]
+            per_lag = np.where(q >= 0, (diff * diff) @ weights, 0.0)
+            out[n, p] = per_lag.sum() / (p + 1.0)
+    return out
 
 
 def similarity_reference(cases, lengths, env, env_length, weights):
@@ -104,15 +149,77 @@ def test_matches_reference_on_random_libraries(lib):
     assert np.all(got[finite] >= 0.0)
     np.testing.assert_allclose(got[finite], expected[finite], rtol=1e-11, atol=1e-12)
 
-    n, p, sm = retrieve(cases, lengths, env, env_length, weights, block_size=block_size)
+    n, p, sm = retrieve(cases, lengths, env, env_length, weights)
+    assert (n, p, sm) == retrieve_literal(cases, lengths, env, env_length, weights)
     n_ref, p_ref, sm_ref = retrieve_reference(cases, lengths, env, env_length, weights)
     if weights.any():
-        # Continuous random data: no near-ties, so the argmin must agree exactly.
+        # Continuous random data: no near-ties, so the paper's order agrees on the argmin.
         assert (n, p) == (n_ref, p_ref)
     else:
         assert (n, p, sm) == (0, 0, 0.0)  # everything ties at 0: first case, first position
     assert sm == pytest.approx(sm_ref, rel=1e-12, abs=1e-15)
     assert isinstance(n, int) and isinstance(p, int) and isinstance(sm, float)
+
+
+@st.composite
+def tie_prone_libraries(draw):
+    """Libraries for bitwise checks: continuous values, small integers (many exact ties
+    between cases and positions) or a large common offset; duplicated cases; garbage
+    beyond every length; environments shorter and longer than the cases."""
+    n_cases = draw(st.integers(1, 8))
+    max_len = draw(st.integers(1, 12))
+    n_dims = draw(st.integers(1, 4))
+    hist = draw(st.integers(1, 14))
+    env_length = draw(st.integers(1, hist))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    kind = draw(st.sampled_from(["uniform", "integers", "offset"]))
+    if kind == "uniform":
+        cases = rng.random((n_cases, max_len, n_dims))
+        env = rng.random((hist, n_dims))
+    elif kind == "integers":
+        cases = rng.integers(0, 3, (n_cases, max_len, n_dims)).astype(np.float64)
+        env = rng.integers(0, 3, (hist, n_dims)).astype(np.float64)
+    else:
+        cases = 1e4 + rng.random((n_cases, max_len, n_dims)) * 1e-6
+        env = 1e4 + rng.random((hist, n_dims)) * 1e-6
+    lengths = rng.integers(1, max_len + 1, n_cases)
+    for _ in range(draw(st.integers(0, 3))):  # duplicates: exact ties between cases
+        src, dst = rng.integers(0, n_cases, 2)
+        cases[dst], lengths[dst] = cases[src], lengths[src]
+    garbage = draw(st.sampled_from(GARBAGE_VALUES))
+    for n, length in enumerate(lengths):
+        cases[n, length:] = garbage
+    env[env_length:] = garbage
+    if draw(st.booleans()):
+        weights = rng.choice([0.0, 0.5, 1.0, 2.0], n_dims)
+    else:
+        weights = rng.random(n_dims) * 2.0
+        weights[rng.random(n_dims) < 0.25] = 0.0
+    return cases, lengths, env, env_length, weights
+
+
+@settings(max_examples=400, deadline=None)
+@given(tie_prone_libraries())
+def test_equals_the_literal_python_loop_bitwise(lib):
+    cases, lengths, env, env_length, weights = lib
+    got = retrieve(cases, lengths, env, env_length, weights)
+    assert got == retrieve_literal(cases, lengths, env, env_length, weights)
+    assert math.isfinite(got[2]) and got[2] >= 0.0
+
+
+@settings(max_examples=300, deadline=None)
+@given(libraries())
+def test_agrees_with_mains_implementation_where_its_best_is_clear(lib):
+    cases, lengths, env, env_length, weights, _ = lib
+    old = sm_main(cases, lengths, env, env_length, weights)
+    ranked = np.sort(old, axis=None)
+    # Only where main's best is unique by a margin: ties and near-ties may legitimately
+    # go another way once the rounding changes.
+    assume(ranked.size == 1 or ranked[1] - ranked[0] > 1e-9 * max(1.0, ranked[0]))
+    first = int(np.argmin(old))
+    n, p, sm = retrieve(cases, lengths, env, env_length, weights)
+    assert (n, p) == divmod(first, cases.shape[1])
+    assert abs(sm - float(old.flat[first])) <= 1e-12
 
 
 @pytest.mark.parametrize(
@@ -135,6 +242,7 @@ def test_matches_reference_on_larger_libraries(n_cases, max_len, n_dims, hist, e
     assert np.array_equal(finite, np.isfinite(got))
     np.testing.assert_allclose(got[finite], expected[finite], rtol=1e-11, atol=1e-12)
     n, p, sm = retrieve(cases, lengths, env, env_length, weights)
+    assert (n, p, sm) == retrieve_literal(cases, lengths, env, env_length, weights)
     n_ref, p_ref, sm_ref = retrieve_reference(cases, lengths, env, env_length, weights)
     assert (n, p) == (n_ref, p_ref)
     assert sm == pytest.approx(sm_ref, rel=1e-12)
@@ -209,9 +317,9 @@ def test_garbage_rows_do_not_influence(garbage):
         ref = similarity_matrix(clean, lengths, env, 9, weights, block_size=block_size)
         got = similarity_matrix(dirty, lengths, dirty_env, 9, weights, block_size=block_size)
         np.testing.assert_array_equal(got, ref)
-        assert retrieve(dirty, lengths, dirty_env, 9, weights, block_size=block_size) == (
-            retrieve(clean, lengths, env, 9, weights, block_size=block_size)
-        )
+    assert retrieve(dirty, lengths, dirty_env, 9, weights) == (
+        retrieve(clean, lengths, env, 9, weights)
+    )
 
 
 def test_partly_nan_garbage_in_a_few_cases():
@@ -313,6 +421,108 @@ def test_block_size_and_input_layout_do_not_matter():
     np.testing.assert_allclose(
         similarity_matrix(single, lengths, env, 11, weights), ref32, rtol=1e-11, atol=1e-12
     )
+
+
+# --------------------------------------------------------------------------------------
+# The compiled scan: one signature, nothing compiled at import, no fused multiply-add
+# --------------------------------------------------------------------------------------
+
+
+def test_one_compiled_signature_whatever_the_input_layout():
+    rng = np.random.default_rng(31)
+    cases, lengths, env = make_library(rng, 30, 9, 4, 12, 10, garbage=0.0)
+    weights = rng.random(4)
+    expected = retrieve_literal(cases, lengths, env, 10, weights)
+    wide = np.zeros((30, 12, 4))
+    wide[:, :9] = cases
+    frozen, frozen_w = cases.copy(), weights.copy()
+    frozen.setflags(write=False)
+    frozen_w.setflags(write=False)
+    variants = [
+        (cases, lengths, env, weights),
+        (np.asfortranarray(cases), lengths.astype(np.int32), env, weights),
+        (wide[:, :9], lengths.astype(np.uint8), np.asfortranarray(env), list(weights)),
+        (frozen, tuple(lengths), env[::-1][::-1], frozen_w),
+        (cases.tolist(), lengths.tolist(), env.tolist(), weights.tolist()),
+    ]
+    for c, lens, e, w in variants:
+        assert retrieve(c, lens, e, 10, w) == expected
+    library = np.zeros((50, 9, 4))
+    library[:30] = cases
+    sub = library[:30]  # how the tuner passes its library: a leading slice, no copy
+    assert retrieve(sub, lengths, env, 10, weights) == expected
+    single = cases.astype(np.float32)
+    assert retrieve(single, lengths, env, 10, weights) == retrieve_literal(
+        single, lengths, env, 10, weights
+    )
+    assert len(_scan.signatures) == 1
+
+
+@pytest.mark.slow
+def test_importing_the_module_compiles_nothing():
+    code = (
+        "import importlib; m = importlib.import_module('sins.cbr.retrieve'); "
+        "print(len(m._scan.signatures), len(m._check_values.signatures))"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
+    )
+    assert out.stdout.split() == ["0", "0"]
+
+
+# x86-64 FMA3/FMA4 (vfmadd231sd, vfnmsub..., vfmaddsd) and AArch64 (fmadd, fmla) mnemonics.
+FMA_MNEMONIC = re.compile(r"\b(v?fn?m(add|sub)\w*|fml[as]\w*)\b", re.IGNORECASE)
+
+
+def test_fma_pattern_recognises_fused_instructions():
+    for asm in ("vfmadd231sd %xmm1, %xmm2, %xmm0", "\tvfnmsub213pd", "fmadd d0, d1, d2, d3"):
+        assert FMA_MNEMONIC.search(asm)
+    for asm in ("vmulsd %xmm1, %xmm2, %xmm0", "vaddsd", "vsubsd", "fmul d0, d1, d2"):
+        assert not FMA_MNEMONIC.search(asm)
+
+
+@pytest.mark.skipif(
+    platform.machine().lower() not in {"x86_64", "amd64", "aarch64", "arm64"},
+    reason="FMA mnemonics listed for x86-64 and AArch64 only",
+)
+def test_scan_machine_code_has_no_fused_multiply_add():
+    # A fused a*b + c rounds once instead of twice: where the CPU has FMA (this machine's
+    # does) contracted code would give other bits than a CPU without it.
+    # Cached code cannot be inspected: compile the same function with the same options
+    # (and the same inlined _lag_term) afresh, for the one signature retrieve uses.
+    retrieve(np.ones((2, 3, 2)), [3, 2], np.zeros((4, 2)), 4, np.ones(2))
+    fresh = numba.njit(_scan.py_func)
+    fresh.compile(_scan.signatures[0])
+    asm = "\n".join(fresh.inspect_asm().values())
+    ir = "\n".join(fresh.inspect_llvm().values())
+    assert "mul" in asm.lower() and "fmul" in ir  # real listings, not empty placeholders
+    assert not FMA_MNEMONIC.search(asm)
+    assert not re.search(r"\bf(mul|add|sub|div) (fast|contract|reassoc)\b", ir)
+
+
+def test_identical_cases_score_every_term_and_keep_the_first():
+    # Worst case for the early exit: every case ties with the best, so nothing is abandoned
+    # before its last term, and the strict '<' keeps case 0.
+    rng = np.random.default_rng(32)
+    env = rng.random((12, 3))
+    cases = np.repeat(rng.random((1, 12, 3)), 40, axis=0)
+    lengths = np.full(40, 12)
+    n, p, sm = retrieve(cases, lengths, env, 12, np.ones(3))
+    assert n == 0
+    assert (n, p, sm) == retrieve_literal(cases, lengths, env, 12, np.ones(3))
+
+
+def test_overflow_beyond_lag_zero_only_loses():
+    # E(1) is huge: every position p >= 1 overflows to inf (a zero weight would make it
+    # NaN); both only lose, and p = 0 (the lag-0 term alone) wins.
+    env = np.array([[0.5, 0.5], [1e200, 1e200]])
+    cases = np.full((2, 3, 2), 0.25)
+    for weights in ([1.0, 1.0], [1.0, 0.0]):
+        assert retrieve(cases, [3, 3], env, 2, weights) == retrieve_literal(
+            cases, [3, 3], env, 2, weights
+        )
+        assert retrieve(cases, [3, 3], env, 2, weights)[:2] == (0, 0)
 
 
 # --------------------------------------------------------------------------------------
