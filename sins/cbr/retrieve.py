@@ -29,8 +29,9 @@ uses only IEEE additions, subtractions, multiplications and that division, with 
 multiply-add and no reassociation (no ``fastmath``), so ``sm_best`` is the same bits on
 every CPU and equals a plain-Python loop doing the same operations. The scan keeps the first
 strict minimum: ties go to the lowest ``n``, then the lowest ``p``. Every ``t_i >= 0``, so
-the partial sums never decrease: a position is abandoned as soon as its partial sum divided
-by ``p + 1`` reaches the best so far, as it could then only tie (and lose the tie) or lose.
+the partial sums never decrease: a position is abandoned as soon as its partial sum exceeds
+the best so far times ``p + 1`` (both rounded: see ``_scan`` for why that is exact), as it
+could then only tie (and lose the tie) or lose.
 That early exit changes the work, never the answer; its worst case (every position within
 round-off of the best, e.g. a library of identical cases) scores every term.
 
@@ -117,7 +118,7 @@ def _shapes(
     c = np.asarray(cases)
     if c.ndim != 3:
         raise ValueError(f"cases must have shape (N, L, D), got {c.shape}")
-    if not np.issubdtype(c.dtype, np.floating):
+    if c.dtype.kind != "f":
         c = c.astype(np.float64)
     n_cases, max_len, n_dims = c.shape
     if n_cases == 0:
@@ -441,10 +442,14 @@ def _scan(
             if not acc < math.inf:  # NaN fails too
                 return _BAD_CASE, n, p, acc
             divisor = p + 1.0
-            cheap = best * divisor  # skips most divisions below; the division decides
+            # acc > bar = fl(best * divisor) means acc > best * divisor exactly (the double
+            # after a rounded value lies beyond the exact one), so acc / divisor > best and,
+            # rounding being monotone, fl(acc / divisor) >= best; later terms only add. The
+            # position can then at best tie, and ties keep the earlier one: abandon it.
+            bar = best * divisor
             abandoned = False
             for i in range(1, min(p, k - 1) + 1):
-                if acc > cheap and acc / divisor >= best:
+                if acc > bar:
                     abandoned = True
                     break
                 acc += _lag_term(cases, n, p - i, env_used, i, w)

@@ -513,6 +513,26 @@ def test_identical_cases_score_every_term_and_keep_the_first():
     assert (n, p, sm) == retrieve_literal(cases, lengths, env, 12, np.ones(3))
 
 
+def test_early_exit_keeps_a_position_whose_partial_sum_equals_the_rounded_bar():
+    # best = b at case 0; case 1 at p = 2 has partial sum a = fl(3 b) after lag 0 and zero
+    # terms after it, and fl(a / 3) < b: it wins. An exit on "partial >= fl(best (p+1))"
+    # would abandon it; the scan's strict "partial > fl(best (p+1))" must not.
+    b = 0.7963731233100722
+    a = b * 3.0
+    assert a / 3.0 < b
+    env = np.array([[0.0, 0.0], [5.0, 5.0], [9.0, 9.0]])
+    cases = np.array(
+        [
+            [[1.0, 0.0], [np.nan, np.nan], [np.nan, np.nan]],  # SM(0) = b
+            [[9.0, 9.0], [5.0, 5.0], [0.0, 1.0]],  # SM(2) = (a + 0 + 0) / 3
+        ]
+    )
+    weights = np.array([b, a])
+    expected = (1, 2, a / 3.0)
+    assert retrieve_literal(cases, [1, 3], env, 3, weights) == expected
+    assert retrieve(cases, [1, 3], env, 3, weights) == expected
+
+
 def test_overflow_beyond_lag_zero_only_loses():
     # E(1) is huge: every position p >= 1 overflows to inf (a zero weight would make it
     # NaN); both only lose, and p = 0 (the lag-0 term alone) wins.
