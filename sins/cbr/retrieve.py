@@ -31,9 +31,9 @@ every CPU and equals a plain-Python loop doing the same operations. The scan kee
 strict minimum: ties go to the lowest ``n``, then the lowest ``p``. Every ``t_i >= 0``, so
 the partial sums never decrease: a position is abandoned as soon as its partial sum exceeds
 the best so far times ``p + 1`` (both rounded: see ``_scan`` for why that is exact), as it
-could then only tie (and lose the tie) or lose.
-That early exit changes the work, never the answer; its worst case (every position within
-round-off of the best, e.g. a library of identical cases) scores every term.
+could then only tie (and lose the tie) or lose. That early exit changes the work, never the
+answer; it saves little where many positions score within round-off of the best (a library
+of identical cases) or where the scores keep falling in scan order.
 
 Errors: NaN/inf in a valid ``env`` row or bad ``lengths``/``weights`` raise ``ValueError``,
 as does a valid case row that is not finite: the lag-0 term pairs ``E(0)`` with every valid
