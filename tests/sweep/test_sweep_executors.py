@@ -33,7 +33,9 @@ class InProcess:
         self, fn: Callable[..., R], tasks: Iterable[T], on_event: Any = None
     ) -> Iterator[R]:
         for task in reversed(list(tasks)):
-            if getattr(task, "key", None) == self.fail_on:
+            # a sweep's task is a batch of learners (a tuple): key it by its first
+            first = task[0] if isinstance(task, tuple) else task
+            if self.fail_on is not None and getattr(first, "key", None) == self.fail_on:
                 raise TaskError(task, ZeroDivisionError("division by zero"))
             yield fn(task) if on_event is None else fn(task, on_event)
 
@@ -88,7 +90,13 @@ def test_a_failing_learner_is_a_run_failure(
     monkeypatch.setattr("sins.sweep.run.make_executor", lambda *a: fake)
     with pytest.raises(RunFailure, match=r"learner 0000-001 \(tiny10 max_cases=5\) failed"):
         run_sweep(
-            grid, tmp_path / "o", workers=1, scheduler=None, save_libraries=False, progress=None
+            grid,
+            tmp_path / "o",
+            workers=1,
+            scheduler=None,
+            save_libraries=False,
+            progress=None,
+            batch=1,  # one learner per task, so the fake can fail that one
         )
     manifest = json.loads((tmp_path / "o" / "manifest.json").read_text())
     assert manifest["runs"][-1]["status"] == "failed"
