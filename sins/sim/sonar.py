@@ -1,18 +1,27 @@
-"""Range sensing by ray casting against circles and segments (pure numpy).
+"""Range sensing by ray casting against circles and segments.
 
-``cast_rays`` is the reference kernel: every ray of the ring against every obstacle at
-once, ``(S, M)`` and ``(S, K)`` arrays, no Python loop. ``RayCaster`` gives the same
-answers faster for a fixed world: circles are culled to those that can be within range
-of the robot's current grid cell, the arena's four axis-aligned walls are intersected in
-closed form, and each ray is tested only against the wall segments it can reach from
-the robot's current cell of a uniform grid (an imported map has hundreds of them): those
-meeting the strip the ray sweeps from anywhere in the cell. The segment arithmetic is
-the reference kernel's, term for term, so the distances are identical to it.
+``cast_rays`` is the reference kernel (numpy): every ray of the ring against every
+obstacle at once, ``(S, M)`` and ``(S, K)`` arrays, no Python loop; slow, kept for tests.
+``RayCaster`` is what the simulator uses: the rings of any number of robots of one world
+in one call to a compiled (numba) loop, ``RayCaster.cast_many``. Circles are culled to
+those that can be within range of the robot's cell of a uniform grid, the arena's four
+axis-aligned walls are intersected in closed form, and each ray is tested only against
+the wall segments it can reach from the robot's cell of a second grid (an imported map
+has hundreds of them): those meeting the strip the ray sweeps from anywhere in the cell,
+in order of how near they can be. The per-pair arithmetic is the reference kernel's,
+term for term, written as scalar expressions: no matrix product, whose rounding depends
+on the CPU and on the batch, so a robot's ranges are the same numbers whatever the batch
+it is cast in and whatever the machine.
 """
 
 from __future__ import annotations
 
+import math
+import threading
+from typing import Any
+
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 
@@ -181,9 +190,211 @@ MAX_STRIP_INDEX_TERMS = 2_000_000
 """Most ``(ray, segment)`` pairs whose cell-independent strip terms a ``RayCaster`` keeps
 (six float64 arrays of that size: about 100 MB); past it they are recomputed per cell."""
 
+MAX_CIRCLE_CACHE_BYTES = 64 * 2**20
+"""Most memory the per-cell disc candidates of one ``RayCaster`` hold before they are
+dropped and rebuilt as the robots move on."""
+
+MAX_GRID_CELLS = 1_000_000
+"""Most cells of either culling grid of one ``RayCaster``: a cell size too fine for the
+arena is coarsened until the grid fits (the answers do not depend on the grid)."""
+
+_STRIP_MARGIN = 1e-6
+"""How much the strip test grows a cell (m): the kernel puts an origin in a cell by a
+rounded division, so it may lie a few ulps outside it."""
+
+_BOUND_MARGIN = 1e-6
+"""Slack (m) under each candidate wall's lower bound on its hit distance: far above the
+rounding of the bound and of the hit distance itself (≲ 1e-12 m at ≤ 300 m)."""
+
+_NEAR_PARALLEL = 1e-4
+"""``|cross(u, e)| / |e|`` under which a ray is so nearly parallel to a segment that its
+rounded hit distance may stray from the true one by more than ``_BOUND_MARGIN``: such a
+pair is never skipped by its bound."""
+
+
+# ---------------------------------------------------------------- the compiled kernel
+#
+# No fastmath (it would let LLVM reassociate, contract a*b + c into an FMA and assume no
+# NaN, changing the numbers by machine) and no parallel (the machine's cores run one
+# worker process each; threads would only compete with them): plain IEEE arithmetic in
+# a fixed order, so every robot's ranges are the same bits on every CPU and in every
+# batch. Compiled on the first call, not at import; cache=True keeps the machine code on
+# disk so later processes load it. Every argument is a C-contiguous writable float64 or
+# intp array, or a float or int scalar, so there is one signature and one compilation.
+
+
+@njit(cache=True)
+def _grid_cell(ox: float, oy: float, grid: NDArray[np.float64]) -> int:
+    """Index of the cell of ``grid`` (``size, nx, ny``) holding ``(ox, oy)``, cells
+    numbered ``ix · ny + iy``; ``nx · ny`` (the whole world) for a point off the grid
+    (or not finite)."""
+    fx = np.floor(ox / grid[0])
+    fy = np.floor(oy / grid[0])
+    if fx >= 0.0 and fx < grid[1] and fy >= 0.0 and fy < grid[2]:
+        return int(fx) * int(grid[2]) + int(fy)
+    return int(grid[1]) * int(grid[2])
+
+
+@njit(cache=True)
+def _cast_kernel(  # type: ignore[misc]
+    origins: NDArray[np.float64],
+    out: NDArray[np.float64],
+    todo: NDArray[np.intp],
+    count: int,
+    cells: NDArray[np.intp],
+    rays: NDArray[np.float64],
+    max_range: float,
+    grids: NDArray[np.float64],
+    c_span: NDArray[np.intp],
+    c_items: NDArray[np.float64],
+    w_slot: NDArray[np.intp],
+    w_span: NDArray[np.intp],
+    w_items: NDArray[np.float64],
+) -> int:
+    """Cast the rings of origins ``todo[:count]`` into their rows of ``out`` ``(B, S)``.
+
+    ``rays`` ``(6, S)``: ``ux, uy``, the inverses ``1/ux, 1/uy`` and the arena's exit
+    coordinates ``x, y`` along each ray. ``grids`` ``(2, 3)``: ``size, nx, ny`` of the
+    disc grid and of the wall grid. Discs: cell ``i``'s candidates are rows
+    ``c_span[i, 0]`` … ``+ c_span[i, 1]`` of ``c_items`` (``x, y, r``); a count of -1 is a
+    cell not built yet. Walls: cell ``i``'s ray ``s`` tests rows ``w_span[w_slot[i], s, 0]``
+    … ``+ w_span[…, 1]`` of ``w_items`` (``px, py, ex, ey``, a lower bound on the hit
+    distance, ascending); a slot of -1 is a cell not built yet.
+
+    Each origin's two cells go to ``cells[b]``. An origin whose cells are not both built is
+    left out; those are moved to the front of ``todo``, and their number is returned.
+    """
+    n_rays = rays.shape[1]
+    pending = 0
+    for i in range(count):
+        b = todo[i]
+        ox = origins[b, 0]
+        oy = origins[b, 1]
+        ci = _grid_cell(ox, oy, grids[0])
+        wi = _grid_cell(ox, oy, grids[1])
+        cells[b, 0] = ci
+        cells[b, 1] = wi
+        if c_span[ci, 1] < 0 or w_slot[wi] < 0:
+            todo[pending] = b
+            pending += 1
+            continue
+        row = out[b]
+        # The arena's walls: along a ray with ux >= 0 the box is left through x = width,
+        # otherwise through x = 0; a ray parallel to an axis never leaves through that
+        # pair (a huge finite inverse keeps the products free of inf · 0).
+        for s in range(n_rays):
+            tx = (rays[4, s] - ox) * rays[2, s]
+            ty = (rays[5, s] - oy) * rays[3, s]
+            t = tx if tx < ty else ty
+            row[s] = t if t < max_range else max_range
+        # Discs, every ray per disc: the inner loop has no branch and vectorises.
+        inside = False
+        first = c_span[ci, 0]
+        for k in range(first, first + c_span[ci, 1]):
+            dx = c_items[k, 0] - ox
+            dy = c_items[k, 1] - oy
+            r = c_items[k, 2]
+            c = dx * dx + dy * dy - r * r
+            if c < 0.0:  # inside the disc: it reads 0 along every ray (set below)
+                inside = True
+                continue
+            for s in range(n_rays):
+                proj = rays[0, s] * dx + rays[1, s] * dy  # the centre's projection on the ray
+                disc = proj * proj - c
+                root = np.sqrt(np.abs(disc))
+                # In front (proj > 0) and not missed (disc >= 0): from outside the disc
+                # the nearer root is then positive.
+                t = proj - root if (disc >= 0.0) & (proj > 0.0) else max_range
+                row[s] = t if t < row[s] else row[s]
+        # Wall segments, nearest-first: once a candidate's lower bound passes the nearest
+        # hit so far, no later one can be nearer (the answer is the same as testing all).
+        slot = w_slot[wi]
+        for s in range(n_rays):
+            ux = rays[0, s]
+            uy = rays[1, s]
+            best = row[s]
+            first = w_span[slot, s, 0]
+            for j in range(first, first + w_span[slot, s, 1]):
+                if w_items[j, 4] > best:
+                    break
+                ex = w_items[j, 2]
+                ey = w_items[j, 3]
+                denom = ux * ey - uy * ex  # cross(u, e)
+                if np.abs(denom) > 1e-12:
+                    po_x = w_items[j, 0] - ox
+                    po_y = w_items[j, 1] - oy
+                    t = (po_x * ey - po_y * ex) / denom
+                    along = (po_x * uy - po_y * ux) / denom  # where on the segment, 0 … 1
+                    if t >= 0.0 and along >= 0.0 and along <= 1.0 and t < best:
+                        best = t
+            row[s] = best
+        if inside:  # an origin inside a disc reads 0
+            for s in range(n_rays):
+                row[s] = 0.0 if 0.0 < row[s] else row[s]
+    return pending
+
+
+# ---------------------------------------------------------------- the culling tables
+
+
+class _Table:
+    """Rows of a float64 or intp array appended in blocks, the first ``head`` rows kept
+    when the rest is dropped; ``data[:used]`` is the table (capacity grows by doubling,
+    never past what ``budget`` bytes of rows need, unless one block does)."""
+
+    def __init__(self, head: NDArray[np.generic]) -> None:
+        self.data = np.array(head, copy=True, order="C")
+        self.head = self.used = head.shape[0]
+        self.row_bytes = math.prod(head.shape[1:]) * head.dtype.itemsize
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the rows appended since the last drop (the head not counted)."""
+        return (self.used - self.head) * self.row_bytes
+
+    def append(self, block: NDArray[np.generic], budget: int) -> int:
+        """Append ``block``'s rows; return the index of its first row."""
+        start, end = self.used, self.used + block.shape[0]
+        if end > self.data.shape[0]:
+            limit = self.head + budget // max(self.row_bytes, 1)
+            size = max(end, min(2 * self.data.shape[0], limit))
+            grown = np.empty((size, *self.data.shape[1:]), dtype=self.data.dtype)
+            grown[:start] = self.data[:start]
+            self.data = grown
+        self.data[start:end] = block
+        self.used = end
+        return start
+
+    def drop(self) -> None:
+        """Forget every appended row (the head stays)."""
+        self.used = self.head
+
+
+def _grid(width: float, height: float, size: float) -> NDArray[np.float64]:
+    """``size, nx, ny`` of a grid of square cells covering ``[0, width] × [0, height]``
+    (edges included), coarsened until it has at most ``MAX_GRID_CELLS`` cells."""
+    while (math.floor(width / size) + 1) * (math.floor(height / size) + 1) > MAX_GRID_CELLS:
+        size *= 1.25
+    return np.array([size, math.floor(width / size) + 1, math.floor(height / size) + 1])
+
+
+_Block = tuple[NDArray[Any], ...]
+"""A cell's candidate arrays, built before they are stored."""
+
+
+def _first_seen(ids: NDArray[np.intp]) -> NDArray[np.intp]:
+    """The distinct values of ``ids`` in order of first appearance."""
+    values, first = np.unique(ids, return_index=True)
+    return values[np.argsort(first)]
+
 
 class RayCaster:
-    """``cast_rays`` for one world and one fixed ray fan, with culling.
+    """``cast_rays`` for one world and one fixed ray fan, for many origins at once.
+
+    The culling tables are built lazily, the first time an origin enters a cell, and are
+    dropped and rebuilt when they pass ``MAX_CIRCLE_CACHE_BYTES`` / ``MAX_WALL_CACHE_BYTES``;
+    the answers never depend on what is cached, on the grids, on the batch or on the CPU.
+    Safe to share between threads (one lock) and between the trials of one world.
 
     Args:
         width, height: the arena ``[0, width] × [0, height]``; its boundary is a wall.
@@ -191,7 +402,7 @@ class RayCaster:
         segments: ``(K, 4)`` further wall segments (not the arena boundary).
         directions: ``(S, 2)`` unit rays.
         max_range: maximum hit distance.
-        cell: size of the culling grid's cells (m).
+        cell: size of the disc grid's cells (m).
         wall_cell: size of the wall-segment grid's cells (m).
     """
 
@@ -207,117 +418,214 @@ class RayCaster:
         wall_cell: float = 1.0,
     ) -> None:
         self.width, self.height = width, height
-        self.circles = np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3)
-        self.segments = np.ascontiguousarray(segments, dtype=np.float64).reshape(-1, 4)
-        self.directions = np.ascontiguousarray(directions, dtype=np.float64)
+        self.circles = np.array(circles, dtype=np.float64, order="C").reshape(-1, 3)
+        self.segments = np.array(segments, dtype=np.float64, order="C").reshape(-1, 4)
+        self.directions = np.array(directions, dtype=np.float64, order="C").reshape(-1, 2)
         self.max_range = float(max_range)
-        self.cell = cell
-        self._cache: dict[tuple[int, int], tuple[NDArray[np.float64], ...]] = {}
-        self.wall_cell = wall_cell
-        self._walls: dict[tuple[int, int], tuple[NDArray[np.float64], ...]] = {}
-        self._wall_bytes = 0
-        # The reference kernel's origin-independent terms, computed as it computes them
-        # (e = end - start), as columns with a zero-length pad segment at index K.
-        self._strips = (
-            StripIndex(self.directions, self.segments, self.max_range)
-            if self.directions.shape[0] * self.segments.shape[0] <= MAX_STRIP_INDEX_TERMS
-            else None
-        )
-        p = self.segments[:, :2]
-        e = self.segments[:, 2:] - p
-        self._seg_columns = tuple(
-            np.append(col, 0.0) for col in (p[:, 0], p[:, 1], e[:, 0], e[:, 1])
-        )
-        # The arena's walls in closed form: along a ray with ux >= 0 the box is left
-        # through x = width after (width - ox) / ux, otherwise through x = 0 after
-        # (0 - ox) / ux; a ray parallel to an axis never leaves through that pair
-        # (a huge finite inverse keeps the products free of inf · 0).
+        self._lock = threading.Lock()
+        self._grids = np.stack([_grid(width, height, cell), _grid(width, height, wall_cell)])
+        self.cell, self.wall_cell = float(self._grids[0, 0]), float(self._grids[1, 0])
+        n_rays, n_segments = self.directions.shape[0], self.segments.shape[0]
         ux, uy = self.directions[:, 0], self.directions[:, 1]
         big = 1e300
         with np.errstate(divide="ignore", over="ignore"):
-            self._inv_ux = np.where(np.abs(ux) > 1e-12, 1.0 / ux, big)
-            self._inv_uy = np.where(np.abs(uy) > 1e-12, 1.0 / uy, big)
-        self._exit_x = np.where(self._inv_ux > 0.0, width, 0.0)
-        self._exit_y = np.where(self._inv_uy > 0.0, height, 0.0)
+            inv_ux = np.where(np.abs(ux) > 1e-12, 1.0 / ux, big)
+            inv_uy = np.where(np.abs(uy) > 1e-12, 1.0 / uy, big)
+        exits = (np.where(inv_ux > 0.0, width, 0.0), np.where(inv_uy > 0.0, height, 0.0))
+        self._rays = np.ascontiguousarray(np.stack([ux, uy, inv_ux, inv_uy, *exits]))
 
-    def _candidates(self, origin: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
-        """Circles that can be within range from the origin's grid cell, with the
-        origin-independent parts of the ray/circle equations precomputed:
-        ``U·C`` ``(S, M)``, ``|C|² − r²`` ``(M,)`` and ``C`` ``(M, 2)``."""
-        key = (int(origin[0] // self.cell), int(origin[1] // self.cell))
-        found = self._cache.get(key)
-        if found is None:
-            centre = (np.array(key, dtype=np.float64) + 0.5) * self.cell
-            reach = self.max_range + self.cell * np.sqrt(0.5)
-            gap = np.hypot(*(self.circles[:, :2] - centre).T) - self.circles[:, 2]
-            near = np.ascontiguousarray(self.circles[gap <= reach])
-            xy = np.ascontiguousarray(near[:, :2])
-            found = (self.directions @ xy.T, (xy * xy).sum(axis=1) - near[:, 2] ** 2, xy)
-            self._cache[key] = found
-        return found
+        # Discs: one (start, count) per cell, and a last entry for origins off the grid,
+        # which test every disc (the head of the candidate table).
+        cells = int(self._grids[0, 1] * self._grids[0, 2])
+        self._c_span = np.zeros((cells + 1, 2), dtype=np.intp)
+        self._c_span[:, 1] = -1 if self.circles.shape[0] else 0
+        self._c_span[cells, 1] = self.circles.shape[0]
+        self._c_items = _Table(self.circles)
 
-    def _wall_candidates(self, origin: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
-        """For the origin's wall-grid cell: ``(S, C)`` start points ``px, py``, edges
-        ``ex, ey``, ``cross(u, e)`` and whether that is usable (not parallel, not padding)
-        for the segments each ray can reach from the cell (padded with zero-length edges)."""
-        key = (int(origin[0] // self.wall_cell), int(origin[1] // self.wall_cell))
-        found = self._walls.get(key)
-        if found is None:
-            lo = np.array(key, dtype=np.float64) * self.wall_cell
-            strips = self._strips or StripIndex(self.directions, self.segments, self.max_range)
-            near = strips.candidates(lo, self.wall_cell)
-            # Each ray's candidates packed to the left of a (S, C) index array; the slots
-            # after them point at a zero-length pad segment (index K), which never hits.
-            slot = np.cumsum(near, axis=1) - 1
-            width = int(slot[:, -1].max(initial=-1)) + 1
-            index = np.full((near.shape[0], width), self.segments.shape[0], dtype=np.intp)
-            rows, cols = np.nonzero(near)
-            index[rows, slot[rows, cols]] = cols
-            px, py, ex, ey = (np.take(a, index) for a in self._seg_columns)
-            ux, uy = self.directions[:, 0:1], self.directions[:, 1:2]
-            denom = ux * ey - uy * ex
-            usable = np.abs(denom) > 1e-12  # the reference kernel's test, done once here
-            # Unusable slots divide by 1 instead: no division warnings, and no errstate
-            # context to enter on every cast (their results are discarded).
-            found = (px, py, ex, ey, np.where(usable, denom, 1.0), usable)
-            size = sum(a.nbytes for a in found)
-            if self._wall_bytes + size > MAX_WALL_CACHE_BYTES:
-                self._walls.clear()
-                self._wall_bytes = 0
-            self._walls[key] = found
-            self._wall_bytes += size
-        return found
+        # Walls: a slot per cell into a table of per-ray spans; slot 0 (off the grid, or no
+        # segments at all) tests every segment, unordered (bound -inf).
+        cells = int(self._grids[1, 1] * self._grids[1, 2])
+        self._w_slot = np.full(cells + 1, -1 if n_segments else 0, dtype=np.intp)
+        self._w_slot[cells] = 0
+        whole = np.zeros((1, n_rays, 2), dtype=np.intp)
+        whole[0, :, 1] = n_segments
+        self._w_span = _Table(whole)
+        p = self.segments[:, :2]
+        self._seg_columns = np.column_stack([p, self.segments[:, 2:] - p])  # px py ex ey
+        self._w_items = _Table(np.column_stack([self._seg_columns, np.full(n_segments, -np.inf)]))
+        self._strips = (
+            StripIndex(self.directions, self.segments, self.max_range, _STRIP_MARGIN)
+            if n_rays * n_segments <= MAX_STRIP_INDEX_TERMS
+            else None
+        )
 
-    def _cast_walls(self, origin: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``(S,)`` distance to the first wall segment along each ray, ``max_range`` if none
-        is hit within it: ``_ray_segments`` over every segment, from the candidates."""
-        px, py, ex, ey, denom, usable = self._wall_candidates(origin)
-        if px.shape[1] == 0:
-            return np.full(self.directions.shape[0], self.max_range)
-        ux, uy = self.directions[:, 0:1], self.directions[:, 1:2]
-        po_x, po_y = px - origin[0], py - origin[1]
-        t = (po_x * ey - po_y * ex) / denom
-        s = (po_x * uy - po_y * ux) / denom
-        ok = usable & (t >= 0.0) & (s >= 0.0) & (s <= 1.0)
-        return np.minimum(np.where(ok, t, self.max_range).min(axis=1), self.max_range)
+    @property
+    def cache_bytes(self) -> tuple[int, int]:
+        """Bytes the built disc and wall cells hold now."""
+        return self._c_items.nbytes, self._w_items.nbytes + self._w_span.nbytes
+
+    @property
+    def built_cells(self) -> tuple[int, int]:
+        """How many disc and wall cells are built now."""
+        return int((self._c_span[:-1, 1] >= 0).sum()), int((self._w_slot[:-1] >= 0).sum())
 
     def cast(self, origin: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``(S,)`` hit distances from ``origin``, as ``cast_rays`` over the whole world."""
-        ox, oy = float(origin[0]), float(origin[1])
-        tx = (self._exit_x - ox) * self._inv_ux
-        ty = (self._exit_y - oy) * self._inv_uy
-        best = np.minimum(np.minimum(tx, ty), self.max_range)
-        if self.circles.shape[0]:
-            uc, c0, xy = self._candidates(origin)
-            if xy.shape[0]:
-                # Expanded in the origin o: b = U·(C − o), c = |C − o|² − r².
-                b = uc - (self.directions @ origin)[:, None]
-                c = c0 - 2.0 * (xy @ origin) + (ox * ox + oy * oy)
-                disc = b * b - c
-                t = np.where((disc >= 0.0) & (b > 0.0), b - np.sqrt(np.abs(disc)), self.max_range)
-                if c.min() < 0.0:  # inside a disc: reads 0
-                    t[:, c < 0.0] = 0.0
-                best = np.minimum(best, t.min(axis=1))
-        if self.segments.shape[0]:
-            best = np.minimum(best, self._cast_walls(origin))
-        return best
+        """``(S,)`` hit distances from ``origin`` ``(2,)``: ``cast_many(origin[None])[0]``."""
+        return self.cast_many(np.asarray(origin, dtype=np.float64)[None])[0]
+
+    def cast_many(
+        self, origins: NDArray[np.float64], out: NDArray[np.float64] | None = None
+    ) -> NDArray[np.float64]:
+        """``(B, S)`` distances from each origin ``(B, 2)`` along each ray to the first
+        surface hit (a disc, a wall segment or the arena's boundary), capped at
+        ``max_range``; 0 from inside a disc. As ``cast_rays`` over the whole world (to
+        rounding), and each row the same bits whatever the other origins. ``out``, if
+        given, is a C-contiguous float64 ``(B, S)`` array written and returned."""
+        origins = np.ascontiguousarray(origins, dtype=np.float64)
+        if origins.ndim != 2 or origins.shape[1] != 2:
+            raise ValueError(f"origins must be (B, 2), not {origins.shape}")
+        if not origins.flags.writeable:  # a read-only array would compile a second kernel
+            origins = origins.copy()
+        shape = (origins.shape[0], self.directions.shape[0])
+        if out is None:
+            out = np.empty(shape)
+        elif (
+            out.shape != shape
+            or out.dtype != np.float64
+            or not (out.flags.c_contiguous and out.flags.writeable)
+        ):
+            raise ValueError(f"out must be a writable C-contiguous float64 {shape} array")
+        todo = np.arange(shape[0], dtype=np.intp)
+        cells = np.empty((shape[0], 2), dtype=np.intp)
+        with self._lock:
+            pending = self._kernel(origins, out, todo, shape[0], cells)
+            while pending:
+                self._build(cells[todo[:pending]])
+                pending = self._kernel(origins, out, todo, pending, cells)
+        return out
+
+    def _kernel(
+        self,
+        origins: NDArray[np.float64],
+        out: NDArray[np.float64],
+        todo: NDArray[np.intp],
+        count: int,
+        cells: NDArray[np.intp],
+    ) -> int:
+        return int(
+            _cast_kernel(
+                origins,
+                out,
+                todo,
+                count,
+                cells,
+                self._rays,
+                self.max_range,
+                self._grids,
+                self._c_span,
+                self._c_items.data,
+                self._w_slot,
+                self._w_span.data,
+                self._w_items.data,
+            )
+        )
+
+    def _build(self, cells: NDArray[np.intp]) -> None:
+        """Build the unbuilt cells of the pending origins' ``cells`` ``(P, 2)`` (disc cell,
+        wall cell), in order, as many as the budgets allow, the first pending origin's
+        always: each round then finishes at least that origin."""
+        for column, built, make, fits, store, drop in (
+            (0, self._c_built, self._disc_cell, self._discs_fit, self._store_discs,
+             self._drop_discs),
+            (1, self._w_built, self._wall_cell, self._walls_fit, self._store_walls,
+             self._drop_walls),
+        ):  # fmt: skip
+            added = 0
+            for n, cell in enumerate(_first_seen(cells[:, column]).tolist()):
+                if built(cell):
+                    added += n == 0  # the first origin's: it must survive this round
+                    continue
+                block = make(cell)
+                if not fits(block):
+                    if added:
+                        break  # left for a later round
+                    drop()
+                store(cell, block)
+                added += 1
+
+    def _c_built(self, cell: int) -> bool:
+        return bool(self._c_span[cell, 1] >= 0)
+
+    def _disc_cell(self, cell: int) -> _Block:
+        """``(C, 3)``: the discs that can be within range of an origin in disc cell
+        ``cell``."""
+        size, _, ny = self._grids[0]
+        ix, iy = divmod(cell, int(ny))
+        centre = (np.array([ix, iy], dtype=np.float64) + 0.5) * size
+        reach = self.max_range + size * math.sqrt(0.5) + _STRIP_MARGIN
+        xy, r = self.circles[:, :2], self.circles[:, 2]
+        gap = np.hypot(xy[:, 0] - centre[0], xy[:, 1] - centre[1]) - r
+        return (self.circles[gap <= reach],)
+
+    def _discs_fit(self, block: _Block) -> bool:
+        return self._c_items.nbytes + block[0].nbytes <= MAX_CIRCLE_CACHE_BYTES
+
+    def _store_discs(self, cell: int, block: _Block) -> None:
+        (items,) = block
+        start = self._c_items.append(items, MAX_CIRCLE_CACHE_BYTES)
+        self._c_span[cell] = (start, items.shape[0])
+
+    def _drop_discs(self) -> None:
+        self._c_span[:-1, 1] = -1
+        self._c_items.drop()
+
+    def _w_built(self, cell: int) -> bool:
+        return bool(self._w_slot[cell] >= 0)
+
+    def _wall_cell(self, cell: int) -> _Block:
+        """For wall cell ``cell``: ``(C, 5)`` candidates ``px, py, ex, ey, bound`` of every
+        ray in turn, each ray's by ascending bound, and ``(1, S, 2)`` each ray's span of
+        them (``start`` from 0, ``count``)."""
+        size, _, ny = self._grids[1]
+        lo = np.array(divmod(cell, int(ny)), dtype=np.float64) * size
+        strips = self._strips or StripIndex(
+            self.directions, self.segments, self.max_range, _STRIP_MARGIN
+        )
+        ray, seg = np.nonzero(strips.candidates(lo, size))
+        bound = self._wall_bounds(lo, size, ray, seg)
+        order = np.lexsort((bound, ray))
+        items = np.column_stack([self._seg_columns[seg[order]], bound[order]])
+        span = np.zeros((1, self.directions.shape[0], 2), dtype=np.intp)
+        span[0, :, 1] = np.bincount(ray, minlength=self.directions.shape[0])
+        span[0, 1:, 0] = np.cumsum(span[0, :-1, 1])
+        return items, span
+
+    def _wall_bounds(
+        self, lo: NDArray[np.float64], size: float, ray: NDArray[np.intp], seg: NDArray[np.intp]
+    ) -> NDArray[np.float64]:
+        """A lower bound on where ray ``ray[i]`` from anywhere in the cell ``[lo, lo +
+        size]²`` can hit segment ``seg[i]``: the nearer end's projection on the ray less the
+        cell's farthest; ``-inf`` for a pair too near parallel to trust its rounding."""
+        ux, uy = self.directions[ray, 0], self.directions[ray, 1]
+        x0, y0, x1, y1 = (self.segments[seg, k] for k in range(4))
+        half = 0.5 * size + _STRIP_MARGIN
+        cx, cy = lo[0] + 0.5 * size, lo[1] + 0.5 * size
+        near_end = np.minimum(ux * x0 + uy * y0, ux * x1 + uy * y1)
+        bound = near_end - (ux * cx + uy * cy) - half * (np.abs(ux) + np.abs(uy)) - _BOUND_MARGIN
+        ex, ey = x1 - x0, y1 - y0
+        trusted = np.abs(ux * ey - uy * ex) >= _NEAR_PARALLEL * np.hypot(ex, ey)
+        return np.where(trusted, bound, -np.inf)
+
+    def _walls_fit(self, block: _Block) -> bool:
+        size = sum(a.nbytes for a in block)
+        return self.cache_bytes[1] + size <= MAX_WALL_CACHE_BYTES
+
+    def _store_walls(self, cell: int, block: _Block) -> None:
+        items, span = block
+        start = self._w_items.append(items, MAX_WALL_CACHE_BYTES)
+        self._w_slot[cell] = self._w_span.append(span + np.array([start, 0]), MAX_WALL_CACHE_BYTES)
+
+    def _drop_walls(self) -> None:
+        self._w_slot[:-1] = -1
+        self._w_span.drop()
+        self._w_items.drop()

@@ -1,14 +1,20 @@
-"""Sonar ray casting against hand-computed hits; ``RayCaster`` against the reference."""
+"""Sonar ray casting against hand-computed hits; ``RayCaster`` (the compiled kernel, many
+origins at once) against the reference and against a plain numpy transcription of its
+arithmetic, bit for bit; batch-order independence; the lazily built, bounded tables."""
 
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import sins.sim.sonar as sonar
 from sins.sim.sonar import (
     RayCaster,
     _ray_segments,
@@ -16,6 +22,7 @@ from sins.sim.sonar import (
     ring_directions,
     strip_candidates,
 )
+from sins.sim.world import load_world
 
 NO_SEGMENTS = np.empty((0, 4))
 NO_CIRCLES = np.empty((0, 3))
@@ -148,6 +155,9 @@ def test_ring_heading_offsets_every_sensor():
 
 # ---------------------------------------------------------------- RayCaster == cast_rays
 
+WORLDS = Path(__file__).resolve().parents[2] / "worlds"
+RING = ring_directions(24)[1]
+
 
 def arena_segments(width: float, height: float) -> np.ndarray:
     return np.array(
@@ -159,6 +169,29 @@ def arena_segments(width: float, height: float) -> np.ndarray:
         ],
         dtype=float,
     )
+
+
+def plain_cast(origin, dirs, circles, segments, width, height, max_range):
+    """The kernel's arithmetic over every obstacle, as elementwise numpy (no matrix
+    product): the arena in closed form, the plain ray–disc formula, ``_ray_segments``."""
+    ox, oy = origin
+    ux, uy = dirs[:, 0], dirs[:, 1]
+    with np.errstate(divide="ignore", over="ignore"):
+        inv_ux = np.where(np.abs(ux) > 1e-12, 1.0 / ux, 1e300)
+        inv_uy = np.where(np.abs(uy) > 1e-12, 1.0 / uy, 1e300)
+    tx = (np.where(inv_ux > 0.0, width, 0.0) - ox) * inv_ux
+    ty = (np.where(inv_uy > 0.0, height, 0.0) - oy) * inv_uy
+    best = np.minimum(np.minimum(tx, ty), max_range)
+    if circles.shape[0]:
+        dx, dy, r = circles[:, 0] - ox, circles[:, 1] - oy, circles[:, 2]
+        c = dx * dx + dy * dy - r * r
+        proj = ux[:, None] * dx + uy[:, None] * dy
+        disc = proj * proj - c
+        t = np.where((disc >= 0.0) & (proj > 0.0), proj - np.sqrt(np.abs(disc)), max_range)
+        best = np.minimum(best, np.where(c < 0.0, 0.0, t).min(axis=1))
+    if segments.shape[0]:
+        best = np.minimum(best, _ray_segments(origin, dirs, segments, max_range))
+    return best
 
 
 def random_world(rng: np.random.Generator):
@@ -175,6 +208,18 @@ def random_world(rng: np.random.Generator):
     return width, height, circles, np.asarray(walls, dtype=float).reshape(-1, 4)
 
 
+def awkward_origins(rng, width, height, circles, walls, n):
+    """Random origins, and some inside discs, on segment ends, on grid lines."""
+    points = [rng.uniform([1e-3, 1e-3], [width - 1e-3, height - 1e-3], (n, 2))]
+    if circles.shape[0]:
+        points.append(circles[rng.integers(0, circles.shape[0], 3), :2] + 0.01)
+    if walls.shape[0]:
+        points.append(walls[rng.integers(0, walls.shape[0], 3), :2])  # a segment's start
+        points.append(walls[rng.integers(0, walls.shape[0], 3), 2:])  # and end
+    points.append(np.maximum(np.floor(points[0][:3]), 1.0))  # on the grids' lines, inside
+    return np.vstack(points)
+
+
 @settings(max_examples=60, deadline=None)
 @given(
     seed=st.integers(0, 2**32 - 1),
@@ -182,35 +227,69 @@ def random_world(rng: np.random.Generator):
     heading=st.floats(0.0, 2 * math.pi),
     max_range=st.floats(0.3, 30.0),
     cell=st.floats(0.25, 4.0),
+    wall_cell=st.floats(0.05, 3.0),
 )
-def test_raycaster_matches_cast_rays_over_the_whole_world(seed, count, heading, max_range, cell):
+def test_raycaster_matches_cast_rays_over_the_whole_world(
+    seed, count, heading, max_range, cell, wall_cell
+):
+    """To rounding against the reference, and bit for bit against the plain transcription
+    of the kernel's arithmetic over every obstacle: the culling changes nothing."""
     rng = np.random.default_rng(seed)
     width, height, circles, walls = random_world(rng)
     _, dirs = ring_directions(count, heading)
-    caster = RayCaster(width, height, circles, walls, dirs, max_range, cell=cell)
+    caster = RayCaster(
+        width, height, circles, walls, dirs, max_range, cell=cell, wall_cell=wall_cell
+    )
     everything = np.vstack([arena_segments(width, height), walls])
-    for _ in range(25):
-        origin = rng.uniform([1e-3, 1e-3], [width - 1e-3, height - 1e-3])
+    origins = awkward_origins(rng, width, height, circles, walls, 25)
+    got = caster.cast_many(origins)
+    for origin, row in zip(origins, got, strict=True):
         expected = cast_rays(origin, dirs, circles, everything, max_range)
-        got = caster.cast(origin)
-        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(row, expected, rtol=0, atol=1e-12)
+        plain = plain_cast(origin, dirs, circles, walls, width, height, max_range)
+        np.testing.assert_array_equal(row, plain)
 
 
 def test_raycaster_matches_cast_rays_on_a_grid_with_axis_aligned_rays():
     """Sweep a grid of origins (many cache cells, revisited) with the 24-ring, whose rays
-    at 90° and 270° have an x component of ~1e-16."""
+    at 90° and 270° have an x component of ~1e-16, among axis-aligned walls."""
     rng = np.random.default_rng(5)
     width, height, circles, walls = random_world(rng)
-    walls = np.vstack([walls, [[0.5, 0.5, width - 0.5, height - 0.5]]])
-    _, dirs = ring_directions(24)
-    caster = RayCaster(width, height, circles, walls, dirs, 8.34, cell=1.0)
+    walls = np.vstack(
+        [walls, [[0.5, 0.5, width - 0.5, height - 0.5]], [[1.0, 1.0, 1.0, 3.0]], [[2, 1, 4, 1]]]
+    )
+    caster = RayCaster(width, height, circles, walls, RING, 8.34, cell=1.0)
     everything = np.vstack([arena_segments(width, height), walls])
     for x in np.linspace(0.01, width - 0.01, 17):
         for y in np.linspace(0.01, height - 0.01, 13):
             origin = np.array([x, y])
-            np.testing.assert_allclose(
-                caster.cast(origin), cast_rays(origin, dirs, circles, everything, 8.34), atol=1e-9
-            )
+            expected = cast_rays(origin, RING, circles, everything, 8.34)
+            np.testing.assert_allclose(caster.cast(origin), expected, rtol=0, atol=1e-12)
+
+
+def free_points(world, rng, n, clearance):
+    """``n`` random points at least ``clearance`` from every disc and the arena's edge."""
+    points = rng.uniform(
+        clearance, [world.width - clearance, world.height - clearance], (n * 20, 2)
+    )
+    if world.circles.shape[0]:
+        gap = np.hypot(*(points[:, None, :] - world.circles[None, :, :2]).transpose(2, 0, 1))
+        points = points[(gap - world.circles[None, :, 2]).min(axis=1) > clearance]
+    return points[:n]
+
+
+@pytest.mark.parametrize("name", ["clutter15.yaml", "turtlebot3.yaml"])
+def test_raycaster_matches_cast_rays_in_the_shipped_worlds(name):
+    world = load_world(WORLDS / name)
+    rng = np.random.default_rng(11)
+    walls = np.ascontiguousarray(world.segments()[4:])
+    caster = RayCaster(world.width, world.height, world.circles, walls, RING, 8.34)
+    origins = np.vstack([free_points(world, rng, 150, 0.34), rng.uniform(0, 1, (5, 2)) * 3])
+    got = caster.cast_many(origins)
+    assert (got < 8.34).mean() > 0.3  # obstacles are seen
+    for origin, row in zip(origins, got, strict=True):
+        expected = cast_rays(origin, RING, world.circles, world.segments(), 8.34)
+        np.testing.assert_allclose(row, expected, rtol=0, atol=1e-12)
 
 
 def test_raycaster_without_circles_or_walls_is_the_box():
@@ -219,6 +298,98 @@ def test_raycaster_without_circles_or_walls_is_the_box():
     np.testing.assert_allclose(caster.cast(np.array([2.0, 1.0])), [8.0, 5.0, 2.0, 1.0], atol=1e-12)
     capped = RayCaster(10.0, 6.0, NO_CIRCLES, NO_SEGMENTS, dirs, 3.0)
     np.testing.assert_allclose(capped.cast(np.array([2.0, 1.0])), [3.0, 3.0, 2.0, 1.0], atol=1e-12)
+
+
+def test_an_origin_inside_a_disc_reads_zero_and_its_neighbour_does_not():
+    caster = RayCaster(10.0, 10.0, np.array([[5.0, 5.0, 1.0]]), NO_SEGMENTS, RING, 8.34)
+    got = caster.cast_many(np.array([[5.2, 4.9], [2.0, 5.0]]))
+    np.testing.assert_array_equal(got[0], np.zeros(24))
+    assert got[1][0] == pytest.approx(2.0, abs=1e-12) and got[1].min() > 0.0
+
+
+def test_origins_off_the_grid_test_every_obstacle():
+    """Outside the arena (or not finite) an origin falls back on every disc and segment,
+    with the same arithmetic: the transcription's numbers (and no table is built)."""
+    rng = np.random.default_rng(2)
+    width, height, circles, walls = random_world(rng)
+    walls = np.vstack([walls, [[1.0, 1.0, 3.0, 2.0]]])
+    caster = RayCaster(width, height, circles, walls, RING, 8.34)
+    origins = np.array([[-0.5, 1.0], [width + 2.0, height / 2], [1.0, -3.0], [1e3, 1e3]])
+    for origin, row in zip(origins, caster.cast_many(origins), strict=True):
+        np.testing.assert_array_equal(
+            row, plain_cast(origin, RING, circles, walls, width, height, 8.34)
+        )
+    assert caster.cast(np.array([np.nan, 1.0])).shape == (24,)  # read safely, meaningless
+    assert caster.built_cells == (0, 0)
+
+
+# ---------------------------------------------------------------- batches
+
+
+def clutter_caster() -> tuple[RayCaster, np.ndarray]:
+    world = load_world(WORLDS / "clutter15.yaml")
+    caster = RayCaster(world.width, world.height, world.circles, NO_SEGMENTS, RING, 8.34)
+    return caster, free_points(world, np.random.default_rng(4), 64, 0.34)
+
+
+def map_caster() -> tuple[RayCaster, np.ndarray]:
+    world = load_world(WORLDS / "turtlebot3.yaml")
+    walls = np.ascontiguousarray(world.segments()[4:])
+    caster = RayCaster(world.width, world.height, world.circles, walls, RING, 8.34)
+    return caster, free_points(world, np.random.default_rng(4), 64, 0.34)
+
+
+@pytest.mark.parametrize("make", [clutter_caster, map_caster])
+def test_a_robots_ranges_are_the_same_bits_whatever_its_batch(make):
+    """Each origin alone (fresh caster), and in shuffled batches of 1, 7 and 64 (a warm
+    caster, and cells first entered mid-batch), gives the same bits."""
+    caster, origins = make()
+    alone = np.array([make()[0].cast(o) for o in origins])  # a fresh caster each time
+    rng = np.random.default_rng(0)
+    for size in (1, 7, 64):
+        order = rng.permutation(64)
+        for part in np.array_split(order, 64 // size):
+            np.testing.assert_array_equal(caster.cast_many(origins[part]), alone[part])
+    fresh, _ = make()
+    half = origins[:32]
+    fresh.cast_many(half)  # half the cells built; the other half entered mid-batch
+    order = rng.permutation(64)
+    np.testing.assert_array_equal(fresh.cast_many(origins[order]), alone[order])
+
+
+def test_cast_is_the_batch_of_one_and_out_is_written_in_place():
+    caster, origins = map_caster()
+    origin = origins[3]
+    np.testing.assert_array_equal(caster.cast(origin), caster.cast_many(origin[None])[0])
+    out = np.full((5, 24), -1.0)
+    assert caster.cast_many(origins[:5], out=out) is out
+    np.testing.assert_array_equal(out, caster.cast_many(origins[:5]))
+    assert caster.cast_many(np.empty((0, 2))).shape == (0, 24)
+    for bad in (np.empty((5, 23)), np.empty((5, 24), dtype=np.float32), np.empty((24, 5)).T):
+        with pytest.raises(ValueError, match="out must be"):
+            caster.cast_many(origins[:5], out=bad)
+    with pytest.raises(ValueError, match=r"origins must be \(B, 2\)"):
+        caster.cast_many(origins[:5, :1])
+
+
+def test_the_kernel_compiles_once_whatever_arrays_it_is_given():
+    caster, origins = clutter_caster()
+    frozen = origins.copy()
+    frozen.setflags(write=False)
+    caster.cast(frozen[0])
+    caster.cast_many(frozen)
+    caster.cast_many(origins[::2])  # not contiguous
+    caster.cast(np.array([3, 4]))  # integers
+    caster.cast_many(origins.tolist())
+    assert len(sonar._cast_kernel.signatures) == 1
+
+
+def test_importing_the_module_compiles_nothing():
+    code = "import sins.sim.sonar as s; print(len(s._cast_kernel.signatures))"
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    assert done.stdout.strip() == "0"
 
 
 # ---------------------------------------------------------------- the wall grid == brute force
@@ -235,8 +406,9 @@ def test_raycaster_without_circles_or_walls_is_the_box():
 def test_wall_grid_is_identical_to_brute_force_on_random_segments(
     seed, count, heading, max_range, wall_cell
 ):
-    """Each ray's wall distance from the per-cell candidates equals, bit for bit, the
-    reference kernel's over every segment: short, long, axis-aligned and random ones."""
+    """Each ray's distance from the per-cell candidates (nearest first, cut short by their
+    bounds) equals, bit for bit, the reference kernel's over every segment: short, long,
+    axis-aligned and random ones."""
     rng = np.random.default_rng(seed)
     width, height = rng.uniform(2.0, 20.0, size=2)
     n = int(rng.integers(1, 300))
@@ -248,12 +420,12 @@ def test_wall_grid_is_identical_to_brute_force_on_random_segments(
     segs = np.hstack([a, np.clip(a + step, [0, 0], [width, height])])
     _, dirs = ring_directions(count, heading)
     caster = RayCaster(width, height, NO_CIRCLES, segs, dirs, max_range, wall_cell=wall_cell)
-    for _ in range(40):
-        origin = rng.uniform([1e-3, 1e-3], [width - 1e-3, height - 1e-3])
-        if rng.random() < 0.3:  # on a grid line
-            origin[0] = np.floor(origin[0] / wall_cell) * wall_cell
-        expected = np.minimum(_ray_segments(origin, dirs, segs, max_range), max_range)
-        np.testing.assert_array_equal(caster._cast_walls(origin), expected)
+    origins = rng.uniform([1e-3, 1e-3], [width - 1e-3, height - 1e-3], (40, 2))
+    on_line = rng.random(40) < 0.3
+    origins[on_line, 0] = np.floor(origins[on_line, 0] / wall_cell) * wall_cell
+    for origin, row in zip(origins, caster.cast_many(origins), strict=True):
+        expected = plain_cast(origin, dirs, NO_CIRCLES, segs, width, height, max_range)
+        np.testing.assert_array_equal(row, expected)
 
 
 def test_strip_candidates_keep_every_segment_a_ray_reaches():
@@ -268,15 +440,57 @@ def test_strip_candidates_keep_every_segment_a_ray_reaches():
             assert np.all(near[t <= 3.0, k]), (origin, k)
 
 
-def test_wall_cache_is_bounded_and_rebuilt_with_the_same_answers(monkeypatch):
-    import sins.sim.sonar as sonar
+# ---------------------------------------------------------------- memory bounds
 
-    monkeypatch.setattr(sonar, "MAX_WALL_CACHE_BYTES", 50_000)
-    rng = np.random.default_rng(9)
+
+def bounded_world(rng):
     segs = np.hstack([rng.uniform(0, 10, (150, 2)), rng.uniform(0, 10, (150, 2))])
-    _, dirs = ring_directions(24)
-    caster = RayCaster(10.0, 10.0, NO_CIRCLES, segs, dirs, 8.34, wall_cell=0.5)
-    for origin in rng.uniform(0.01, 9.99, (200, 2)):
-        expected = np.minimum(_ray_segments(origin, dirs, segs, 8.34), 8.34)
-        np.testing.assert_array_equal(caster._cast_walls(origin), expected)
-        assert caster._wall_bytes <= 50_000 or len(caster._walls) == 1
+    circles = np.column_stack([rng.uniform(0, 10, (60, 2)), rng.uniform(0.05, 0.3, 60)])
+    return circles, segs
+
+
+def test_the_tables_are_bounded_and_rebuilt_with_the_same_answers(monkeypatch):
+    """Budgets of a few cells force drops and rebuilds, within a batch too (64 origins
+    need more cells than fit): the answers do not change."""
+    rng = np.random.default_rng(9)
+    circles, segs = bounded_world(rng)
+    roomy = RayCaster(10.0, 10.0, circles, segs, RING, 8.34, cell=0.5, wall_cell=0.5)
+    origins = rng.uniform(0.01, 9.99, (320, 2))
+    expected = roomy.cast_many(origins)
+    monkeypatch.setattr(sonar, "MAX_WALL_CACHE_BYTES", 50_000)
+    monkeypatch.setattr(sonar, "MAX_CIRCLE_CACHE_BYTES", 2_000)
+    tight = RayCaster(10.0, 10.0, circles, segs, RING, 8.34, cell=0.5, wall_cell=0.5)
+    for k in range(0, 320, 64):
+        np.testing.assert_array_equal(tight.cast_many(origins[k : k + 64]), expected[k : k + 64])
+        discs, walls = tight.cache_bytes
+        assert discs <= 2_000 or tight.built_cells[0] == 1
+        assert walls <= 50_000 or tight.built_cells[1] == 1
+    for origin, row in zip(origins[:40], expected[:40], strict=True):
+        np.testing.assert_array_equal(tight.cast(origin), row)
+    assert roomy.cache_bytes[1] > 50_000  # the tight budget did bind
+
+
+def test_a_cell_larger_than_the_budget_is_still_built(monkeypatch):
+    rng = np.random.default_rng(10)
+    circles, segs = bounded_world(rng)
+    monkeypatch.setattr(sonar, "MAX_WALL_CACHE_BYTES", 10)
+    monkeypatch.setattr(sonar, "MAX_CIRCLE_CACHE_BYTES", 10)
+    caster = RayCaster(10.0, 10.0, circles, segs, RING, 8.34)
+    origins = rng.uniform(0.01, 9.99, (16, 2))
+    got = caster.cast_many(origins)
+    assert caster.built_cells == (1, 1)
+    for origin, row in zip(origins, got, strict=True):
+        np.testing.assert_array_equal(row, plain_cast(origin, RING, circles, segs, 10, 10, 8.34))
+
+
+def test_a_grid_too_fine_for_the_arena_is_coarsened(monkeypatch):
+    rng = np.random.default_rng(12)
+    circles, segs = bounded_world(rng)
+    monkeypatch.setattr(sonar, "MAX_GRID_CELLS", 30)
+    caster = RayCaster(10.0, 10.0, circles, segs, RING, 8.34, cell=0.1, wall_cell=0.1)
+    assert caster.cell > 1.0 and caster.wall_cell > 1.0
+    assert caster._c_span.shape[0] - 1 <= 30 and caster._w_slot.shape[0] - 1 <= 30
+    for origin in rng.uniform(0.01, 9.99, (20, 2)):
+        np.testing.assert_array_equal(
+            caster.cast(origin), plain_cast(origin, RING, circles, segs, 10, 10, 8.34)
+        )
