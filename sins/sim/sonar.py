@@ -194,7 +194,7 @@ MAX_CIRCLE_CACHE_BYTES = 64 * 2**20
 """Most memory the per-cell disc candidates of one ``RayCaster`` hold before they are
 dropped and rebuilt as the robots move on."""
 
-MAX_GRID_CELLS = 1_000_000
+MAX_CASTER_GRID_CELLS = 1_000_000
 """Most cells of either culling grid of one ``RayCaster``: a cell size too fine for the
 arena is coarsened until the grid fits (the answers do not depend on the grid)."""
 
@@ -203,13 +203,16 @@ _STRIP_MARGIN = 1e-6
 rounded division, so it may lie a few ulps outside it."""
 
 _BOUND_MARGIN = 1e-6
-"""Slack (m) under each candidate wall's lower bound on its hit distance: far above the
-rounding of the bound and of the hit distance itself (≲ 1e-12 m at ≤ 300 m)."""
+"""Slack (m) under each candidate wall's lower bound on its hit distance, so that a wall
+skipped by its bound can never be the nearest even as the kernel rounds: far above the
+rounding of the bound and of the rounded hit distance of a pair at least
+``_NEAR_PARALLEL`` from parallel (≲ 1e-9 m in a 200 m arena)."""
 
 _NEAR_PARALLEL = 1e-4
-"""``|cross(u, e)| / |e|`` under which a ray is so nearly parallel to a segment that its
-rounded hit distance may stray from the true one by more than ``_BOUND_MARGIN``: such a
-pair is never skipped by its bound."""
+"""``|cross(u, e)| / |e|`` (the sine of the angle between ray and segment) under which a
+pair is never skipped by its bound: so near parallel, the rounded hit distance may
+stray from the true one by more than ``_BOUND_MARGIN``, and the kernel must return the
+rounded one, as the reference does."""
 
 
 # ---------------------------------------------------------------- the compiled kernel
@@ -236,7 +239,7 @@ def _grid_cell(ox: float, oy: float, grid: NDArray[np.float64]) -> int:
 
 
 @njit(cache=True)
-def _cast_kernel(  # type: ignore[misc]
+def _cast_kernel(
     origins: NDArray[np.float64],
     out: NDArray[np.float64],
     todo: NDArray[np.intp],
@@ -372,8 +375,8 @@ class _Table:
 
 def _grid(width: float, height: float, size: float) -> NDArray[np.float64]:
     """``size, nx, ny`` of a grid of square cells covering ``[0, width] × [0, height]``
-    (edges included), coarsened until it has at most ``MAX_GRID_CELLS`` cells."""
-    while (math.floor(width / size) + 1) * (math.floor(height / size) + 1) > MAX_GRID_CELLS:
+    (edges included), coarsened until it has at most ``MAX_CASTER_GRID_CELLS`` cells."""
+    while (math.floor(width / size) + 1) * (math.floor(height / size) + 1) > MAX_CASTER_GRID_CELLS:
         size *= 1.25
     return np.array([size, math.floor(width / size) + 1, math.floor(height / size) + 1])
 
@@ -403,7 +406,10 @@ class RayCaster:
         directions: ``(S, 2)`` unit rays.
         max_range: maximum hit distance.
         cell: size of the disc grid's cells (m).
-        wall_cell: size of the wall-segment grid's cells (m).
+        wall_cell: size of the wall-segment grid's cells (m). An imported map's outline is
+            many short segments (0.05 m in the TurtleBot3 map); from a 0.25 m cell a ray
+            has a quarter of the candidates it has from a 1 m cell, and casting costs a
+            third (measured: ``benchmarks/bench_sonar.py``).
     """
 
     def __init__(
@@ -415,7 +421,7 @@ class RayCaster:
         directions: NDArray[np.float64],
         max_range: float,
         cell: float = 1.0,
-        wall_cell: float = 1.0,
+        wall_cell: float = 0.25,
     ) -> None:
         self.width, self.height = width, height
         self.circles = np.array(circles, dtype=np.float64, order="C").reshape(-1, 3)

@@ -486,7 +486,7 @@ def test_a_cell_larger_than_the_budget_is_still_built(monkeypatch):
 def test_a_grid_too_fine_for_the_arena_is_coarsened(monkeypatch):
     rng = np.random.default_rng(12)
     circles, segs = bounded_world(rng)
-    monkeypatch.setattr(sonar, "MAX_GRID_CELLS", 30)
+    monkeypatch.setattr(sonar, "MAX_CASTER_GRID_CELLS", 30)
     caster = RayCaster(10.0, 10.0, circles, segs, RING, 8.34, cell=0.1, wall_cell=0.1)
     assert caster.cell > 1.0 and caster.wall_cell > 1.0
     assert caster._c_span.shape[0] - 1 <= 30 and caster._w_slot.shape[0] - 1 <= 30
