@@ -113,10 +113,9 @@ def main() -> None:
     args = parser.parse_args()
     import sins.sim.sonar as current
 
-    print(f"CPU: {platform.processor() or platform.machine()}; {cpu_name()}")
-    print(
-        f"{BATCH * STEPS} robot-steps per run, median of {args.rounds} runs, CPU µs per robot-step\n"
-    )
+    print(f"CPU: {cpu_name()} ({platform.machine()})")
+    runs = f"{BATCH * STEPS} robot-steps per run, median of {args.rounds} runs"
+    print(f"{runs}, CPU µs per robot-step\n")
     print("| world | implementation | B = 1 | B = 64 |")
     print("|---|---|---:|---:|")
     for name in ("clutter15", "turtlebot3"):
