@@ -42,7 +42,7 @@ def free_points(
     """``n`` random points at least ``clearance`` from every disc, wall and the edge."""
     probe = RayCaster(
         world.width, world.height, world.circles, world.segments()[4:],
-        *ring_directions(72)[1:], max_range=clearance + 1e-3,
+        ring_directions(72)[1], clearance + 1e-3,
     )  # fmt: skip
     found: list[NDArray[np.float64]] = []
     while sum(len(f) for f in found) < n:

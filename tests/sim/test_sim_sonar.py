@@ -216,8 +216,9 @@ def awkward_origins(rng, width, height, circles, walls, n):
     if walls.shape[0]:
         points.append(walls[rng.integers(0, walls.shape[0], 3), :2])  # a segment's start
         points.append(walls[rng.integers(0, walls.shape[0], 3), 2:])  # and end
-    points.append(np.maximum(np.floor(points[0][:3]), 1.0))  # on the grids' lines, inside
-    return np.vstack(points)
+    points.append(np.maximum(np.floor(points[0][:3]), 1.0))  # whole metres: on grid lines
+    # Inside the arena: on its boundary the closed form and a boundary segment differ.
+    return np.clip(np.vstack(points), 1e-3, [width - 1e-3, height - 1e-3])
 
 
 @settings(max_examples=60, deadline=None)
@@ -290,6 +291,8 @@ def test_raycaster_matches_cast_rays_in_the_shipped_worlds(name):
     for origin, row in zip(origins, got, strict=True):
         expected = cast_rays(origin, RING, world.circles, world.segments(), 8.34)
         np.testing.assert_allclose(row, expected, rtol=0, atol=1e-12)
+        plain = plain_cast(origin, RING, world.circles, walls, world.width, world.height, 8.34)
+        np.testing.assert_array_equal(row, plain)
 
 
 def test_raycaster_without_circles_or_walls_is_the_box():
