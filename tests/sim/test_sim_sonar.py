@@ -157,6 +157,10 @@ def test_ring_heading_offsets_every_sensor():
 
 WORLDS = Path(__file__).resolve().parents[2] / "worlds"
 RING = ring_directions(24)[1]
+REFERENCE_ATOL = 1e-9
+"""Against ``cast_rays``, whose matrix products round differently (by CPU): ~1e-15 in a
+ray's projection, which the square root amplifies near a tangent (1.1e-12 seen at 9 m).
+The exact check is against ``plain_cast``, bit for bit."""
 
 
 def arena_segments(width: float, height: float) -> np.ndarray:
@@ -246,7 +250,7 @@ def test_raycaster_matches_cast_rays_over_the_whole_world(
     got = caster.cast_many(origins)
     for origin, row in zip(origins, got, strict=True):
         expected = cast_rays(origin, dirs, circles, everything, max_range)
-        np.testing.assert_allclose(row, expected, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(row, expected, rtol=0, atol=REFERENCE_ATOL)
         plain = plain_cast(origin, dirs, circles, walls, width, height, max_range)
         np.testing.assert_array_equal(row, plain)
 
@@ -265,7 +269,10 @@ def test_raycaster_matches_cast_rays_on_a_grid_with_axis_aligned_rays():
         for y in np.linspace(0.01, height - 0.01, 13):
             origin = np.array([x, y])
             expected = cast_rays(origin, RING, circles, everything, 8.34)
-            np.testing.assert_allclose(caster.cast(origin), expected, rtol=0, atol=1e-12)
+            got = caster.cast(origin)
+            np.testing.assert_allclose(got, expected, rtol=0, atol=REFERENCE_ATOL)
+            plain = plain_cast(origin, RING, circles, walls, width, height, 8.34)
+            np.testing.assert_array_equal(got, plain)
 
 
 def free_points(world, rng, n, clearance):
@@ -290,7 +297,7 @@ def test_raycaster_matches_cast_rays_in_the_shipped_worlds(name):
     assert (got < 8.34).mean() > 0.3  # obstacles are seen
     for origin, row in zip(origins, got, strict=True):
         expected = cast_rays(origin, RING, world.circles, world.segments(), 8.34)
-        np.testing.assert_allclose(row, expected, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(row, expected, rtol=0, atol=REFERENCE_ATOL)
         plain = plain_cast(origin, RING, world.circles, walls, world.width, world.height, 8.34)
         np.testing.assert_array_equal(row, plain)
 
