@@ -396,7 +396,8 @@ class RayCaster:
 
     The culling tables are built lazily, the first time an origin enters a cell, and are
     dropped and rebuilt when they pass ``MAX_CIRCLE_CACHE_BYTES`` / ``MAX_WALL_CACHE_BYTES``;
-    the answers never depend on what is cached, on the grids, on the batch or on the CPU.
+    the answers never depend on what is cached, on the grids or on the batch, and are the
+    same bits on any CPU (plain IEEE arithmetic, see the kernel).
     Safe to share between threads (one lock) and between the trials of one world.
 
     Args:
@@ -472,7 +473,8 @@ class RayCaster:
 
     @property
     def built_cells(self) -> tuple[int, int]:
-        """How many disc and wall cells are built now."""
+        """How many disc and wall cells an origin can be cast from now without building
+        (every cell, when there are no discs or no segments)."""
         return int((self._c_span[:-1, 1] >= 0).sum()), int((self._w_slot[:-1] >= 0).sum())
 
     def cast(self, origin: NDArray[np.float64]) -> NDArray[np.float64]:
