@@ -34,12 +34,13 @@ import numpy as np
 
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig, resolve_preset
+from sins.engine import Learner, run_lockstep
 from sins.params import PARAM_NAMES, SchemaParams
 from sins.sim.generate import generate_clutter
 from sins.sim.world import World, load_world
 from sins.sweep.factors import set_path
 from sins.trial import StaticTuner
-from sins.trials import iter_trials
+from sins.trials import NUMERICS
 
 ROOT = Path(__file__).resolve().parent.parent
 TUNING_WORLD = ROOT / "worlds" / "clutter15.yaml"
@@ -101,23 +102,52 @@ def arm_seed(root: int, *keys: object) -> int:
     return int(np.random.SeedSequence(root, spawn_key=key).generate_state(1)[0])
 
 
-def _run_learner(args: tuple[Arm, tuple[float, ...] | None, World, int, int]) -> dict[str, Any]:
-    arm, gains, world, seed, trials = args
-    config = arm.config(gains if not arm.fixed else None)
-    if arm.fixed:
-        assert gains is not None
-        tuner: Any = StaticTuner(SchemaParams(*gains))
-    else:
-        tuner = SinsTuner(config)
-    out: dict[str, list[float]] = {"time": [], "reached": [], "n_cases": [], "mean_len": []}
-    for rec in iter_trials(world, config, tuner, trials=trials, seed=seed):
-        out["time"].append(rec.result.time)
-        out["reached"].append(float(rec.result.reached))
-        out["n_cases"].append(rec.n_cases)
-        out["mean_len"].append(rec.mean_case_length)
-    if not arm.fixed:
-        out["stats"] = [vars(tuner.stats)]  # type: ignore[list-item]
-    return out
+LearnerArgs = tuple[Arm, tuple[float, ...] | None, World, int, int]
+"""An arm, its fixed gains (or ``None``), a world, a seed and a number of trials."""
+
+BATCH = 16
+"""Most learners one pool task runs in lockstep (``sins.engine``)."""
+
+
+def _run_learners(batch: Sequence[LearnerArgs]) -> list[dict[str, Any]]:
+    """Learners in lockstep (:func:`sins.engine.run_lockstep`): each one's numbers are
+    those of ``iter_trials`` for it alone."""
+    learners, tuners = [], []
+    for arm, gains, world, seed, trials in batch:
+        config = arm.config(gains if not arm.fixed else None)
+        if arm.fixed:
+            assert gains is not None
+            tuner: Any = StaticTuner(SchemaParams(*gains))
+        else:
+            tuner = SinsTuner(config)
+        tuners.append(tuner)
+        learners.append(Learner(world, config, tuner, trials, seed))
+    outs = []
+    for (arm, *_), tuner, records in zip(batch, tuners, run_lockstep(learners), strict=True):
+        out: dict[str, Any] = {
+            "time": [r.result.time for r in records],
+            "reached": [float(r.result.reached) for r in records],
+            "n_cases": [r.n_cases for r in records],
+            "mean_len": [r.mean_case_length for r in records],
+        }
+        if not arm.fixed:
+            out["stats"] = [vars(tuner.stats)]
+        outs.append(out)
+    return outs
+
+
+def _run_learner(args: LearnerArgs) -> dict[str, Any]:
+    """One learner: :func:`_run_learners` of one."""
+    return _run_learners([args])[0]
+
+
+def map_learners(pool: ProcessPoolExecutor, tasks: Sequence[LearnerArgs]) -> list[dict[str, Any]]:
+    """``_run_learner`` over ``tasks`` in order, as batches of up to :data:`BATCH` spread
+    over the pool's workers."""
+    workers = max(1, getattr(pool, "_max_workers", 1))
+    size = max(1, min(BATCH, -(-len(tasks) // workers)))
+    batches = [tasks[i : i + size] for i in range(0, len(tasks), size)]
+    return [out for outs in pool.map(_run_learners, batches) for out in outs]
 
 
 @dataclass
@@ -155,6 +185,7 @@ def run_arm(
     key = hashlib.sha256(
         repr(
             (
+                NUMERICS,
                 arm.fixed,
                 arm.config(g if not arm.fixed else None).model_dump_json(),
                 g,
@@ -199,7 +230,7 @@ def _run_arm(
         for w in worlds
         for i in range(learners)
     ]
-    results = list(pool.map(_run_learner, tasks))
+    results = map_learners(pool, tasks)
 
     def stack(key: str) -> np.ndarray:
         return np.array([r[key] for r in results]).reshape(len(worlds), learners, trials)
@@ -223,7 +254,7 @@ def grid_tune(
         (a, g, world, arm_seed(seed, "grid", i), trials)
         for i, (a, g) in enumerate(zip(arms, grid, strict=True))
     ]
-    scores = [float(np.median(r["time"])) for r in pool.map(_run_learner, tasks)]
+    scores = [float(np.median(r["time"])) for r in map_learners(pool, tasks)]
     best = int(np.argmin(scores))
     return grid[best], scores[best]
 

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.learnlab import ROOT, Arm, _run_learner, arm_seed
+from benchmarks.learnlab import ROOT, Arm, arm_seed, map_learners
 from sins.sim.traps import generate_traps
 from sins.sim.world import World, load_world, world_from_dict
 
@@ -145,7 +145,7 @@ def run(pool: ProcessPoolExecutor, name: str, worlds: list[World], learners: int
     tasks = [
         (arm, gains, w, arm_seed(SEED, w.name, i), TRIALS) for w in worlds for i in range(learners)
     ]
-    results = list(pool.map(_run_learner, tasks))
+    results = map_learners(pool, tasks)
     shape = (len(worlds), learners, TRIALS)
     t = np.array([r["time"] for r in results]).reshape(shape)
     ok = np.array([r["reached"] for r in results]).reshape(shape)

@@ -31,6 +31,11 @@ from sins.sim.body import SimBody
 from sins.sim.world import World
 from sins.trial import StaticTuner, StepObserver, TrialResult, Tuner, run_trial
 
+NUMERICS = 2
+"""The revision of the arithmetic behind a trial's numbers: raised whenever a change makes
+the same seed give different numbers (2: compiled kernels in a fixed order, no BLAS), so
+that caches of results keyed by it are not reused across such a change."""
+
 
 @dataclass(frozen=True)
 class TrialRow:

@@ -18,8 +18,8 @@ from pathlib import Path
 from typing import Any, Literal
 
 import sins
-from sins.engine import MAX_BATCH, LearnerError
 from sins.config import check_number
+from sins.engine import MAX_BATCH, LearnerError
 from sins.errors import InputError, RunFailure, param
 from sins.fileio import check_writable_directory
 from sins.sweep.cells import CellStats, cell_stats, cells_columns

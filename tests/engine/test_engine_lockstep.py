@@ -61,17 +61,17 @@ def test_every_learner_gets_the_rows_it_gets_alone():
         for world, config, trials, seed in specs
     ]
     batched = run_lockstep(learners)
-    for (world, config, trials, seed), records in zip(specs, batched):
+    for (world, config, trials, seed), records in zip(specs, batched, strict=True):
         alone = list(iter_trials(world, config, make_tuner(config), trials=trials, seed=seed))
         assert len(records) == len(alone) == trials
-        for got, want in zip(records, alone):
+        for got, want in zip(records, alone, strict=True):
             g, gr, gp = fields(got)
             w, wr, wp = fields(want)
             assert g == w
             assert gr == wr
             np.testing.assert_array_equal(gp, wp)
     # the libraries the learners end with are the same too
-    for learner, (world, config, trials, seed) in zip(learners, specs):
+    for learner, (world, config, trials, seed) in zip(learners, specs, strict=True):
         tuner = make_tuner(config)
         list(iter_trials(world, config, tuner, trials=trials, seed=seed))
         lib_a, lib_b = getattr(learner.tuner, "library", None), getattr(tuner, "library", None)
