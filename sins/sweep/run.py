@@ -183,12 +183,16 @@ DEFAULT_BATCH = 16
 
 
 def batch_size(batch: int | None, learners: int, slots: int) -> int:
-    """Learners per executor task: ``batch`` if given, else :data:`DEFAULT_BATCH` or fewer,
-    so that every one of ``slots`` workers gets a task."""
+    """Learners per executor task: ``batch`` if given; else as even as can be with at most
+    :data:`DEFAULT_BATCH` each and a number of tasks that is a multiple of ``slots``, so
+    that no worker waits idle through a last round run by the others."""
     if batch is not None:
         check_number(batch, param("batch"), 1, MAX_BATCH, integer=True)
         return batch
-    return max(1, min(DEFAULT_BATCH, -(-learners // max(1, slots))))
+    slots = max(1, slots)
+    tasks = -(-max(1, learners) // DEFAULT_BATCH)
+    tasks = -(-tasks // slots) * slots
+    return max(1, -(-learners // tasks))
 
 
 def _assemble(results: ResultsDir, grid: Grid) -> tuple[CellSummary, ...]:
