@@ -17,7 +17,14 @@ from pathlib import Path
 from sins import __version__
 from sins.fileio import atomic_write_text
 
-SECTIONS = ("bench_sim", "bench_retrieve", "bench_library", "bench_analysis", "bench_sweep")
+SECTIONS = (
+    "bench_sim",
+    "bench_engine",
+    "bench_retrieve",
+    "bench_library",
+    "bench_analysis",
+    "bench_sweep",
+)
 
 
 def cpu_name() -> str:

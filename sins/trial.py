@@ -131,9 +131,10 @@ def arrive_kernel(
     done: NDArray[np.bool_],
 ) -> None:  # pragma: no cover - compiled
     """Where each live trial's robot is now (``pose`` ``(B, ≥2)`` odometry, ``time``
-    ``(B,)`` body clock): append it to ``path`` ``(B, cap, 2)`` at row ``steps``, add the
-    distance from the previous row to ``path_length``, and mark the trial ``reached`` and
-    ``done`` within ``goal_tolerance`` of ``goal`` (``done`` also at ``time_limit``)."""
+    ``(B,)`` body clock): append it to ``path`` ``(B, cap, 2)`` at row ``steps`` (and count
+    the row), add the distance from the previous row to ``path_length``, and mark the
+    trial ``reached`` and ``done`` within ``goal_tolerance`` of ``goal`` (``done`` also at
+    ``time_limit``)."""
     for i in range(pose.shape[0]):
         if not live[i]:
             continue
@@ -143,6 +144,7 @@ def arrive_kernel(
             dx, dy = x - path[i, k - 1, 0], y - path[i, k - 1, 1]
             path_length[i] += np.sqrt(dx * dx + dy * dy)
         path[i, k, 0], path[i, k, 1] = x, y
+        steps[i] = k + 1
         gx, gy = goal[i, 0] - x, goal[i, 1] - y
         if np.sqrt(gx * gx + gy * gy) <= goal_tolerance[i]:
             done[i] = reached[i] = True
@@ -252,7 +254,6 @@ class TrialRun:
             self._reached,
             self._done,
         )
-        self._rows[0] += 1
         self.done, self.reached = bool(self._done[0]), bool(self._reached[0])
 
     def finish(self) -> TrialResult:

@@ -16,6 +16,7 @@ call, and their ``end_interval`` runs when an interval ends.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -35,6 +36,52 @@ from sins.trial import (
     arrive_kernel,
     path_capacity,
 )
+
+
+@numba.njit(cache=True)
+def _pre_step(
+    ranges: NDArray[np.float64],
+    margin: NDArray[np.float64],
+    live: NDArray[np.bool_],
+    inside: NDArray[np.bool_],
+    virtual: NDArray[np.int64],
+    batched: NDArray[np.bool_],
+    observed: NDArray[np.int64],
+    interval: NDArray[np.int64],
+    contacts: NDArray[np.int64],
+    seen_contacts: NDArray[np.int64],
+    bumps: NDArray[np.int64],
+    adding: NDArray[np.intp],
+    due: NDArray[np.intp],
+) -> tuple[int, int]:  # pragma: no cover - compiled
+    """The bookkeeping of a step before the tuners act, for every live lane: a virtual
+    collision each time the nearest echo enters the safety margin (``VirtualCollisions``);
+    for batched lanes, the bumps since their perceiver last saw them, which of them add
+    this step (``adding``: all but a trial's first) and whose interval it ends (``due``),
+    and their observe count. Returns how many lanes of ``adding`` and ``due`` are set."""
+    n_add = n_due = 0
+    for i in range(ranges.shape[0]):
+        if not live[i]:
+            continue
+        nearest = ranges[i, 0]
+        for j in range(1, ranges.shape[1]):
+            nearest = min(nearest, ranges[i, j])
+        near = nearest <= margin[i]
+        if near and not inside[i]:
+            virtual[i] += 1
+        inside[i] = near
+        if not batched[i]:
+            continue
+        if observed[i] > 0:
+            bumps[i] = contacts[i] - seen_contacts[i]
+            seen_contacts[i] = contacts[i]
+            adding[n_add] = i
+            n_add += 1
+            if observed[i] % interval[i] == 0:
+                due[n_due] = i
+                n_due += 1
+        observed[i] += 1
+    return n_add, n_due
 
 
 class LaneError(Exception):
@@ -122,6 +169,13 @@ class Lanes:
         self.observed = np.zeros(b, dtype=np.int64)
         """Steps each batched lane's tuner has seen this trial (its ``observe`` count)."""
         self.seen_contacts = np.zeros(b, dtype=np.int64)
+        self.per_step = np.zeros(b, dtype=np.bool_)
+        """Lanes whose tuner sees every step itself (neither fixed nor batched)."""
+        self.watching = 0
+        """Lanes with a step observer."""
+        self._bumps = np.zeros(b, dtype=np.int64)
+        self._adding = np.zeros(b, dtype=np.intp)
+        self._due = np.zeros(b, dtype=np.intp)
         self.ranges = np.full((b, robot.sonar.count), robot.sonar.max_range)
         self.out = np.zeros((b, 8))
         self.observers: list[StepObserver | None] = [None] * b
@@ -187,6 +241,8 @@ class Lanes:
                 self.observed[lane] = 0
                 self.seen_contacts[lane] = self.fleet.contacts[lane]
                 self.set_gains(lane, params)
+        self.per_step[lane] = not (self.static[lane] or self.batched[lane])
+        self.watching += (observer is not None) - (self.observers[lane] is not None)
         self.observers[lane] = observer
         self.ranges[lane] = self.fleet.ranges_of(lane)
         self.rows[lane] = 0
@@ -215,45 +271,51 @@ class Lanes:
             self.reached,
             self.done,
         )
-        self.rows[arriving] += 1
 
     def step(self) -> NDArray[np.intp]:
         """One step of every running trial (``TrialRun.step``); returns the lanes whose
         trial is now done (call :meth:`finish` on each)."""
         live = self.live
         ranges = self.ranges
-        near = ranges.min(axis=1) <= self.margin
-        self.virtual += live & near & ~self.inside
-        self.inside = np.where(live, near, self.inside)
         fleet = self.fleet
+        n_add, n_due = _pre_step(
+            ranges,
+            self.margin,
+            live,
+            self.inside,
+            self.virtual,
+            self.batched,
+            self.observed,
+            self.interval,
+            fleet.contacts,
+            self.seen_contacts,
+            self._bumps,
+            self._adding,
+            self._due,
+        )
         lane = -1
         try:
             percepts: dict[int, Percept] = {}
-            batched = live & self.batched
-            for lane in np.flatnonzero(live & ~batched & ~self.static).tolist():
-                tuner = self.tuners[lane]
-                assert tuner is not None
-                percept = self.percept(lane, ranges[lane])
-                percepts[lane] = percept
-                self.set_gains(lane, tuner.observe(percept))
-            adding = batched & (self.observed > 0)
-            if adding.any():
-                bumps = fleet.contacts - self.seen_contacts
-                self.seen_contacts = np.where(adding, fleet.contacts, self.seen_contacts)
-                rows = np.flatnonzero(adding)
-                self.perception.add(rows, fleet.odometry, ranges, bumps)
-                for lane in rows[self.observed[rows] % self.interval[rows] == 0].tolist():
+            if self.per_step.any():
+                for lane in np.flatnonzero(live & self.per_step).tolist():
+                    tuner = self.tuners[lane]
+                    assert tuner is not None
+                    percept = self.percept(lane, ranges[lane])
+                    percepts[lane] = percept
+                    self.set_gains(lane, tuner.observe(percept))
+            if n_add:
+                self.perception.add(self._adding[:n_add], fleet.odometry, ranges, self._bumps)
+                for lane in self._due[:n_due].tolist():
                     percept = self.percept(lane, ranges[lane])
                     percepts[lane] = percept
                     tuner = self.tuners[lane]
                     self.set_gains(lane, tuner.end_interval(percept))
-            self.observed[batched] += 1
             lane = -1
             advance_noise(self.noise_age, self.noise_dir, self.persistence, self.nav_rngs, live)
             out = schemas(
                 ranges,
                 self.away,
-                np.ascontiguousarray(fleet.odometry[:, :2]),
+                fleet.odometry,
                 self.goal,
                 self.gains,
                 self.noise_dir,
@@ -262,10 +324,11 @@ class Lanes:
                 live,
                 self.out,
             )
-            for lane in np.flatnonzero(live).tolist():
-                observer = self.observers[lane]
-                if observer is not None:
-                    self._observe(observer, lane, percepts.get(lane), out[lane])
+            if self.watching:
+                for lane in np.flatnonzero(live).tolist():
+                    observer = self.observers[lane]
+                    if observer is not None:
+                        self._observe(observer, lane, percepts.get(lane), out[lane])
         except Exception as err:
             if lane < 0:
                 raise

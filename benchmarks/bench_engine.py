@@ -1,0 +1,299 @@
+"""The batched engine (``sins.engine``): learners per CPU second in lockstep, against the
+sequential path before it (the code of :data:`BASELINE`, run from ``git archive`` in a
+subprocess in the same run) and the sequential path now; study 1 end to end; memory per
+worker; and where a lockstep step's time goes.
+
+Every arm runs the same learners (default configuration, ``worlds/clutter15.yaml``,
+fresh tuners, seeds 0, 1, …, :data:`TRIALS` trials each). Trials differ in length, so
+the ratios are of CPU µs per simulated step; trials per CPU second are given beside them.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from sins.config import SinsConfig
+from sins.engine import Learner, run_lockstep
+from sins.sim.world import load_world
+from sins.trials import iter_trials
+from sins.tuners import make_tuner
+
+ROOT = Path(__file__).resolve().parent.parent
+WORLD = ROOT / "worlds" / "clutter15.yaml"
+BASELINE = "bc3febd"
+"""The last commit before the batched engine: its sequential path is "before"."""
+TRIALS = 3
+ROUNDS = 3
+TARGETS = {"static": 20.0, "sins": 10.0}
+"""Trials per CPU second over the sequential path before the engine (issue 18)."""
+
+_SEQUENTIAL = """
+import json, sys, time
+from pathlib import Path
+from sins.config import SinsConfig
+from sins.sim.world import load_world
+from sins.trials import iter_trials
+from sins.cbr.tuner import SinsTuner
+from sins.trial import StaticTuner
+world = load_world(Path(sys.argv[1]))
+kind, learners, trials = sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+config = SinsConfig()
+if kind == "static":
+    config = config.model_copy(update={"cbr": config.cbr.model_copy(update={"enabled": False})})
+def tuner():
+    return StaticTuner(config.params.to_params()) if kind == "static" else SinsTuner(config)
+list(iter_trials(world, config, tuner(), trials=1, seed=99))  # warm up
+steps = n = 0
+cpu = time.process_time()
+for seed in range(learners):
+    for record in iter_trials(world, config, tuner(), trials=trials, seed=seed):
+        steps += record.result.steps
+        n += 1
+print(json.dumps({"cpu": time.process_time() - cpu, "steps": steps, "trials": n}))
+"""
+
+
+def config_of(kind: str) -> SinsConfig:
+    config = SinsConfig()
+    if kind == "static":
+        return config.model_copy(update={"cbr": config.cbr.model_copy(update={"enabled": False})})
+    return config
+
+
+def baseline_tree(root: Path) -> Path | None:
+    """The :data:`BASELINE` commit's files under ``root`` (``None`` without git history)."""
+    tree = root / "baseline"
+    tree.mkdir()
+    archive = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", BASELINE], capture_output=True, check=False
+    )
+    if archive.returncode != 0:
+        return None
+    subprocess.run(["tar", "-x", "-C", str(tree)], input=archive.stdout, check=True)
+    return tree
+
+
+def before(tree: Path, kind: str, learners: int) -> dict[str, float]:
+    """The baseline's sequential path, in a subprocess importing the baseline's package."""
+    out = subprocess.run(
+        [sys.executable, "-c", _SEQUENTIAL, str(WORLD), kind, str(learners), str(TRIALS)],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=tree,
+        env={"PYTHONPATH": str(tree), "PATH": "/usr/bin:/bin", "OPENBLAS_NUM_THREADS": "1"},
+    )
+    result: dict[str, float] = json.loads(out.stdout.strip().splitlines()[-1])
+    return result
+
+
+def sequential(kind: str, learners: int) -> dict[str, float]:
+    """This code's sequential path: ``iter_trials``, one learner after another."""
+    world, config = load_world(WORLD), config_of(kind)
+    list(iter_trials(world, config, make_tuner(config), trials=1, seed=99))
+    steps = n = 0
+    cpu = time.process_time()
+    for seed in range(learners):
+        for record in iter_trials(world, config, make_tuner(config), trials=TRIALS, seed=seed):
+            steps += record.result.steps
+            n += 1
+    return {"cpu": time.process_time() - cpu, "steps": steps, "trials": n}
+
+
+def lockstep(kind: str, learners: int) -> dict[str, float]:
+    """The engine: ``learners`` learners in one lockstep run."""
+    world, config = load_world(WORLD), config_of(kind)
+    run_lockstep([Learner(world, config, make_tuner(config), 1, 99)])
+    jobs = [Learner(world, config, make_tuner(config), TRIALS, s) for s in range(learners)]
+    cpu = time.process_time()
+    records = run_lockstep(jobs)
+    cpu = time.process_time() - cpu
+    flat = [r for rs in records for r in rs]
+    return {"cpu": cpu, "steps": sum(r.result.steps for r in flat), "trials": len(flat)}
+
+
+def per_step(m: dict[str, float]) -> float:
+    return m["cpu"] / m["steps"] * 1e6
+
+
+def speed_section() -> str:
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = baseline_tree(Path(tmp))
+        arms: dict[str, Callable[[str], dict[str, float]]] = {
+            "sequential now": lambda kind: sequential(kind, 4),
+            "lockstep, 1": lambda kind: lockstep(kind, 1),
+            "lockstep, 16": lambda kind: lockstep(kind, 16),
+            "lockstep, 64": lambda kind: lockstep(kind, 64),
+        }
+        if tree is not None:
+            arms = {"before (sequential)": lambda kind: before(tree, kind, 4), **arms}
+        runs: dict[tuple[str, str], list[dict[str, float]]] = {}
+        for _ in range(ROUNDS):  # interleaved, so every arm sees the same machine noise
+            for kind in ("static", "sins"):
+                for name, arm in arms.items():
+                    runs.setdefault((kind, name), []).append(arm(kind))
+    lines = [
+        "## The batched engine",
+        "",
+        f"CPU µs per simulated step and trials per CPU second (medians of {ROUNDS} interleaved "
+        f"rounds; default configuration, `worlds/clutter15.yaml`, fresh learners, {TRIALS} "
+        "trials each). *Before*: the sequential path of the code before the engine "
+        f"(commit `{BASELINE}`, from `git archive`, in a subprocess of this run). *Lockstep, "
+        "B*: B learners in one `sins.engine.run_lockstep`; rows identical to the sequential "
+        "path's (`tests/engine`, `tests/sweep/test_sweep_batch.py`).",
+        "",
+        "| navigator | path | µs / step | trials / CPU s | × before | target |",
+        "|---|---|---|---|---|---|",
+    ]
+    for kind in ("static", "sins"):
+        base = None
+        for name in arms:
+            ms = runs[(kind, name)]
+            us = statistics.median(per_step(m) for m in ms)
+            tps = statistics.median(m["trials"] / m["cpu"] for m in ms)
+            if name.startswith("before"):
+                base = us
+            ratio = f"**{base / us:.1f}×**" if base is not None else "–"
+            target = f"≥ {TARGETS[kind]:g}×" if name == "lockstep, 64" else ""
+            label = "fixed gains" if kind == "static" else "SINS (default)"
+            lines.append(f"| {label} | {name} | {us:.1f} | {tps:.1f} | {ratio} | {target} |")
+    if "before (sequential)" not in arms:
+        lines += ["", "(No git history here: the baseline arm was not run.)"]
+    return "\n".join(lines) + "\n"
+
+
+def study1_section() -> str:
+    from sins.sweep import run_sweep
+
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        summary = run_sweep(ROOT / "experiments" / "study1.yaml", Path(tmp) / "s1", workers=2)
+        wall = time.perf_counter() - t0
+    peak = max(w.peak_rss for w in summary.workers.values()) / 2**20
+    learners = max(w.learners for w in summary.workers.values())
+    return "\n".join(
+        [
+            "## Study 1 end to end",
+            "",
+            f"`sins sweep experiments/study1.yaml` (2,400 trials) on 2 local workers: "
+            f"**{wall:.1f} s** wall (target ≤ 20 s; 2.1 min before the engine, issue 18). "
+            f"Peak RSS of a worker: {peak:.0f} MiB, running {learners} learners in batches.",
+            "",
+        ]
+    )
+
+
+def memory_section() -> str:
+    """RSS of one worker process running 1, 16 and 64 learners at once."""
+    script = textwrap.dedent(
+        """
+        import sys
+        from pathlib import Path
+        import psutil
+        from sins.config import SinsConfig
+        from sins.engine import Learner, iter_lockstep
+        from sins.sim.world import load_world
+        from sins.tuners import make_tuner
+        world, config, b = load_world(Path(sys.argv[1])), SinsConfig(), int(sys.argv[2])
+        jobs = [Learner(world, config, make_tuner(config), 3, s) for s in range(b)]
+        rss = 0
+        for _ in iter_lockstep(jobs):  # after each trial, while every learner is held
+            rss = max(rss, psutil.Process().memory_info().rss)
+        print(rss)
+        """
+    )
+    peaks: dict[int, float] = {}
+    for b in (1, 16, 64):
+        out = subprocess.run(
+            [sys.executable, "-c", script, str(WORLD), str(b)],
+            capture_output=True, text=True, check=True,
+        )
+        peaks[b] = int(out.stdout.split()[-1]) / 2**20
+    per = (peaks[64] - peaks[1]) / 63
+    return "\n".join(
+        [
+            "## Memory",
+            "",
+            "Largest RSS, sampled after each trial, of one process running B learners "
+            "(3 trials each) in lockstep: "
+            + ", ".join(f"B = {b}: {mib:.0f} MiB" for b, mib in peaks.items())
+            + f". Each learner beyond the first adds about {per:.2f} MiB (its robot, path "
+            "buffer, tuner and library); the rest is the interpreter and its libraries, which "
+            "a sequential worker pays per process as well.",
+            "",
+        ]
+    )
+
+
+def profile_section(learners: int = 64) -> str:
+    """Where a lockstep step of SINS learners goes: each stage timed in place."""
+    import sins.engine.lanes as lanes_module
+    from sins.cbr.perception import PerceptionBatch
+    from sins.cbr.tuner import SinsTuner
+    from sins.sim.fleet import Fleet
+
+    spent: dict[str, float] = {}
+    clock = time.thread_time
+
+    def timed(owner: Any, name: str, label: str) -> Callable[[], None]:
+        original = getattr(owner, name)
+
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            t0 = clock()
+            try:
+                return original(*args, **kwargs)
+            finally:
+                spent[label] = spent.get(label, 0.0) + clock() - t0
+
+        setattr(owner, name, wrapper)
+        return lambda: setattr(owner, name, original)
+
+    world, config = load_world(WORLD), SinsConfig()
+    run_lockstep([Learner(world, config, make_tuner(config), 1, 99)])
+    jobs = [Learner(world, config, make_tuner(config), TRIALS, s) for s in range(learners)]
+    undo = [
+        timed(Fleet, "ranges", "sonar (one ray-cast call)"),
+        timed(Fleet, "act", "physics: slew, contacts, pymunk step, odometry"),
+        timed(lanes_module, "schemas", "motor schemas (one kernel call)"),
+        timed(lanes_module, "advance_noise", "noise persistence"),
+        timed(PerceptionBatch, "add", "perception (one kernel call)"),
+        timed(SinsTuner, "end_interval", "CBR cycles (retrieval, learning), per learner"),
+    ]
+    try:
+        t0 = clock()
+        records = run_lockstep(jobs)
+        total = clock() - t0
+    finally:
+        for u in undo:
+            u()
+    steps = sum(r.result.steps for rs in records for r in rs)
+    lines = [
+        f"## Where a lockstep step goes ({learners} SINS learners)",
+        "",
+        "CPU µs per robot-step of each stage, timed in place (the timers add a little).",
+        "",
+        "| stage | µs / robot-step | share |",
+        "|---|---|---|",
+    ]
+    rest = total - sum(spent.values())
+    for label, seconds in [*spent.items(), ("the loop's own bookkeeping (numpy, Python)", rest)]:
+        lines.append(f"| {label} | {seconds / steps * 1e6:.2f} | {seconds / total:.0%} |")
+    lines.append(f"| **total** | **{total / steps * 1e6:.2f}** | |")
+    return "\n".join(lines) + "\n"
+
+
+def run() -> str:
+    return "\n".join([speed_section(), profile_section(), memory_section(), study1_section()])
+
+
+if __name__ == "__main__":
+    print(run())

@@ -1,0 +1,67 @@
+"""One loop, not two: the batched engine and the single-robot path share every kernel
+(issue 18). A robot alone (``SimBody``, ``Navigator``, ``TrialRun``, ``Perceiver``) runs
+the engine's own functions on a batch of one."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sins.cbr.perception as perception
+import sins.engine.lanes as lanes
+import sins.navigator as navigator
+import sins.sim.fleet as fleet
+import sins.trial as trial
+from sins.config import SinsConfig
+from sins.sim.body import SimBody
+from sins.sim.world import load_world
+from sins.trials import run_one_trial, trial_rng
+from sins.tuners import make_tuner
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_the_engine_imports_the_single_path_kernels_themselves() -> None:
+    assert lanes.schemas is navigator.schemas
+    assert lanes.advance_noise is navigator.advance_noise
+    assert lanes.arrive_kernel is trial.arrive_kernel
+    assert lanes.Fleet is fleet.Fleet
+    assert lanes.PerceptionBatch is perception.PerceptionBatch
+
+
+def test_a_simulated_robot_is_a_fleet_of_one() -> None:
+    world = load_world(ROOT / "worlds" / "clutter15.yaml")
+    body = SimBody(world, SinsConfig().robot, np.random.default_rng(0))
+    assert isinstance(body.fleet, fleet.Fleet) and body.fleet.size == 1
+
+
+@pytest.mark.parametrize(
+    ("module", "name"),
+    [
+        (navigator, "schemas"),
+        (navigator, "advance_noise"),
+        (trial, "arrive_kernel"),
+        (perception, "_add_high"),
+        (fleet, "_command_kernel"),
+    ],
+)
+def test_a_trial_alone_calls_the_shared_kernel(
+    module: object, name: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    calls = []
+    original = getattr(module, name)
+
+    def spy(*args: object, **kwargs: object) -> object:
+        calls.append(name)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(module, name, spy)
+    world = load_world(ROOT / "worlds" / "clutter15.yaml")
+    config = SinsConfig()
+    config = config.model_copy(
+        update={"trial": config.trial.model_copy(update={"time_limit": 5.0})}
+    )
+    run_one_trial(world, config, make_tuner(config), trial_rng(1, 1))
+    assert calls, f"a trial alone did not run {name}"
