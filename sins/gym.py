@@ -248,4 +248,8 @@ class SinsPolicy:
 
 
 if ENV_ID not in gymnasium.registry:
-    gymnasium.register(id=ENV_ID, entry_point="sins.gym:NavigationEnv")
+    gymnasium.register(
+        id=ENV_ID,
+        entry_point="sins.gym:NavigationEnv",
+        vector_entry_point="sins.engine.vector:NavigationVectorEnv",
+    )

@@ -1,0 +1,334 @@
+"""``sins/Navigation-v0`` as a native Gymnasium vector environment on the batched engine.
+
+``gymnasium.make_vec("sins/Navigation-v0", num_envs=N, vectorization_mode="vector_entry_point",
+world=..., config=...)`` returns a :class:`NavigationVectorEnv`: ``N`` copies of
+:class:`sins.gym.NavigationEnv` (same spaces, steps, rewards, observations, infos)
+whose robots advance together, one lane each of one :class:`~sins.engine.lanes.Lanes`
+(one pymunk space, one sonar call, one schema kernel call per body step for all of them).
+Their perception inputs are rows of one
+:class:`~sins.cbr.perception.PerceptionBatch`, a body step of every running env one
+compiled call (high-level representation; the low-level one adds per env).
+
+Env ``i`` reset with seed ``s`` gives the numbers a single ``NavigationEnv`` reset with
+``s`` gives for the same actions, bit for bit, whatever the other envs do: the engine's
+lanes are independent and run the scalar path's kernels. ``reset(seed=s)`` seeds env
+``i`` with ``s + i``, as Gymnasium's ``SyncVectorEnv`` does.
+
+Autoreset is Gymnasium's default, ``AutoresetMode.NEXT_STEP``: the step after an env's
+episode ends (terminated or truncated) resets that env — unseeded, its own random
+stream going on, as ``env.reset()`` — ignores its action and returns its first
+observation with reward 0 and both flags false.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
+from numpy.typing import NDArray
+
+from sins.body import Percept
+from sins.cbr.outcome import Outcome, outcome_rule
+from sins.cbr.perception import PerceptionBatch, Perceiver
+from sins.config import SinsConfig, load_config
+from sins.engine.lanes import Lanes
+from sins.params import SchemaParams, denormalise
+from sins.sim.fleet import MAX_FLEET
+from sins.sim.world import World, load_world
+from sins.trial import StaticTuner, TrialResult
+
+__all__ = ["NavigationVectorEnv"]
+
+Obs = NDArray[np.float64]
+
+
+def observation(
+    perceiver: Perceiver, pose: NDArray[np.float64], goal: NDArray[np.float64], diagonal: float
+) -> Obs:
+    """``NavigationEnv``'s observation ``(6,)``: the interval's inputs in ``perceiver``,
+    then the goal's bearing (rad) and distance (m, at most ``diagonal``) from odometry
+    ``pose``. Python's ``math`` per env, as the single env computes it: numpy's
+    vectorised ``arctan2`` may take a SIMD path with other roundings."""
+    dx, dy = goal[0] - pose[0], goal[1] - pose[1]
+    obs = np.empty(6)
+    obs[:4] = perceiver.inputs()
+    obs[4] = math.atan2(dy, dx)
+    obs[5] = min(math.hypot(dx, dy), diagonal)  # odometry may drift outside
+    return obs
+
+
+class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
+    """``num_envs`` :class:`sins.gym.NavigationEnv` episodes at once in ``world``.
+
+    Parameters
+    ----------
+    num_envs : int
+        How many envs, 1..:data:`sins.sim.fleet.MAX_FLEET`.
+    world, config, render_mode
+        As :class:`sins.gym.NavigationEnv` (one world and configuration for all envs).
+
+    Spaces: ``single_action_space`` ``Box(0, 1, (4,))`` and ``single_observation_space``
+    ``(6,)`` are the single env's; ``action_space`` and ``observation_space`` batch them
+    to ``(num_envs, 4)`` and ``(num_envs, 6)``. ``step`` returns rewards ``(num_envs,)``
+    float64, terminated and truncated ``(num_envs,)`` bool, and infos in Gymnasium's
+    vector form: ``time`` (float64) and ``collisions`` (int64) arrays with their
+    ``_time`` and ``_collisions`` masks.
+
+    Attributes
+    ----------
+    results : list of TrialResult or None
+        Each env's last finished episode as a trial (``None`` until one has ended).
+    """
+
+    metadata: dict[str, Any] = {  # noqa: RUF012 (gymnasium's convention)
+        "render_modes": [],
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(
+        self,
+        num_envs: int,
+        world: World | str | Path,
+        config: SinsConfig | str | Path | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
+            raise ValueError(f"num_envs must be an integer, not {num_envs!r}")
+        if not 1 <= num_envs <= MAX_FLEET:
+            raise ValueError(f"num_envs must be in 1..{MAX_FLEET} (sins.sim.fleet.MAX_FLEET), "
+                             f"not {num_envs}")
+        if render_mode is not None:
+            raise ValueError(f"render_mode {render_mode!r}: sins/Navigation-v0 does not render")
+        self.num_envs = n = int(num_envs)
+        self.render_mode = render_mode
+        self.world = world if isinstance(world, World) else load_world(Path(world))
+        self.config = cfg = config if isinstance(config, SinsConfig) else load_config(config)
+        self.goal = np.asarray(self.world.goal, dtype=np.float64)
+        self.interval_steps = max(1, round(cfg.cbr.control_interval / cfg.robot.dt))
+        """Body steps per environment step (the tuner's interval, in steps)."""
+        self._ranges = cfg.ranges.as_array()
+        self._diagonal = math.hypot(self.world.width, self.world.height)
+        self.single_action_space = spaces.Box(0.0, 1.0, (4,), np.float64)
+        self.single_observation_space = spaces.Box(
+            np.array([0.0, 0.0, 0.0, 0.0, -math.pi, 0.0]),
+            np.array([1.0, 1.0, 1.0, 1.0, math.pi, self._diagonal]),
+            dtype=np.float64,
+        )
+        self.action_space = batch_space(self.single_action_space, n)
+        self.observation_space = batch_space(self.single_observation_space, n)
+
+        self._lanes: Lanes | None = Lanes(self.world, cfg.robot, cfg.navigator, n)
+        self._high = cfg.cbr.representation == "high"
+        self._batch = PerceptionBatch(n)
+        self._perceivers: list[Perceiver] = []
+        for i in range(n):
+            perceiver = Perceiver(
+                cfg.cbr.representation, cfg.robot.v_max, cfg.robot.dt,
+                cfg.cbr.obstacle_density_radius,
+            )
+            self._batch.adopt(i, perceiver)
+            self._perceivers.append(perceiver)
+        self._tuners = [StaticTuner(cfg.params.to_params()) for _ in range(n)]
+        self._outcomes: list[Outcome] = [outcome_rule(cfg.cbr) for _ in range(n)]
+        self._rngs: list[np.random.Generator | None] = [None] * n
+        self._seeds: list[int | None] = [None] * n
+        self._contacts = np.zeros(n, dtype=np.int64)
+        """Each env's bump count after its last perceived step."""
+        self._contacts0 = np.zeros(n, dtype=np.int64)
+        self._started = np.zeros(n, dtype=np.bool_)
+        self._autoreset = np.zeros(n, dtype=np.bool_)
+        self._obs = np.zeros((n, 6))
+        self.results: list[TrialResult | None] = [None] * n
+
+    # ---------------------------------------------------------------- reset
+
+    def reset(
+        self,
+        *,
+        seed: int | list[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[Obs, dict[str, Any]]:
+        """New episodes. ``seed``: ``None`` (each env keeps its stream, or draws a fresh
+        one), an int ``s`` (env ``i`` gets ``s + i``) or a list of ``num_envs`` ints or
+        ``None``. ``options["reset_mask"]`` (bool ``(num_envs,)``, as ``SyncVectorEnv``)
+        resets only those envs; the others keep their state and last observation and
+        get no info. Returns the observations ``(num_envs, 6)`` and the infos."""
+        n = self.num_envs
+        seeds = self._seed_list(seed)
+        mask = np.ones(n, dtype=np.bool_)
+        if options is not None and "reset_mask" in options:
+            mask = self._reset_mask(options["reset_mask"])
+        lanes = self._live_lanes()
+        infos: dict[str, Any] = {}
+        for i in np.flatnonzero(mask).tolist():
+            if lanes.live[i]:
+                lanes.finish(i)  # an episode cut short: its result is not kept
+            self._begin(i, seeds[i], infos)
+        self._autoreset[mask] = False
+        return self._obs.copy(), infos
+
+    def _seed_list(self, seed: int | list[int | None] | None) -> list[int | None]:
+        n = self.num_envs
+        if seed is None:
+            return [None] * n
+        if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+            return [int(seed) + i for i in range(n)]
+        if isinstance(seed, list | tuple):
+            if len(seed) != n:
+                raise ValueError(f"seed: a list of {n} seeds (num_envs), not {len(seed)}")
+            return list(seed)
+        raise ValueError(f"seed must be None, an int or a list of {n}, not {seed!r}")
+
+    def _reset_mask(self, mask: object) -> NDArray[np.bool_]:
+        n = self.num_envs
+        if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_ or mask.shape != (n,):
+            raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},)")
+        if not mask.any():
+            raise ValueError("options['reset_mask'] resets no env")
+        return mask
+
+    def _begin(self, i: int, seed: int | None, infos: dict[str, Any]) -> None:
+        """What ``NavigationEnv.reset(seed=seed)`` does, in lane ``i``."""
+        if seed is not None or self._rngs[i] is None:
+            self._rngs[i], self._seeds[i] = seeding.np_random(seed)
+        rng = self._rngs[i]
+        assert rng is not None
+        lanes = self._live_lanes()
+        cfg = self.config
+        body_rng, agent_rng = rng.spawn(2)
+        percept = lanes.begin(
+            i,
+            self._tuners[i],
+            body_rng,
+            agent_rng,
+            time_limit=cfg.trial.time_limit,
+            goal_tolerance=cfg.trial.goal_tolerance,
+            safety_margin=cfg.navigator.safety_margin,
+        )
+        perceiver = self._perceivers[i]
+        perceiver.reset(percept.pose[:2], self.goal)
+        perceiver.add(percept, 0)
+        self._obs[i] = observation(perceiver, percept.pose, self.goal, self._diagonal)
+        perceiver.reset(percept.pose[:2], self.goal)
+        self._contacts[i] = self._contacts0[i] = percept.contacts
+        outcome = outcome_rule(cfg.cbr)  # the tuner's rule, with its trial memory
+        outcome.begin_trial(percept.pose[:2].copy(), self.goal)
+        self._outcomes[i] = outcome
+        self._started[i] = True
+        self._add_info(infos, i, percept)
+
+    # ---------------------------------------------------------------- step
+
+    def step(
+        self, actions: NDArray[np.float64]
+    ) -> tuple[Obs, NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]:
+        """Hold each env's gains ``actions[i]`` (normalised, clipped to [0, 1]) for one
+        control interval, fewer body steps for an env whose episode ends inside it; an
+        env whose episode ended at the last step is reset instead (its action ignored).
+        Returns observations ``(num_envs, 6)``, rewards 1 − ρ, terminated, truncated
+        and infos."""
+        n = self.num_envs
+        lanes = self._live_lanes()
+        if not self._started.all():
+            raise RuntimeError("call reset() before step()")
+        units = self._check_actions(actions)
+        stepping = ~self._autoreset
+        rewards = np.zeros(n)
+        terminated = np.zeros(n, dtype=np.bool_)
+        truncated = np.zeros(n, dtype=np.bool_)
+        infos: dict[str, Any] = {}
+        gains = denormalise(units, self._ranges)
+        for i in np.flatnonzero(stepping).tolist():
+            params = SchemaParams.from_array(gains[i])
+            self._tuners[i].params = params
+            lanes.set_gains(i, params)
+        running = stepping.copy()
+        fleet = lanes.fleet
+        for _ in range(self.interval_steps):
+            if not running.any():
+                break
+            ended = lanes.step()
+            rows = np.flatnonzero(running)
+            bumps = fleet.contacts - self._contacts
+            if self._high:
+                self._batch.add(rows, fleet.odometry, lanes.ranges, bumps)
+            else:
+                for i in rows.tolist():
+                    self._perceivers[i].add(lanes.percept(i), int(bumps[i]))
+            self._contacts[rows] = fleet.contacts[rows]
+            for i in ended.tolist():
+                self._end_interval(i, rewards, infos)
+                reached = bool(lanes.reached[i])
+                terminated[i], truncated[i] = reached, not reached
+                self.results[i] = lanes.finish(i)
+                running[i] = False
+        for i in np.flatnonzero(running).tolist():
+            self._end_interval(i, rewards, infos)
+        for i in np.flatnonzero(self._autoreset).tolist():
+            self._begin(i, None, infos)
+        self._autoreset = terminated | truncated
+        return self._obs.copy(), rewards, terminated, truncated, infos
+
+    def _check_actions(self, actions: NDArray[np.float64]) -> NDArray[np.float64]:
+        shape = (self.num_envs, 4)
+        try:
+            units = np.asarray(actions, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"actions must be a float array of shape {shape}: {exc}") from None
+        if units.shape != shape:
+            raise ValueError(f"actions have shape {units.shape}, expected {shape} "
+                             "(num_envs, 4 gains)")
+        bad = ~np.isfinite(units).all(axis=1)
+        if bad.any():
+            raise ValueError(f"actions of envs {np.flatnonzero(bad).tolist()[:10]} are not finite")
+        return np.clip(units, 0.0, 1.0)
+
+    def _end_interval(self, i: int, rewards: NDArray[np.float64], infos: dict[str, Any]) -> None:
+        """Env ``i``'s interval is over (its last step taken): reward, observation, info."""
+        lanes = self._live_lanes()
+        perceiver = self._perceivers[i]
+        rewards[i] = 1.0 - self._outcomes[i].rho(perceiver, lanes.robot.v_max)
+        percept = lanes.percept(i)
+        self._obs[i] = observation(perceiver, percept.pose, self.goal, self._diagonal)
+        perceiver.reset(percept.pose[:2], self.goal)
+        self._add_info(infos, i, percept)
+
+    def _add_info(self, infos: dict[str, Any], i: int, percept: Percept) -> None:
+        """Env ``i``'s info (``NavigationEnv``'s ``time`` and ``collisions``) into
+        ``infos`` in Gymnasium's vector form (``VectorEnv._add_info``'s arrays)."""
+        if "time" not in infos:
+            n = self.num_envs
+            infos["time"] = np.zeros(n, dtype=np.float64)
+            infos["_time"] = np.zeros(n, dtype=np.bool_)
+            infos["collisions"] = np.zeros(n, dtype=np.int64)
+            infos["_collisions"] = np.zeros(n, dtype=np.bool_)
+        infos["time"][i] = float(percept.time)
+        infos["collisions"][i] = int(percept.contacts - self._contacts0[i])
+        infos["_time"][i] = infos["_collisions"][i] = True
+
+    # ---------------------------------------------------------------- misc
+
+    @property
+    def seeds(self) -> tuple[int | None, ...]:
+        """Each env's seed (``None`` before its first reset)."""
+        return tuple(self._seeds)
+
+    def _live_lanes(self) -> Lanes:
+        if self._lanes is None:
+            raise RuntimeError("the environment is closed")
+        return self._lanes
+
+    def close_extras(self, **kwargs: Any) -> None:
+        """Take every robot out of the world and drop the engine."""
+        lanes = self._lanes
+        if lanes is not None:
+            for i in range(self.num_envs):
+                lanes.clear(i)
+        self._lanes = None
