@@ -34,12 +34,11 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
-from sins.body import Percept
-from sins.cbr.outcome import Outcome, outcome_rule
-from sins.cbr.perception import PerceptionBatch, Perceiver
+from sins.cbr.outcome import Outcome, Speed, TowardsGoal, outcome_rule
+from sins.cbr.perception import Perceiver, PerceptionBatch
 from sins.config import SinsConfig, load_config
 from sins.engine.lanes import Lanes
-from sins.params import SchemaParams, denormalise
+from sins.params import denormalise
 from sins.sim.fleet import MAX_FLEET
 from sins.sim.world import World, load_world
 from sins.trial import StaticTuner, TrialResult
@@ -49,19 +48,12 @@ __all__ = ["NavigationVectorEnv"]
 Obs = NDArray[np.float64]
 
 
-def observation(
-    perceiver: Perceiver, pose: NDArray[np.float64], goal: NDArray[np.float64], diagonal: float
-) -> Obs:
-    """``NavigationEnv``'s observation ``(6,)``: the interval's inputs in ``perceiver``,
-    then the goal's bearing (rad) and distance (m, at most ``diagonal``) from odometry
-    ``pose``. Python's ``math`` per env, as the single env computes it: numpy's
-    vectorised ``arctan2`` may take a SIMD path with other roundings."""
-    dx, dy = goal[0] - pose[0], goal[1] - pose[1]
-    obs = np.empty(6)
-    obs[:4] = perceiver.inputs()
-    obs[4] = math.atan2(dy, dx)
-    obs[5] = min(math.hypot(dx, dy), diagonal)  # odometry may drift outside
-    return obs
+def goal_bearing_distance(dx: float, dy: float, diagonal: float) -> tuple[float, float]:
+    """``NavigationEnv``'s last two observations for the goal ``(dx, dy)`` (m) away from
+    the robot's odometry: its bearing (rad) and distance (m, at most ``diagonal``).
+    Python's ``math`` per env, as the single env computes them: numpy's vectorised
+    ``arctan2`` may take a SIMD path with other roundings."""
+    return math.atan2(dy, dx), min(math.hypot(dx, dy), diagonal)  # odometry may drift outside
 
 
 class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
@@ -126,6 +118,11 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
 
         self._lanes: Lanes | None = Lanes(self.world, cfg.robot, cfg.navigator, n)
         self._high = cfg.cbr.representation == "high"
+        rule = outcome_rule(cfg.cbr)
+        self._towards = type(rule) is TowardsGoal
+        self._fast = self._high and type(rule) in (TowardsGoal, Speed)
+        """Intervals judged as arrays (:meth:`_judge_many`): high-level inputs and an
+        outcome rule without trial memory; otherwise each env's own rule and perceiver."""
         self._batch = PerceptionBatch(n)
         self._perceivers: list[Perceiver] = []
         for i in range(n):
@@ -215,14 +212,18 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
         perceiver = self._perceivers[i]
         perceiver.reset(percept.pose[:2], self.goal)
         perceiver.add(percept, 0)
-        self._obs[i] = observation(perceiver, percept.pose, self.goal, self._diagonal)
+        self._obs[i, :4] = perceiver.inputs()
+        self._obs[i, 4:] = goal_bearing_distance(
+            float(self.goal[0] - percept.pose[0]), float(self.goal[1] - percept.pose[1]),
+            self._diagonal,
+        )
         perceiver.reset(percept.pose[:2], self.goal)
         self._contacts[i] = self._contacts0[i] = percept.contacts
         outcome = outcome_rule(cfg.cbr)  # the tuner's rule, with its trial memory
         outcome.begin_trial(percept.pose[:2].copy(), self.goal)
         self._outcomes[i] = outcome
         self._started[i] = True
-        self._add_info(infos, i, percept)
+        self._add_infos(infos, np.array([i]))
 
     # ---------------------------------------------------------------- step
 
@@ -244,11 +245,10 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
         terminated = np.zeros(n, dtype=np.bool_)
         truncated = np.zeros(n, dtype=np.bool_)
         infos: dict[str, Any] = {}
-        gains = denormalise(units, self._ranges)
-        for i in np.flatnonzero(stepping).tolist():
-            params = SchemaParams.from_array(gains[i])
-            self._tuners[i].params = params
-            lanes.set_gains(i, params)
+        # Lanes.set_gains for every stepping lane at once (the same float64 values).
+        gains = denormalise(units[stepping], self._ranges)
+        lanes.gains[stepping] = gains[:, :3]
+        lanes.persistence[stepping] = gains[:, 3]
         running = stepping.copy()
         fleet = lanes.fleet
         for _ in range(self.interval_steps):
@@ -263,14 +263,15 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
                 for i in rows.tolist():
                     self._perceivers[i].add(lanes.percept(i), int(bumps[i]))
             self._contacts[rows] = fleet.contacts[rows]
-            for i in ended.tolist():
-                self._end_interval(i, rewards, infos)
-                reached = bool(lanes.reached[i])
-                terminated[i], truncated[i] = reached, not reached
-                self.results[i] = lanes.finish(i)
-                running[i] = False
-        for i in np.flatnonzero(running).tolist():
-            self._end_interval(i, rewards, infos)
+            if ended.size:
+                self._end_intervals(ended, rewards, infos)
+                terminated[ended] = lanes.reached[ended]
+                truncated[ended] = ~lanes.reached[ended]
+                for i in ended.tolist():
+                    self.results[i] = lanes.finish(i)
+                running[ended] = False
+        if running.any():
+            self._end_intervals(np.flatnonzero(running), rewards, infos)
         for i in np.flatnonzero(self._autoreset).tolist():
             self._begin(i, None, infos)
         self._autoreset = terminated | truncated
@@ -290,28 +291,77 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
             raise ValueError(f"actions of envs {np.flatnonzero(bad).tolist()[:10]} are not finite")
         return np.clip(units, 0.0, 1.0)
 
-    def _end_interval(self, i: int, rewards: NDArray[np.float64], infos: dict[str, Any]) -> None:
-        """Env ``i``'s interval is over (its last step taken): reward, observation, info."""
+    def _end_intervals(
+        self, rows: NDArray[np.intp], rewards: NDArray[np.float64], infos: dict[str, Any]
+    ) -> None:
+        """The interval of each env in ``rows`` is over (its last step taken): its
+        reward, observation and info, and a new interval begins where it stands."""
         lanes = self._live_lanes()
-        perceiver = self._perceivers[i]
-        rewards[i] = 1.0 - self._outcomes[i].rho(perceiver, lanes.robot.v_max)
-        percept = lanes.percept(i)
-        self._obs[i] = observation(perceiver, percept.pose, self.goal, self._diagonal)
-        perceiver.reset(percept.pose[:2], self.goal)
-        self._add_info(infos, i, percept)
+        pose = lanes.fleet.odometry[rows]
+        if self._fast:
+            inputs, rho = self._judge_many(rows)
+            rewards[rows] = 1.0 - rho
+            self._obs[rows, :4] = inputs
+            b = self._batch
+            b.start[rows] = b.last[rows] = pose[:, :2]
+            b.steps[rows] = 0
+            b.travelled[rows] = 0.0
+            b.sums[rows] = 0.0
+            b.contacts[rows] = 0
+        else:
+            v_max = lanes.robot.v_max
+            for k, i in enumerate(rows.tolist()):
+                perceiver = self._perceivers[i]
+                rewards[i] = 1.0 - self._outcomes[i].rho(perceiver, v_max)
+                self._obs[i, :4] = perceiver.inputs()
+                perceiver.reset(pose[k, :2], self.goal)
+        gx, gy = float(self.goal[0]), float(self.goal[1])
+        for i, (x, y) in zip(rows.tolist(), pose[:, :2].tolist(), strict=True):
+            self._obs[i, 4:] = goal_bearing_distance(gx - x, gy - y, self._diagonal)
+        self._add_infos(infos, rows)
 
-    def _add_info(self, infos: dict[str, Any], i: int, percept: Percept) -> None:
-        """Env ``i``'s info (``NavigationEnv``'s ``time`` and ``collisions``) into
-        ``infos`` in Gymnasium's vector form (``VectorEnv._add_info``'s arrays)."""
+    def _judge_many(
+        self, rows: NDArray[np.intp]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``Perceiver.inputs`` ``(k, 4)`` and the stateless outcome rule's ρ ``(k,)`` of
+        the intervals in ``rows``, as arrays: the same float64 operations in the same
+        order as the scalar code, so the same numbers."""
+        b, cfg = self._batch, self.config
+        v_max, dt = cfg.robot.v_max, cfg.robot.dt
+        steps = b.steps[rows]
+        n = np.maximum(1, steps)
+        sums = b.sums[rows]
+        span = v_max * dt * n
+        start, last, goal = b.start[rows], b.last[rows], b.goal[rows]
+        net = np.hypot(last[:, 0] - start[:, 0], last[:, 1] - start[:, 1])
+        before = np.hypot(goal[:, 0] - start[:, 0], goal[:, 1] - start[:, 1])
+        after = np.hypot(goal[:, 0] - last[:, 0], goal[:, 1] - last[:, 1])
+        progress = before - after
+        inputs = np.empty((rows.size, 4))
+        inputs[:, 0] = sums[:, 0] / n
+        inputs[:, 1] = sums[:, 1] / n
+        inputs[:, 2] = net / span
+        inputs[:, 3] = 0.5 + 0.5 * progress / span
+        np.clip(inputs, 0.0, 1.0, out=inputs)
+        moved = progress if self._towards else b.travelled[rows]
+        velocity = moved / (steps * dt)
+        rho = cfg.cbr.alpha * b.contacts[rows] + cfg.cbr.beta * (v_max - velocity) / v_max
+        return inputs, np.minimum(1.0, np.maximum(0.0, rho))
+
+    def _add_infos(self, infos: dict[str, Any], rows: NDArray[np.intp]) -> None:
+        """The infos of the envs ``rows`` (``NavigationEnv``'s ``time`` and
+        ``collisions``) into ``infos`` in Gymnasium's vector form (the arrays and masks
+        ``VectorEnv._add_info`` makes of them)."""
         if "time" not in infos:
             n = self.num_envs
             infos["time"] = np.zeros(n, dtype=np.float64)
             infos["_time"] = np.zeros(n, dtype=np.bool_)
             infos["collisions"] = np.zeros(n, dtype=np.int64)
             infos["_collisions"] = np.zeros(n, dtype=np.bool_)
-        infos["time"][i] = float(percept.time)
-        infos["collisions"][i] = int(percept.contacts - self._contacts0[i])
-        infos["_time"][i] = infos["_collisions"][i] = True
+        fleet = self._live_lanes().fleet
+        infos["time"][rows] = fleet.steps[rows].astype(np.float64) * self.config.robot.dt
+        infos["collisions"][rows] = fleet.contacts[rows] - self._contacts0[rows]
+        infos["_time"][rows] = infos["_collisions"][rows] = True
 
     # ---------------------------------------------------------------- misc
 
