@@ -3,7 +3,10 @@ seed + i, bit for bit, across episode ends and Gymnasium's next-step autoreset."
 
 from __future__ import annotations
 
+import importlib.util
+import sys
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import gymnasium
@@ -308,3 +311,40 @@ def test_bad_seeds_and_render_modes_are_refused() -> None:
         env.reset(seed="1")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="does not render"):
         NavigationVectorEnv(2, CLUTTER, render_mode="human")
+
+
+# ------------------------------------------------------------- the example
+
+
+def _example(monkeypatch: pytest.MonkeyPatch) -> ModuleType:
+    path = ROOT / "examples" / "vector_rollout.py"
+    spec = importlib.util.spec_from_file_location("vector_rollout", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, spec.name, module)  # its dataclass looks itself up
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_example_rolls_out_many_envs_through_autoresets(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    example = _example(monkeypatch)
+    for policy in ("fixed", "random"):
+        result = example.rollout(CLUTTER, num_envs=3, steps=7, policy=policy, config=config(3.0))
+        assert result.env_steps == 21 and result.episodes == 6  # ends at 3 and 6 (7: reset)
+        assert 0.0 < result.mean_reward <= 1.0 and result.cpu_seconds >= 0.0
+    with pytest.raises(ValueError, match="policy"):
+        example.rollout(CLUTTER, policy="greedy")
+
+
+def test_the_examples_help_describes_every_option(monkeypatch: pytest.MonkeyPatch) -> None:
+    parser = _example(monkeypatch).parser()
+    options = [a for a in parser._actions if a.option_strings and a.dest != "help"]
+    assert {a.dest for a in options} == {"world", "envs", "steps", "policy", "time_limit", "seed"}
+    assert all(a.help and len(a.help) > 15 for a in options)
+    for bad in (["--envs", "0"], ["--envs", str(MAX_FLEET + 1)], ["--steps", "x"],
+                ["--time-limit", "nan"], ["--time-limit", "0"], ["--seed", "-1"]):
+        with pytest.raises(SystemExit) as exit_:
+            parser.parse_args(bad)
+        assert exit_.value.code == 2
