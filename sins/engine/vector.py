@@ -56,6 +56,11 @@ def goal_bearing_distance(dx: float, dy: float, diagonal: float) -> tuple[float,
     return math.atan2(dy, dx), min(math.hypot(dx, dy), diagonal)  # odometry may drift outside
 
 
+def _is_seed(value: object) -> bool:
+    """A seed Gymnasium's ``seeding.np_random`` takes: a whole number ≥ 0 (not a bool)."""
+    return isinstance(value, int | np.integer) and not isinstance(value, bool) and bool(value >= 0)
+
+
 class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
     """``num_envs`` :class:`sins.gym.NavigationEnv` episodes at once in ``world``.
 
@@ -175,13 +180,16 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
         n = self.num_envs
         if seed is None:
             return [None] * n
-        if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
-            return [int(seed) + i for i in range(n)]
+        if _is_seed(seed):
+            return [int(seed) + i for i in range(n)]  # type: ignore[arg-type]
         if isinstance(seed, list | tuple):
             if len(seed) != n:
                 raise ValueError(f"seed: a list of {n} seeds (num_envs), not {len(seed)}")
-            return list(seed)
-        raise ValueError(f"seed must be None, an int or a list of {n}, not {seed!r}")
+            bad = [s for s in seed if s is not None and not _is_seed(s)]
+            if bad:
+                raise ValueError(f"seed: {bad[0]!r} is not a whole number ≥ 0 or None")
+            return [None if s is None else int(s) for s in seed]
+        raise ValueError(f"seed must be None, a whole number ≥ 0 or a list of {n}, not {seed!r}")
 
     def _reset_mask(self, mask: object) -> NDArray[np.bool_]:
         n = self.num_envs

@@ -309,6 +309,10 @@ def test_bad_seeds_and_render_modes_are_refused() -> None:
         env.reset(seed=[1, 2, 3])
     with pytest.raises(ValueError, match="seed must be"):
         env.reset(seed="1")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="seed must be"):
+        env.reset(seed=-1)
+    with pytest.raises(ValueError, match="-3 is not a whole number"):
+        env.reset(seed=[1, -3])
     with pytest.raises(ValueError, match="does not render"):
         NavigationVectorEnv(2, CLUTTER, render_mode="human")
 
