@@ -137,7 +137,9 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
             )
             self._batch.adopt(i, perceiver)
             self._perceivers.append(perceiver)
-        self._tuners = [StaticTuner(cfg.params.to_params()) for _ in range(n)]
+        self._tuner = StaticTuner(cfg.params.to_params())
+        """Every lane's tuner: a lane reads a static tuner once, at its trial's start;
+        :meth:`step` sets each interval's gains from the actions."""
         self._outcomes: list[Outcome] = [outcome_rule(cfg.cbr) for _ in range(n)]
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._seeds: list[int | None] = [None] * n
@@ -210,7 +212,7 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
         body_rng, agent_rng = rng.spawn(2)
         percept = lanes.begin(
             i,
-            self._tuners[i],
+            self._tuner,
             body_rng,
             agent_rng,
             time_limit=cfg.trial.time_limit,
@@ -257,13 +259,13 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
         gains = denormalise(units[stepping], self._ranges)
         lanes.gains[stepping] = gains[:, :3]
         lanes.persistence[stepping] = gains[:, 3]
-        running = stepping.copy()
+        rows = np.flatnonzero(stepping)
+        """The envs still running this interval (the lanes ``Lanes.step`` advances)."""
         fleet = lanes.fleet
         for _ in range(self.interval_steps):
-            if not running.any():
+            if rows.size == 0:
                 break
             ended = lanes.step()
-            rows = np.flatnonzero(running)
             bumps = fleet.contacts - self._contacts
             if self._high:
                 self._batch.add(rows, fleet.odometry, lanes.ranges, bumps)
@@ -277,9 +279,9 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
                 truncated[ended] = ~lanes.reached[ended]
                 for i in ended.tolist():
                     self.results[i] = lanes.finish(i)
-                running[ended] = False
-        if running.any():
-            self._end_intervals(np.flatnonzero(running), rewards, infos)
+                rows = np.flatnonzero(lanes.live)
+        if rows.size:
+            self._end_intervals(rows, rewards, infos)
         for i in np.flatnonzero(self._autoreset).tolist():
             self._begin(i, None, infos)
         self._autoreset = terminated | truncated
