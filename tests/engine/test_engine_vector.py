@@ -44,11 +44,11 @@ def corridor() -> World:
     return world_from_dict(data, "corridor.yaml", name="corridor")
 
 
-def config(limit: float, margin: float | None = None, **cbr: Any) -> sins.Config:
-    """Trials of ``limit`` s; a safety ``margin`` of 0 lets a robot bump into what it
-    does not avoid."""
+def config(limit: float, margin: float | None = None, **sections: Any) -> sins.Config:
+    """Trials of ``limit`` s, more ``sections`` (``cbr={...}``); a safety ``margin`` of 0
+    lets a robot bump into what it does not avoid."""
     navigator = {} if margin is None else {"safety_margin": margin}
-    return sins.Config(trial={"time_limit": limit}, navigator=navigator, cbr=cbr)
+    return sins.Config(trial={"time_limit": limit}, navigator=navigator, **sections)
 
 
 def make_vec(num_envs: int, world: World | Path, cfg: sins.Config) -> NavigationVectorEnv:
@@ -107,21 +107,24 @@ def same_info(vector: dict[str, Any], i: int, single: dict[str, Any]) -> None:
     assert vector["time"][i] == single["time"] and vector["collisions"][i] == single["collisions"]
 
 
-CASES = {
+CASES: dict[str, dict[str, Any]] = {
     "default": {},
-    "motion-speed": {"motion": "speed"},
-    "motion-best": {"motion": "best"},
-    "stuck-window": {"stuck_window": 3},
-    "low-level": {"representation": "low"},
+    "motion-speed": {"cbr": {"motion": "speed"}},
+    "motion-best": {"cbr": {"motion": "best"}},
+    "stuck-window": {"cbr": {"stuck_window": 3}},
+    "low-level": {"cbr": {"representation": "low"}},
+    "noisy-robot": {"robot": {"sonar": {"noise_sd": 0.05}, "odometry_noise": 0.02}},
 }
 
 
 @pytest.mark.parametrize("world", ["corridor", "clutter15"])
-@pytest.mark.parametrize("cbr", list(CASES.values()), ids=list(CASES))
-def test_each_env_is_a_single_env_seeded_seed_plus_i(world: str, cbr: dict[str, Any]) -> None:
+@pytest.mark.parametrize("sections", list(CASES.values()), ids=list(CASES))
+def test_each_env_is_a_single_env_seeded_seed_plus_i(
+    world: str, sections: dict[str, Any]
+) -> None:
     n, steps, seed = 5, 45, 10
     where: World | Path = corridor() if world == "corridor" else CLUTTER
-    cfg = config(20.0, 0.0, **cbr) if world == "corridor" else config(6.0, **cbr)
+    cfg = config(20.0, 0.0, **sections) if world == "corridor" else config(6.0, **sections)
     plan = action_plan(n, steps)
     reseed: dict[int, list[int | None]] = {30: [None, 3, None, 4, 99]}
     got = vector_run(make_vec(n, where, cfg), seed, plan, reseed)
