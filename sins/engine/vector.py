@@ -7,7 +7,15 @@ whose robots advance together, one lane each of one :class:`~sins.engine.lanes.L
 (one pymunk space, one sonar call, one schema kernel call per body step for all of them).
 Their perception inputs are rows of one
 :class:`~sins.cbr.perception.PerceptionBatch`, a body step of every running env one
-compiled call (high-level representation; the low-level one adds per env).
+compiled call (high-level representation; the low-level one adds per env). It is also
+what ``make_vec`` gives without a ``vectorization_mode``; ``"sync"`` still gives
+Gymnasium's ``SyncVectorEnv`` of single envs.
+
+With the stateless outcome rules (``motion: towards-goal`` or ``speed``, no
+``stuck_window``) the intervals that end are judged as arrays
+(:meth:`NavigationVectorEnv._judge_many`: the float operations of ``Perceiver.inputs``
+and of the rule's ρ, in their order); other rules keep their per-episode memory and
+judge each env alone.
 
 Env ``i`` reset with seed ``s`` gives the numbers a single ``NavigationEnv`` reset with
 ``s`` gives for the same actions, bit for bit, whatever the other envs do: the engine's
