@@ -291,8 +291,69 @@ def profile_section(learners: int = 64) -> str:
     return "\n".join(lines) + "\n"
 
 
+VECTOR_TARGET = 20_000
+"""Env steps per CPU second of the vector env at N = 64 (issue 18)."""
+
+
+def vector_section(steps: int = 300) -> str:
+    """Env steps per CPU second: the single env in a loop, and the vector env at N = 1, 8,
+    64 (fixed gains every interval, ``worlds/clutter15.yaml``)."""
+    import gymnasium
+    import numpy as np
+
+    import sins.gym
+    from sins.params import normalise
+
+    config = SinsConfig()
+    action = normalise(config.params.to_params().as_array(), config.ranges.as_array())
+    rates: dict[str, list[float]] = {}
+    for _ in range(ROUNDS):
+        env = gymnasium.make(sins.gym.ENV_ID, world=WORLD, config=config)
+        env.reset(seed=0)
+        cpu, n = time.process_time(), 0
+        for _ in range(steps):
+            _, _, terminated, truncated, _ = env.step(action)
+            n += 1
+            if terminated or truncated:
+                env.reset()
+        rates.setdefault("single env", []).append(n / (time.process_time() - cpu))
+        for n_envs in (1, 8, 64):
+            venv = gymnasium.make_vec(
+                sins.gym.ENV_ID, num_envs=n_envs, vectorization_mode="vector_entry_point",
+                world=WORLD, config=config,
+            )
+            venv.reset(seed=0)
+            actions = np.tile(action, (n_envs, 1))
+            venv.step(actions)  # compiled kernels loaded
+            cpu = time.process_time()
+            for _ in range(steps):
+                venv.step(actions)
+            rates.setdefault(f"vector, N = {n_envs}", []).append(
+                steps * n_envs / (time.process_time() - cpu)
+            )
+            venv.close()
+    base = statistics.median(rates["single env"])
+    lines = [
+        "## The vector Gym env",
+        "",
+        f"Env steps (control intervals) per CPU second, medians of {ROUNDS} runs of {steps} "
+        "steps, fixed gains, `worlds/clutter15.yaml`: `gymnasium.make` in a loop against "
+        '`gymnasium.make_vec(..., vectorization_mode="vector_entry_point")`.',
+        "",
+        "| env | env steps / CPU s | × single | target |",
+        "|---|---|---|---|",
+    ]
+    for name, values in rates.items():
+        rate = statistics.median(values)
+        target = f"≥ {VECTOR_TARGET:,}" if name.endswith("64") else ""
+        lines.append(f"| {name} | {rate:,.0f} | {rate / base:.1f}× | {target} |")
+    return "\n".join(lines) + "\n"
+
+
 def run() -> str:
-    return "\n".join([speed_section(), profile_section(), memory_section(), study1_section()])
+    return "\n".join(
+        [speed_section(), profile_section(), vector_section(), memory_section(), study1_section()]
+    )
 
 
 if __name__ == "__main__":
