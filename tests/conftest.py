@@ -114,3 +114,21 @@ class SerialExecutor:
 def serial_sweeps(monkeypatch: pytest.MonkeyPatch) -> None:
     """Sweeps run in this process (:class:`SerialExecutor`) instead of a worker pool."""
     monkeypatch.setattr("sins.sweep.run.make_executor", lambda *a, **k: SerialExecutor())
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compiled_kernels() -> None:
+    """Compile (or load) the numba kernels once, in this process, before any test: the
+    CLI subprocesses and sweep workers the tests start then load them from the cache
+    beside the sources instead of compiling them side by side."""
+    from sins.config import ROBOT_RADIUS
+    from sins.engine import Learner, run_lockstep
+    from sins.tuners import make_tuner
+
+    world = world_from_dict(TINY_WORLD, "tiny.yaml", name="tiny")
+    config = SinsConfig(trial=TrialConfig(time_limit=3.0))
+    assert config.robot.radius == ROBOT_RADIUS
+    run_lockstep([Learner(world, config, make_tuner(config), 1, 0)])
+    from sins.trials import iter_trials
+
+    list(iter_trials(world, config, make_tuner(config), trials=1, seed=0))

@@ -11,11 +11,9 @@ compiled call (high-level representation; the low-level one adds per env). It is
 what ``make_vec`` gives without a ``vectorization_mode``; ``"sync"`` still gives
 Gymnasium's ``SyncVectorEnv`` of single envs.
 
-With the stateless outcome rules (``motion: towards-goal`` or ``speed``, no
-``stuck_window``) the intervals that end are judged as arrays
-(:meth:`NavigationVectorEnv._judge_many`: the float operations of ``Perceiver.inputs``
-and of the rule's ρ, in their order); other rules keep their per-episode memory and
-judge each env alone.
+An interval that ends is judged by the env's own outcome rule (which keeps its episode's
+memory) on its own perceiver, and its observation is that perceiver's inputs: the
+single env's code, not a copy of it.
 
 Env ``i`` reset with seed ``s`` gives the numbers a single ``NavigationEnv`` reset with
 ``s`` gives for the same actions, bit for bit, whatever the other envs do: the engine's
@@ -42,7 +40,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
-from sins.cbr.outcome import Outcome, Speed, TowardsGoal, outcome_rule
+from sins.cbr.outcome import Outcome, outcome_rule
 from sins.cbr.perception import Perceiver, PerceptionBatch
 from sins.config import SinsConfig, load_config
 from sins.engine.lanes import Lanes
@@ -131,11 +129,6 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
 
         self._lanes: Lanes | None = Lanes(self.world, cfg.robot, cfg.navigator, n)
         self._high = cfg.cbr.representation == "high"
-        rule = outcome_rule(cfg.cbr)
-        self._towards = type(rule) is TowardsGoal
-        self._fast = self._high and type(rule) in (TowardsGoal, Speed)
-        """Intervals judged as arrays (:meth:`_judge_many`): high-level inputs and an
-        outcome rule without trial memory; otherwise each env's own rule and perceiver."""
         self._batch = PerceptionBatch(n)
         self._perceivers: list[Perceiver] = []
         for i in range(n):
@@ -316,55 +309,16 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
         reward, observation and info, and a new interval begins where it stands."""
         lanes = self._live_lanes()
         pose = lanes.fleet.odometry[rows]
-        if self._fast:
-            inputs, rho = self._judge_many(rows)
-            rewards[rows] = 1.0 - rho
-            self._obs[rows, :4] = inputs
-            b = self._batch
-            b.start[rows] = b.last[rows] = pose[:, :2]
-            b.steps[rows] = 0
-            b.travelled[rows] = 0.0
-            b.sums[rows] = 0.0
-            b.contacts[rows] = 0
-        else:
-            v_max = lanes.robot.v_max
-            for k, i in enumerate(rows.tolist()):
-                perceiver = self._perceivers[i]
-                rewards[i] = 1.0 - self._outcomes[i].rho(perceiver, v_max)
-                self._obs[i, :4] = perceiver.inputs()
-                perceiver.reset(pose[k, :2], self.goal)
+        v_max = lanes.robot.v_max
+        for k, i in enumerate(rows.tolist()):  # each env's own rule and inputs: one copy
+            perceiver = self._perceivers[i]
+            rewards[i] = 1.0 - self._outcomes[i].rho(perceiver, v_max)
+            self._obs[i, :4] = perceiver.inputs()
+            perceiver.reset(pose[k, :2], self.goal)
         gx, gy = float(self.goal[0]), float(self.goal[1])
         for i, (x, y) in zip(rows.tolist(), pose[:, :2].tolist(), strict=True):
             self._obs[i, 4:] = goal_bearing_distance(gx - x, gy - y, self._diagonal)
         self._add_infos(infos, rows)
-
-    def _judge_many(
-        self, rows: NDArray[np.intp]
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """``Perceiver.inputs`` ``(k, 4)`` and the stateless outcome rule's ρ ``(k,)`` of
-        the intervals in ``rows``, as arrays: the same float64 operations in the same
-        order as the scalar code, so the same numbers."""
-        b, cfg = self._batch, self.config
-        v_max, dt = cfg.robot.v_max, cfg.robot.dt
-        steps = b.steps[rows]
-        n = np.maximum(1, steps)
-        sums = b.sums[rows]
-        span = v_max * dt * n
-        start, last, goal = b.start[rows], b.last[rows], b.goal[rows]
-        net = np.hypot(last[:, 0] - start[:, 0], last[:, 1] - start[:, 1])
-        before = np.hypot(goal[:, 0] - start[:, 0], goal[:, 1] - start[:, 1])
-        after = np.hypot(goal[:, 0] - last[:, 0], goal[:, 1] - last[:, 1])
-        progress = before - after
-        inputs = np.empty((rows.size, 4))
-        inputs[:, 0] = sums[:, 0] / n
-        inputs[:, 1] = sums[:, 1] / n
-        inputs[:, 2] = net / span
-        inputs[:, 3] = 0.5 + 0.5 * progress / span
-        np.clip(inputs, 0.0, 1.0, out=inputs)
-        moved = progress if self._towards else b.travelled[rows]
-        velocity = moved / (steps * dt)
-        rho = cfg.cbr.alpha * b.contacts[rows] + cfg.cbr.beta * (v_max - velocity) / v_max
-        return inputs, np.minimum(1.0, np.maximum(0.0, rho))
 
     def _add_infos(self, infos: dict[str, Any], rows: NDArray[np.intp]) -> None:
         """The infos of the envs ``rows`` (``NavigationEnv``'s ``time`` and
