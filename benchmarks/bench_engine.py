@@ -239,6 +239,7 @@ def profile_section(learners: int = 64) -> str:
     import sins.engine.lanes as lanes_module
     from sins.cbr.perception import PerceptionBatch
     from sins.cbr.tuner import SinsTuner
+    from sins.navigator import NoiseDirections
     from sins.sim.fleet import Fleet
 
     spent: dict[str, float] = {}
@@ -264,7 +265,7 @@ def profile_section(learners: int = 64) -> str:
         timed(Fleet, "ranges", "sonar (one ray-cast call)"),
         timed(Fleet, "act", "physics: slew, contacts, pymunk step, odometry"),
         timed(lanes_module, "schemas", "motor schemas (one kernel call)"),
-        timed(lanes_module, "advance_noise", "noise persistence"),
+        timed(NoiseDirections, "advance", "noise persistence"),
         timed(PerceptionBatch, "add", "perception (one kernel call)"),
         timed(SinsTuner, "end_interval", "CBR cycles (retrieval, learning), per learner"),
     ]

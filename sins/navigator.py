@@ -235,50 +235,71 @@ class SchemaOutput:
     noise: NDArray[np.float64]
 
 
-def advance_noise(
-    age: NDArray[np.int64],
-    direction: NDArray[np.float64],
-    persistence: NDArray[np.float64],
-    rngs: list[np.random.Generator],
-    live: NDArray[np.bool_],
-) -> None:
-    """One step of the NOISE schema's persistence for a batch: each live robot whose
-    direction has aged out draws a new one from its own stream (a uniform angle) and keeps
-    it for ``max(1, round(P_n))`` steps; every live robot's direction ages one step."""
-    due = _age_kernel(age, live)
-    for i in due.tolist():
-        angle = float(rngs[i].uniform(0.0, 2.0 * np.pi))
-        direction[i, 0], direction[i, 1] = math.cos(angle), math.sin(angle)
-        age[i] = max(1, round(float(persistence[i]))) - 1
+NOISE_BLOCK = 64
+"""Noise directions drawn ahead per robot, in one call: a stream gives the same numbers
+drawn one at a time or in blocks, so this changes no number, only the cost."""
 
 
 @numba.njit(cache=True)
-def _age_kernel(age: NDArray[np.int64], live: NDArray[np.bool_]) -> NDArray[np.intp]:
-    """Age every live direction one step; return the robots whose direction is due
-    (aged out before this step: they draw a new one and do not age it here)."""
-    due = np.empty(age.shape[0], dtype=np.intp)
-    n = 0
+def _noise_kernel(
+    age: NDArray[np.int64],
+    direction: NDArray[np.float64],
+    persistence: NDArray[np.float64],
+    live: NDArray[np.bool_],
+    angles: NDArray[np.float64],
+    used: NDArray[np.int64],
+) -> None:  # pragma: no cover - compiled
     for i in range(age.shape[0]):
         if not live[i]:
             continue
         if age[i] <= 0:
-            due[n] = i
-            n += 1
+            angle = angles[i, used[i]]
+            used[i] += 1
+            direction[i, 0], direction[i, 1] = math.cos(angle), math.sin(angle)
+            age[i] = max(1, int(np.rint(persistence[i]))) - 1
         else:
             age[i] -= 1
-    return due[:n]
+
+
+class NoiseDirections:
+    """The NOISE schema's persistent random directions for ``size`` robots: robot ``i``
+    draws a uniform angle from its own stream, keeps the direction for
+    ``max(1, round(P_n))`` steps, then draws the next (angles are drawn
+    :data:`NOISE_BLOCK` at a time, which gives the same angles)."""
+
+    def __init__(self, size: int) -> None:
+        self.direction = np.zeros((size, 2))
+        """``(size, 2)`` unit vectors in use."""
+        self.age = np.zeros(size, dtype=np.int64)
+        self._angles = np.zeros((size, NOISE_BLOCK))
+        self._used = np.full(size, NOISE_BLOCK, dtype=np.int64)
+        self._rngs: list[np.random.Generator | None] = [None] * size
+
+    def reset(self, robot: int, rng: np.random.Generator) -> None:
+        """A new trial for ``robot``: a new stream, and a new direction at its first step."""
+        self._rngs[robot] = rng
+        self._used[robot] = NOISE_BLOCK
+        self.age[robot] = 0
+
+    def advance(self, persistence: NDArray[np.float64], live: NDArray[np.bool_]) -> None:
+        """One step of every live robot, with noise persistences ``persistence`` (steps)."""
+        for i in np.flatnonzero(live & (self.age <= 0) & (self._used >= NOISE_BLOCK)).tolist():
+            rng = self._rngs[i]
+            assert rng is not None, "reset a robot's noise before its first step"
+            self._angles[i] = rng.uniform(0.0, 2.0 * np.pi, NOISE_BLOCK)
+            self._used[i] = 0
+        _noise_kernel(self.age, self.direction, persistence, live, self._angles, self._used)
 
 
 class Navigator:
     """The three motor schemas with their state (the persistent noise direction), for one
-    robot: :func:`schemas` and :func:`advance_noise` on a batch of one."""
+    robot: :func:`schemas` and :class:`NoiseDirections` for a batch of one."""
 
     def __init__(self, config: NavigatorConfig, v_max: float, rng: np.random.Generator) -> None:
         self.config = config
         self.v_max = v_max
-        self._rngs = [rng]
-        self._noise_dir = np.zeros((1, 2))
-        self._noise_age = np.zeros(1, dtype=np.int64)
+        self._noise = NoiseDirections(1)
+        self._noise.reset(0, rng)
         self._bearings: NDArray[np.float64] | None = None
         self._away = np.zeros((0, 2))
         self._v_max = np.array([v_max])
@@ -291,8 +312,7 @@ class Navigator:
 
     def reset(self, rng: np.random.Generator) -> None:
         """Start a new trial with a new random stream."""
-        self._rngs = [rng]
-        self._noise_age[0] = 0
+        self._noise.reset(0, rng)
 
     def step(
         self, percept: Percept, goal: NDArray[np.float64], params: SchemaParams
@@ -302,7 +322,7 @@ class Navigator:
             self._bearings = percept.bearings
             self._away = away_vectors(percept.bearings)
         self._persistence[0] = params.noise_persistence
-        advance_noise(self._noise_age, self._noise_dir, self._persistence, self._rngs, self._live)
+        self._noise.advance(self._persistence, self._live)
         gains = self._gains[0]
         gains[0], gains[1], gains[2] = params.obstacle_gain, params.goal_gain, params.noise_gain
         self._position[0] = percept.pose[:2]
@@ -313,7 +333,7 @@ class Navigator:
             self._position,
             self._goal,
             self._gains,
-            self._noise_dir,
+            self._noise.direction,
             self._v_max,
             self.config,
             self._live,

@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from sins.body import Percept
 from sins.cbr.perception import PerceptionBatch
 from sins.config import NavigatorConfig, RobotConfig
-from sins.navigator import SchemaOutput, advance_noise, away_vectors, schemas
+from sins.navigator import NoiseDirections, SchemaOutput, away_vectors, schemas
 from sins.params import SchemaParams
 from sins.sim.fleet import Fleet
 from sins.sim.world import World
@@ -157,9 +157,7 @@ class Lanes:
         self.inside = np.zeros(b, dtype=np.bool_)
         self.gains = np.zeros((b, 3))
         self.persistence = np.zeros(b)
-        self.noise_age = np.zeros(b, dtype=np.int64)
-        self.noise_dir = np.zeros((b, 2))
-        self.nav_rngs: list[np.random.Generator] = [np.random.default_rng(0)] * b
+        self.noise = NoiseDirections(b)
         self.tuners: list[Tuner | None] = [None] * b
         self.static = np.zeros(b, dtype=np.bool_)
         self.perception = PerceptionBatch(b)
@@ -221,8 +219,7 @@ class Lanes:
             self.path = grown
         self.fleet.place(lane, body_rng)
         nav_rng, tuner_rng = agent_rng.spawn(2)
-        self.nav_rngs[lane] = nav_rng
-        self.noise_age[lane] = 0
+        self.noise.reset(lane, nav_rng)
         self.time_limit[lane] = time_limit
         self.tolerance[lane] = goal_tolerance
         self.margin[lane] = safety_margin
@@ -311,14 +308,14 @@ class Lanes:
                     tuner = self.tuners[lane]
                     self.set_gains(lane, tuner.end_interval(percept))
             lane = -1
-            advance_noise(self.noise_age, self.noise_dir, self.persistence, self.nav_rngs, live)
+            self.noise.advance(self.persistence, live)
             out = schemas(
                 ranges,
                 self.away,
                 fleet.odometry,
                 self.goal,
                 self.gains,
-                self.noise_dir,
+                self.noise.direction,
                 self.v_max,
                 self.navigator,
                 live,

@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def test_the_engine_imports_the_single_path_kernels_themselves() -> None:
     assert lanes.schemas is navigator.schemas
-    assert lanes.advance_noise is navigator.advance_noise
+    assert lanes.NoiseDirections is navigator.NoiseDirections
     assert lanes.arrive_kernel is trial.arrive_kernel
     assert lanes.Fleet is fleet.Fleet
     assert lanes.PerceptionBatch is perception.PerceptionBatch
@@ -41,7 +41,7 @@ def test_a_simulated_robot_is_a_fleet_of_one() -> None:
     ("module", "name"),
     [
         (navigator, "schemas"),
-        (navigator, "advance_noise"),
+        (navigator, "_noise_kernel"),
         (trial, "arrive_kernel"),
         (perception, "_add_high"),
         (fleet, "_command_kernel"),
