@@ -1,0 +1,214 @@
+"""Benchmark and bit-identity reference of the interval tuners' cycle
+(``SinsTuner.end_interval``, ``MomentumTuner.end_interval``).
+
+Two jobs:
+
+* **identity** — :func:`digests` runs a few short trials of a set of learner
+  configurations (:data:`CASES`) in two worlds and hashes every number they produce:
+  each :class:`~sins.trials.TrialRecord` field but ``wall_time`` (the result's path
+  included) and the final case library's arrays. ``tests/cbr/cycle_identity.json``
+  holds the digests of the code before the cycle was optimised; the test
+  ``tests/cbr/test_cycle_identity.py`` fails if any number changes. Regenerate it (only
+  when a change is *meant* to change numbers) with ``python -m benchmarks.bench_cycle
+  --write-reference``.
+* **timing** — the default run prints, per configuration, the median CPU µs of one
+  ``end_interval`` call (``time.thread_time_ns`` around each call) and the whole
+  trials' CPU µs per body step.
+
+Run with ``python -m benchmarks.bench_cycle`` (``--trials N``, ``--time-limit S``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import statistics
+import time
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sins.config import SinsConfig, load_config
+from sins.engine.lockstep import Learner, run_lockstep
+from sins.sim.world import World, load_world
+from sins.trial import Tuner
+from sins.trials import TrialRecord, iter_trials
+from sins.tuners import make_tuner
+
+ROOT = Path(__file__).resolve().parent.parent
+WORLDS = ("clutter15", "box-canyon")
+REFERENCE = ROOT / "tests" / "cbr" / "cycle_identity.json"
+TRIALS = 6
+TIME_LIMIT = 80.0
+SEED = 1997
+
+CASES: dict[str, tuple[str | None, dict[str, Any]]] = {
+    "default": (None, {}),
+    "paper": ("paper", {}),
+    "cautious": ("cautious", {}),
+    "motion-best": (None, {"cbr": {"motion": "best"}}),
+    "stuck-window-3": (None, {"cbr": {"stuck_window": 3}}),
+    "stuck-hold-shared": (
+        None,
+        {"cbr": {"stuck_window": 3, "stuck_hold": 4, "stuck_table": "shared"}},
+    ),
+    "exploration-case": (None, {"cbr": {"exploration": "case"}}),
+    "reward-scope-position": (None, {"cbr": {"reward_scope": "position"}}),
+    "frozen-after-2": (None, {"cbr": {"memory": "frozen", "freeze_after": 2}}),
+    "momentum": (None, {"tuner": "momentum"}),
+    "representation-low": (None, {"cbr": {"representation": "low"}}),
+    "select-best-expected": (
+        None,
+        {"cbr": {"adaptation": "select-best", "good_outcome": "expected"}},
+    ),
+    "probes-pooling-confidence": (
+        None,
+        {
+            "cbr": {
+                "probe_rate": 0.3,
+                "reward_pooling": 0.5,
+                "explore_step": "confidence",
+                "commit": "better",
+                "explore_after": 2,
+            }
+        },
+    ),
+    "reward-none-reset": (None, {"cbr": {"reward": "none", "memory": "reset"}}),
+}
+"""Name → (shipped configuration or ``None`` for the defaults, overrides)."""
+
+
+def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in over.items():
+        out[key] = _merge(out[key], value) if isinstance(value, dict) else value
+    return out
+
+
+def case_config(name: str, time_limit: float = TIME_LIMIT) -> SinsConfig:
+    """The configuration of :data:`CASES` ``name`` with trials of ``time_limit`` s."""
+    preset, over = CASES[name]
+    base = load_config(preset).model_dump(mode="python")
+    return SinsConfig.model_validate(_merge(base, {**over, "trial": {"time_limit": time_limit}}))
+
+
+def world(name: str) -> World:
+    return load_world(ROOT / "worlds" / f"{name}.yaml")
+
+
+def _hash_value(h: Any, value: Any) -> None:
+    if isinstance(value, np.ndarray):
+        h.update(f"{value.dtype.str}{value.shape}".encode())
+        h.update(np.ascontiguousarray(value).tobytes())
+    else:
+        h.update(repr(value).encode())
+    h.update(b"|")
+
+
+def run_digest(name: str, world_name: str, trials: int = TRIALS,
+               time_limit: float = TIME_LIMIT, trace: bool = False) -> str:
+    """SHA-256 of every number ``trials`` trials of case ``name`` in ``world_name``
+    produce (records but ``wall_time``, then the final library's arrays); with
+    ``trace``, every ``CycleRecord`` (SINS) or adjustment (Learning Momentum) too."""
+    config = case_config(name, time_limit)
+    tuner = make_tuner(config)
+    h = hashlib.sha256()
+    records = iter_trials(world(world_name), config, tuner, trials=trials, seed=SEED)
+    if trace and hasattr(tuner, "on_cycle"):
+        tuner.on_cycle = lambda record: _hash_value(h, record)
+    elif trace and hasattr(tuner, "on_adjust"):
+        tuner.on_adjust = lambda t, situation, params: _hash_value(h, (t, situation, params))
+    return _digest(h, records, tuner)
+
+
+def _digest(h: Any, records: Iterable[TrialRecord], tuner: Tuner) -> str:
+    for rec in records:
+        r = rec.result
+        for value in (rec.trial, rec.experience, rec.seed, rec.n_cases, rec.mean_case_length,
+                      r.time, r.reached, r.collisions, r.virtual_collisions, r.path_length,
+                      r.steps, r.path):
+            _hash_value(h, value)
+    library = getattr(tuner, "library", None)
+    if library is not None:
+        for attr in ("cases", "rewards", "lengths", "match_used", "match_mean", "match_var",
+                     "pred_used", "pred_mean", "pred_var"):
+            _hash_value(h, getattr(library, attr))
+        _hash_value(h, (library.n_cases, library.experience))
+    return h.hexdigest()
+
+
+def lockstep_digests(world_name: str, trials: int = TRIALS,
+                     time_limit: float = TIME_LIMIT) -> dict[str, str]:
+    """:func:`run_digest` of every case in ``world_name``, all run at once by the batched
+    engine (``sins.engine.run_lockstep``): its learners' rows match a lone learner's."""
+    w = world(world_name)
+    configs = {name: case_config(name, time_limit) for name in CASES}
+    learners = [Learner(w, c, make_tuner(c), trials, SEED) for c in configs.values()]
+    results = run_lockstep(learners)
+    return {
+        f"{name}/{world_name}": _digest(hashlib.sha256(), records, learner.tuner)
+        for name, learner, records in zip(configs, learners, results, strict=True)
+    }
+
+
+def digests(trials: int = TRIALS, time_limit: float = TIME_LIMIT) -> dict[str, str]:
+    """``"case/world"`` → :func:`run_digest` for every case and world, and
+    ``"case/world/trace"`` for the first world with the cycles traced."""
+    out: dict[str, str] = {}
+    for name in CASES:
+        for w in WORLDS:
+            out[f"{name}/{w}"] = run_digest(name, w, trials, time_limit)
+        out[f"{name}/{WORLDS[0]}/trace"] = run_digest(name, WORLDS[0], trials, time_limit, True)
+    return out
+
+
+def time_cycles(name: str, world_name: str, trials: int, time_limit: float) -> tuple[float, float]:
+    """Median CPU µs of one ``end_interval`` call and CPU µs per body step of the whole
+    trials, for case ``name`` in ``world_name``."""
+    config = case_config(name, time_limit)
+    tuner = make_tuner(config)
+    inner: Callable[..., Any] = tuner.end_interval  # type: ignore[attr-defined]
+    samples: list[int] = []
+
+    def timed(percept: Any) -> Any:
+        t0 = time.thread_time_ns()
+        out = inner(percept)
+        samples.append(time.thread_time_ns() - t0)
+        return out
+
+    tuner.end_interval = timed  # type: ignore[attr-defined]
+    steps = 0
+    t0 = time.thread_time_ns()
+    for rec in iter_trials(world(world_name), config, tuner, trials=trials, seed=SEED):
+        steps += rec.result.steps
+    total = time.thread_time_ns() - t0
+    return statistics.median(samples) / 1e3, total / 1e3 / max(1, steps)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--write-reference", action="store_true",
+                    help=f"write the identity digests to {REFERENCE.relative_to(ROOT)}")
+    ap.add_argument("--trials", type=int, default=10)
+    ap.add_argument("--time-limit", type=float, default=TIME_LIMIT)
+    ap.add_argument("--cases", nargs="*", default=["default", "paper", "momentum"])
+    args = ap.parse_args()
+    if args.write_reference:
+        meta = {"trials": TRIALS, "time_limit": TIME_LIMIT, "seed": SEED}
+        text = json.dumps({"meta": meta, "digests": digests()}, indent=1, sort_keys=True)
+        REFERENCE.write_text(text + "\n")
+        print(f"wrote {REFERENCE}")
+        return
+    print("| case | world | µs / end_interval (median) | CPU µs / body step |")
+    print("|---|---|---:|---:|")
+    for name in args.cases:
+        for w in WORLDS:
+            cycle, step = time_cycles(name, w, args.trials, args.time_limit)
+            print(f"| {name} | {w} | {cycle:.1f} | {step:.2f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
