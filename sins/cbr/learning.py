@@ -3,6 +3,14 @@
 Every function works on normalised values in [0, 1] and on views of the library's
 arrays; none allocates more than a few ``(L, D)`` rows.
 
+The cycle runs these once per control interval on a handful of numbers, where a numpy
+call costs more than its arithmetic; the per-interval ones are therefore written on
+Python floats (or as a small compiled kernel) doing *the same IEEE operations in the
+same order* as the numpy expression they replace — :func:`clip01` is ``np.clip(x, 0, 1)``
+(NaN and -0.0 kept), a left-to-right sum of fewer than 8 terms is numpy's (its pairwise
+summation only splits from 8 on), and ``tests/cbr/test_cycle_identity.py`` holds every
+number of many runs to the bits they had before.
+
 Timeline (docs/design.md, *Timeline and alignment*): at interval ``t`` the match
 ``(n, p)`` aligned ``C(p)`` with ``E^t(0)`` and installed the outputs of ``C(q)``,
 ``q = p + 1`` (or ``q = p`` when ``p`` is the case's last position and there is no
@@ -13,8 +21,35 @@ prediction and extension all index with ``q``.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
+
+
+def clip01(x: float) -> float:
+    """``np.clip(x, 0.0, 1.0)`` for one float, bit for bit: NaN and -0.0 come back as
+    they went in (numpy keeps ``x`` unless it is below 0 or above 1)."""
+    if x < 0.0:
+        return 0.0
+    if x > 1.0:
+        return 1.0
+    return x
+
+
+def clip01_list(values: list[float]) -> list[float]:
+    """:func:`clip01` of every value."""
+    return [0.0 if x < 0.0 else 1.0 if x > 1.0 else x for x in values]
+
+
+def small_mean(values: list[float]) -> float:
+    """``float(np.mean(values))`` for 1 to 7 values, bit for bit: numpy sums fewer than 8
+    terms left to right, starting from the first, then divides by the count."""
+    if not 0 < len(values) < 8:
+        raise ValueError(f"small_mean takes 1 to 7 values, got {len(values)}")
+    total = values[0]
+    for v in values[1:]:
+        total += v
+    return total / len(values)
 
 
 def update_stats(used: int, mean: float, var: float, value: float) -> tuple[int, float, float]:
@@ -61,10 +96,22 @@ def reinforce(
         q: the case position aligned with ``E(0)``.
         rate: λ.
     """
+    _reinforce(case, env, env_length, q, rate)
+
+
+@numba.njit(cache=True)
+def _reinforce(
+    case: NDArray[np.float64], env: NDArray[np.float64], env_length: int, q: int, rate: float
+) -> None:  # pragma: no cover - compiled
+    """:func:`reinforce`'s loop: per element ``c + rate / (i + 1.0) * (e - c)``, the
+    operations of the numpy expression it replaced (compiled without fastmath: no fused
+    multiply-add, the same bits on any CPU)."""
     first = max(0, q - (env_length - 1))
-    i = np.arange(first, q + 1)
-    step = (rate / (i + 1.0))[:, None]
-    case[first : q + 1] += step * (env[q - i] - case[first : q + 1])
+    for i in range(first, q + 1):
+        step = rate / (i + 1.0)
+        for d in range(case.shape[1]):
+            c = case[i, d]
+            case[i, d] = c + step * (env[q - i, d] - c)
 
 
 def prediction_error(
@@ -81,14 +128,28 @@ def value_bins(values: NDArray[np.float64], bins: int) -> NDArray[np.int64]:
     return np.minimum((np.clip(values, 0.0, 1.0) * bins).astype(np.int64), bins - 1)
 
 
+def value_bin(value: float, bins: int) -> int:
+    """:func:`value_bins` of one finite value."""
+    return min(int(clip01(value) * bins), bins - 1)
+
+
+def table_value(rewards: NDArray[np.float64], values: list[float]) -> float:
+    """Mean over the parameters of ``rewards`` ``(K, bins)`` at the bin of each of
+    ``values`` (K < 8 finite floats): ``rewards[arange(K), value_bins(values)].mean()``."""
+    bins = rewards.shape[1]
+    return small_mean([rewards.item(k, value_bin(v, bins)) for k, v in enumerate(values)])
+
+
 def update_rewards(
     rewards: NDArray[np.float64], values: NDArray[np.float64], reward: float, rate: float
 ) -> None:
     """Expected-reward update ``R ← R + rate·(r − R)`` of the bin each parameter value
     ``values`` ``(K,)`` fell in; ``rewards`` is ``(K, bins)``, updated in place."""
-    k = np.arange(rewards.shape[0])
-    b = value_bins(values, rewards.shape[1])
-    rewards[k, b] += rate * (reward - rewards[k, b])
+    bins = rewards.shape[1]
+    for k, v in enumerate(values.tolist()):
+        b = value_bin(v, bins)
+        r = rewards.item(k, b)
+        rewards[k, b] = r + rate * (reward - r)
 
 
 def choose_values(

@@ -223,27 +223,62 @@ class Perceiver:
 
     def goal_progress(self) -> float:
         """Reduction of the distance to the goal over the interval (m)."""
-        before = float(np.hypot(*(self.goal - self.start)))
-        after = float(np.hypot(*(self.goal - self.last)))
-        return before - after
+        b = self.batch
+        return _goal_progress(b.goal, b.start, b.last, self.row)
 
     def inputs(self) -> NDArray[np.float64]:
         """The interval's ``(J,)`` normalised inputs."""
         n = max(1, self.steps)
-        sums = self.sums
         if self.representation == "low":
-            return np.clip(sums / n, 0.0, 1.0)
-        span = self.v_max * self.dt * n
-        net = float(np.hypot(*(self.last - self.start)))
-        values = np.array(
-            [
-                sums[0] / n,
-                sums[1] / n,
-                net / span,
-                0.5 + 0.5 * self.goal_progress() / span,
-            ]
-        )
-        return np.clip(values, 0.0, 1.0)
+            return np.clip(self.sums / n, 0.0, 1.0)
+        out = np.empty(J)
+        b = self.batch
+        _high_inputs(b.goal, b.start, b.last, b.sums, self.row, n, self.v_max, self.dt, out)
+        return out
+
+
+@numba.njit(cache=True)
+def _goal_progress(
+    goal: NDArray[np.float64], start: NDArray[np.float64], last: NDArray[np.float64], row: int
+) -> float:  # pragma: no cover - compiled
+    """:meth:`Perceiver.goal_progress` of ``row``: ``hypot`` is the C library's, as numpy's
+    ``np.hypot`` is, so the same bits as the numpy expression it replaced."""
+    before = np.hypot(goal[row, 0] - start[row, 0], goal[row, 1] - start[row, 1])
+    after = np.hypot(goal[row, 0] - last[row, 0], goal[row, 1] - last[row, 1])
+    return before - after
+
+
+@numba.njit(cache=True)
+def _clip01(x: float) -> float:  # pragma: no cover - compiled
+    """``np.clip(x, 0.0, 1.0)`` (NaN and -0.0 kept)."""
+    if x < 0.0:
+        return 0.0
+    if x > 1.0:
+        return 1.0
+    return x
+
+
+@numba.njit(cache=True)
+def _high_inputs(
+    goal: NDArray[np.float64],
+    start: NDArray[np.float64],
+    last: NDArray[np.float64],
+    sums: NDArray[np.float64],
+    row: int,
+    n: int,
+    v_max: float,
+    dt: float,
+    out: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled
+    """The high-level inputs of ``row`` over ``n`` steps into ``out`` ``(J,)``: the
+    operations, in order, of the numpy expressions they replaced (no fastmath)."""
+    span = v_max * dt * n
+    net = np.hypot(last[row, 0] - start[row, 0], last[row, 1] - start[row, 1])
+    progress = _goal_progress(goal, start, last, row)
+    out[0] = _clip01(sums[row, 0] / n)
+    out[1] = _clip01(sums[row, 1] / n)
+    out[2] = _clip01(net / span)
+    out[3] = _clip01(0.5 + 0.5 * progress / span)
 
 
 class History:
