@@ -65,6 +65,28 @@ def normalise(values: NDArray[np.float64], ranges: NDArray[np.float64]) -> NDArr
     return np.clip((values - low) / (high - low), 0.0, 1.0)
 
 
+class Scale:
+    """:func:`denormalise` of one setting, on Python floats: what the tuners' cycle calls
+    every control interval, where numpy's per-call cost is most of the work. The same
+    IEEE operations as :func:`denormalise` (``low + clip(u) · (high − low)``), so the
+    same bits."""
+
+    def __init__(self, ranges: NDArray[np.float64]) -> None:
+        self.low: list[float] = ranges[:, 0].tolist()
+        self.span: list[float] = (ranges[:, 1] - ranges[:, 0]).tolist()
+
+    def params(self, unit: list[float]) -> SchemaParams:
+        """``SchemaParams.from_array(denormalise(np.array(unit), ranges))``, bit for bit:
+        ``unit`` ``(4,)`` normalised values, clipped here to [0, 1] as ``np.clip`` does
+        (NaN and -0.0 kept)."""
+        return SchemaParams(
+            *[
+                lo + (0.0 if u < 0.0 else 1.0 if u > 1.0 else u) * sp
+                for lo, u, sp in zip(self.low, unit, self.span, strict=True)
+            ]
+        )
+
+
 def denormalise(unit: NDArray[np.float64], ranges: NDArray[np.float64]) -> NDArray[np.float64]:
     """Map normalised values ``(..., 4)`` in [0, 1] back to physical units."""
     low, high = ranges[:, 0], ranges[:, 1]

@@ -41,10 +41,10 @@ from sins.cbr.exploration import Match, Trial, accepts, exploration_rules
 from sins.cbr.library import CaseLibrary, D, K, LibraryShape
 from sins.cbr.outcome import outcome_rule
 from sins.cbr.perception import History, J, Perceiver
-from sins.cbr.retrieve import retrieve
+from sins.cbr.retrieve import _scan, retrieve
 from sins.cbr.trace import CycleRecord
 from sins.config import SinsConfig
-from sins.params import SchemaParams, denormalise, normalise
+from sins.params import Scale, SchemaParams, denormalise, normalise
 
 log = logging.getLogger(__name__)
 
@@ -83,11 +83,14 @@ class SinsTuner:
             library if library is not None else CaseLibrary(shape, config.cbr.reward_prior)
         )
         self.ranges = config.ranges.as_array()
+        self._scale = Scale(self.ranges)
         self.weights = np.ones(D)
         self.history = History(config.cbr.history_depth, D)
         self.stats = CycleStats()
         self._initial = normalise(config.params.to_params().as_array(), self.ranges)
         self._outputs = self._initial.copy()
+        self._used: list[float] = self._outputs.tolist()
+        """``self._outputs`` as floats (the values of the interval's association)."""
         self._params = SchemaParams.from_array(denormalise(self._outputs, self.ranges))
         self._match: Match | None = None
         self._rng = np.random.default_rng(0)
@@ -186,13 +189,16 @@ class SinsTuner:
     # ---------------------------------------------------------------- cycle
 
     def _set_outputs(self, outputs: NDArray[np.float64]) -> None:
-        self._outputs = np.clip(outputs, 0.0, 1.0)
-        self._params = SchemaParams.from_array(denormalise(self._outputs, self.ranges))
+        # On floats: np.clip and denormalise of four values cost more than their sums
+        # (learning.clip01_list and Scale.params are the same operations, bit for bit).
+        self._used = learning.clip01_list(outputs.tolist())
+        self._outputs = np.array(self._used)
+        self._params = self._scale.params(self._used)
 
     def _cycle(self, perceiver: Perceiver, now: float) -> None:
         """One CBR cycle at the end of a control interval (paper Algorithm 1)."""
         self.stats.cycles += 1
-        used = self._outputs.copy()
+        used = self._outputs  # _set_outputs replaces the array, never writes into it
         env, env_len = self._perceive(perceiver)
         rho, contacts = self.outcome.rho(perceiver, self._v_max), perceiver.contacts
         if self._held is not None:
@@ -220,10 +226,7 @@ class SinsTuner:
     def _perceive(self, perceiver: Perceiver) -> tuple[NDArray[np.float64], int]:
         """Push the interval's association (inputs, outputs in use) onto E; return E
         ``(H, D)`` (newest first) and its valid length."""
-        association = np.empty(D)
-        association[:J] = perceiver.inputs()
-        association[J:] = self._outputs
-        self.history.push(association)
+        self.history.push(np.concatenate((perceiver.inputs(), self._outputs)))
         return self.history.view(), self.history.length
 
     def _learn(
@@ -241,8 +244,8 @@ class SinsTuner:
         if last is None:
             return Verdict()
         reward = 1.0 - rho
-        expected = self._table_value(last, env)
-        good = contacts == 0 and reward >= self._expected(last, env)
+        expected = self._table_value(last, self._used)  # env[0, J:], the outputs used
+        good = contacts == 0 and reward >= self._expected(expected)
         if not self._learning:
             return Verdict(good=good, expected=expected)
         lib, rules = self.library, self.rules
@@ -251,7 +254,7 @@ class SinsTuner:
         if good or self.cbr.reward == "none":
             extended = self._reinforce(last, env, env_len, reward)
             if trial is None and rules.placement.probes(self._rng):
-                own = self._table_value(last, lib.cases[last.n, last.q : last.q + 1])
+                own = self._table_value(last, lib.cases[last.n, last.q, J:].tolist())
                 self._trial = Trial(last, self._probe(last), rules.commit.bar(own, reward))
             return Verdict(good, "reinforce", extended, expected)
         self._rewarded(last, env, reward)
@@ -271,21 +274,20 @@ class SinsTuner:
         """A good interval (or any, without external reward): update the rewards and the
         prediction statistics, reinforce the case, and extend it when it predicted well
         at its end; returns whether it was extended."""
-        cbr, lib = self.cbr, self.library
-        case = lib.cases[m.n]
+        cbr, lib, n = self.cbr, self.library, m.n
+        case = lib.cases[n]
         self._rewarded(m, env, reward)
         self.stats.good += 1
         self._bad_run = 0
         error = learning.prediction_error(case[m.q, :J], env[0, :J], self.weights[:J])
-        predicted = learning.is_good_prediction(
-            error, int(lib.pred_used[m.n]), float(lib.pred_mean[m.n]), float(lib.pred_var[m.n])
-        )
-        lib.pred_used[m.n], lib.pred_mean[m.n], lib.pred_var[m.n] = learning.update_stats(
-            int(lib.pred_used[m.n]), float(lib.pred_mean[m.n]), float(lib.pred_var[m.n]), error
+        used, mean, var = lib.pred_used.item(n), lib.pred_mean.item(n), lib.pred_var.item(n)
+        predicted = learning.is_good_prediction(error, used, mean, var)
+        lib.pred_used[n], lib.pred_mean[n], lib.pred_var[n] = learning.update_stats(
+            used, mean, var, error
         )
         learning.reinforce(case, env, env_len, m.q, cbr.learning_rate)
         self.stats.reinforced += 1
-        last = int(lib.lengths[m.n]) - 1
+        last = lib.lengths.item(n) - 1
         if not (predicted and m.q == last and last + 1 < lib.shape.max_case_size):
             return False
         case[last + 1] = case[last]
@@ -311,7 +313,7 @@ class SinsTuner:
         explored = learning.explore(
             case[m.q, J:], step, table, cbr.adaptation, cbr.temperature, self._rng
         )
-        bar = rules.commit.bar(self._table_value(m, case[m.q : m.q + 1]), None)
+        bar = rules.commit.bar(self._table_value(m, case[m.q, J:].tolist()), None)
         self._trial = rules.placement.place(case[m.q, J:], explored, Trial(m, explored, bar))
         if self._trial is not None and self.cbr.stuck_hold > 1 and self.outcome.stuck:
             self._held = []  # an escape takes many intervals: judge the trial over them
@@ -381,18 +383,18 @@ class SinsTuner:
             self._rng,
         )
 
-    def _table_value(self, m: Match, env: NDArray[np.float64]) -> float:
-        """Mean expected reward, over the parameters, of the bins of the values used."""
-        table = self.library.rewards[m.n, self._slot(m.q)]
-        bins = learning.value_bins(env[0, J:], table.shape[1])
-        return float(table[np.arange(K), bins].mean())
+    def _table_value(self, m: Match, values: list[float]) -> float:
+        """Mean expected reward, over the parameters, of the bins of ``values`` ``(K,)``
+        (outputs, normalised) in case ``m``'s table."""
+        return learning.table_value(self.library.rewards[m.n, self._slot(m.q)], values)
 
-    def _expected(self, m: Match, env: NDArray[np.float64]) -> float:
-        """The reward an outcome must reach to count as good: the fixed threshold, or what
-        the values just used have earned in this case so far (``good_outcome: expected``)."""
+    def _expected(self, table_value: float) -> float:
+        """The reward an outcome must reach to count as good: the fixed threshold, or
+        ``table_value``, what the values just used have earned in this case so far
+        (``good_outcome: expected``)."""
         if self.cbr.good_outcome == "threshold" or self.cbr.reward == "none":
             return 1.0 - self.cbr.good_threshold
-        return self._table_value(m, env)
+        return table_value
 
     def _slot(self, q: int) -> int:
         """The reward table of case position ``q``."""
@@ -403,19 +405,29 @@ class SinsTuner:
         lib = self.library
         if lib.n_cases == 0:
             return self._create(env) if self._learning else None
-        n, p, sm = retrieve(
-            lib.cases[: lib.n_cases], lib.lengths[: lib.n_cases], env, env_len, self.weights
-        )
-        used, mean, var = int(lib.match_used[n]), float(lib.match_mean[n]), float(lib.match_var[n])
+        n, p, sm = self._best(env, env_len)
+        used, mean, var = lib.match_used.item(n), lib.match_mean.item(n), lib.match_var.item(n)
         if not self._learning:
-            return Match(n, p, min(p + 1, int(lib.lengths[n]) - 1), sm)
+            return Match(n, p, min(p + 1, lib.lengths.item(n) - 1), sm)
         if not lib.full and learning.is_poor_match(sm, used, mean, var):
             return self._create(env)
         lib.match_used[n], lib.match_mean[n], lib.match_var[n] = learning.update_stats(
             used, mean, var, sm
         )
-        q = min(p + 1, int(lib.lengths[n]) - 1)
+        q = min(p + 1, lib.lengths.item(n) - 1)
         return Match(n, p, q, sm)
+
+    def _best(self, env: NDArray[np.float64], env_len: int) -> tuple[int, int, float]:
+        """``retrieve`` over the library's cases: its compiled scan called directly, since
+        the library's arrays already have the kernel's layout (``retrieve`` checks and
+        converts them, which costs more than the scan of a small library); on a bad
+        value, ``retrieve`` itself raises its error."""
+        lib = self.library
+        cases, lengths = lib.cases[: lib.n_cases], lib.lengths[: lib.n_cases]
+        status, n, p, sm = _scan(cases, lengths, env[: min(env_len, cases.shape[1])], self.weights)
+        if status != 0:
+            return retrieve(cases, lengths, env, env_len, self.weights)
+        return n, p, sm
 
     def _create(self, env: NDArray[np.float64]) -> Match:
         """A new case: the current association, then one that keeps its inputs and
