@@ -5,11 +5,12 @@ arrays; none allocates more than a few ``(L, D)`` rows.
 
 The cycle runs these once per control interval on a handful of numbers, where a numpy
 call costs more than its arithmetic; the per-interval ones are therefore written on
-Python floats (or as a small compiled kernel) doing *the same IEEE operations in the
-same order* as the numpy expression they replace — :func:`clip01` is ``np.clip(x, 0, 1)``
-(NaN and -0.0 kept), a left-to-right sum of fewer than 8 terms is numpy's (its pairwise
-summation only splits from 8 on), and ``tests/cbr/test_cycle_identity.py`` holds every
-number of many runs to the bits they had before.
+Python floats or as small compiled kernels (no fastmath) doing *the same IEEE
+operations in the same order* as the numpy expressions they replaced:
+``x < 0 → 0, x > 1 → 1, else x`` is ``np.clip(x, 0, 1)`` (NaN and -0.0 kept), and a
+left-to-right sum of fewer than 8 terms is numpy's (its pairwise summation only splits
+from 8 on). ``tests/cbr/test_cycle_identity.py`` holds every number of many runs to
+the bits they had before.
 
 Timeline (docs/design.md, *Timeline and alignment*): at interval ``t`` the match
 ``(n, p)`` aligned ``C(p)`` with ``E^t(0)`` and installed the outputs of ``C(q)``,
@@ -26,30 +27,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 
-def clip01(x: float) -> float:
-    """``np.clip(x, 0.0, 1.0)`` for one float, bit for bit: NaN and -0.0 come back as
-    they went in (numpy keeps ``x`` unless it is below 0 or above 1)."""
-    if x < 0.0:
-        return 0.0
-    if x > 1.0:
-        return 1.0
-    return x
-
-
 def clip01_list(values: list[float]) -> list[float]:
-    """:func:`clip01` of every value."""
+    """``np.clip(values, 0.0, 1.0).tolist()`` on floats, bit for bit: NaN and -0.0 come
+    back as they went in (numpy keeps ``x`` unless it is below 0 or above 1)."""
     return [0.0 if x < 0.0 else 1.0 if x > 1.0 else x for x in values]
-
-
-def small_mean(values: list[float]) -> float:
-    """``float(np.mean(values))`` for 1 to 7 values, bit for bit: numpy sums fewer than 8
-    terms left to right, starting from the first, then divides by the count."""
-    if not 0 < len(values) < 8:
-        raise ValueError(f"small_mean takes 1 to 7 values, got {len(values)}")
-    total = values[0]
-    for v in values[1:]:
-        total += v
-    return total / len(values)
 
 
 def update_stats(used: int, mean: float, var: float, value: float) -> tuple[int, float, float]:
@@ -128,16 +109,31 @@ def value_bins(values: NDArray[np.float64], bins: int) -> NDArray[np.int64]:
     return np.minimum((np.clip(values, 0.0, 1.0) * bins).astype(np.int64), bins - 1)
 
 
-def value_bin(value: float, bins: int) -> int:
-    """:func:`value_bins` of one finite value."""
-    return min(int(clip01(value) * bins), bins - 1)
+def table_value(rewards: NDArray[np.float64], values: NDArray[np.float64]) -> float:
+    """Mean over the parameters of ``rewards`` ``(K, bins)`` at the bin of each of the
+    finite ``values`` ``(K,)``, K < 8: ``rewards[arange(K), value_bins(values)].mean()``
+    bit for bit (numpy sums fewer than 8 terms left to right)."""
+    if not 0 < values.shape[0] < 8:
+        raise ValueError(f"table_value takes 1 to 7 values, got {values.shape[0]}")
+    return float(_table_value(rewards, values))
 
 
-def table_value(rewards: NDArray[np.float64], values: list[float]) -> float:
-    """Mean over the parameters of ``rewards`` ``(K, bins)`` at the bin of each of
-    ``values`` (K < 8 finite floats): ``rewards[arange(K), value_bins(values)].mean()``."""
+@numba.njit(cache=True)
+def _bin(value: float, bins: int) -> int:  # pragma: no cover - compiled
+    """:func:`value_bins` of one value (``int`` truncates as ``astype(int64)`` does)."""
+    x = 0.0 if value < 0.0 else 1.0 if value > 1.0 else value
+    return min(int(x * bins), bins - 1)
+
+
+@numba.njit(cache=True)
+def _table_value(
+    rewards: NDArray[np.float64], values: NDArray[np.float64]
+) -> float:  # pragma: no cover - compiled
     bins = rewards.shape[1]
-    return small_mean([rewards.item(k, value_bin(v, bins)) for k, v in enumerate(values)])
+    total = rewards[0, _bin(values[0], bins)]
+    for k in range(1, values.shape[0]):
+        total += rewards[k, _bin(values[k], bins)]
+    return total / values.shape[0]
 
 
 def update_rewards(
@@ -145,10 +141,17 @@ def update_rewards(
 ) -> None:
     """Expected-reward update ``R ← R + rate·(r − R)`` of the bin each parameter value
     ``values`` ``(K,)`` fell in; ``rewards`` is ``(K, bins)``, updated in place."""
+    _update_rewards(rewards, values, reward, rate)
+
+
+@numba.njit(cache=True)
+def _update_rewards(
+    rewards: NDArray[np.float64], values: NDArray[np.float64], reward: float, rate: float
+) -> None:  # pragma: no cover - compiled
     bins = rewards.shape[1]
-    for k, v in enumerate(values.tolist()):
-        b = value_bin(v, bins)
-        r = rewards.item(k, b)
+    for k in range(values.shape[0]):
+        b = _bin(values[k], bins)
+        r = rewards[k, b]
         rewards[k, b] = r + rate * (reward - r)
 
 

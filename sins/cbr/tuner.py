@@ -89,8 +89,6 @@ class SinsTuner:
         self.stats = CycleStats()
         self._initial = normalise(config.params.to_params().as_array(), self.ranges)
         self._outputs = self._initial.copy()
-        self._used: list[float] = self._outputs.tolist()
-        """``self._outputs`` as floats (the values of the interval's association)."""
         self._params = SchemaParams.from_array(denormalise(self._outputs, self.ranges))
         self._match: Match | None = None
         self._rng = np.random.default_rng(0)
@@ -191,9 +189,9 @@ class SinsTuner:
     def _set_outputs(self, outputs: NDArray[np.float64]) -> None:
         # On floats: np.clip and denormalise of four values cost more than their sums
         # (learning.clip01_list and Scale.params are the same operations, bit for bit).
-        self._used = learning.clip01_list(outputs.tolist())
-        self._outputs = np.array(self._used)
-        self._params = self._scale.params(self._used)
+        unit = learning.clip01_list(outputs.tolist())
+        self._outputs = np.array(unit)
+        self._params = self._scale.params(unit)
 
     def _cycle(self, perceiver: Perceiver, now: float) -> None:
         """One CBR cycle at the end of a control interval (paper Algorithm 1)."""
@@ -244,7 +242,7 @@ class SinsTuner:
         if last is None:
             return Verdict()
         reward = 1.0 - rho
-        expected = self._table_value(last, self._used)  # env[0, J:], the outputs used
+        expected = self._table_value(last, env[0, J:])
         good = contacts == 0 and reward >= self._expected(expected)
         if not self._learning:
             return Verdict(good=good, expected=expected)
@@ -254,7 +252,7 @@ class SinsTuner:
         if good or self.cbr.reward == "none":
             extended = self._reinforce(last, env, env_len, reward)
             if trial is None and rules.placement.probes(self._rng):
-                own = self._table_value(last, lib.cases[last.n, last.q, J:].tolist())
+                own = self._table_value(last, lib.cases[last.n, last.q, J:])
                 self._trial = Trial(last, self._probe(last), rules.commit.bar(own, reward))
             return Verdict(good, "reinforce", extended, expected)
         self._rewarded(last, env, reward)
@@ -313,7 +311,7 @@ class SinsTuner:
         explored = learning.explore(
             case[m.q, J:], step, table, cbr.adaptation, cbr.temperature, self._rng
         )
-        bar = rules.commit.bar(self._table_value(m, case[m.q, J:].tolist()), None)
+        bar = rules.commit.bar(self._table_value(m, case[m.q, J:]), None)
         self._trial = rules.placement.place(case[m.q, J:], explored, Trial(m, explored, bar))
         if self._trial is not None and self.cbr.stuck_hold > 1 and self.outcome.stuck:
             self._held = []  # an escape takes many intervals: judge the trial over them
@@ -383,7 +381,7 @@ class SinsTuner:
             self._rng,
         )
 
-    def _table_value(self, m: Match, values: list[float]) -> float:
+    def _table_value(self, m: Match, values: NDArray[np.float64]) -> float:
         """Mean expected reward, over the parameters, of the bins of ``values`` ``(K,)``
         (outputs, normalised) in case ``m``'s table."""
         return learning.table_value(self.library.rewards[m.n, self._slot(m.q)], values)
