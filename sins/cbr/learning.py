@@ -166,20 +166,59 @@ def choose_values(
     """
     n_params, bins = rewards.shape
     if method == "stochastic":
-        logits = rewards / temperature
-        logits = logits - logits.max(axis=1, keepdims=True)
-        prob = np.exp(logits)
-        prob /= prob.sum(axis=1, keepdims=True)
-        cum = np.cumsum(prob, axis=1)
+        # exp and the row sums stay numpy's (its exp is its own SIMD code, its sums of 8
+        # or more terms pairwise); the rest, compiled, is the same operations per element
+        prob = np.exp(_logits(rewards, temperature))
+        total = prob.sum(axis=1, keepdims=True)
         u = np.asarray(rng.random(n_params))
-        chosen = np.minimum((cum < u[:, None]).sum(axis=1), bins - 1)
-        return (chosen + rng.random(n_params)) / bins
+        return _draw_bins(prob, total, u, np.asarray(rng.random(n_params)))
     if method == "select-best":
         best = rewards.max(axis=1, keepdims=True)
         jitter = rng.random(rewards.shape)
         chosen = np.argmax(np.where(rewards >= best - 1e-12, jitter, -1.0), axis=1)
         return (chosen + 0.5) / bins
     raise ValueError(f"unknown adaptation method {method!r}")
+
+
+@numba.njit(cache=True)
+def _logits(
+    rewards: NDArray[np.float64], temperature: float
+) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """``R / temperature`` less its row maximum."""
+    out = rewards / temperature
+    for k in range(out.shape[0]):
+        top = out[k, 0]
+        for j in range(1, out.shape[1]):
+            if out[k, j] > top:
+                top = out[k, j]
+        for j in range(out.shape[1]):
+            out[k, j] = out[k, j] - top
+    return out
+
+
+@numba.njit(cache=True)
+def _draw_bins(
+    prob: NDArray[np.float64],
+    total: NDArray[np.float64],
+    u: NDArray[np.float64],
+    offset: NDArray[np.float64],
+) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """Row ``k``: the bin where the cumulative ``prob / total`` first reaches ``u[k]``
+    (counted as numpy's ``(cum < u).sum()``, at most the last bin), plus ``offset[k]``,
+    over the bins. ``prob`` is normalised in place."""
+    n_params, bins = prob.shape
+    out = np.empty(n_params)
+    for k in range(n_params):
+        below = 0
+        cum = 0.0
+        for j in range(bins):
+            p = prob[k, j] / total[k, 0]
+            prob[k, j] = p
+            cum = p if j == 0 else cum + p
+            if cum < u[k]:
+                below += 1
+        out[k] = (min(below, bins - 1) + offset[k]) / bins
+    return out
 
 
 def explore(
@@ -191,8 +230,19 @@ def explore(
     rng: np.random.Generator,
 ) -> NDArray[np.float64]:
     """New outputs ``(1 − ρ)·C_k + ρ·random_k`` (paper 4.4) for ``outputs`` ``(K,)``."""
-    chosen = choose_values(rewards, method, temperature, rng)
-    return np.clip((1.0 - rho) * outputs + rho * chosen, 0.0, 1.0)
+    return _mix(outputs, rho, choose_values(rewards, method, temperature, rng))
+
+
+@numba.njit(cache=True)
+def _mix(
+    outputs: NDArray[np.float64], rho: float, chosen: NDArray[np.float64]
+) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """``np.clip((1.0 - rho) * outputs + rho * chosen, 0.0, 1.0)`` per element."""
+    out = np.empty(outputs.shape[0])
+    for k in range(outputs.shape[0]):
+        x = (1.0 - rho) * outputs[k] + rho * chosen[k]
+        out[k] = 0.0 if x < 0.0 else 1.0 if x > 1.0 else x
+    return out
 
 
 def confident_step(rho: float, good: int, count: float, bad_run: int) -> float:
