@@ -13,9 +13,12 @@ Two jobs:
   --write-reference``.
 * **timing** — the default run prints, per configuration, the median CPU µs of one
   ``end_interval`` call (``time.thread_time_ns`` around each call) and the whole
-  trials' CPU µs per body step.
+  trials' CPU µs per body step (lowest of ``--repeat`` runs).
 
-Run with ``python -m benchmarks.bench_cycle`` (``--trials N``, ``--time-limit S``).
+Run with ``python -m benchmarks.bench_cycle`` (``--trials N``, ``--time-limit S``,
+``--cases NAME…``). To time another tree's tuners (e.g. main's) under the same load, run
+this file with that tree first on ``PYTHONPATH``:
+``PYTHONPATH=/path/to/main python benchmarks/bench_cycle.py``.
 """
 
 from __future__ import annotations
@@ -195,6 +198,9 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--time-limit", type=float, default=TIME_LIMIT)
     ap.add_argument("--cases", nargs="*", default=["default", "paper", "momentum"])
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="runs of each row; the lowest of their medians is shown (the "
+                         "least disturbed by other processes)")
     args = ap.parse_args()
     if args.write_reference:
         meta = {"trials": TRIALS, "time_limit": TIME_LIMIT, "seed": SEED}
@@ -206,7 +212,8 @@ def main() -> None:
     print("|---|---|---:|---:|")
     for name in args.cases:
         for w in WORLDS:
-            cycle, step = time_cycles(name, w, args.trials, args.time_limit)
+            runs = [time_cycles(name, w, args.trials, args.time_limit) for _ in range(args.repeat)]
+            cycle, step = min(r[0] for r in runs), min(r[1] for r in runs)
             print(f"| {name} | {w} | {cycle:.1f} | {step:.2f} |", flush=True)
 
 

@@ -65,6 +65,12 @@ def normalise(values: NDArray[np.float64], ranges: NDArray[np.float64]) -> NDArr
     return np.clip((values - low) / (high - low), 0.0, 1.0)
 
 
+def clip_unit(values: list[float]) -> list[float]:
+    """``np.clip(values, 0.0, 1.0).tolist()`` on floats, bit for bit: NaN and -0.0 come
+    back as they went in (numpy keeps ``x`` unless it is below 0 or above 1)."""
+    return [0.0 if x < 0.0 else 1.0 if x > 1.0 else x for x in values]
+
+
 class Scale:
     """:func:`denormalise` of one setting, on Python floats: what the tuners' cycle calls
     every control interval, where numpy's per-call cost is most of the work. The same
@@ -77,13 +83,9 @@ class Scale:
 
     def params(self, unit: list[float]) -> SchemaParams:
         """``SchemaParams.from_array(denormalise(np.array(unit), ranges))``, bit for bit:
-        ``unit`` ``(4,)`` normalised values, clipped here to [0, 1] as ``np.clip`` does
-        (NaN and -0.0 kept)."""
+        ``unit`` ``(4,)`` normalised values, clipped here to [0, 1] (:func:`clip_unit`)."""
         return SchemaParams(
-            *[
-                lo + (0.0 if u < 0.0 else 1.0 if u > 1.0 else u) * sp
-                for lo, u, sp in zip(self.low, unit, self.span, strict=True)
-            ]
+            *[lo + u * sp for lo, u, sp in zip(self.low, clip_unit(unit), self.span, strict=True)]
         )
 
 

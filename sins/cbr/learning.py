@@ -22,15 +22,11 @@ prediction and extension all index with ``q``.
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 from numpy.typing import NDArray
-
-
-def clip01_list(values: list[float]) -> list[float]:
-    """``np.clip(values, 0.0, 1.0).tolist()`` on floats, bit for bit: NaN and -0.0 come
-    back as they went in (numpy keeps ``x`` unless it is below 0 or above 1)."""
-    return [0.0 if x < 0.0 else 1.0 if x > 1.0 else x for x in values]
 
 
 def update_stats(used: int, mean: float, var: float, value: float) -> tuple[int, float, float]:
@@ -262,10 +258,10 @@ def confident_step(rho: float, good: int, count: float, bad_run: int) -> float:
 def is_poor_match(sm: float, used: int, mean: float, var: float) -> bool:
     """Relative-similarity criterion: worse than the case's mean past match by more than
     one standard deviation. Needs two past matches (before that there is no spread)."""
-    return used >= 2 and sm > mean + float(np.sqrt(max(var, 0.0)))
+    return used >= 2 and sm > mean + math.sqrt(max(var, 0.0))  # as np.sqrt: correctly rounded
 
 
 def is_good_prediction(error: float, used: int, mean: float, var: float) -> bool:
     """The case predicted within one standard deviation of its mean predictive
     similarity (the first prediction always counts as good: nothing to compare with)."""
-    return used == 0 or error <= mean + float(np.sqrt(max(var, 0.0)))
+    return used == 0 or error <= mean + math.sqrt(max(var, 0.0))

@@ -31,6 +31,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,14 +45,15 @@ from sins.cbr.perception import History, J, Perceiver
 from sins.cbr.retrieve import _scan, retrieve
 from sins.cbr.trace import CycleRecord
 from sins.config import SinsConfig
-from sins.params import Scale, SchemaParams, denormalise, normalise
+from sins.params import Scale, SchemaParams, clip_unit, denormalise, normalise
 
 log = logging.getLogger(__name__)
 
 
-@dataclass(frozen=True)
-class Verdict:
-    """How the last interval was judged and what learning did (for the trace)."""
+class Verdict(NamedTuple):
+    """How the last interval was judged and what learning did (for the trace); a named
+    tuple, not a frozen dataclass: one is made every cycle, a tuple at a third of the
+    cost."""
 
     good: bool = False
     action: str = "none"
@@ -188,8 +190,8 @@ class SinsTuner:
 
     def _set_outputs(self, outputs: NDArray[np.float64]) -> None:
         # On floats: np.clip and denormalise of four values cost more than their sums
-        # (learning.clip01_list and Scale.params are the same operations, bit for bit).
-        unit = learning.clip01_list(outputs.tolist())
+        # (clip_unit and Scale.params are the same operations, bit for bit).
+        unit = clip_unit(outputs.tolist())
         self._outputs = np.array(unit)
         self._params = self._scale.params(unit)
 

@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from sins.config import MomentumConfig, ParamDeltas
 from sins.momentum.situation import Situation
-from sins.params import PARAM_NAMES
+from sins.params import PARAM_NAMES, clip_unit
 
 Table = dict[Situation, NDArray[np.float64]]
 """Situation → ``(4, 2)`` ``[low, high]`` per gain in ``PARAM_NAMES`` order."""
@@ -77,4 +77,6 @@ def adjust(
     """The gains ``unit`` ``(4,)`` (normalised to [0, 1] by their ranges) moved by one draw
     from ``row`` ``(4, 2)`` and clamped to [0, 1]. Draws ``rng.uniform`` once per gain."""
     change = rng.uniform(row[:, 0], row[:, 1])
-    return np.clip(unit + change, 0.0, 1.0)
+    # on floats: np.clip(unit + change, 0, 1) costs more than its arithmetic (clip_unit
+    # is the same operations, bit for bit)
+    return np.array(clip_unit([u + c for u, c in zip(unit.tolist(), change.tolist(), strict=True)]))

@@ -45,5 +45,5 @@ def identify(
 def interval_situation(perceiver: Perceiver, config: MomentumConfig) -> Situation:
     """The situation of the interval ``perceiver`` holds (high-level representation:
     Obstacle-Density counts echoes within ``config.obstacle_radius``)."""
-    density, _, movement, towards = perceiver.inputs()
-    return identify(float(movement), float(2.0 * towards - 1.0), float(density), config)
+    density, _, movement, towards = perceiver.inputs().tolist()
+    return identify(movement, 2.0 * towards - 1.0, density, config)

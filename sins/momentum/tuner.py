@@ -12,7 +12,7 @@ from sins.cbr.perception import Perceiver
 from sins.config import SinsConfig
 from sins.momentum.rules import adjust, delta_table
 from sins.momentum.situation import Situation, interval_situation
-from sins.params import SchemaParams, denormalise, normalise
+from sins.params import Scale, SchemaParams, clip_unit, denormalise, normalise
 
 MODE = "momentum"
 """The ``mode`` column of Learning Momentum's trials."""
@@ -31,6 +31,7 @@ class MomentumTuner:
         self.momentum = config.momentum
         self.ranges = config.ranges.as_array()
         self.table = delta_table(config.momentum)
+        self._scale = Scale(self.ranges)
         self._initial = normalise(config.params.to_params().as_array(), self.ranges)
         self._unit = self._initial.copy()
         self._params = SchemaParams.from_array(denormalise(self._unit, self.ranges))
@@ -99,5 +100,8 @@ class MomentumTuner:
         return None
 
     def _set(self, unit: NDArray[np.float64]) -> None:
-        self._unit = np.clip(unit, 0.0, 1.0)
-        self._params = SchemaParams.from_array(denormalise(self._unit, self.ranges))
+        # On floats: the same operations as np.clip and denormalise, bit for bit, for a
+        # fraction of their cost on four values (sins.params.Scale)
+        values = clip_unit(unit.tolist())
+        self._unit = np.array(values)
+        self._params = self._scale.params(values)
