@@ -156,14 +156,3 @@ def test_match_and_prediction_criteria_use_a_correctly_rounded_sqrt() -> None:
         assert learning.is_good_prediction(edge, 1, mean, var)
         assert not learning.is_good_prediction(np.nextafter(edge, 9.0), 1, mean, var)
 
-
-def test_momentum_adjust_is_the_numpy_expression() -> None:
-    from sins.momentum.rules import BALLOONING, adjust
-
-    rng = np.random.default_rng(5)
-    for row in list(BALLOONING.values()) * 200:
-        unit = _values(rng, 1)[0]
-        seed = int(rng.integers(2**32))
-        a, b = np.random.default_rng(seed), np.random.default_rng(seed)
-        want = np.clip(unit + a.uniform(row[:, 0], row[:, 1]), 0.0, 1.0)
-        assert same(adjust(unit, row, b), want)

@@ -129,3 +129,14 @@ def test_bad_momentum_config_is_one_line(tmp_path, data, message) -> None:  # ty
 def test_the_default_config_tunes_with_sins() -> None:
     assert SinsConfig().tuner == "sins"
     assert SinsConfig().momentum.strategy == "ballooning"
+
+
+def test_adjust_is_bit_for_bit_the_numpy_expression() -> None:
+    """``adjust`` computes on floats what ``np.clip(unit + change, 0, 1)`` did."""
+    rng = np.random.default_rng(5)
+    for row in list(BALLOONING.values()) * 200:
+        unit = rng.random(4) * 1.4 - 0.2
+        seed = int(rng.integers(2**32))
+        a, b = np.random.default_rng(seed), np.random.default_rng(seed)
+        want = np.clip(unit + a.uniform(row[:, 0], row[:, 1]), 0.0, 1.0)
+        assert adjust(unit, row, b).tobytes() == want.tobytes()
