@@ -168,13 +168,9 @@ def digests(trials: int = TRIALS, time_limit: float = TIME_LIMIT) -> dict[str, s
     return out
 
 
-def time_cycles(name: str, world_name: str, trials: int, time_limit: float) -> tuple[float, float]:
-    """Median CPU µs of one ``end_interval`` call and CPU µs per body step of the whole
-    trials, for case ``name`` in ``world_name``."""
-    config = case_config(name, time_limit)
-    tuner = make_tuner(config)
-    inner: Callable[..., Any] = tuner.end_interval  # type: ignore[attr-defined]
-    samples: list[int] = []
+def _timed(tuner: Any, samples: list[int]) -> None:
+    """Make ``tuner.end_interval`` append its CPU ns per call to ``samples``."""
+    inner: Callable[..., Any] = tuner.end_interval
 
     def timed(percept: Any) -> Any:
         t0 = time.thread_time_ns()
@@ -182,13 +178,65 @@ def time_cycles(name: str, world_name: str, trials: int, time_limit: float) -> t
         samples.append(time.thread_time_ns() - t0)
         return out
 
-    tuner.end_interval = timed  # type: ignore[attr-defined]
-    steps = 0
+    tuner.end_interval = timed
+
+
+def time_cycles(name: str, world_name: str, trials: int, time_limit: float,
+                lockstep: int = 0) -> tuple[float, float]:
+    """Median CPU µs of one ``end_interval`` call and CPU µs per body step of the whole
+    trials, for case ``name`` in ``world_name``: one learner through ``iter_trials``, or
+    with ``lockstep`` N, N learners (seeds ``SEED``, ``SEED + 1``, …) in the batched
+    engine (µs per robot step)."""
+    config = case_config(name, time_limit)
+    samples: list[int] = []
+    w = world(world_name)
     t0 = time.thread_time_ns()
-    for rec in iter_trials(world(world_name), config, tuner, trials=trials, seed=SEED):
-        steps += rec.result.steps
+    if lockstep:
+        learners = [Learner(w, config, make_tuner(config), trials, SEED + i)
+                    for i in range(lockstep)]
+        for learner in learners:
+            _timed(learner.tuner, samples)
+        steps = sum(r.result.steps for records in run_lockstep(learners) for r in records)
+    else:
+        tuner = make_tuner(config)
+        _timed(tuner, samples)
+        steps = sum(r.result.steps for r in iter_trials(w, config, tuner, trials=trials,
+                                                         seed=SEED))
     total = time.thread_time_ns() - t0
     return statistics.median(samples) / 1e3, total / 1e3 / max(1, steps)
+
+
+def table(cases: list[str], trials: int, time_limit: float, lockstep: int, repeat: int) -> str:
+    """The timing table (Markdown) of :func:`time_cycles` for ``cases`` in both worlds."""
+    how = f"{lockstep} learners in lockstep" if lockstep else "one learner (iter_trials)"
+    lines = [
+        f"{how}, {trials} trials of at most {time_limit:g} s, lowest of {repeat} runs:",
+        "",
+        "| case | world | µs / end_interval (median) | CPU µs / body step |",
+        "|---|---|---:|---:|",
+    ]
+    for name in cases:
+        time_cycles(name, WORLDS[0], 1, 5.0, min(lockstep, 2))  # load kernels, warm caches
+        for w in WORLDS:
+            runs = [time_cycles(name, w, trials, time_limit, lockstep) for _ in range(repeat)]
+            cycle, step = min(r[0] for r in runs), min(r[1] for r in runs)
+            lines.append(f"| {name} | {w} | {cycle:.1f} | {step:.2f} |")
+    return "\n".join(lines)
+
+
+def run() -> str:
+    """The Markdown section of ``benchmarks/results.md``: one learner, and 32 in the
+    batched engine."""
+    cases = ["default", "paper", "momentum"]
+    return "\n\n".join(
+        [
+            "## The interval tuners' cycle (`end_interval`)",
+            "CPU time (`time.thread_time`) of one `end_interval` call — perceive, outcome, "
+            "learn, retrieve, adapt — and of the whole trials per body step.",
+            table(cases, 10, TIME_LIMIT, 0, 3),
+            table(cases[:1], 3, TIME_LIMIT, 32, 2),
+        ]
+    )
 
 
 def main() -> None:
@@ -198,6 +246,8 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--time-limit", type=float, default=TIME_LIMIT)
     ap.add_argument("--cases", nargs="*", default=["default", "paper", "momentum"])
+    ap.add_argument("--lockstep", type=int, default=0, metavar="N",
+                    help="time N learners of each case at once in the batched engine")
     ap.add_argument("--repeat", type=int, default=3,
                     help="runs of each row; the lowest of their medians is shown (the "
                          "least disturbed by other processes)")
@@ -208,13 +258,7 @@ def main() -> None:
         REFERENCE.write_text(text + "\n")
         print(f"wrote {REFERENCE}")
         return
-    print("| case | world | µs / end_interval (median) | CPU µs / body step |")
-    print("|---|---|---:|---:|")
-    for name in args.cases:
-        for w in WORLDS:
-            runs = [time_cycles(name, w, args.trials, args.time_limit) for _ in range(args.repeat)]
-            cycle, step = min(r[0] for r in runs), min(r[1] for r in runs)
-            print(f"| {name} | {w} | {cycle:.1f} | {step:.2f} |", flush=True)
+    print(table(args.cases, args.trials, args.time_limit, args.lockstep, args.repeat))
 
 
 if __name__ == "__main__":
