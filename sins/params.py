@@ -78,15 +78,16 @@ class Scale:
     same bits."""
 
     def __init__(self, ranges: NDArray[np.float64]) -> None:
-        self.low: list[float] = ranges[:, 0].tolist()
-        self.span: list[float] = (ranges[:, 1] - ranges[:, 0]).tolist()
+        self.low: tuple[float, ...] = tuple(ranges[:, 0].tolist())
+        self.span: tuple[float, ...] = tuple((ranges[:, 1] - ranges[:, 0]).tolist())
 
     def params(self, unit: list[float]) -> SchemaParams:
         """``SchemaParams.from_array(denormalise(np.array(unit), ranges))``, bit for bit:
         ``unit`` ``(4,)`` normalised values, clipped here to [0, 1] (:func:`clip_unit`)."""
-        return SchemaParams(
-            *[lo + u * sp for lo, u, sp in zip(self.low, clip_unit(unit), self.span, strict=True)]
-        )
+        a, b, c, d = clip_unit(unit)
+        la, lb, lc, ld = self.low
+        sa, sb, sc, sd = self.span
+        return SchemaParams(la + a * sa, lb + b * sb, lc + c * sc, ld + d * sd)
 
 
 def denormalise(unit: NDArray[np.float64], ranges: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -226,12 +226,13 @@ class Perceiver:
         b = self.batch
         return _goal_progress(b.goal, b.start, b.last, self.row)
 
-    def inputs(self) -> NDArray[np.float64]:
-        """The interval's ``(J,)`` normalised inputs."""
+    def inputs(self, out: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        """The interval's ``(J,)`` normalised inputs (written into ``out`` when given)."""
         n = max(1, self.steps)
+        if out is None:
+            out = np.empty(J)
         if self.representation == "low":
-            return np.clip(self.sums / n, 0.0, 1.0)
-        out = np.empty(J)
+            return np.clip(self.sums / n, 0.0, 1.0, out=out)
         b = self.batch
         _high_inputs(b.goal, b.start, b.last, b.sums, self.row, n, self.v_max, self.dt, out)
         return out

@@ -88,6 +88,7 @@ class SinsTuner:
         self._scale = Scale(self.ranges)
         self.weights = np.ones(D)
         self.history = History(config.cbr.history_depth, D)
+        self._association = np.empty(D)
         self.stats = CycleStats()
         self._initial = normalise(config.params.to_params().as_array(), self.ranges)
         self._outputs = self._initial.copy()
@@ -226,7 +227,10 @@ class SinsTuner:
     def _perceive(self, perceiver: Perceiver) -> tuple[NDArray[np.float64], int]:
         """Push the interval's association (inputs, outputs in use) onto E; return E
         ``(H, D)`` (newest first) and its valid length."""
-        self.history.push(np.concatenate((perceiver.inputs(), self._outputs)))
+        association = self._association
+        perceiver.inputs(association[:J])
+        association[J:] = self._outputs
+        self.history.push(association)  # copied into the history
         return self.history.view(), self.history.length
 
     def _learn(
