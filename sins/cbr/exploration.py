@@ -84,6 +84,11 @@ class ConfidenceStep:
 class Commit(Protocol):
     """What outputs on trial must earn to replace the case's."""
 
+    @property
+    def uses_case_value(self) -> bool:
+        """Whether :meth:`bar` reads ``case_value`` (the tuner skips computing it if not)."""
+        ...
+
     def bar(self, case_value: float, reward: float | None) -> float | None:
         """The bar for a trial proposed now: ``case_value`` is the expected reward of the
         case's own outputs, ``reward`` that of the interval just judged when it was good
@@ -95,6 +100,8 @@ class CommitGood:
     """``commit: good``: a good outcome is enough after a bad interval; a probe must
     beat the good interval before it."""
 
+    uses_case_value = False
+
     def bar(self, case_value: float, reward: float | None) -> float | None:
         return reward
 
@@ -102,6 +109,8 @@ class CommitGood:
 class CommitBetter:
     """``commit: better``: the trial must also beat the expected reward of the case's
     own outputs."""
+
+    uses_case_value = True
 
     def bar(self, case_value: float, reward: float | None) -> float | None:
         return case_value

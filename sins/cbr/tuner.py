@@ -248,8 +248,15 @@ class SinsTuner:
         if last is None:
             return Verdict()
         reward = 1.0 - rho
-        expected = self._table_value(last, env[0, J:])
-        good = contacts == 0 and reward >= self._expected(expected)
+        # the table's value before this interval's update: for the trace, and for the
+        # bar with good_outcome: expected (skipped when neither wants it)
+        judged = self.cbr.good_outcome == "expected" and self.cbr.reward != "none"
+        expected = (
+            self._table_value(last, env[0, J:])
+            if judged or self.on_cycle is not None
+            else float("nan")
+        )
+        good = contacts == 0 and reward >= (expected if judged else 1.0 - self.cbr.good_threshold)
         if not self._learning:
             return Verdict(good=good, expected=expected)
         lib, rules = self.library, self.rules
@@ -258,7 +265,7 @@ class SinsTuner:
         if good or self.cbr.reward == "none":
             extended = self._reinforce(last, env, env_len, reward)
             if trial is None and rules.placement.probes(self._rng):
-                own = self._table_value(last, lib.cases[last.n, last.q, J:])
+                own = self._case_value(last)
                 self._trial = Trial(last, self._probe(last), rules.commit.bar(own, reward))
             return Verdict(good, "reinforce", extended, expected)
         self._rewarded(last, env, reward)
@@ -317,7 +324,7 @@ class SinsTuner:
         explored = learning.explore(
             case[m.q, J:], step, table, cbr.adaptation, cbr.temperature, self._rng
         )
-        bar = rules.commit.bar(self._table_value(m, case[m.q, J:]), None)
+        bar = rules.commit.bar(self._case_value(m), None)
         self._trial = rules.placement.place(case[m.q, J:], explored, Trial(m, explored, bar))
         if self._trial is not None and self.cbr.stuck_hold > 1 and self.outcome.stuck:
             self._held = []  # an escape takes many intervals: judge the trial over them
@@ -392,13 +399,12 @@ class SinsTuner:
         (outputs, normalised) in case ``m``'s table."""
         return learning.table_value(self.library.rewards[m.n, self._slot(m.q)], values)
 
-    def _expected(self, table_value: float) -> float:
-        """The reward an outcome must reach to count as good: the fixed threshold, or
-        ``table_value``, what the values just used have earned in this case so far
-        (``good_outcome: expected``)."""
-        if self.cbr.good_outcome == "threshold" or self.cbr.reward == "none":
-            return 1.0 - self.cbr.good_threshold
-        return table_value
+    def _case_value(self, m: Match) -> float:
+        """The expected reward of case position ``m.q``'s own outputs, for the commit
+        rule's bar (NaN, not computed, for a rule that ignores it)."""
+        if not self.rules.commit.uses_case_value:
+            return float("nan")
+        return self._table_value(m, self.library.cases[m.n, m.q, J:])
 
     def _slot(self, q: int) -> int:
         """The reward table of case position ``q``."""
