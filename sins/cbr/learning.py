@@ -76,7 +76,7 @@ def reinforce(
     _reinforce(case, env, env_length, q, rate)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, boundscheck=True)
 def _reinforce(
     case: NDArray[np.float64], env: NDArray[np.float64], env_length: int, q: int, rate: float
 ) -> None:  # pragma: no cover - compiled
@@ -114,14 +114,14 @@ def table_value(rewards: NDArray[np.float64], values: NDArray[np.float64]) -> fl
     return float(_table_value(rewards, values))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, boundscheck=True)
 def _bin(value: float, bins: int) -> int:  # pragma: no cover - compiled
     """:func:`value_bins` of one value (``int`` truncates as ``astype(int64)`` does)."""
     x = 0.0 if value < 0.0 else 1.0 if value > 1.0 else value
     return min(int(x * bins), bins - 1)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, boundscheck=True)
 def _table_value(
     rewards: NDArray[np.float64], values: NDArray[np.float64]
 ) -> float:  # pragma: no cover - compiled
@@ -140,7 +140,7 @@ def update_rewards(
     _update_rewards(rewards, values, reward, rate)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, boundscheck=True)
 def _update_rewards(
     rewards: NDArray[np.float64], values: NDArray[np.float64], reward: float, rate: float
 ) -> None:  # pragma: no cover - compiled
@@ -176,7 +176,7 @@ def choose_values(
     raise ValueError(f"unknown adaptation method {method!r}")
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, boundscheck=True)
 def _logits(
     rewards: NDArray[np.float64], temperature: float
 ) -> NDArray[np.float64]:  # pragma: no cover - compiled
@@ -192,7 +192,7 @@ def _logits(
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, boundscheck=True)
 def _draw_bins(
     prob: NDArray[np.float64],
     total: NDArray[np.float64],
@@ -229,7 +229,7 @@ def explore(
     return _mix(outputs, rho, choose_values(rewards, method, temperature, rng))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, boundscheck=True)
 def _mix(
     outputs: NDArray[np.float64], rho: float, chosen: NDArray[np.float64]
 ) -> NDArray[np.float64]:  # pragma: no cover - compiled

@@ -238,7 +238,7 @@ class Perceiver:
         return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, boundscheck=True)
 def _goal_progress(
     goal: NDArray[np.float64], start: NDArray[np.float64], last: NDArray[np.float64], row: int
 ) -> float:  # pragma: no cover - compiled
@@ -249,7 +249,7 @@ def _goal_progress(
     return before - after
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, boundscheck=True)
 def _clip01(x: float) -> float:  # pragma: no cover - compiled
     """``np.clip(x, 0.0, 1.0)`` (NaN and -0.0 kept)."""
     if x < 0.0:
@@ -259,7 +259,7 @@ def _clip01(x: float) -> float:  # pragma: no cover - compiled
     return x
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, boundscheck=True)
 def _high_inputs(
     goal: NDArray[np.float64],
     start: NDArray[np.float64],

@@ -156,3 +156,16 @@ def test_match_and_prediction_criteria_use_a_correctly_rounded_sqrt() -> None:
         assert learning.is_good_prediction(edge, 1, mean, var)
         assert not learning.is_good_prediction(np.nextafter(edge, 9.0), 1, mean, var)
 
+
+
+def test_bad_indices_raise_instead_of_reaching_outside_the_arrays() -> None:
+    """The kernels check their bounds: what numpy refused, they refuse too."""
+    table = np.zeros((4, 8))
+    with pytest.raises(IndexError):
+        learning.update_rewards(table, np.array([0.5, np.nan, 0.5, 0.5]), 1.0, 0.3)
+    with pytest.raises(IndexError):
+        learning.table_value(table, np.array([0.5, 0.5, 0.5, 0.5, 0.5]))
+    with pytest.raises(IndexError):
+        learning.reinforce(np.zeros((3, 8)), np.zeros((4, 8)), 4, q=5, rate=0.5)
+    with pytest.raises(IndexError):
+        learning.explore(np.zeros(5), 0.5, table, "stochastic", 0.1, np.random.default_rng(0))
