@@ -65,6 +65,31 @@ def normalise(values: NDArray[np.float64], ranges: NDArray[np.float64]) -> NDArr
     return np.clip((values - low) / (high - low), 0.0, 1.0)
 
 
+def clip_unit(values: list[float]) -> list[float]:
+    """``np.clip(values, 0.0, 1.0).tolist()`` on floats, bit for bit: NaN and -0.0 come
+    back as they went in (numpy keeps ``x`` unless it is below 0 or above 1)."""
+    return [0.0 if x < 0.0 else 1.0 if x > 1.0 else x for x in values]
+
+
+class Scale:
+    """:func:`denormalise` of one setting, on Python floats: what the tuners' cycle calls
+    every control interval, where numpy's per-call cost is most of the work. The same
+    IEEE operations as :func:`denormalise` (``low + clip(u) · (high − low)``), so the
+    same bits."""
+
+    def __init__(self, ranges: NDArray[np.float64]) -> None:
+        self.low: tuple[float, ...] = tuple(ranges[:, 0].tolist())
+        self.span: tuple[float, ...] = tuple((ranges[:, 1] - ranges[:, 0]).tolist())
+
+    def params(self, unit: list[float]) -> SchemaParams:
+        """``SchemaParams.from_array(denormalise(np.array(unit), ranges))``, bit for bit:
+        ``unit`` ``(4,)`` normalised values, clipped here to [0, 1] (:func:`clip_unit`)."""
+        a, b, c, d = clip_unit(unit)
+        la, lb, lc, ld = self.low
+        sa, sb, sc, sd = self.span
+        return SchemaParams(la + a * sa, lb + b * sb, lc + c * sc, ld + d * sd)
+
+
 def denormalise(unit: NDArray[np.float64], ranges: NDArray[np.float64]) -> NDArray[np.float64]:
     """Map normalised values ``(..., 4)`` in [0, 1] back to physical units."""
     low, high = ranges[:, 0], ranges[:, 1]

@@ -3,6 +3,15 @@
 Every function works on normalised values in [0, 1] and on views of the library's
 arrays; none allocates more than a few ``(L, D)`` rows.
 
+The cycle runs these once per control interval on a handful of numbers, where a numpy
+call costs more than its arithmetic; the per-interval ones are therefore written on
+Python floats or as small compiled kernels (no fastmath) doing *the same IEEE
+operations in the same order* as the numpy expressions they replaced:
+``x < 0 → 0, x > 1 → 1, else x`` is ``np.clip(x, 0, 1)`` (NaN and -0.0 kept), and a
+left-to-right sum of fewer than 8 terms is numpy's (its pairwise summation only splits
+from 8 on). ``tests/cbr/test_cycle_identity.py`` holds every number of many runs to
+the bits they had before.
+
 Timeline (docs/design.md, *Timeline and alignment*): at interval ``t`` the match
 ``(n, p)`` aligned ``C(p)`` with ``E^t(0)`` and installed the outputs of ``C(q)``,
 ``q = p + 1`` (or ``q = p`` when ``p`` is the case's last position and there is no
@@ -13,6 +22,9 @@ prediction and extension all index with ``q``.
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -61,10 +73,22 @@ def reinforce(
         q: the case position aligned with ``E(0)``.
         rate: λ.
     """
+    _reinforce(case, env, env_length, q, rate)
+
+
+@numba.njit(cache=True, boundscheck=True)
+def _reinforce(
+    case: NDArray[np.float64], env: NDArray[np.float64], env_length: int, q: int, rate: float
+) -> None:  # pragma: no cover - compiled
+    """:func:`reinforce`'s loop: per element ``c + rate / (i + 1.0) * (e - c)``, the
+    operations of the numpy expression it replaced (compiled without fastmath: no fused
+    multiply-add, the same bits on any CPU)."""
     first = max(0, q - (env_length - 1))
-    i = np.arange(first, q + 1)
-    step = (rate / (i + 1.0))[:, None]
-    case[first : q + 1] += step * (env[q - i] - case[first : q + 1])
+    for i in range(first, q + 1):
+        step = rate / (i + 1.0)
+        for d in range(case.shape[1]):
+            c = case[i, d]
+            case[i, d] = c + step * (env[q - i, d] - c)
 
 
 def prediction_error(
@@ -81,14 +105,50 @@ def value_bins(values: NDArray[np.float64], bins: int) -> NDArray[np.int64]:
     return np.minimum((np.clip(values, 0.0, 1.0) * bins).astype(np.int64), bins - 1)
 
 
+def table_value(rewards: NDArray[np.float64], values: NDArray[np.float64]) -> float:
+    """Mean over the parameters of ``rewards`` ``(K, bins)`` at the bin of each of the
+    finite ``values`` ``(K,)``, K < 8: ``rewards[arange(K), value_bins(values)].mean()``
+    bit for bit (numpy sums fewer than 8 terms left to right)."""
+    if not 0 < values.shape[0] < 8:
+        raise ValueError(f"table_value takes 1 to 7 values, got {values.shape[0]}")
+    return float(_table_value(rewards, values))
+
+
+@numba.njit(cache=True, boundscheck=True)
+def _bin(value: float, bins: int) -> int:  # pragma: no cover - compiled
+    """:func:`value_bins` of one value (``int`` truncates as ``astype(int64)`` does)."""
+    x = 0.0 if value < 0.0 else 1.0 if value > 1.0 else value
+    return min(int(x * bins), bins - 1)
+
+
+@numba.njit(cache=True, boundscheck=True)
+def _table_value(
+    rewards: NDArray[np.float64], values: NDArray[np.float64]
+) -> float:  # pragma: no cover - compiled
+    bins = rewards.shape[1]
+    total = rewards[0, _bin(values[0], bins)]
+    for k in range(1, values.shape[0]):
+        total += rewards[k, _bin(values[k], bins)]
+    return total / values.shape[0]
+
+
 def update_rewards(
     rewards: NDArray[np.float64], values: NDArray[np.float64], reward: float, rate: float
 ) -> None:
     """Expected-reward update ``R ← R + rate·(r − R)`` of the bin each parameter value
     ``values`` ``(K,)`` fell in; ``rewards`` is ``(K, bins)``, updated in place."""
-    k = np.arange(rewards.shape[0])
-    b = value_bins(values, rewards.shape[1])
-    rewards[k, b] += rate * (reward - rewards[k, b])
+    _update_rewards(rewards, values, reward, rate)
+
+
+@numba.njit(cache=True, boundscheck=True)
+def _update_rewards(
+    rewards: NDArray[np.float64], values: NDArray[np.float64], reward: float, rate: float
+) -> None:  # pragma: no cover - compiled
+    bins = rewards.shape[1]
+    for k in range(values.shape[0]):
+        b = _bin(values[k], bins)
+        r = rewards[k, b]
+        rewards[k, b] = r + rate * (reward - r)
 
 
 def choose_values(
@@ -102,20 +162,59 @@ def choose_values(
     """
     n_params, bins = rewards.shape
     if method == "stochastic":
-        logits = rewards / temperature
-        logits = logits - logits.max(axis=1, keepdims=True)
-        prob = np.exp(logits)
-        prob /= prob.sum(axis=1, keepdims=True)
-        cum = np.cumsum(prob, axis=1)
+        # exp and the row sums stay numpy's (its exp is its own SIMD code, its sums of 8
+        # or more terms pairwise); the rest, compiled, is the same operations per element
+        prob = np.exp(_logits(rewards, temperature))
+        total = prob.sum(axis=1, keepdims=True)
         u = np.asarray(rng.random(n_params))
-        chosen = np.minimum((cum < u[:, None]).sum(axis=1), bins - 1)
-        return (chosen + rng.random(n_params)) / bins
+        return _draw_bins(prob, total, u, np.asarray(rng.random(n_params)))
     if method == "select-best":
         best = rewards.max(axis=1, keepdims=True)
         jitter = rng.random(rewards.shape)
         chosen = np.argmax(np.where(rewards >= best - 1e-12, jitter, -1.0), axis=1)
         return (chosen + 0.5) / bins
     raise ValueError(f"unknown adaptation method {method!r}")
+
+
+@numba.njit(cache=True, boundscheck=True)
+def _logits(
+    rewards: NDArray[np.float64], temperature: float
+) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """``R / temperature`` less its row maximum."""
+    out = rewards / temperature
+    for k in range(out.shape[0]):
+        top = out[k, 0]
+        for j in range(1, out.shape[1]):
+            if out[k, j] > top:
+                top = out[k, j]
+        for j in range(out.shape[1]):
+            out[k, j] = out[k, j] - top
+    return out
+
+
+@numba.njit(cache=True, boundscheck=True)
+def _draw_bins(
+    prob: NDArray[np.float64],
+    total: NDArray[np.float64],
+    u: NDArray[np.float64],
+    offset: NDArray[np.float64],
+) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """Row ``k``: the bin where the cumulative ``prob / total`` first reaches ``u[k]``
+    (counted as numpy's ``(cum < u).sum()``, at most the last bin), plus ``offset[k]``,
+    over the bins. ``prob`` is normalised in place."""
+    n_params, bins = prob.shape
+    out = np.empty(n_params)
+    for k in range(n_params):
+        below = 0
+        cum = 0.0
+        for j in range(bins):
+            p = prob[k, j] / total[k, 0]
+            prob[k, j] = p
+            cum = p if j == 0 else cum + p
+            if cum < u[k]:
+                below += 1
+        out[k] = (min(below, bins - 1) + offset[k]) / bins
+    return out
 
 
 def explore(
@@ -127,8 +226,19 @@ def explore(
     rng: np.random.Generator,
 ) -> NDArray[np.float64]:
     """New outputs ``(1 − ρ)·C_k + ρ·random_k`` (paper 4.4) for ``outputs`` ``(K,)``."""
-    chosen = choose_values(rewards, method, temperature, rng)
-    return np.clip((1.0 - rho) * outputs + rho * chosen, 0.0, 1.0)
+    return _mix(outputs, rho, choose_values(rewards, method, temperature, rng))
+
+
+@numba.njit(cache=True, boundscheck=True)
+def _mix(
+    outputs: NDArray[np.float64], rho: float, chosen: NDArray[np.float64]
+) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """``np.clip((1.0 - rho) * outputs + rho * chosen, 0.0, 1.0)`` per element."""
+    out = np.empty(outputs.shape[0])
+    for k in range(outputs.shape[0]):
+        x = (1.0 - rho) * outputs[k] + rho * chosen[k]
+        out[k] = 0.0 if x < 0.0 else 1.0 if x > 1.0 else x
+    return out
 
 
 def confident_step(rho: float, good: int, count: float, bad_run: int) -> float:
@@ -148,10 +258,10 @@ def confident_step(rho: float, good: int, count: float, bad_run: int) -> float:
 def is_poor_match(sm: float, used: int, mean: float, var: float) -> bool:
     """Relative-similarity criterion: worse than the case's mean past match by more than
     one standard deviation. Needs two past matches (before that there is no spread)."""
-    return used >= 2 and sm > mean + float(np.sqrt(max(var, 0.0)))
+    return used >= 2 and sm > mean + math.sqrt(max(var, 0.0))  # as np.sqrt: correctly rounded
 
 
 def is_good_prediction(error: float, used: int, mean: float, var: float) -> bool:
     """The case predicted within one standard deviation of its mean predictive
     similarity (the first prediction always counts as good: nothing to compare with)."""
-    return used == 0 or error <= mean + float(np.sqrt(max(var, 0.0)))
+    return used == 0 or error <= mean + math.sqrt(max(var, 0.0))
