@@ -105,7 +105,7 @@ def arm_seed(root: int, *keys: object) -> int:
 LearnerArgs = tuple[Arm, tuple[float, ...] | None, World, int, int]
 """An arm, its fixed gains (or ``None``), a world, a seed and a number of trials."""
 
-BATCH = 16
+BATCH = 64
 """Most learners one pool task runs in lockstep (``sins.engine``)."""
 
 

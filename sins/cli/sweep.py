@@ -112,7 +112,7 @@ def sweep_command(
     batch: Annotated[
         int | None,
         typer.Option(
-            help="Learners each worker runs at once, in lockstep (default: up to 16); "
+            help="Learners each worker runs at once, in lockstep (default: up to 64); "
             "changes no result, only the speed."
         ),
     ] = None,

@@ -177,9 +177,10 @@ def _describe_failure(err: TaskError, grid: Grid) -> RunFailure:
     return RunFailure(f"{where} failed: {message}; fix it and rerun to resume")
 
 
-DEFAULT_BATCH = 16
-"""Most learners one executor task runs in lockstep when ``batch`` is not given
-(``benchmarks/results.md``, batched engine: the speed-up per learner levels off near it)."""
+DEFAULT_BATCH = 64
+"""Most learners one executor task runs in lockstep when ``batch`` is not given: a SINS
+learner's step costs 8.6 µs at 16, 5.3 at 32, 4.2 at 64 and no less at 128 on the
+development machine (``benchmarks/results.md``, the batched engine)."""
 
 
 def batch_size(batch: int | None, learners: int, slots: int) -> int:

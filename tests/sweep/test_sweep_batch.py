@@ -85,7 +85,12 @@ def test_the_batch_is_recorded_and_defaults_to_fill_the_workers(
     run_sweep(make_grid(), tmp_path / "out", workers=2)
     manifest = json.loads((tmp_path / "out" / "manifest.json").read_text())
     assert manifest["runs"][-1]["batch"] == 3  # 6 learners over 2 workers
-    assert batch_size(None, 1000, 2) == DEFAULT_BATCH
+    for learners, slots in ((1000, 2), (80, 2), (7, 3), (5000, 256)):
+        size = batch_size(None, learners, slots)
+        tasks = -(-learners // size)
+        assert 1 <= size <= DEFAULT_BATCH
+        assert tasks % slots == 0 or tasks < slots  # no worker idles through a last round
+    assert batch_size(None, 80, 2) == 40
     assert batch_size(None, 1, 2) == 1
     assert batch_size(5, 1000, 2) == 5
 
