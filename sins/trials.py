@@ -33,8 +33,9 @@ from sins.trial import StaticTuner, StepObserver, TrialResult, Tuner, run_trial
 
 NUMERICS = 2
 """The revision of the arithmetic behind a trial's numbers: raised whenever a change makes
-the same seed give different numbers (2: compiled kernels in a fixed order, no BLAS), so
-that caches of results keyed by it are not reused across such a change."""
+the same seed give different numbers (2: the batched engine's compiled kernels, in a fixed
+order, without BLAS in the simulator and the retrieval), so that caches of results keyed
+by it are not reused across such a change."""
 
 
 @dataclass(frozen=True)

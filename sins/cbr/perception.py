@@ -71,7 +71,8 @@ def _add_high(
 ) -> None:  # pragma: no cover - compiled
     """One step of high-level perception for each pair ``(src[k], dst[k])``: the step's
     pose, ranges and bumps in row ``src[k]`` added to interval ``dst[k]``. Compiled
-    without fastmath: the same numbers alone and in a batch, on any CPU."""
+    without fastmath: the same numbers alone and in a batch (``hypot`` is the C
+    library's, as ``np.hypot``'s is)."""
     n_sensors = ranges.shape[1]
     for k in range(src.shape[0]):
         s, d = src[k], dst[k]
