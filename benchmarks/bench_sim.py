@@ -118,15 +118,30 @@ def tour_sonar(path: Path, config: SinsConfig) -> float:
     return (time.thread_time() - t0) / len(tour) * 1e6
 
 
+def caster_build(path: Path, config: SinsConfig) -> float:
+    """CPU ms to make a world's ray caster (a small map's wall cells are all built then:
+    ``sins.sim.sonar.EAGER_WALL_TERMS``), once per world per process."""
+    from sins.sim.sonar import RayCaster, ring_directions
+
+    world = load_world(path)
+    _, directions = ring_directions(config.robot.sonar.count)
+    reach = config.robot.sonar.max_range + config.robot.radius
+    t0 = time.thread_time()
+    RayCaster(world.width, world.height, world.circles, world.segments()[4:], directions, reach)
+    return (time.thread_time() - t0) * 1e3
+
+
 def map_section(config: SinsConfig, rounds: int = 5) -> str:
     """The imported-map row next to the 15 % world's, with the ratio of their step costs."""
     worlds = {"clutter15": WORLD, "turtlebot3": MAP_WORLD}
     runs: dict[str, list[dict[str, float]]] = {name: [] for name in worlds}
     tours: dict[str, list[float]] = {name: [] for name in worlds}
+    builds: dict[str, list[float]] = {name: [] for name in worlds}
     for _ in range(rounds):  # interleaved, so both see the same machine noise
         for name, path in worlds.items():
             runs[name].append(step_profile(path, config))
             tours[name].append(tour_sonar(path, config))
+            builds[name].append(caster_build(path, config))
     med = {
         name: {k: statistics.median(r[k] for r in rs) for k in rs[0]} for name, rs in runs.items()
     }
@@ -145,8 +160,8 @@ def map_section(config: SinsConfig, rounds: int = 5) -> str:
         "is entered: the worst case), and the step with that sonar.",
         "",
         "| world | wall segments | obstacles | sonar | schemas | pymunk | step | "
-        "× clutter15 | sonar, tour | step, tour | × clutter15 | target |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "× clutter15 | sonar, tour | step, tour | × clutter15 | target | caster built (ms) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, path in worlds.items():
         world = load_world(path)
@@ -157,15 +172,19 @@ def map_section(config: SinsConfig, rounds: int = 5) -> str:
             f"| {name} | {len(world.segments())} | {world.circles.shape[0]} | "
             f"{m['sense']:.1f} | {m['schemas']:.1f} | {m['act']:.1f} | {total[name]:.1f} | "
             f"**{ratio:.2f}×** | {tour[name]:.1f} | {worst[name]:.1f} | **{ratio_tour:.2f}×** | "
-            f"{'' if name == 'clutter15' else f'≤ {MAP_TARGET:g}×'} |"
+            f"{'' if name == 'clutter15' else f'≤ {MAP_TARGET:g}×'} | "
+            f"{statistics.median(builds[name]):.1f} |"
         )
     ratio_physics = physics["turtlebot3"] / physics["clutter15"]
     lines += [
         "",
         f"Sonar and pymunk alone: {ratio_physics:.2f}× the 15 % world's. The ray caster tests "
         "each ray only against the wall segments that can be in its path from the robot's "
-        "1 m cell (`sins.sim.sonar.RayCaster`); pymunk keeps its default bounding-box tree "
-        "(its spatial hash measured slower here).",
+        "0.25 m cell, nearest first (`sins.sim.sonar.RayCaster`, a compiled kernel); a map "
+        "this small has every cell built when its caster is made (*caster built*: once per "
+        "world and process, shared by every trial in it), so the tour no longer pays for "
+        "building cells; pymunk keeps its default bounding-box tree (its spatial hash "
+        "measured slower here).",
     ]
     return "\n".join(lines) + "\n"
 

@@ -32,11 +32,15 @@ FIXED_GRID: dict[str, Any] = {
     "version": 1,
     "worlds": [str(WORLD)],
     "factors": {"cbr.max_cases": [10, 80], "cbr.max_case_size": [5, 20]},
-    "learners": 2,
+    "learners": 8,
     "trials": 20,
     "seed": 1,
     "time_limit": 300,
 }
+
+BATCH = 8
+"""Learners per task in every run here, so that one and two workers run the same tasks
+(4 of them) and the speed-up measures the workers, not the batch size."""
 
 
 def _numeric(out: Path) -> list[str]:
@@ -98,7 +102,9 @@ def _dask_run(grid: Path, out: Path, repeats: int) -> tuple[float, SweepSummary]
         host="127.0.0.1",
         dashboard_address=None,
     ) as cluster:
-        return _best(grid, out, repeats, workers=None, scheduler=cluster.scheduler_address)
+        return _best(
+            grid, out, repeats, workers=None, scheduler=cluster.scheduler_address, batch=BATCH
+        )
 
 
 def _load() -> str:
@@ -114,8 +120,8 @@ def run(repeats: int = 2) -> str:
         n_trials = load_grid(grid).n_trials
 
         load_before = _load()
-        wall1, s1 = _best(grid, folder / "w1", repeats, workers=1, scheduler=None)
-        wall2, s2 = _best(grid, folder / "w2", repeats, workers=2, scheduler=None)
+        wall1, s1 = _best(grid, folder / "w1", repeats, workers=1, scheduler=None, batch=BATCH)
+        wall2, s2 = _best(grid, folder / "w2", repeats, workers=2, scheduler=None, batch=BATCH)
         wall_dask, s_dask = _dask_run(grid, folder / "dask", repeats)
         outs = [folder / f"{name}-0" for name in ("w1", "w2", "dask")]
         identical = _numeric(outs[0]) == _numeric(outs[1]) == _numeric(outs[2])
@@ -140,8 +146,10 @@ def run(repeats: int = 2) -> str:
     lines = [
         "## Sweep (`sins sweep`)",
         "",
-        f"Fixed grid: 4 cells (max cases 10/80 × max case size 5/20) × 2 learners × 20 trials "
-        f"= {n_trials} trials on `worlds/clutter15.yaml`, time limit 300 s; wall time of the "
+        f"Fixed grid: 4 cells (max cases 10/80 × max case size 5/20) × 8 learners × 20 trials "
+        f"= {n_trials} trials on `worlds/clutter15.yaml`, time limit 300 s, in tasks of "
+        f"{BATCH} learners run in lockstep (`--batch {BATCH}`: the same 4 tasks on one worker "
+        "and on two); wall time of the "
         f"whole `run_sweep` (start-up included), fastest of {repeats} runs each, "
         f"{os.cpu_count()} cores. Load average before: {load_before}; after: {_load()} "
         "(other work on the machine slows the parallel runs most).",
@@ -164,7 +172,8 @@ def run(repeats: int = 2) -> str:
         f"{sample_trials} of its trials (learner 0 of each of its 16 cells) took "
         f"{wall_sample:.1f} s on 2 workers ⇒ projected **{projected / 60:.1f} min** for the "
         "whole study (target ≤ 10 min).",
-        f"* Peak worker RSS: **{peak / MB:.0f} MB** (target ≤ 300 MB).",
+        f"* Peak worker RSS: **{peak / MB:.0f} MB** (target ≤ 300 MB). A worker now also holds "
+        "numba and its LLVM (about 90 MB), and runs a batch of learners at once for it.",
         "",
         "Each worker: memory (MB) — resident after its first and its last learner, and peak "
         "— and the CPU seconds its learners used, with their CPU share:",

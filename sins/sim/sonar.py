@@ -194,6 +194,12 @@ MAX_CIRCLE_CACHE_BYTES = 64 * 2**20
 """Most memory the per-cell disc candidates of one ``RayCaster`` hold before they are
 dropped and rebuilt as the robots move on."""
 
+EAGER_WALL_TERMS = 20_000_000
+"""A ``RayCaster`` builds every wall cell when it is made if cells × rays × segments is at
+most this (about a quarter of a second; 33 ms for the TurtleBot3 map): a robot then never
+waits for a cell it enters, and every trial in the world shares the tables. Larger maps
+build cells as they are entered."""
+
 MAX_CASTER_GRID_CELLS = 1_000_000
 """Most cells of either culling grid of one ``RayCaster``: a cell size too fine for the
 arena is coarsened until the grid fits (the answers do not depend on the grid)."""
@@ -465,6 +471,12 @@ class RayCaster:
             if n_rays * n_segments <= MAX_STRIP_INDEX_TERMS
             else None
         )
+        if n_segments and cells * n_rays * n_segments <= EAGER_WALL_TERMS:
+            for cell in range(cells):
+                block = self._wall_cell(cell)
+                if not self._walls_fit(block):
+                    break  # the rest as they are entered
+                self._store_walls(cell, block)
 
     @property
     def cache_bytes(self) -> tuple[int, int]:

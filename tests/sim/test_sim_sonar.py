@@ -324,13 +324,14 @@ def test_origins_off_the_grid_test_every_obstacle():
     width, height, circles, walls = random_world(rng)
     walls = np.vstack([walls, [[1.0, 1.0, 3.0, 2.0]]])
     caster = RayCaster(width, height, circles, walls, RING, 8.34)
+    built = caster.built_cells  # (a small world's wall cells are built when it is made)
     origins = np.array([[-0.5, 1.0], [width + 2.0, height / 2], [1.0, -3.0], [1e3, 1e3]])
     for origin, row in zip(origins, caster.cast_many(origins), strict=True):
         np.testing.assert_array_equal(
             row, plain_cast(origin, RING, circles, walls, width, height, 8.34)
         )
     assert caster.cast(np.array([np.nan, 1.0])).shape == (24,)  # read safely, meaningless
-    assert caster.built_cells == (0, 0)
+    assert caster.built_cells == built
 
 
 # ---------------------------------------------------------------- batches
@@ -504,3 +505,19 @@ def test_a_grid_too_fine_for_the_arena_is_coarsened(monkeypatch):
         np.testing.assert_array_equal(
             caster.cast(origin), plain_cast(origin, RING, circles, segs, 10, 10, 8.34)
         )
+
+
+def test_a_small_maps_wall_cells_are_built_at_once_and_answer_as_lazy_ones(monkeypatch):
+    """Up to ``EAGER_WALL_TERMS`` every wall cell is built when the caster is made; beyond,
+    as origins enter them. The answers are the same bits either way."""
+    world = load_world(WORLDS / "turtlebot3.yaml")
+    walls = np.ascontiguousarray(world.segments()[4:])
+    eager = RayCaster(world.width, world.height, world.circles, walls, RING, 8.34)
+    cells = int(eager._grids[1, 1] * eager._grids[1, 2])
+    assert eager.built_cells[1] == cells
+    monkeypatch.setattr(sonar, "EAGER_WALL_TERMS", 0)
+    lazy = RayCaster(world.width, world.height, world.circles, walls, RING, 8.34)
+    assert lazy.built_cells[1] == 0
+    origins = free_points(world, np.random.default_rng(5), 300, 0.105)
+    np.testing.assert_array_equal(lazy.cast_many(origins), eager.cast_many(origins))
+    assert 0 < lazy.built_cells[1] < cells
