@@ -255,9 +255,11 @@ def run(rounds: int = 3) -> str:
         f"| a whole static step (from the median) | {static_step:.1f} |",
         f"| a whole SINS step (retrieval and learning every 10th step) | {sins_step:.1f} |",
         "",
-        "The rest of a static step is the agent loop's Python bookkeeping; SINS adds "
-        "per-step perception and, once per control interval, retrieval (about 0.1 ms for "
-        "50 cases, mostly fixed per-call cost) and learning.",
+        "This is one robot alone (`sins run`, the robot, the single Gym env): each kernel "
+        "is called for a batch of one, so the rest of a static step is the agent loop's "
+        "Python bookkeeping and the kernels' call overhead; SINS adds per-step perception "
+        "and, once per control interval, the CBR cycle (retrieval, a compiled scan: "
+        "*Retrieval kernel* below; learning). Many robots at once: *The batched engine*.",
         "",
     ]
     return "\n".join(lines) + "\n" + map_section(config)
