@@ -140,7 +140,9 @@ def run(repeats: int = 2) -> str:
 
     rate1, rate2, rate_dask = n_trials / wall1, n_trials / wall2, n_trials / wall_dask
     projected = wall_sample * full_trials / sample_trials
-    peak = max(w.peak_rss for s in (s1, s2, s_dask, s_sample) for w in s.workers.values())
+    peak = max(w.peak_rss for s in (s1, s2, s_sample) for w in s.workers.values())
+    dask_rss = max(w.last_rss for w in s_dask.workers.values())
+    dask_peak = max(w.peak_rss for w in s_dask.workers.values())
     speedup = rate2 / rate1
     dask_ratio = rate_dask / rate2
     lines = [
@@ -172,8 +174,11 @@ def run(repeats: int = 2) -> str:
         f"{sample_trials} of its trials (learner 0 of each of its 16 cells) took "
         f"{wall_sample:.1f} s on 2 workers ⇒ projected **{projected / 60:.1f} min** for the "
         "whole study (target ≤ 10 min).",
-        f"* Peak worker RSS: **{peak / MB:.0f} MB** (target ≤ 300 MB). A worker now also holds "
-        "numba and its LLVM (about 90 MB), and runs a batch of learners at once for it.",
+        f"* Peak worker RSS: **{max(peak, dask_rss) / MB:.0f} MB** (target ≤ 300 MB): local "
+        f"pool workers' peak {peak / MB:.0f} MB; Dask workers resident {dask_rss / MB:.0f} MB "
+        f"(their `ru_maxrss` reads {dask_peak / MB:.0f} MB: on Linux it keeps the size of the "
+        "process the worker was forked from, before its exec). A worker now also holds numba "
+        "and its LLVM (about 90 MB), and runs a batch of learners at once for it.",
         "",
         "Each worker: memory (MB) — resident after its first and its last learner, and peak "
         "— and the CPU seconds its learners used, with their CPU share:",
