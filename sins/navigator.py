@@ -241,6 +241,19 @@ drawn one at a time or in blocks, so this changes no number, only the cost."""
 
 
 @numba.njit(cache=True)
+def _due_refill(
+    age: NDArray[np.int64], used: NDArray[np.int64], live: NDArray[np.bool_], out: NDArray[np.intp]
+) -> int:  # pragma: no cover - compiled
+    """The live robots about to draw a new direction with no angle left: into ``out``."""
+    n = 0
+    for i in range(age.shape[0]):
+        if live[i] and age[i] <= 0 and used[i] >= NOISE_BLOCK:
+            out[n] = i
+            n += 1
+    return n
+
+
+@numba.njit(cache=True)
 def _noise_kernel(
     age: NDArray[np.int64],
     direction: NDArray[np.float64],
@@ -274,6 +287,7 @@ class NoiseDirections:
         self._angles = np.zeros((size, NOISE_BLOCK))
         self._used = np.full(size, NOISE_BLOCK, dtype=np.int64)
         self._rngs: list[np.random.Generator | None] = [None] * size
+        self._refill = np.zeros(size, dtype=np.intp)
 
     def reset(self, robot: int, rng: np.random.Generator) -> None:
         """A new trial for ``robot``: a new stream, and a new direction at its first step."""
@@ -283,7 +297,8 @@ class NoiseDirections:
 
     def advance(self, persistence: NDArray[np.float64], live: NDArray[np.bool_]) -> None:
         """One step of every live robot, with noise persistences ``persistence`` (steps)."""
-        for i in np.flatnonzero(live & (self.age <= 0) & (self._used >= NOISE_BLOCK)).tolist():
+        n = _due_refill(self.age, self._used, live, self._refill)
+        for i in self._refill[:n].tolist():
             rng = self._rngs[i]
             assert rng is not None, "reset a robot's noise before its first step"
             self._angles[i] = rng.uniform(0.0, 2.0 * np.pi, NOISE_BLOCK)

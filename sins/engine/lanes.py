@@ -84,6 +84,32 @@ def _pre_step(
     return n_add, n_due
 
 
+@numba.njit(cache=True)
+def _arriving(
+    live: NDArray[np.bool_], rows: NDArray[np.int64], taken: NDArray[np.int64],
+    out: NDArray[np.bool_],
+) -> None:  # pragma: no cover - compiled
+    """``out``: the live lanes whose robot has moved since their path's last row."""
+    for i in range(live.shape[0]):
+        out[i] = live[i] and rows[i] == taken[i]
+
+
+@numba.njit(cache=True)
+def _ended(
+    live: NDArray[np.bool_], done: NDArray[np.bool_], steps: NDArray[np.int64],
+    out: NDArray[np.intp],
+) -> int:  # pragma: no cover - compiled
+    """Count a step of every live lane; the live lanes now done into ``out``."""
+    n = 0
+    for i in range(live.shape[0]):
+        if live[i]:
+            steps[i] += 1
+            if done[i]:
+                out[n] = i
+                n += 1
+    return n
+
+
 class LaneError(Exception):
     """A lane's tuner or observer raised during :meth:`Lanes.step`: ``lane`` is which,
     ``__cause__`` the error."""
@@ -174,6 +200,9 @@ class Lanes:
         self._bumps = np.zeros(b, dtype=np.int64)
         self._adding = np.zeros(b, dtype=np.intp)
         self._due = np.zeros(b, dtype=np.intp)
+        self._arriving_mask = np.zeros(b, dtype=np.bool_)
+        self._time = np.zeros(b)
+        self._done_lanes = np.zeros(b, dtype=np.intp)
         self.ranges = np.full((b, robot.sonar.count), robot.sonar.max_range)
         self.out = np.zeros((b, 8))
         self.observers: list[StepObserver | None] = [None] * b
@@ -254,10 +283,12 @@ class Lanes:
 
     def _arrive(self) -> None:
         fleet = self.fleet
-        arriving = self.live & (self.rows == fleet.steps)
+        arriving = self._arriving_mask
+        _arriving(self.live, self.rows, fleet.steps, arriving)
+        np.multiply(fleet.steps, self.robot.dt, out=self._time)
         arrive_kernel(
             fleet.odometry,
-            np.asarray(fleet.steps * self.robot.dt, dtype=np.float64),
+            self._time,
             self.goal,
             self.tolerance,
             self.time_limit,
@@ -330,11 +361,11 @@ class Lanes:
             if lane < 0:
                 raise
             raise LaneError(lane) from err
-        fleet.act(out[:, :2])
-        self.steps[live] += 1
+        fleet.act(out)
         self.ranges = fleet.ranges()
         self._arrive()
-        return np.flatnonzero(live & self.done)
+        n = _ended(live, self.done, self.steps, self._done_lanes)
+        return self._done_lanes[:n].copy()
 
     def _observe(
         self,

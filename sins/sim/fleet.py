@@ -41,6 +41,9 @@ OBSTACLE_TYPE = 2
 WALL_RADIUS = 0.02
 """Physical half-thickness of wall segments (m)."""
 
+_CONTACT_FIELDS = pb.ArbiterFields.BODY_A_ID | pb.ArbiterFields.BODY_B_ID | pb.ArbiterFields.NORMAL
+"""What the fleet reads of each contact (made once: combining the flags costs per step)."""
+
 ROBOT_GROUP = 1
 """The ``ShapeFilter`` group of every robot: shapes of one group never collide."""
 
@@ -359,12 +362,14 @@ class Fleet:
         return ranges[0]
 
     def act(self, command: NDArray[np.float64]) -> None:
-        """Command every live robot's velocity ``(size, 2)`` (m/s, odometry frame) and
-        advance the whole fleet one step."""
+        """Command every live robot's velocity (m/s, odometry frame): columns 0 and 1 of
+        ``command`` ``(size, ≥2)``; advance the whole fleet one step."""
         cfg = self.config
         rows = self._rows
+        if not (command.dtype == np.float64 and command.flags.c_contiguous):
+            command = np.ascontiguousarray(command, dtype=np.float64)
         _command_kernel(
-            np.ascontiguousarray(command, dtype=np.float64),
+            command,
             self.velocity,
             self.live,
             cfg.max_accel * cfg.dt,
@@ -398,8 +403,7 @@ class Fleet:
         _odometry_kernel(moved, self.odometry)
 
         buf.clear()
-        fields = pb.ArbiterFields.BODY_A_ID | pb.ArbiterFields.BODY_B_ID | pb.ArbiterFields.NORMAL
-        pb.get_space_arbiters(self.space, fields, buf)
+        pb.get_space_arbiters(self.space, _CONTACT_FIELDS, buf)
         normals = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 2)
         if normals.shape[0] == 0:
             self._contact_lane = np.zeros(0, dtype=np.intp)
