@@ -32,6 +32,7 @@ from sins.reproduce.plan import (
     robustness_experience,
 )
 from sins.reproduce.provenance import git_revision
+from sins.sweep.executors import LocalPool
 
 log = logging.getLogger(__name__)
 
@@ -169,6 +170,8 @@ class _Runner:
         self.offset = 0
         self.ran = False
         """Whether the current stage ran anything (not only resumed)."""
+        self.pool: LocalPool | None = None
+        """The worker processes every sweep stage runs on (local runs)."""
 
     def tell(self, stage: Stage, done_in_stage: int) -> None:
         if self.progress is not None:
@@ -177,6 +180,15 @@ class _Runner:
                                             self.plan.total_trials))
 
     def run(self) -> None:
+        # One pool of worker processes for every sweep stage (started once, not per stage).
+        self.pool = LocalPool(self.workers, persistent=True) if self.scheduler is None else None
+        try:
+            self._run_stages()
+        finally:
+            if self.pool is not None:
+                self.pool.close()
+
+    def _run_stages(self) -> None:
         timings = self.out / TIMINGS_FILE
         seconds: dict[str, float] = _read_timings(timings)
         self.context["stage_seconds"] = seconds
@@ -229,9 +241,11 @@ class _Runner:
         def on_progress(p: Any) -> None:
             self.tell(stage, p.done * p.trials_per_learner)
 
-        summary = run_sweep(grid_path, directory, workers=self.workers,
+        pool = self.pool
+        summary = run_sweep(grid_path, directory,
+                            workers=None if pool is not None else self.workers,
                             scheduler=self.scheduler, save_libraries=stage.save_libraries,
-                            progress=on_progress)
+                            progress=on_progress, executor=pool)
         self.ran = summary.learners_run > 0
         trials = pd.read_csv(directory / "trials.csv")
         analysis = None

@@ -134,12 +134,17 @@ def _context() -> multiprocessing.context.BaseContext:
 
 class LocalPool:
     """A ``ProcessPoolExecutor`` of ``workers`` processes (default: every core), started
-    with forkserver (spawn where there is none) on the first :meth:`imap_unordered`."""
+    with forkserver (spawn where there is none) on the first :meth:`imap_unordered`.
 
-    def __init__(self, workers: int | None = None) -> None:
+    ``persistent``: keep the worker processes after a call that finished, for the next
+    (several sweeps in a row pay for starting them once); :meth:`close` stops them. A call
+    that raised or was interrupted stops them either way."""
+
+    def __init__(self, workers: int | None = None, *, persistent: bool = False) -> None:
         if workers is not None:
             check_number(workers, param("workers"), 1, MAX_WORKERS, integer=True)
         self.workers = workers or _cores()
+        self.persistent = persistent
         self._pool: ProcessPoolExecutor | None = None
 
     @property
@@ -157,13 +162,15 @@ class LocalPool:
         on_event: EventCallback | None = None,
     ) -> Iterator[R]:
         events = _LocalEvents() if on_event is not None else None
-        pool = ProcessPoolExecutor(
-            max_workers=self.workers,
-            mp_context=_context(),
-            initializer=_ignore_sigint,
-            initargs=(os.getpid(),),
-        )
-        self._pool = pool
+        pool = self._pool
+        if pool is None:
+            pool = ProcessPoolExecutor(
+                max_workers=self.workers,
+                mp_context=_context(),
+                initializer=_ignore_sigint,
+                initargs=(os.getpid(),),
+            )
+            self._pool = pool
         source = iter(tasks)
         pending: dict[Future[R], T] = {}
 
@@ -195,7 +202,8 @@ class LocalPool:
                     yield result
             finished = True
         finally:
-            self._shutdown(graceful=finished)
+            if not (finished and self.persistent):
+                self._shutdown(graceful=finished)
             if events is not None:
                 events.close()
 

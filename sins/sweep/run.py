@@ -292,12 +292,17 @@ def run_sweep(
     save_libraries: bool = False,
     progress: ProgressCallback | None = None,
     batch: int | None = None,
+    executor: Executor | None = None,
 ) -> SweepSummary:
     """Run (or finish) the sweep of ``grid_path`` into ``out``.
 
     ``workers``: local processes (default every core); ``scheduler``: a Dask scheduler
     address instead. ``batch``: learners per task, run in lockstep by one worker
     (:mod:`sins.engine`; default :func:`batch_size`); it changes no number, only the speed.
+    ``executor``: run on this one instead of making one from ``workers``/``scheduler``
+    (not both); it is left open for the caller, who may run several sweeps on it (a
+    :class:`~sins.sweep.executors.LocalPool` with ``persistent=True`` keeps its worker
+    processes between them).
     ``save_libraries`` also writes each learner's final library.
     ``progress`` is called at the start, after each trial a worker finishes and after
     each learner is written (:class:`SweepProgress`).
@@ -319,13 +324,19 @@ def run_sweep(
         )
     if scheduler is not None:
         check_address(scheduler)
+    if executor is not None and (workers is not None or scheduler is not None):
+        raise InputError(
+            f"give an executor or {param('workers')}/{param('scheduler')}, not both"
+        )
+    given = executor
     grid = load_grid(grid_path)
     check_writable_directory(out, param("out"))
     results = ResultsDir(out)
     _check_out(results, grid)
     # Connect before writing anything, so an unusable executor leaves no trace.
     missing = set(grid.learner_keys()) - results.finished()
-    executor: Executor | None = make_executor(workers, scheduler) if missing else None
+    if executor is None:
+        executor = make_executor(workers, scheduler) if missing else None
     tally = _Tally()
     try:
         with results.lock():
@@ -379,7 +390,7 @@ def run_sweep(
                 end_run(run, status, tally.learners_run)
                 results.write_manifest(manifest)
     finally:
-        if executor is not None:
+        if executor is not None and executor is not given:
             executor.close()
     lacking = 0
     if save_libraries:

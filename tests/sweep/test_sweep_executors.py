@@ -101,3 +101,39 @@ def test_a_failing_learner_is_a_run_failure(
     manifest = json.loads((tmp_path / "o" / "manifest.json").read_text())
     assert manifest["runs"][-1]["status"] == "failed"
     assert manifest["runs"][-1]["learners_run"] == 4  # the ones after it, in reverse order
+
+
+def _pid(_: object) -> int:
+    import os
+
+    return os.getpid()
+
+
+def test_a_persistent_pool_keeps_its_workers_between_calls() -> None:
+    pool = LocalPool(1, persistent=True)
+    try:
+        first = set(pool.imap_unordered(_pid, [1, 2]))
+        second = set(pool.imap_unordered(_pid, [3]))
+        assert len(first) == 1 and first == second  # the same worker process ran both
+    finally:
+        pool.close()
+    fresh = LocalPool(1)
+    again = set(fresh.imap_unordered(_pid, [1]))
+    assert again.isdisjoint(first)
+
+
+def test_run_sweep_takes_an_executor_and_leaves_it_open(
+    reference: tuple[Path, Path, SweepSummary], tmp_path: Path
+) -> None:
+    grid, ref_out, _ = reference
+    pool = LocalPool(1, persistent=True)
+    try:
+        run_sweep(grid, tmp_path / "a", executor=pool)
+        run_sweep(grid, tmp_path / "b", executor=pool)
+        assert pool._pool is not None  # still running: the caller closes it
+    finally:
+        pool.close()
+    assert_same_results(ref_out, tmp_path / "a")
+    assert_same_results(ref_out, tmp_path / "b")
+    with pytest.raises(InputError, match="not both"):
+        run_sweep(grid, tmp_path / "c", workers=1, executor=LocalPool(1))
