@@ -194,11 +194,13 @@ MAX_CIRCLE_CACHE_BYTES = 64 * 2**20
 """Most memory the per-cell disc candidates of one ``RayCaster`` hold before they are
 dropped and rebuilt as the robots move on."""
 
-EAGER_WALL_TERMS = 20_000_000
-"""A ``RayCaster`` builds every wall cell when it is made if cells × rays × segments is at
-most this (about a quarter of a second; 33 ms for the TurtleBot3 map): a robot then never
-waits for a cell it enters, and every trial in the world shares the tables. Larger maps
-build cells as they are entered."""
+EAGER_WALL_CELLS = 1_000
+EAGER_WALL_TERMS = 5_000_000
+"""A ``RayCaster`` builds every wall cell when it is made if there are at most
+``EAGER_WALL_CELLS`` of them and cells × rays × segments is at most this (a cell costs
+about 0.07 ms plus 10 ns a term: the TurtleBot3 map's 462 cells about 0.1 s): a robot then
+never waits for a cell it enters, and every trial in the world shares the tables. Other
+worlds build cells as they are entered (a 30 m arena has 14,641 cells: a second)."""
 
 MAX_CASTER_GRID_CELLS = 1_000_000
 """Most cells of either culling grid of one ``RayCaster``: a cell size too fine for the
@@ -471,7 +473,8 @@ class RayCaster:
             if n_rays * n_segments <= MAX_STRIP_INDEX_TERMS
             else None
         )
-        if n_segments and cells * n_rays * n_segments <= EAGER_WALL_TERMS:
+        small = cells <= EAGER_WALL_CELLS and cells * n_rays * n_segments <= EAGER_WALL_TERMS
+        if n_segments and small:
             for cell in range(cells):
                 block = self._wall_cell(cell)
                 if not self._walls_fit(block):

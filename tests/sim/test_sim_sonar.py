@@ -4,6 +4,7 @@ arithmetic, bit for bit; batch-order independence; the lazily built, bounded tab
 
 from __future__ import annotations
 
+import functools
 import math
 import subprocess
 import sys
@@ -22,7 +23,7 @@ from sins.sim.sonar import (
     ring_directions,
     strip_candidates,
 )
-from sins.sim.world import load_world
+from sins.sim.world import World, load_world
 
 NO_SEGMENTS = np.empty((0, 4))
 NO_CIRCLES = np.empty((0, 3))
@@ -343,10 +344,22 @@ def clutter_caster() -> tuple[RayCaster, np.ndarray]:
     return caster, free_points(world, np.random.default_rng(4), 64, 0.34)
 
 
+@functools.cache
+def _map_world() -> World:
+    return load_world(WORLDS / "turtlebot3.yaml")
+
+
 def map_caster() -> tuple[RayCaster, np.ndarray]:
-    world = load_world(WORLDS / "turtlebot3.yaml")
+    """The TurtleBot3 map's caster building its wall cells as origins enter them (not all
+    when made, as a map this small otherwise does), so that batches meet unbuilt cells."""
+    world = _map_world()
     walls = np.ascontiguousarray(world.segments()[4:])
-    caster = RayCaster(world.width, world.height, world.circles, walls, RING, 8.34)
+    eager, sonar.EAGER_WALL_CELLS = sonar.EAGER_WALL_CELLS, 0
+    try:
+        caster = RayCaster(world.width, world.height, world.circles, walls, RING, 8.34)
+    finally:
+        sonar.EAGER_WALL_CELLS = eager
+    assert caster.built_cells[1] == 0
     return caster, free_points(world, np.random.default_rng(4), 64, 0.34)
 
 
@@ -515,7 +528,7 @@ def test_a_small_maps_wall_cells_are_built_at_once_and_answer_as_lazy_ones(monke
     eager = RayCaster(world.width, world.height, world.circles, walls, RING, 8.34)
     cells = int(eager._grids[1, 1] * eager._grids[1, 2])
     assert eager.built_cells[1] == cells
-    monkeypatch.setattr(sonar, "EAGER_WALL_TERMS", 0)
+    monkeypatch.setattr(sonar, "EAGER_WALL_CELLS", 0)
     lazy = RayCaster(world.width, world.height, world.circles, walls, RING, 8.34)
     assert lazy.built_cells[1] == 0
     origins = free_points(world, np.random.default_rng(5), 300, 0.105)
