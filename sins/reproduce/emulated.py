@@ -33,6 +33,7 @@ import pandas as pd
 
 from sins.fileio import atomic_write_text
 from sins.reproduce.plan import TIME_LIMIT, Plan, Stage
+from sins.sweep.executors import stop_pool
 
 SPEEDUP = 10.0
 """Robot seconds per wall second (the emulator keeps up with this on a busy core; at 20×
@@ -122,13 +123,20 @@ def run_emulated(plan: Plan, stage: Stage, out: Path,
     if todo:
         workers = max(1, min(len(todo), (os.cpu_count() or 1)))
         context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
+        finished = False
+        try:
             futures = {pool.submit(_learner, plan.base, str(d), seed, n, fixed): n
                        for d, seed, n, fixed in todo}
             for future in as_completed(futures):
                 future.result()
                 done += futures[future]
                 tell(done)
+            finished = True
+        finally:
+            # Interrupted (Ctrl-C, SIGTERM) or failed: stop the emulated learners too, not
+            # leave them running; the same command resumes the unfinished ones.
+            stop_pool(pool, graceful=finished)
     frames = []
     for k, (d, _, _, fixed) in enumerate(jobs, start=1):
         frame = pd.read_csv(d / "trials.csv")

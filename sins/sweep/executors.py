@@ -132,6 +132,23 @@ def _context() -> multiprocessing.context.BaseContext:
     return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
 
 
+def stop_pool(pool: ProcessPoolExecutor, graceful: bool) -> None:
+    """Shut ``pool`` down: ``graceful``, after its tasks; otherwise (stopped early: Ctrl-C,
+    SIGTERM, a failure) without waiting for the tasks still running — their processes are
+    terminated, so none is left running on its own."""
+    if graceful:
+        pool.shutdown(wait=True)
+        return
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        with contextlib.suppress(Exception):
+            process.terminate()
+    for process in processes:
+        with contextlib.suppress(Exception):
+            process.join(timeout=5)
+
+
 class LocalPool:
     """A ``ProcessPoolExecutor`` of ``workers`` processes (default: every core), started
     with forkserver (spawn where there is none) on the first :meth:`imap_unordered`.
@@ -209,20 +226,8 @@ class LocalPool:
 
     def _shutdown(self, graceful: bool) -> None:
         pool, self._pool = self._pool, None
-        if pool is None:
-            return
-        if graceful:
-            pool.shutdown(wait=True)
-            return
-        # Stopped early: do not wait for learners still running, stop their processes.
-        processes = list((getattr(pool, "_processes", None) or {}).values())
-        pool.shutdown(wait=False, cancel_futures=True)
-        for process in processes:
-            with contextlib.suppress(Exception):
-                process.terminate()
-        for process in processes:
-            with contextlib.suppress(Exception):
-                process.join(timeout=5)
+        if pool is not None:
+            stop_pool(pool, graceful)
 
     def close(self) -> None:
         self._shutdown(graceful=False)

@@ -137,3 +137,28 @@ def test_run_sweep_takes_an_executor_and_leaves_it_open(
     assert_same_results(ref_out, tmp_path / "b")
     with pytest.raises(InputError, match="not both"):
         run_sweep(grid, tmp_path / "c", workers=1, executor=LocalPool(1))
+
+
+def _sleep(seconds: float) -> int:
+    import os
+    import time
+
+    time.sleep(seconds)
+    return os.getpid()
+
+
+def test_a_pool_stopped_early_leaves_no_worker_running() -> None:
+    """What the sweep and `sins reproduce`'s emulated stage do on Ctrl-C or SIGTERM: the
+    tasks still running are not waited for, their processes are terminated."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from sins.sweep.executors import stop_pool
+
+    pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+    future = pool.submit(_sleep, 600.0)
+    with pytest.raises(TimeoutError):
+        future.result(timeout=1.0)  # running (a ten-minute task), not finished
+    processes = list(pool._processes.values())  # type: ignore[attr-defined]
+    stop_pool(pool, graceful=False)
+    assert processes and not any(p.is_alive() for p in processes)
