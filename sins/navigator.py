@@ -33,7 +33,8 @@ def away_vectors(bearings: NDArray[np.float64]) -> NDArray[np.float64]:
 
 # The schemas' arithmetic, compiled without fastmath: IEEE operations in a fixed order
 # (sums in sensor order, no BLAS), so a robot's numbers are the same on any CPU and in a
-# batch of any size. `schemas` runs them for a batch; the functions below for one robot.
+# batch of any size. `schemas` runs them for a batch; the public functions below call them
+# for one robot (an inlined njit function is callable from Python as it stands).
 
 
 @numba.njit(cache=True, inline="always")
@@ -155,31 +156,6 @@ def schemas(
     return out
 
 
-@numba.njit(cache=True)
-def _avoid_one(
-    ranges: NDArray[np.float64],
-    away: NDArray[np.float64],
-    gain: float,
-    sphere: float,
-    margin: float,
-    margin_magnitude: float,
-    use_max: bool,
-) -> tuple[float, float]:  # pragma: no cover - compiled
-    return _avoid(ranges, away, gain, sphere, margin, margin_magnitude, use_max)
-
-
-@numba.njit(cache=True)
-def _to_goal_one(
-    px: float, py: float, gx: float, gy: float, gain: float
-) -> tuple[float, float]:  # pragma: no cover - compiled
-    return _to_goal(px, py, gx, gy, gain)
-
-
-@numba.njit(cache=True)
-def _combine_one(x: float, y: float, v_max: float) -> tuple[float, float]:  # pragma: no cover
-    return _combine(x, y, v_max)
-
-
 def avoid_obstacles(
     ranges: NDArray[np.float64],
     bearings: NDArray[np.float64],
@@ -195,7 +171,7 @@ def avoid_obstacles(
     ``away_vectors(bearings)``."""
     if away is None:
         away = away_vectors(bearings)
-    x, y = _avoid_one(
+    x, y = _avoid(
         np.ascontiguousarray(ranges, dtype=np.float64),
         np.ascontiguousarray(away, dtype=np.float64),
         float(gain),
@@ -211,7 +187,7 @@ def move_to_goal(
     position: NDArray[np.float64], goal: NDArray[np.float64], gain: float
 ) -> NDArray[np.float64]:
     """MOVE-TO-GOAL vector ``(2,)``: ``gain`` times the unit vector towards ``goal``."""
-    x, y = _to_goal_one(
+    x, y = _to_goal(
         float(position[0]), float(position[1]), float(goal[0]), float(goal[1]), float(gain)
     )
     return np.array([x, y])
@@ -221,7 +197,7 @@ def combine(vectors: tuple[NDArray[np.float64], ...], v_max: float) -> NDArray[n
     """Sum schema vectors (each ``(2,)``), clip the length to 1, scale to m/s."""
     x = sum(float(v[0]) for v in vectors)
     y = sum(float(v[1]) for v in vectors)
-    vx, vy = _combine_one(x, y, float(v_max))
+    vx, vy = _combine(x, y, float(v_max))
     return np.array([vx, vy])
 
 
