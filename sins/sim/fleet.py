@@ -332,34 +332,27 @@ class Fleet:
     def ranges(self) -> NDArray[np.float64]:
         """``(size, S)`` sonar clearances from each robot's surface, capped at the
         sonar's range, noise added per robot (rows of empty lanes: the range)."""
-        sonar = self.config.sonar
-        ranges = self.caster.cast_many(self.position)
-        if sonar.noise_sd > 0.0:
-            ranges -= self.config.radius
-            for lane in np.flatnonzero(self.live):
-                rng = self._rngs[lane]
-                assert rng is not None
-                ranges[lane] += rng.normal(0.0, sonar.noise_sd, ranges.shape[1])
-            np.clip(ranges, 0.0, sonar.max_range, out=ranges)
-            ranges[~self.live] = sonar.max_range
-            return ranges
-        _clearance_kernel(ranges, self.config.radius, sonar.max_range, self.live)
-        return ranges
+        return self._clearances(self.caster.cast_many(self.position), 0)
 
     def ranges_of(self, lane: int) -> NDArray[np.float64]:
         """``(S,)``: :meth:`ranges` of one robot (the same numbers, the same noise draws)."""
+        return self._clearances(self.caster.cast_many(self.position[lane : lane + 1]), lane)[0]
+
+    def _clearances(self, hits: NDArray[np.float64], first: int) -> NDArray[np.float64]:
+        """Hit distances ``hits`` of lanes ``first, first + 1, …`` as clearances, in place."""
         sonar = self.config.sonar
-        ranges = self.caster.cast_many(self.position[lane : lane + 1])
-        live = self.live[lane : lane + 1]
-        if sonar.noise_sd > 0.0 and live[0]:
-            rng = self._rngs[lane]
+        live = self.live[first : first + hits.shape[0]]
+        if sonar.noise_sd <= 0.0:
+            _clearance_kernel(hits, self.config.radius, sonar.max_range, live)
+            return hits
+        hits -= self.config.radius
+        for row in np.flatnonzero(live).tolist():
+            rng = self._rngs[first + row]
             assert rng is not None
-            ranges -= self.config.radius
-            ranges[0] += rng.normal(0.0, sonar.noise_sd, ranges.shape[1])
-            np.clip(ranges, 0.0, sonar.max_range, out=ranges)
-            return ranges[0]
-        _clearance_kernel(ranges, self.config.radius, sonar.max_range, live)
-        return ranges[0]
+            hits[row] += rng.normal(0.0, sonar.noise_sd, hits.shape[1])
+        np.clip(hits, 0.0, sonar.max_range, out=hits)
+        hits[~live] = sonar.max_range
+        return hits
 
     def act(self, command: NDArray[np.float64]) -> None:
         """Command every live robot's velocity (m/s, odometry frame): columns 0 and 1 of
