@@ -41,6 +41,7 @@ from sins.sim.world import World, load_world
 from sins.sweep.factors import set_path
 from sins.trial import StaticTuner
 from sins.trials import NUMERICS
+from sins.tuners import make_tuner
 
 ROOT = Path(__file__).resolve().parent.parent
 TUNING_WORLD = ROOT / "worlds" / "clutter15.yaml"
@@ -119,18 +120,18 @@ def _run_learners(batch: Sequence[LearnerArgs]) -> list[dict[str, Any]]:
             assert gains is not None
             tuner: Any = StaticTuner(SchemaParams(*gains))
         else:
-            tuner = SinsTuner(config)
+            tuner = make_tuner(config)
         tuners.append(tuner)
         learners.append(Learner(world, config, tuner, trials, seed))
     outs = []
-    for (arm, *_), tuner, records in zip(batch, tuners, run_lockstep(learners), strict=True):
+    for tuner, records in zip(tuners, run_lockstep(learners), strict=True):
         out: dict[str, Any] = {
             "time": [r.result.time for r in records],
             "reached": [float(r.result.reached) for r in records],
             "n_cases": [r.n_cases for r in records],
             "mean_len": [r.mean_case_length for r in records],
         }
-        if not arm.fixed:
+        if isinstance(tuner, SinsTuner):
             out["stats"] = [vars(tuner.stats)]
         outs.append(out)
     return outs

@@ -11,14 +11,14 @@ The protocol of issue 17 (*SINS must learn to escape traps*), on worlds nothing 
   (:data:`benchmarks.learnlab.WORLD_SETS`), so that a gain in traps is not paid for in
   clutter.
 * **Arms** (:data:`ARMS`, a list of :class:`BenchArm`: data, so another arm is one more
-  entry): SINS default and ``--config paper``, SINS with its library reset every trial,
-  SINS with ranges that can express an escape (goal gain [0, 2], persistence [1, 100]) and
-  with the experimental escape holds (``cbr.stuck_window``, ``cbr.stuck_hold``; see
-  ``benchmarks/traps-variants.md``), Learning Momentum with the default and the wide
-  ranges, fixed gains grid-tuned on the dev trap worlds (:data:`GRID`, chosen
-  by success rate then median time on ``dev`` only), and the gains tuned on clutter
-  (``benchmarks/learning.md``). Each arm runs ``LEARNERS`` learners × ``TRIALS`` trials
-  in every world, each learner from nothing.
+  entry): SINS default and ``--config paper``, the default learner on the paper's three
+  schemas (no avoid-past; the default before it), SINS with its library reset every
+  trial, SINS with ranges that can express an escape (goal gain [0, 2], persistence
+  [1, 100]), Learning Momentum on the default navigator and on the three schemas with the
+  wide ranges, fixed gains grid-tuned on the dev trap worlds (:data:`GRID`, chosen by
+  success rate then median time on ``dev`` only) with and without avoid-past, and the
+  gains tuned on clutter (``benchmarks/learning.md``) with and without it. Each arm runs
+  ``LEARNERS`` learners × ``TRIALS`` trials in every world, each learner from nothing.
 * **Measures**, pooled over worlds and learners, per arm: the success rate and the median
   time (a failure counts as the 300 s limit) of trials 1–2 and of trials 6–10, each with
   a 95 % interval from a bootstrap over worlds (trials in one world are not independent),
@@ -96,8 +96,9 @@ TUNED_CLUTTER = (0.3, 2.0, 0.5, 10.0)
 @dataclass(frozen=True)
 class BenchArm:
     """One navigator of the benchmark: a partial configuration over the defaults
-    (``{"preset": "paper"}``, ``{"cbr": {"memory": "reset"}}`` …). ``dev_tuned`` arms
-    take their ``params`` from the grid search on the dev trap worlds."""
+    (``{"preset": "paper"}``, ``{"cbr": {"memory": "reset"}}`` …). A ``dev_tuned`` arm's
+    configuration is the base of a grid search (:data:`GRID`) on the dev trap worlds, and
+    the arm runs the best point."""
 
     name: str
     """Short name: the sweep's directory and the figure's legend."""
@@ -106,31 +107,53 @@ class BenchArm:
     dev_tuned: bool = False
 
 
-def _fixed(params: Sequence[float] | None = None) -> dict[str, Any]:
+THREE_SCHEMAS = {"navigator": {"avoid_past": {"gain": 0.0}}}
+"""The paper's navigator: no avoid-past schema (the default navigator has it)."""
+
+
+def _fixed(params: Sequence[float] | None = None, *, three: bool = False) -> dict[str, Any]:
     out: dict[str, Any] = {"cbr": {"enabled": False}, "ranges": dict(WIDE_RANGES)}
     if params is not None:
         out["params"] = dict(zip(PARAM_NAMES, (float(p) for p in params), strict=True))
+    if three:
+        out.update(THREE_SCHEMAS)
     return out
+
+
+def with_params(config: dict[str, Any], params: Sequence[float]) -> dict[str, Any]:
+    """``config`` with fixed gains ``params``."""
+    return {**config, "params": dict(zip(PARAM_NAMES, (float(p) for p in params), strict=True))}
 
 
 ARMS: list[BenchArm] = [
     BenchArm("sins", "SINS, default configuration"),
     BenchArm("paper", "SINS, paper configuration (--config paper)", {"preset": "paper"}),
+    BenchArm(
+        "sins-3",
+        "SINS default learner on the paper's three schemas (no avoid-past)",
+        dict(THREE_SCHEMAS),
+    ),
     BenchArm("reset", "SINS default, library reset every trial", {"cbr": {"memory": "reset"}}),
     BenchArm("momentum", "Learning Momentum (ballooning)", {"tuner": "momentum"}),
     BenchArm(
-        "momentum-wide",
-        "Learning Momentum (ballooning), wide ranges",
-        {"tuner": "momentum", "ranges": dict(WIDE_RANGES)},
+        "momentum-3",
+        "Learning Momentum (ballooning), wide ranges, three schemas",
+        {"tuner": "momentum", "ranges": dict(WIDE_RANGES), **THREE_SCHEMAS},
     ),
     BenchArm("sins-wide", "SINS default, wide ranges", {"ranges": dict(WIDE_RANGES)}),
-    BenchArm(
-        "sins-escape",
-        "SINS, escape holds (experimental: stuck_window 10, stuck_hold 30), wide ranges",
-        {"ranges": dict(WIDE_RANGES), "cbr": {"stuck_window": 10, "stuck_hold": 30}},
-    ),
     BenchArm("fixed-dev", "fixed gains, grid-tuned on the dev trap worlds", _fixed(), True),
+    BenchArm(
+        "fixed-dev-3",
+        "fixed gains, grid-tuned on the dev trap worlds, three schemas",
+        _fixed(three=True),
+        True,
+    ),
     BenchArm("fixed-clutter", "fixed gains tuned on clutter", _fixed(TUNED_CLUTTER)),
+    BenchArm(
+        "fixed-clutter-3",
+        "fixed gains tuned on clutter, three schemas",
+        _fixed(TUNED_CLUTTER, three=True),
+    ),
 ]
 """The arms, in table order (append a :class:`BenchArm` to add one)."""
 
@@ -462,24 +485,27 @@ def main() -> None:
     points = grid_points()
     per_arm = trials * learners * (len(names["judge"]) + len(names["clutter"]))
     grid_total = len(points) * len(names["dev"]) * grid_trials
-    total = grid_total + len(arms) * per_arm
+    tuned_arms = [arm for arm in arms if arm.dev_tuned]
+    total = grid_total * len(tuned_arms) + len(arms) * per_arm
     bar = Bar(total)
+    tuned: dict[str, tuple[tuple[float, ...], float, float]] = {}
     with bar.progress:
-        tuning = run_grid(
-            out / "grid-dev",
-            _fixed(),
-            names["dev"],
-            learners=1,
-            trials=grid_trials,
-            factors={f"params.{n}": list(v) for n, v in GRID.items()},
-            workers=args.workers,
-            on_progress=bar.sweep("grid on dev traps", grid_total),
-        )
-        best, best_rate, best_median = best_grid_point(tuning)
+        for arm in tuned_arms:
+            tuning = run_grid(
+                out / f"grid-{arm.name}",
+                arm.config,
+                names["dev"],
+                learners=1,
+                trials=grid_trials,
+                factors={f"params.{n}": list(v) for n, v in GRID.items()},
+                workers=args.workers,
+                on_progress=bar.sweep(f"grid {arm.name} on dev", grid_total),
+            )
+            tuned[arm.name] = best_grid_point(tuning)
         results: dict[str, dict[str, Outcome]] = {"judge": {}, "clutter": {}}
         # Every arm on the trap worlds first: the main table is complete first.
         for where, arm in itertools.product(("judge", "clutter"), arms):
-            base = _fixed(best) if arm.dev_tuned else arm.config
+            base = with_params(arm.config, tuned[arm.name][0]) if arm.dev_tuned else arm.config
             rows = run_grid(
                 out / f"{arm.name}-{where}",
                 base,
@@ -493,7 +519,7 @@ def main() -> None:
             )
             results[where][arm.name] = outcome(rows, names[where], learners, trials)
     elapsed = time.perf_counter() - t0
-    measured = sweep_minutes(out / "grid-dev") + sum(
+    measured = sum(sweep_minutes(out / f"grid-{arm.name}") for arm in tuned_arms) + sum(
         sweep_minutes(out / f"{arm.name}-{where}") for arm in arms for where in results
     )
     png = args.report.with_suffix(".png")
@@ -509,9 +535,7 @@ def main() -> None:
         arms,
         results,
         names,
-        best,
-        best_rate,
-        best_median,
+        {arm.label: tuned[arm.name] for arm in tuned_arms},
         learners=learners,
         trials=trials,
         grid_trials=grid_trials,
@@ -527,9 +551,7 @@ def render(
     arms: list[BenchArm],
     results: dict[str, dict[str, Outcome]],
     names: dict[str, list[str]],
-    best: tuple[float, ...],
-    best_rate: float,
-    best_median: float,
+    tuned: dict[str, tuple[tuple[float, ...], float, float]],
     *,
     learners: int,
     trials: int,
@@ -538,7 +560,12 @@ def render(
     workers: int,
     png: str,
 ) -> str:
-    gains = ", ".join(f"{n} {v:g}" for n, v in zip(PARAM_NAMES, best, strict=True))
+    picks = "; ".join(
+        f"{label}: **"
+        + ", ".join(f"{n} {v:g}" for n, v in zip(PARAM_NAMES, best, strict=True))
+        + f"** (success {100 * rate:.0f} %, median {median:.0f} s on dev)"
+        for label, (best, rate, median) in tuned.items()
+    )
     judge = ", ".join(n.removesuffix(".yaml") for n in names["judge"])
     dev = ", ".join(n.removesuffix(".yaml") for n in names["dev"])
     lines = [
@@ -548,7 +575,7 @@ def render(
         "as measured, nothing was tuned on the judging worlds.",
         "",
         f"* Judging trap worlds: {judge} (`sins world generate --kind traps --seed N`).",
-        f"* Development trap worlds (fixed-gain grid only): {dev}.",
+        f"* Development trap worlds (fixed-gain grids only): {dev}.",
         "* Clutter worlds: the 15 % test worlds of `benchmarks/learning.md` (seeds "
         + ", ".join(str(s) for _, s, _ in WORLD_SETS["test"])
         + ").",
@@ -556,8 +583,7 @@ def render(
         f"nothing; {TIME_LIMIT:.0f} s per trial, a failure counts as {TIME_LIMIT:.0f} s.",
         f"* Fixed gains grid-tuned on the dev trap worlds ({len(grid_points())} points, "
         f"{grid_trials} trials per point and world, wide ranges goal_gain [0, 2], "
-        f"noise_persistence [1, 100]): **{gains}** (success {100 * best_rate:.0f} %, median "
-        f"{best_median:.0f} s on dev). Clutter-tuned gains: "
+        f"noise_persistence [1, 100]): {picks}. Clutter-tuned gains: "
         + ", ".join(f"{n} {v:g}" for n, v in zip(PARAM_NAMES, TUNED_CLUTTER, strict=True))
         + ".",
         "* Intervals: 95 %, bootstrap over worlds (2000 resamples).",

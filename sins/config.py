@@ -192,6 +192,49 @@ class RobotConfig(Frozen):
     sonar: SonarConfig = SonarConfig()
 
 
+MAX_PAST_CELLS = 2**16
+"""Most cells of one robot's avoid-past memory (``(extent / cell)²``)."""
+
+
+class AvoidPastConfig(Frozen):
+    """AVOID-PAST, a fourth motor schema that is not in the paper (Balch & Arkin 1993,
+    *Avoiding the past: a simple but effective strategy for reactive navigation*;
+    docs/design.md, "Traps"): a spatial memory of where the robot has been this trial,
+    pushing it away from the places it has spent most time in. ``gain: 0`` is the
+    paper's navigator, with no memory at all (``--config paper``); the defaults were
+    chosen on the development trap and clutter worlds (benchmarks/traps-variants.md)."""
+
+    gain: float = Field(2.0, ge=0.0, le=MAX_GAIN)
+    """G_p: the schema's largest magnitude (units of v_max)."""
+    cell: float = Field(0.5, ge=0.05, le=10.0)
+    """Side of a memory cell (m)."""
+    radius: float = Field(4.0, gt=0.0, le=50.0)
+    """Cells farther than this from the robot do not push (m); nearer ones push with
+    weight ``1 - d / radius``."""
+    saturation: float = Field(3.0, gt=0.0, le=1e5)
+    """Weighted time (s) spent near the robot at which the push reaches ``gain``."""
+    extent: float = Field(64.0, gt=0.0, le=1000.0)
+    """Side of the square remembered, centred on the start (m); time spent outside it is
+    not remembered."""
+
+    @model_validator(mode="after")
+    def _bounded(self) -> AvoidPastConfig:
+        side = math.ceil(self.extent / self.cell)
+        if side * side > MAX_PAST_CELLS:
+            raise ValueError(
+                f"extent / cell gives {side}×{side} memory cells; at most "
+                f"{MAX_PAST_CELLS} (a larger cell or a smaller extent)"
+            )
+        if self.radius < self.cell:
+            raise ValueError("radius must be at least one cell")
+        return self
+
+    @property
+    def side(self) -> int:
+        """Cells along each side of the memory."""
+        return math.ceil(self.extent / self.cell)
+
+
 class NavigatorConfig(Frozen):
     """The AuRA motor schemas (paper 3.1; docs/design.md)."""
 
@@ -204,6 +247,8 @@ class NavigatorConfig(Frozen):
     aggregation: Literal["sum", "max"] = "sum"
     """How echoes combine: ``sum`` adds one repulsion per echo (AuRA/MissionLab style; a
     wall seen by several transducers repels more), ``max`` keeps only the strongest."""
+    avoid_past: AvoidPastConfig = AvoidPastConfig()
+    """The avoid-past schema (not in the paper; ``gain: 0`` turns it off)."""
 
     @model_validator(mode="after")
     def _margin_inside_sphere(self) -> NavigatorConfig:
@@ -481,12 +526,20 @@ NEUTRAL_ADDITIONS: tuple[tuple[str, ...], ...] = (
     ("cbr", "stuck_window"),
     ("cbr", "stuck_hold"),
     ("cbr", "stuck_table"),
+    ("navigator", "avoid_past"),
 )
-"""Fields added after configurations were first digested, each of whose defaults leaves a
-run exactly as it was before the field existed. :func:`identity_dump` leaves them out
-while they hold their defaults, so that a new feature nobody turned on changes no digest
-and no learner's seed (sweep seeds derive from the configuration; docs/reliability.md).
-A field added later joins this list if, and only if, its default changes nothing."""
+"""Fields added after configurations were first digested, each with a value that leaves a
+run exactly as it was before the field existed (its default, or the value
+:data:`NEUTRAL_WHEN` names). :func:`identity_dump` leaves them out while they hold that
+value, so that a new feature that is off changes no digest and no learner's seed (sweep
+seeds derive from the configuration; docs/reliability.md)."""
+
+NEUTRAL_WHEN: dict[tuple[str, ...], Any] = {
+    ("navigator", "avoid_past"): lambda value: value["gain"] == 0.0,
+}
+"""The :data:`NEUTRAL_ADDITIONS` whose neutral value is not their default: a test of the
+field's JSON value. ``navigator.avoid_past`` is on by default, and off (``gain: 0``, as
+``--config paper`` has it) it is the navigator from before the schema existed."""
 
 
 def identity_dump(config: SinsConfig) -> dict[str, Any]:
@@ -499,7 +552,9 @@ def identity_dump(config: SinsConfig) -> dict[str, Any]:
         here, base = data, defaults
         for key in path[:-1]:
             here, base = here[key], base[key]
-        if here[path[-1]] == base[path[-1]]:
+        neutral = NEUTRAL_WHEN.get(path)
+        value = here[path[-1]]
+        if neutral(value) if neutral is not None else value == base[path[-1]]:
             del here[path[-1]]
     return data
 
@@ -708,7 +763,6 @@ def load_config(path: Path | str | None) -> SinsConfig:
     source = Path(path)
     if not source.exists() and not source.suffix:
         raise InputError(
-            f"{text}: no such file, nor a shipped configuration "
-            f"(shipped: {preset_list()})"
+            f"{text}: no such file, nor a shipped configuration (shipped: {preset_list()})"
         )
     return parse_model(SinsConfig, resolve_preset(read_yaml(source), text), text)

@@ -149,7 +149,7 @@ class NavigationEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
         self._trial = TrialRun(
             body,
             self.goal,
-            Navigator(cfg.navigator, body.v_max, agent_rng),
+            Navigator(cfg.navigator, body.v_max, agent_rng, dt=body.dt),
             self._gains,
             time_limit=cfg.trial.time_limit,
             goal_tolerance=cfg.trial.goal_tolerance,

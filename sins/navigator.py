@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sins.body import Percept
-from sins.config import NavigatorConfig
+from sins.config import AvoidPastConfig, NavigatorConfig, RobotConfig
 from sins.params import SchemaParams
 
 
@@ -94,6 +94,8 @@ def _schemas_kernel(
     margin_magnitude: float,
     use_max: bool,
     live: NDArray[np.bool_],
+    past: NDArray[np.float64],
+    use_past: bool,
     out: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled
     for i in range(ranges.shape[0]):
@@ -104,7 +106,11 @@ def _schemas_kernel(
         ax, ay = _avoid(ranges[i], away, gains[i, 0], sphere, margin, margin_magnitude, use_max)
         gx, gy = _to_goal(position[i, 0], position[i, 1], goal[i, 0], goal[i, 1], gains[i, 1])
         nx, ny = noise[i, 0] * gains[i, 2], noise[i, 1] * gains[i, 2]
-        vx, vy = _combine(ax + gx + nx, ay + gy + ny, v_max[i])
+        sx, sy = ax + gx + nx, ay + gy + ny
+        if use_past:
+            sx += past[i, 0]
+            sy += past[i, 1]
+        vx, vy = _combine(sx, sy, v_max[i])
         out[i, 0], out[i, 1], out[i, 2], out[i, 3] = vx, vy, ax, ay
         out[i, 4], out[i, 5], out[i, 6], out[i, 7] = gx, gy, nx, ny
 
@@ -120,6 +126,7 @@ def schemas(
     config: NavigatorConfig,
     live: NDArray[np.bool_] | None = None,
     out: NDArray[np.float64] | None = None,
+    past: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """The three schemas for a batch of ``B`` robots at once.
 
@@ -128,6 +135,8 @@ def schemas(
         position, goal: ``(B, 2)`` (m). ``gains``: ``(B, 3)`` obstacle, goal and noise
             gains. ``noise_direction``: ``(B, 2)`` unit noise vectors. ``v_max``: ``(B,)``.
         live: which rows to compute (others read 0); default all.
+        past: ``(B, 2)`` avoid-past vectors (:class:`PastMemory`) added to the sum, or
+            ``None`` (the paper's three schemas).
 
     Returns:
         ``(B, 8)``: the commanded velocity (m/s), then the avoid, goal and noise vectors
@@ -151,9 +160,14 @@ def schemas(
         config.margin_magnitude,
         config.aggregation == "max",
         live,
+        _NO_PAST if past is None else past,
+        past is not None,
         out,
     )
     return out
+
+
+_NO_PAST = np.zeros((0, 2))
 
 
 def avoid_obstacles(
@@ -282,15 +296,139 @@ class NoiseDirections:
         _noise_kernel(self.age, self.direction, persistence, live, self._angles, self._used)
 
 
-class Navigator:
-    """The three motor schemas with their state (the persistent noise direction), for one
-    robot: :func:`schemas` and :class:`NoiseDirections` for a batch of one."""
+MAX_PAST_BYTES = 512 * 2**20
+"""Most bytes of avoid-past memory one batch of robots may take."""
 
-    def __init__(self, config: NavigatorConfig, v_max: float, rng: np.random.Generator) -> None:
+
+@numba.njit(cache=True)
+def _past_kernel(
+    grid: NDArray[np.float32],
+    origin: NDArray[np.float64],
+    fresh: NDArray[np.bool_],
+    position: NDArray[np.float64],
+    live: NDArray[np.bool_],
+    cell: float,
+    radius: float,
+    saturation: float,
+    gain: float,
+    dt: float,
+    out: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled
+    side = grid.shape[1]
+    reach = math.ceil(radius / cell)
+    for i in range(grid.shape[0]):
+        out[i, 0] = out[i, 1] = 0.0
+        if not live[i]:
+            continue
+        px, py = position[i, 0], position[i, 1]
+        if fresh[i]:
+            grid[i, :, :] = np.float32(0.0)
+            origin[i, 0] = px - 0.5 * side * cell
+            origin[i, 1] = py - 0.5 * side * cell
+            fresh[i] = False
+        ci = math.floor((px - origin[i, 0]) / cell)
+        cj = math.floor((py - origin[i, 1]) / cell)
+        x = y = 0.0
+        for a in range(max(0, ci - reach), min(side, ci + reach + 1)):
+            cx = origin[i, 0] + (a + 0.5) * cell
+            for b in range(max(0, cj - reach), min(side, cj + reach + 1)):
+                t = np.float64(grid[i, a, b])
+                if t == 0.0:
+                    continue
+                dx = px - cx
+                dy = py - (origin[i, 1] + (b + 0.5) * cell)
+                d = math.sqrt(dx * dx + dy * dy)
+                if d >= radius or d < 1e-9:
+                    continue
+                w = t * (1.0 - d / radius) / d
+                x += w * dx
+                y += w * dy
+        norm = math.sqrt(x * x + y * y)
+        if norm > 0.0:
+            scale = gain / max(norm, saturation)
+            out[i, 0], out[i, 1] = x * scale, y * scale
+        if 0 <= ci < side and 0 <= cj < side:
+            grid[i, ci, cj] += np.float32(dt)
+
+
+class PastMemory:
+    """The AVOID-PAST schema's spatial memory for ``size`` robots (Balch & Arkin 1993;
+    :class:`~sins.config.AvoidPastConfig`; not in the paper).
+
+    Each robot remembers, per square cell of a grid centred where its trial began, the
+    time it has spent there. Its vector points away from the time spent near it: the sum,
+    over the cells within ``radius``, of each cell's time × ``(1 - d / radius)`` along the
+    unit vector from the cell's centre to the robot; its length is ``gain`` × that sum's
+    length / ``saturation``, at most ``gain``. Positions are odometry, as the goal's
+    direction is. A robot's memory is cleared when its trial begins (:meth:`reset`).
+    """
+
+    def __init__(self, config: AvoidPastConfig, size: int, dt: float) -> None:
+        self.config, self.dt = config, dt
+        side = config.side
+        need = size * side * side * 4
+        if need > MAX_PAST_BYTES:
+            raise ValueError(
+                f"avoid-past memory for {size} robots of {side}×{side} cells needs "
+                f"{need / 2**20:.0f} MiB; at most {MAX_PAST_BYTES // 2**20} MiB (fewer robots, "
+                "a larger navigator.avoid_past.cell or a smaller extent)"
+            )
+        self.grid = np.zeros((size, side, side), dtype=np.float32)
+        """``(size, side, side)`` seconds spent in each cell this trial."""
+        self.origin = np.zeros((size, 2))
+        self._fresh = np.ones(size, dtype=np.bool_)
+        self.vector = np.zeros((size, 2))
+        """``(size, 2)`` the schema's vectors at the last :meth:`advance` (units of v_max)."""
+
+    def reset(self, robot: int) -> None:
+        """A new trial for ``robot``: its memory is cleared, and centred where its next
+        :meth:`advance` finds it."""
+        self._fresh[robot] = True
+
+    def advance(
+        self, position: NDArray[np.float64], live: NDArray[np.bool_]
+    ) -> NDArray[np.float64]:
+        """One step of every live robot at ``position`` ``(size, ≥2)`` (m): the vectors
+        from the memory so far (:attr:`vector`), then this step's time added to it."""
+        c = self.config
+        _past_kernel(
+            self.grid,
+            self.origin,
+            self._fresh,
+            np.ascontiguousarray(position[:, :2], dtype=np.float64),
+            live,
+            c.cell,
+            c.radius,
+            c.saturation,
+            c.gain,
+            self.dt,
+            self.vector,
+        )
+        return self.vector
+
+
+class Navigator:
+    """The motor schemas with their state (the persistent noise direction, and the
+    avoid-past memory if ``config.avoid_past.gain`` > 0), for one robot: :func:`schemas`,
+    :class:`NoiseDirections` and :class:`PastMemory` for a batch of one. ``dt`` (s) is the
+    control step, the time one :meth:`step` adds to the avoid-past memory (the trial loops
+    pass the body's)."""
+
+    def __init__(
+        self,
+        config: NavigatorConfig,
+        v_max: float,
+        rng: np.random.Generator,
+        *,
+        dt: float = RobotConfig.model_fields["dt"].default,
+    ) -> None:
         self.config = config
         self.v_max = v_max
         self._noise = NoiseDirections(1)
         self._noise.reset(0, rng)
+        self._past: PastMemory | None = None
+        if config.avoid_past.gain > 0.0:
+            self._past = PastMemory(config.avoid_past, 1, dt)
         self._bearings: NDArray[np.float64] | None = None
         self._away = np.zeros((0, 2))
         self._v_max = np.array([v_max])
@@ -302,8 +440,10 @@ class Navigator:
         self._goal = np.zeros((1, 2))
 
     def reset(self, rng: np.random.Generator) -> None:
-        """Start a new trial with a new random stream."""
+        """Start a new trial with a new random stream (and no memory of the last)."""
         self._noise.reset(0, rng)
+        if self._past is not None:
+            self._past.reset(0)
 
     def step(
         self, percept: Percept, goal: NDArray[np.float64], params: SchemaParams
@@ -318,6 +458,7 @@ class Navigator:
         gains[0], gains[1], gains[2] = params.obstacle_gain, params.goal_gain, params.noise_gain
         self._position[0] = percept.pose[:2]
         self._goal[0] = goal
+        past = None if self._past is None else self._past.advance(self._position, self._live)
         out = schemas(
             np.ascontiguousarray(percept.ranges, dtype=np.float64).reshape(1, -1),
             self._away,
@@ -329,5 +470,6 @@ class Navigator:
             self.config,
             self._live,
             self._out,
+            past,
         )[0]
         return SchemaOutput(out[0:2].copy(), out[2:4].copy(), out[4:6].copy(), out[6:8].copy())

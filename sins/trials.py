@@ -247,7 +247,7 @@ def drive_trial(
     """One trial of a ready ``robot`` towards ``goal`` (in the body's frame), with the
     navigator, time limit, goal tolerance and safety margin of ``config``; ``agent_rng``
     is the agent's stream (the second child of the trial's stream)."""
-    navigator = Navigator(config.navigator, robot.v_max, agent_rng)
+    navigator = Navigator(config.navigator, robot.v_max, agent_rng, dt=robot.dt)
     return run_trial(
         robot,
         goal,

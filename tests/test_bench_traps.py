@@ -17,8 +17,15 @@ def test_every_arm_is_a_valid_configuration() -> None:
     names = [a.name for a in traps.ARMS]
     assert len(set(names)) == len(names)
     for arm in traps.ARMS:
-        base = traps._fixed(traps.TUNED_CLUTTER) if arm.dev_tuned else arm.config
+        base = traps.with_params(arm.config, traps.TUNED_CLUTTER) if arm.dev_tuned else arm.config
         SinsConfig.model_validate(resolve_preset(base, arm.name))
+
+
+def test_the_three_schema_arms_turn_avoid_past_off_and_the_others_keep_it() -> None:
+    for arm in traps.ARMS:
+        cfg = SinsConfig.model_validate(resolve_preset(arm.config, arm.name))
+        off = arm.name.endswith("-3") or arm.name == "paper"
+        assert (cfg.navigator.avoid_past.gain == 0.0) == off, arm.name
 
 
 def row(gains: tuple[float, ...], reached: bool, time: float) -> dict[str, str]:
@@ -69,9 +76,7 @@ def test_the_report_renders_the_tables_and_the_criteria() -> None:
         arms,
         results,
         names,
-        traps.TUNED_CLUTTER,
-        0.5,
-        200.0,
+        {"fixed, tuned": (traps.TUNED_CLUTTER, 0.5, 200.0)},
         learners=2,
         trials=10,
         grid_trials=1,
@@ -82,4 +87,5 @@ def test_the_report_renders_the_tables_and_the_criteria() -> None:
     for arm in arms:
         assert text.count(f"| {arm.label} |") == 2
     assert "| late median time ≤ 0.6 × early |" in text
+    assert "fixed, tuned: **obstacle_gain 0.3, goal_gain 2, noise_gain 0.5" in text
     assert "| 15 % clutter: late median ≤ 100 s | 120.0 s | no |" in text  # 120 > 100

@@ -323,26 +323,35 @@ def test_sins_run_takes_config_default(tmp_path: Path) -> None:
 
 
 def test_a_feature_left_at_its_default_changes_no_digest_and_no_seed() -> None:
-    """Configurations digested before ``tuner``, ``momentum`` and the ``cbr.stuck_*`` keys
-    existed keep their digests (so sweeps keep their learners' seeds and resume), and
-    setting one of those keys does change the identity."""
+    """Configurations digested before ``tuner``, ``momentum``, the ``cbr.stuck_*`` keys and
+    ``navigator.avoid_past`` existed keep their digests while those are at their neutral
+    value (so sweeps keep their learners' seeds and resume), and setting one of those keys
+    does change the identity. The avoid-past schema is on by default: the default and
+    ``cautious`` configurations changed their navigator, and with it their digests, when
+    it was added; ``paper`` turns it off and kept its own."""
     from sins.config import NEUTRAL_ADDITIONS, identity_dump
     from sins.sweep.seeding import cell_identity
     from sins.trials import config_digest
 
-    # the digests of the shipped configurations before those keys were added
-    assert config_digest(SinsConfig()) == "ced65048e97b"
+    # the digest of paper before those keys were added ...
     assert config_digest(load_config("paper")) == "9504333e38d0"
-    assert config_digest(load_config("cautious")) == "5864259f1969"
+    # ... and of default and cautious with the avoid-past schema (before it: ced65048e97b
+    # and 5864259f1969), which they lose again with it turned off
+    assert config_digest(SinsConfig()) == "241e82ac46e9"
+    assert config_digest(load_config("cautious")) == "a8ea3d2c6f14"
+    off = {"navigator": {"avoid_past": {"gain": 0.0, "radius": 9.0}}}
+    assert config_digest(SinsConfig.model_validate(off)) == "ced65048e97b"
     dumped = identity_dump(SinsConfig())
     assert "tuner" not in dumped and "momentum" not in dumped
     assert not {"stuck_window", "stuck_hold", "stuck_table"} & set(dumped["cbr"])
-    assert len(NEUTRAL_ADDITIONS) == 5
+    assert len(NEUTRAL_ADDITIONS) == 6
+    assert "avoid_past" in identity_dump(SinsConfig())["navigator"]
     base = cell_identity(SinsConfig(), "w")
     for changed in (
         SinsConfig(tuner="momentum"),
         SinsConfig(momentum={"strategy": "squeezing"}),
         SinsConfig(cbr={"stuck_window": 10}),
+        SinsConfig(navigator={"avoid_past": {"gain": 1.0}}),
     ):
         assert config_digest(changed) != config_digest(SinsConfig())
         assert cell_identity(changed, "w") != base

@@ -137,7 +137,9 @@ def sim_trial(
 ) -> TrialResult:
     robot = robot or RobotConfig()
     body = SimBody(world, robot, np.random.default_rng(seed))
-    nav = Navigator(NavigatorConfig(), body.v_max, np.random.default_rng(seed + 1))
+    # the paper's three schemas: the expectations below are worked by hand for them
+    three = NavigatorConfig(avoid_past={"gain": 0.0})
+    nav = Navigator(three, body.v_max, np.random.default_rng(seed + 1), dt=body.dt)
     return run_trial(
         body,
         np.asarray(world.goal),

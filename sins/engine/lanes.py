@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from sins.body import Percept
 from sins.cbr.perception import PerceptionBatch
 from sins.config import NavigatorConfig, RobotConfig
-from sins.navigator import NoiseDirections, SchemaOutput, away_vectors, schemas
+from sins.navigator import NoiseDirections, PastMemory, SchemaOutput, away_vectors, schemas
 from sins.params import SchemaParams
 from sins.sim.fleet import Fleet
 from sins.sim.world import World
@@ -86,7 +86,9 @@ def _pre_step(
 
 @numba.njit(cache=True)
 def _arriving(
-    live: NDArray[np.bool_], rows: NDArray[np.int64], taken: NDArray[np.int64],
+    live: NDArray[np.bool_],
+    rows: NDArray[np.int64],
+    taken: NDArray[np.int64],
     out: NDArray[np.bool_],
 ) -> None:  # pragma: no cover - compiled
     """``out``: the live lanes whose robot has moved since their path's last row."""
@@ -96,7 +98,9 @@ def _arriving(
 
 @numba.njit(cache=True)
 def _ended(
-    live: NDArray[np.bool_], done: NDArray[np.bool_], steps: NDArray[np.int64],
+    live: NDArray[np.bool_],
+    done: NDArray[np.bool_],
+    steps: NDArray[np.int64],
     out: NDArray[np.intp],
 ) -> int:  # pragma: no cover - compiled
     """Count a step of every live lane; the live lanes now done into ``out``."""
@@ -184,6 +188,9 @@ class Lanes:
         self.gains = np.zeros((b, 3))
         self.persistence = np.zeros(b)
         self.noise = NoiseDirections(b)
+        self.past = (
+            PastMemory(navigator.avoid_past, b, robot.dt) if navigator.avoid_past.gain > 0 else None
+        )
         self.tuners: list[Tuner | None] = [None] * b
         self.static = np.zeros(b, dtype=np.bool_)
         self.perception = PerceptionBatch(b)
@@ -249,6 +256,8 @@ class Lanes:
         self.fleet.place(lane, body_rng)
         nav_rng, tuner_rng = agent_rng.spawn(2)
         self.noise.reset(lane, nav_rng)
+        if self.past is not None:
+            self.past.reset(lane)
         self.time_limit[lane] = time_limit
         self.tolerance[lane] = goal_tolerance
         self.margin[lane] = safety_margin
@@ -340,6 +349,7 @@ class Lanes:
                     self.set_gains(lane, tuner.end_interval(percept))
             lane = -1
             self.noise.advance(self.persistence, live)
+            past = None if self.past is None else self.past.advance(fleet.odometry, live)
             out = schemas(
                 ranges,
                 self.away,
@@ -351,6 +361,7 @@ class Lanes:
                 self.navigator,
                 live,
                 self.out,
+                past,
             )
             if self.watching:
                 for lane in np.flatnonzero(live).tolist():

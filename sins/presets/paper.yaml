@@ -37,3 +37,7 @@ cbr:
   new_case_outputs: random
   memory: learn
   freeze_after: 0
+navigator:
+  # The paper's three schemas: no avoid-past memory (docs/design.md, "Traps").
+  avoid_past:
+    gain: 0.0

@@ -183,7 +183,12 @@ def test_preset_key_in_a_config_file_is_overridden_by_its_siblings(
 
 
 def test_default_and_paper_differ_only_in_learning_rules() -> None:
+    """… and in the default navigator's avoid-past schema, which the paper does not have."""
     default, paper = SinsConfig(), load_config("paper")
-    assert default.robot == paper.robot and default.navigator == paper.navigator
+    assert default.robot == paper.robot
+    assert paper.navigator.avoid_past.gain == 0.0 < default.navigator.avoid_past.gain
+    assert default.navigator.model_copy(update={"avoid_past": paper.navigator.avoid_past}) == (
+        paper.navigator
+    )
     assert default.params == paper.params and default.trial == paper.trial
     assert np.array_equal(default.ranges.as_array(), paper.ranges.as_array())

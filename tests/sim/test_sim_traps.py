@@ -82,8 +82,11 @@ def test_a_corridor_has_its_funnel() -> None:
 
 
 def test_a_straight_to_goal_navigator_is_caught() -> None:
-    """Without noise, goal attraction and wall repulsion cancel inside the trap."""
-    config = SinsConfig.model_validate({"params": {"noise_gain": 0.0}})
+    """Without noise, goal attraction and wall repulsion cancel inside the trap (the
+    paper's three schemas: the avoid-past schema exists to break that balance)."""
+    config = SinsConfig.model_validate(
+        {"params": {"noise_gain": 0.0}, "navigator": {"avoid_past": {"gain": 0.0}}}
+    )
     for seed in (0, 3, 8):
         world = generate_traps(seed)
         tuner = StaticTuner(SchemaParams(0.5, 1.25, 0.0, 10.5))
