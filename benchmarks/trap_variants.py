@@ -1,18 +1,22 @@
 """Learning variants for traps, on development worlds only (results: ``traps-variants.md``).
 
-``python -m benchmarks.trap_variants --set canyons|dev [--arm NAME …] [--learners 3]``
-runs each arm (:data:`ARMS`) as ``learners`` independent learners × 10 trials in every
-world of the set and prints, per arm, the success rate of trials 1–2 and 6–10, the
-median time of both (a failure counts as the 300 s limit) and the success per world.
+``python -m benchmarks.trap_variants --set canyons|dev|dev8|clutter-dev [--arm NAME …]
+[--learners 3] [--trials 10]`` runs each arm (:data:`ARMS`, or an avoid-past arm named
+as :data:`PAST_ARM` says) as ``learners`` independent learners × ``trials`` trials in
+every world of the set and prints, per arm, the success rate and median time (a failure
+counts as the 300 s limit) of trials 1–2, 6–10 and all, and the success per world.
 
-World sets, both for development (nothing here is judged; ``make bench-traps`` judges on
-its own ``judge`` worlds):
+World sets, all for development (nothing here is judged; ``make bench-traps`` judges on
+its own ``judge`` worlds, ``benchmarks/learning.md`` on its ``test`` clutter worlds):
 
 * ``canyons`` — ``worlds/box-canyon.yaml`` and five hand-made traps without clutter
   (:func:`canyon_worlds`): box canyons 6 × 4, 7 × 5 (off the line), 9 × 3 and 5 × 6 m
   facing the start, and a 2.4 m wide dead-end corridor 9 m deep beside a wall;
 * ``dev`` — the first four development worlds of ``make bench-traps``
-  (``generate_traps`` seeds 401–404, named ``trap401`` …: traps in a row in 5 % clutter).
+  (``generate_traps`` seeds 401–404, named ``trap401`` …: traps in a row in 5 % clutter);
+  ``dev8`` — all eight (401–408);
+* ``clutter-dev`` — the 15 % clutter ``dev`` worlds of :mod:`benchmarks.learnlab`
+  (seeds 201–204), to see what a trap variant costs in clutter.
 
 Learners are seeded as in :mod:`benchmarks.learnlab` (common random numbers: every arm
 sees the same trial seeds).
@@ -23,6 +27,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
+import re
 import time
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
@@ -30,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks.learnlab import ROOT, Arm, arm_seed, map_learners
+from benchmarks.learnlab import world_set as learnlab_worlds
 from sins.sim.traps import generate_traps
 from sins.sim.world import World, load_world, world_from_dict
 
@@ -38,6 +44,18 @@ SEED = 2026
 WIDE = {"ranges.goal_gain": [0.0, 2.0], "ranges.noise_persistence": [1.0, 100.0]}
 """Ranges that can express an escape: goal gain down to 0, noise held up to 10 s."""
 STUCK = {"cbr.stuck_window": 10}
+THREE_SCHEMAS = {"navigator.avoid_past.gain": 0.0}
+"""The paper's navigator (the default has the avoid-past schema)."""
+
+
+def _past(gain: float, radius: float, saturation: float, cell: float) -> dict[str, Any]:
+    return {
+        "navigator.avoid_past.gain": float(gain),
+        "navigator.avoid_past.radius": float(radius),
+        "navigator.avoid_past.saturation": float(saturation),
+        "navigator.avoid_past.cell": float(cell),
+    }
+
 
 ARMS: dict[str, dict[str, Any]] = {
     "default": {},
@@ -90,7 +108,37 @@ ARMS: dict[str, dict[str, Any]] = {
     "fixed@0.3,2.0,0.5,10": {},
 }
 """Arms by name; ``fixed@G_o,G_g,G_n,P_n`` is the fixed navigator with those gains (and
-the ranges of its overrides); ``NAME@G_o,…`` a learner started from them."""
+the ranges of its overrides); ``NAME@G_o,…`` a learner started from them. Every arm runs
+the paper's three schemas (the rows before the avoid-past schema existed were measured
+so); :func:`arm_overrides` adds the arms with it."""
+
+PAST_ARM = re.compile(
+    r"(?P<fixed>fixed-)?past-G(?P<g>[\d.]+)-r(?P<r>[\d.]+)-s(?P<s>[\d.]+)(?:-c(?P<c>[\d.]+))?"
+    r"(?:\+(?P<base>paper|reset|momentum|wide))?(?:@(?P<at>[\d.,]+))?"
+)
+"""Arms with the avoid-past schema (navigator.avoid_past; docs/design.md, "Traps"):
+``past-G2-r4-s3`` is the default learner with gain 2, radius 4 m, saturation 3 s (cell
+0.5 m unless ``-cC``); ``+paper``/``+reset``/``+momentum``/``+wide`` on that base;
+``fixed-past-…@G_o,G_g,G_n,P_n`` the fixed navigator with those gains."""
+PAST_BASES: dict[str, dict[str, Any]] = {
+    "paper": {"preset": "paper"},
+    "reset": {"cbr.memory": "reset"},
+    "momentum": {"tuner": "momentum"},
+    "wide": WIDE,
+}
+
+
+def arm_overrides(name: str) -> tuple[dict[str, Any], bool]:
+    """The overrides of arm ``name`` and whether it is a fixed navigator."""
+    if name in ARMS:
+        return {**THREE_SCHEMAS, **ARMS[name]}, name.startswith("fixed@")
+    m = PAST_ARM.fullmatch(name)
+    if m is None:
+        raise ValueError(f"unknown arm {name!r}")
+    if m["fixed"] and not m["at"]:
+        raise ValueError(f"{name!r}: a fixed-past arm needs its gains (@G_o,G_g,G_n,P_n)")
+    past = _past(float(m["g"]), float(m["r"]), float(m["s"]), float(m["c"] or 0.5))
+    return {**PAST_BASES.get(m["base"] or "", {}), **past}, bool(m["fixed"])
 
 
 def _canyon(name: str, width: float, depth: float, cx: float, bottom: float) -> World:
@@ -131,48 +179,65 @@ def canyon_worlds() -> list[World]:
 def world_set(name: str) -> list[World]:
     if name == "canyons":
         return canyon_worlds()
+    if name == "clutter-dev":
+        return learnlab_worlds("dev")
     # Named by seed: learners are seeded by world name (and the results name worlds).
-    return [dataclasses.replace(generate_traps(s), name=f"trap{s}") for s in range(401, 405)]
+    seeds = range(401, 409) if name == "dev8" else range(401, 405)
+    return [dataclasses.replace(generate_traps(s), name=f"trap{s}") for s in seeds]
 
 
-def run(pool: ProcessPoolExecutor, name: str, worlds: list[World], learners: int) -> str:
-    """One arm's line of results."""
-    overrides = ARMS[name]
-    fixed = name.startswith("fixed@")
+def run(
+    pool: ProcessPoolExecutor, name: str, worlds: list[World], learners: int, trials: int = TRIALS
+) -> str:
+    """One arm's line of results: success and median time of trials 1–2, 6–10 (when run)
+    and all trials, then the success per world over all trials."""
+    overrides, fixed = arm_overrides(name)
     start = name.partition("@")[2]
     gains = tuple(float(g) for g in start.split(",")) if start else None
     arm = Arm(name, overrides, fixed=fixed)
     tasks = [
-        (arm, gains, w, arm_seed(SEED, w.name, i), TRIALS) for w in worlds for i in range(learners)
+        (arm, gains, w, arm_seed(SEED, w.name, i), trials) for w in worlds for i in range(learners)
     ]
     results = map_learners(pool, tasks)
-    shape = (len(worlds), learners, TRIALS)
+    shape = (len(worlds), learners, trials)
     t = np.array([r["time"] for r in results]).reshape(shape)
     ok = np.array([r["reached"] for r in results]).reshape(shape)
-    early, late = slice(0, 2), slice(5, 10)
+    spans = [slice(0, 2), slice(5, 10), slice(None)] if trials >= 6 else [slice(0, 2), slice(None)]
     per_world = " ".join(f"{w.name}:{ok[i].mean():.0%}" for i, w in enumerate(worlds))
-    return (
-        f"| {name} | {ok[..., early].mean():.0%} | {ok[..., late].mean():.0%} | "
-        f"{np.median(t[..., early]):.1f} | {np.median(t[..., late]):.1f} | {per_world} |"
-    )
+    rates = " | ".join(f"{ok[..., s].mean():.0%}" for s in spans)
+    medians = " | ".join(f"{np.median(t[..., s]):.1f}" for s in spans)
+    return f"| {name} | {rates} | {medians} | {per_world} |"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--set", default="canyons", choices=["canyons", "dev"])
-    parser.add_argument("--arm", action="append", choices=list(ARMS), default=[])
+    sets = ["canyons", "dev", "dev8", "clutter-dev"]
+    parser.add_argument("--set", default="canyons", choices=sets)
+    parser.add_argument("--trials", type=int, default=TRIALS)
+    parser.add_argument("--arm", action="append", default=[], help="an arm of ARMS or PAST_ARM")
     parser.add_argument("--learners", type=int, default=3)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     args = parser.parse_args()
+    for name in args.arm:
+        try:
+            arm_overrides(name)
+        except ValueError as err:
+            parser.error(str(err))
     worlds = world_set(args.set)
-    print("| arm | success 1–2 | success 6–10 | median 1–2 (s) | median 6–10 (s) | per world |")
-    print("|---|---|---|---|---|---|")
+    cols = ["1–2", "6–10", "all"] if args.trials >= 6 else ["1–2", "all"]
+    print(
+        "| arm | "
+        + " | ".join(f"success {c}" for c in cols)
+        + " | "
+        + " | ".join(f"median {c} (s)" for c in cols)
+        + " | per world (all trials) |"
+    )
+    print("|---" * (2 + 2 * len(cols)) + "|")
     with ProcessPoolExecutor(args.workers) as pool:
         for name in args.arm or list(ARMS):
             t0 = time.perf_counter()
-            print(
-                run(pool, name, worlds, args.learners), f"<!-- {time.perf_counter() - t0:.0f} s -->"
-            )
+            line = run(pool, name, worlds, args.learners, args.trials)
+            print(line, f"<!-- {time.perf_counter() - t0:.0f} s -->", flush=True)
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ its length clipped to 1, times ``v_max``:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numba
 import numpy as np
@@ -217,12 +217,14 @@ def combine(vectors: tuple[NDArray[np.float64], ...], v_max: float) -> NDArray[n
 
 @dataclass
 class SchemaOutput:
-    """One step of the navigator: the commanded velocity (m/s) and each schema's vector."""
+    """One step of the navigator: the commanded velocity (m/s) and each schema's vector
+    (``past``: the avoid-past schema's, zero when it is off)."""
 
     velocity: NDArray[np.float64]
     avoid: NDArray[np.float64]
     goal: NDArray[np.float64]
     noise: NDArray[np.float64]
+    past: NDArray[np.float64] = field(default_factory=lambda: np.zeros(2))
 
 
 NOISE_BLOCK = 64
@@ -472,4 +474,10 @@ class Navigator:
             self._out,
             past,
         )[0]
-        return SchemaOutput(out[0:2].copy(), out[2:4].copy(), out[4:6].copy(), out[6:8].copy())
+        return SchemaOutput(
+            out[0:2].copy(),
+            out[2:4].copy(),
+            out[4:6].copy(),
+            out[6:8].copy(),
+            np.zeros(2) if past is None else past[0].copy(),
+        )

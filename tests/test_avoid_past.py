@@ -107,7 +107,9 @@ def test_the_navigator_adds_the_push_and_forgets_it_at_a_new_trial() -> None:
 
     def step(x: float, y: float) -> np.ndarray:
         percept = Percept(0.0, np.array([x, y, 0.0]), np.full(4, 8.0), bearings, 8.0, 0)
-        return nav.step(percept, np.zeros(2), params).velocity
+        out = nav.step(percept, np.zeros(2), params)
+        np.testing.assert_array_equal(out.past, out.velocity)  # v_max 1, below the clip
+        return out.velocity
 
     np.testing.assert_array_equal(step(0.0, 0.0), [0.0, 0.0])  # one second at cell (8, 8)
     # 1 s at (0.25, 0.25), seen from (1.25, 0.25): 2 × 0.5 / 3 along +x

@@ -1,4 +1,4 @@
-"""An animated trial: the robot, its sonar echoes and the three schema vectors.
+"""An animated trial: the robot, its sonar echoes and the schema vectors.
 
 ``TraceRecorder`` is a step observer (composition: the agent loop knows nothing of
 it); ``render_gif`` draws what it recorded, subsampled to at most ``max_frames``, and
@@ -44,7 +44,7 @@ class TraceRecorder:
         self.poses.append(percept.pose[:2].copy())
         self.ranges.append(percept.ranges.copy())
         self.bearings.append(np.asarray(percept.bearings))
-        self.vectors.append(np.stack([out.avoid, out.goal, out.noise, out.velocity]))
+        self.vectors.append(np.stack([out.avoid, out.goal, out.noise, out.past, out.velocity]))
         self.params.append(params.as_array())
         self.times.append(percept.time)
 
@@ -161,15 +161,15 @@ def render_gif(
     body = Circle(tuple(poses[0]), robot_radius, color="tab:blue", alpha=0.6, animated=True)
     ax.add_patch(body)
     (rays,) = ax.plot([], [], color="tab:orange", lw=0.5, alpha=0.7, animated=True)
-    colours = ("tab:red", "tab:green", "tab:purple", "black")
+    colours = ("tab:red", "tab:green", "tab:purple", "tab:brown", "black")
     arrows = [ax.plot([], [], color=c, lw=2, animated=True)[0] for c in colours]
     for line in (rays, *arrows):
         line.set_clip_path(arena)
     # The colour key: a legend below the arena (the world's start/goal entries and these).
     key = [Line2D([], [], color=c, lw=2) for c in colours]
     key.append(Line2D([], [], color="tab:orange", lw=1))
-    fig.legend(key, ["avoid", "goal", "noise", "sum (heading)", "sonar"],
-               loc="lower center", bbox_to_anchor=(0.5, 0.0), ncol=3 if layout.narrow else 5,
+    fig.legend(key, ["avoid", "goal", "noise", "avoid-past", "sum (heading)", "sonar"],
+               loc="lower center", bbox_to_anchor=(0.5, 0.0), ncol=3 if layout.narrow else 6,
                fontsize=FONT - 1, frameon=False, handlelength=1.5, columnspacing=1.0,
                title="schema vectors", title_fontsize=FONT - 1)
     sep = "\n" if layout.narrow else "   "  # a narrow arena: time and gains on two lines

@@ -87,7 +87,7 @@ def test_the_gif_reports_progress_and_keeps_every_frame(world: World, tmp_path: 
         trace.poses.append(np.array([3.0 + k * 0.3, 3.0 + k * 0.3]))
         trace.ranges.append(np.full(16, 2.0))
         trace.bearings.append(np.linspace(0, 2 * np.pi, 16, endpoint=False))
-        trace.vectors.append(np.full((4, 2), 50.0))  # would leave the arena unclipped
+        trace.vectors.append(np.full((5, 2), 50.0))  # would leave the arena unclipped
         trace.params.append(np.array([0.5, 1.0, 0.5, 10.0]))
         trace.times.append(k * 0.1)
     calls: list[tuple[int, int]] = []
@@ -114,7 +114,7 @@ def test_the_gif_frame_is_the_arena_plus_its_labels(width: float, height: float,
         trace.poses.append(np.array([1.0 + k * 0.1, 1.0]))
         trace.ranges.append(np.full(16, 1.0))
         trace.bearings.append(np.linspace(0, 2 * np.pi, 16, endpoint=False))
-        trace.vectors.append(np.zeros((4, 2)))
+        trace.vectors.append(np.zeros((5, 2)))
         trace.params.append(np.array([0.5, 1.0, 0.5, 10.0]))
         trace.times.append(k * 0.1)
     out = tmp_path / "t.gif"
