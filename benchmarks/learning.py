@@ -12,7 +12,8 @@ The protocol of the learning issue, on worlds nothing was tuned on:
   gaps the generator narrowed to 0.81–1.0 m, close to the robot's 0.68 m width): success
   rate at trial 1 against trials 6–10.
 
-Arms: the default configuration, the paper's (``--config paper``), the default started
+Arms: the default configuration, the paper's (``--config paper``), the default learner on
+the paper's three schemas (no avoid-past schema), the default started
 from the tuned gains ("do no harm"), the default with its library reset at every trial
 (adaptation only) and frozen after 10 trials (retrieval only), and the two fixed
 navigators. Every learner has its own seed (arm, world, learner), so results do not
@@ -54,6 +55,8 @@ NARROW_TRIALS = 10
 
 PAPER = {"preset": "paper"}
 CAUTIOUS = {"preset": "cautious"}
+THREE_SCHEMAS = {"navigator.avoid_past.gain": 0.0}
+"""The paper's navigator (the default one has the avoid-past schema, docs/design.md)."""
 
 
 def _arms() -> list[tuple[str, Arm, str]]:
@@ -61,6 +64,11 @@ def _arms() -> list[tuple[str, Arm, str]]:
     return [
         ("SINS, default configuration", Arm("default"), "default"),
         ("SINS, paper configuration", Arm("paper", PAPER), "default"),
+        (
+            "SINS default learner on the paper's three schemas (no avoid-past)",
+            Arm("default-3", THREE_SCHEMAS),
+            "default",
+        ),
         ("SINS default, started from the tuned gains", Arm("default-tuned"), "tuned"),
         ("SINS paper, started from the tuned gains", Arm("paper-tuned", PAPER), "tuned"),
         (
@@ -105,7 +113,7 @@ def _fmt_gains(g: tuple[float, ...]) -> str:
     return ", ".join(f"{n} {v:g}" for n, v in zip(PARAM_NAMES, g, strict=True))
 
 
-NARROW_ARMS = ("default", "paper", "fixed-default", "fixed-tuned")
+NARROW_ARMS = ("default", "paper", "default-3", "fixed-default", "fixed-tuned")
 """The arms also run on the narrow-gap worlds."""
 
 
