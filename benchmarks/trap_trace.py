@@ -4,7 +4,8 @@
 [--out PNG]`` runs one
 learner for ten trials in ``worlds/box-canyon.yaml`` with every control cycle recorded
 (what ``sins run --trace`` records) and draws, for the first and the last trial, the path
-and the four gains against time, bad intervals shaded. docs/design.md (*Traps*) reads
+(over the time spent per cell, when the avoid-past schema is on) and the four gains
+against time, bad intervals shaded. docs/design.md (*Traps*) reads
 the figure.
 """
 
@@ -12,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -23,7 +25,7 @@ from sins.cbr.trace import TraceRecorder
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig, load_config, parse_yaml
 from sins.params import PARAM_LABELS, PARAM_NAMES
-from sins.sim.world import load_world
+from sins.sim.world import World, load_world
 from sins.sweep.factors import set_path
 from sins.trials import iter_trials
 from sins.viz.plots import draw_world, save_figure
@@ -31,6 +33,18 @@ from sins.viz.plots import draw_world, save_figure
 ROOT = Path(__file__).resolve().parent.parent
 WORLD = ROOT / "worlds" / "box-canyon.yaml"
 TRIALS = 10
+
+
+def _draw_memory(ax: Any, path: np.ndarray, cell: float, dt: float, world: World) -> None:
+    """Shade the seconds the robot spent per avoid-past cell this trial (a path has a row
+    per step): what its memory holds at the end, on the world's grid of cells rather than
+    the memory's own origin."""
+    xs = np.arange(0.0, world.width + cell, cell)
+    ys = np.arange(0.0, world.height + cell, cell)
+    seconds = np.histogram2d(path[:, 0], path[:, 1], bins=(xs, ys))[0] * dt
+    shaded = np.ma.masked_equal(seconds.T, 0.0)
+    mesh = ax.pcolormesh(xs, ys, shaded, cmap="Oranges", vmin=0.0, alpha=0.8, zorder=0)
+    plt.colorbar(mesh, ax=ax, shrink=0.7, label="seconds per cell (avoid-past memory)")
 
 
 def main() -> None:
@@ -67,6 +81,9 @@ def main() -> None:
         rec = records[experience - 1]
         ax = axes[0, col]
         draw_world(ax, world)
+        past = config.navigator.avoid_past
+        if past.gain > 0.0:
+            _draw_memory(ax, rec.result.path, past.cell, config.robot.dt, world)
         ax.plot(rec.result.path[:, 0], rec.result.path[:, 1], color="tab:blue", lw=1)
         verdict = f"goal in {rec.result.time:.0f} s" if rec.result.reached else "not reached"
         ax.set_title(f"trial {experience}: {verdict}", fontsize=10)

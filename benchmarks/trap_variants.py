@@ -16,7 +16,9 @@ its own ``judge`` worlds, ``benchmarks/learning.md`` on its ``test`` clutter wor
   (``generate_traps`` seeds 401–404, named ``trap401`` …: traps in a row in 5 % clutter);
   ``dev8`` — all eight (401–408);
 * ``clutter-dev`` — the 15 % clutter ``dev`` worlds of :mod:`benchmarks.learnlab`
-  (seeds 201–204), to see what a trap variant costs in clutter.
+  (seeds 201–204), to see what a trap variant costs in clutter; ``clutter-extra`` —
+  eight more 15 % worlds (``generate_clutter`` seeds 601–608), for failures too rare to
+  show in four.
 
 Learners are seeded as in :mod:`benchmarks.learnlab` (common random numbers: every arm
 sees the same trial seeds).
@@ -36,6 +38,7 @@ import numpy as np
 
 from benchmarks.learnlab import ROOT, Arm, arm_seed, map_learners
 from benchmarks.learnlab import world_set as learnlab_worlds
+from sins.sim.generate import generate_clutter
 from sins.sim.traps import generate_traps
 from sins.sim.world import World, load_world, world_from_dict
 
@@ -114,17 +117,25 @@ so); :func:`arm_overrides` adds the arms with it."""
 
 PAST_ARM = re.compile(
     r"(?P<fixed>fixed-)?past-G(?P<g>[\d.]+)-r(?P<r>[\d.]+)-s(?P<s>[\d.]+)(?:-c(?P<c>[\d.]+))?"
-    r"(?:\+(?P<base>paper|reset|momentum|wide))?(?:@(?P<at>[\d.,]+))?"
+    r"(?:-f(?P<f>[\d.]+))?"
+    r"(?:\+(?P<base>\w+))?(?:@(?P<at>[\d.,]+))?"
 )
 """Arms with the avoid-past schema (navigator.avoid_past; docs/design.md, "Traps"):
 ``past-G2-r4-s3`` is the default learner with gain 2, radius 4 m, saturation 3 s (cell
-0.5 m unless ``-cC``); ``+paper``/``+reset``/``+momentum``/``+wide`` on that base;
+0.5 m unless ``-cC``; fading within ``F`` m of the goal with ``-fF``, else not); ``+NAME``
+on the base :data:`PAST_BASES` names;
 ``fixed-past-…@G_o,G_g,G_n,P_n`` the fixed navigator with those gains."""
 PAST_BASES: dict[str, dict[str, Any]] = {
     "paper": {"preset": "paper"},
     "reset": {"cbr.memory": "reset"},
     "momentum": {"tuner": "momentum"},
     "wide": WIDE,
+    "cautious": {"preset": "cautious"},
+    "best": {"cbr.motion": "best"},
+    "stuck10": STUCK,
+    "stuck10hold30": {**STUCK, "cbr.stuck_hold": 30},
+    "stuck10hold30shared": {**STUCK, "cbr.stuck_hold": 30, "cbr.stuck_table": "shared"},
+    "frozen1": {"cbr.memory": "frozen", "cbr.freeze_after": 1},
 }
 
 
@@ -137,7 +148,10 @@ def arm_overrides(name: str) -> tuple[dict[str, Any], bool]:
         raise ValueError(f"unknown arm {name!r}")
     if m["fixed"] and not m["at"]:
         raise ValueError(f"{name!r}: a fixed-past arm needs its gains (@G_o,G_g,G_n,P_n)")
+    if m["base"] and m["base"] not in PAST_BASES:
+        raise ValueError(f"{name!r}: unknown base {m['base']!r}; known: {', '.join(PAST_BASES)}")
     past = _past(float(m["g"]), float(m["r"]), float(m["s"]), float(m["c"] or 0.5))
+    past["navigator.avoid_past.goal_fade"] = float(m["f"] or 0.0)
     return {**PAST_BASES.get(m["base"] or "", {}), **past}, bool(m["fixed"])
 
 
@@ -181,6 +195,12 @@ def world_set(name: str) -> list[World]:
         return canyon_worlds()
     if name == "clutter-dev":
         return learnlab_worlds("dev")
+    if name == "clutter-extra":
+        # Named by seed (generate_clutter names every world "world").
+        return [
+            dataclasses.replace(generate_clutter(0.15, s, min_gap=1.0), name=f"clutter{s}")
+            for s in range(601, 609)
+        ]
     # Named by seed: learners are seeded by world name (and the results name worlds).
     seeds = range(401, 409) if name == "dev8" else range(401, 405)
     return [dataclasses.replace(generate_traps(s), name=f"trap{s}") for s in seeds]
@@ -204,14 +224,15 @@ def run(
     ok = np.array([r["reached"] for r in results]).reshape(shape)
     spans = [slice(0, 2), slice(5, 10), slice(None)] if trials >= 6 else [slice(0, 2), slice(None)]
     per_world = " ".join(f"{w.name}:{ok[i].mean():.0%}" for i, w in enumerate(worlds))
-    rates = " | ".join(f"{ok[..., s].mean():.0%}" for s in spans)
+    rates = " | ".join(f"{ok[..., s].mean():.0%}" for s in spans[:-1])
+    rates += f" | {ok.mean():.1%} ({int((~ok.astype(bool)).sum())} failed)"
     medians = " | ".join(f"{np.median(t[..., s]):.1f}" for s in spans)
     return f"| {name} | {rates} | {medians} | {per_world} |"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    sets = ["canyons", "dev", "dev8", "clutter-dev"]
+    sets = ["canyons", "dev", "dev8", "clutter-dev", "clutter-extra"]
     parser.add_argument("--set", default="canyons", choices=sets)
     parser.add_argument("--trials", type=int, default=TRIALS)
     parser.add_argument("--arm", action="append", default=[], help="an arm of ARMS or PAST_ARM")

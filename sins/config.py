@@ -213,6 +213,10 @@ class AvoidPastConfig(Frozen):
     weight ``1 - d / radius``."""
     saturation: float = Field(3.0, gt=0.0, le=1e5)
     """Weighted time (s) spent near the robot at which the push reaches ``gain``."""
+    goal_fade: float = Field(2.0, ge=0.0, le=1000.0)
+    """Nearer the goal than this (m) the push fades, in proportion to the distance: the
+    place the robot must reach is never one to avoid (without it, a robot that circles a
+    goal tucked behind obstacles fills its memory there and is pushed away). 0: no fading."""
     extent: float = Field(64.0, gt=0.0, le=1000.0)
     """Side of the square remembered, centred on the start (m); time spent outside it is
     not remembered."""

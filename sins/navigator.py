@@ -308,11 +308,13 @@ def _past_kernel(
     origin: NDArray[np.float64],
     fresh: NDArray[np.bool_],
     position: NDArray[np.float64],
+    goal: NDArray[np.float64],
     live: NDArray[np.bool_],
     cell: float,
     radius: float,
     saturation: float,
     gain: float,
+    goal_fade: float,
     dt: float,
     out: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled
@@ -348,6 +350,9 @@ def _past_kernel(
         norm = math.sqrt(x * x + y * y)
         if norm > 0.0:
             scale = gain / max(norm, saturation)
+            if goal_fade > 0.0:
+                gx, gy = goal[i, 0] - px, goal[i, 1] - py
+                scale *= min(1.0, math.sqrt(gx * gx + gy * gy) / goal_fade)
             out[i, 0], out[i, 1] = x * scale, y * scale
         if 0 <= ci < side and 0 <= cj < side:
             grid[i, ci, cj] += np.float32(dt)
@@ -361,8 +366,9 @@ class PastMemory:
     time it has spent there. Its vector points away from the time spent near it: the sum,
     over the cells within ``radius``, of each cell's time × ``(1 - d / radius)`` along the
     unit vector from the cell's centre to the robot; its length is ``gain`` × that sum's
-    length / ``saturation``, at most ``gain``. Positions are odometry, as the goal's
-    direction is. A robot's memory is cleared when its trial begins (:meth:`reset`).
+    length / ``saturation``, at most ``gain``, and times ``d_goal / goal_fade`` nearer the
+    goal than ``goal_fade`` (the goal is never the past). Positions are odometry, as the
+    goal's direction is. A robot's memory is cleared when its trial begins (:meth:`reset`).
     """
 
     def __init__(self, config: AvoidPastConfig, size: int, dt: float) -> None:
@@ -388,21 +394,24 @@ class PastMemory:
         self._fresh[robot] = True
 
     def advance(
-        self, position: NDArray[np.float64], live: NDArray[np.bool_]
+        self, position: NDArray[np.float64], goal: NDArray[np.float64], live: NDArray[np.bool_]
     ) -> NDArray[np.float64]:
-        """One step of every live robot at ``position`` ``(size, ≥2)`` (m): the vectors
-        from the memory so far (:attr:`vector`), then this step's time added to it."""
+        """One step of every live robot at ``position`` ``(size, ≥2)`` going to ``goal``
+        ``(size, 2)`` (m): the vectors from the memory so far (:attr:`vector`), then this
+        step's time added to it."""
         c = self.config
         _past_kernel(
             self.grid,
             self.origin,
             self._fresh,
             np.ascontiguousarray(position[:, :2], dtype=np.float64),
+            goal,
             live,
             c.cell,
             c.radius,
             c.saturation,
             c.gain,
+            c.goal_fade,
             self.dt,
             self.vector,
         )
@@ -460,7 +469,11 @@ class Navigator:
         gains[0], gains[1], gains[2] = params.obstacle_gain, params.goal_gain, params.noise_gain
         self._position[0] = percept.pose[:2]
         self._goal[0] = goal
-        past = None if self._past is None else self._past.advance(self._position, self._live)
+        past = (
+            None
+            if self._past is None
+            else self._past.advance(self._position, self._goal, self._live)
+        )
         out = schemas(
             np.ascontiguousarray(percept.ranges, dtype=np.float64).reshape(1, -1),
             self._away,

@@ -19,8 +19,10 @@ from sins.navigator import MAX_PAST_BYTES, Navigator, PastMemory
 from sins.params import SchemaParams
 
 ROOT = Path(__file__).resolve().parent.parent
-CFG = AvoidPastConfig(gain=2.0, cell=0.5, radius=2.0, saturation=3.0, extent=8.0)
-"""A 16 × 16 memory of 0.5 m cells, centred where the robot begins."""
+CFG = AvoidPastConfig(gain=2.0, cell=0.5, radius=2.0, saturation=3.0, extent=8.0, goal_fade=0.0)
+"""A 16 × 16 memory of 0.5 m cells, centred where the robot begins, not fading at the goal."""
+FAR = np.array([[100.0, 100.0]])
+"""A goal far away."""
 
 
 def memory(size: int = 1) -> PastMemory:
@@ -34,7 +36,7 @@ def at(*xy: tuple[float, float]) -> np.ndarray:
 def test_an_empty_memory_pushes_nowhere_and_records_the_step() -> None:
     m = memory()
     live = np.ones(1, dtype=np.bool_)
-    np.testing.assert_array_equal(m.advance(at((0.1, 0.1)), live), [[0.0, 0.0]])
+    np.testing.assert_array_equal(m.advance(at((0.1, 0.1)), FAR, live), [[0.0, 0.0]])
     # the origin is the first position minus half the extent: (-3.9, -3.9); (0.1, 0.1)
     # is in cell (8, 8), which now holds one step
     np.testing.assert_allclose(m.origin[0], [-3.9, -3.9])
@@ -45,40 +47,55 @@ def test_an_empty_memory_pushes_nowhere_and_records_the_step() -> None:
 def test_one_cell_pushes_away_from_its_centre_with_the_stated_magnitude() -> None:
     m = memory()
     live = np.ones(1, dtype=np.bool_)
-    m.advance(at((0.0, 0.0)), live)  # origin (-4, -4); cell (8, 8) centred at (0.25, 0.25)
+    m.advance(at((0.0, 0.0)), FAR, live)  # origin (-4, -4); cell (8, 8) centred at (0.25, 0.25)
     m.grid[0] = 0.0
     m.grid[0, 8, 8] = 1.5  # seconds
     # from (1.25, 0.25): d = 1, weight 1.5 × (1 - 1/2) = 0.75 along +x; below the
     # saturation of 3 s the length is gain × 0.75 / 3 = 0.5
-    np.testing.assert_allclose(m.advance(at((1.25, 0.25)), live), [[0.5, 0.0]], atol=1e-12)
+    np.testing.assert_allclose(m.advance(at((1.25, 0.25)), FAR, live), [[0.5, 0.0]], atol=1e-12)
     m.grid[0] = 0.0
     m.grid[0, 8, 8] = 30.0
     # saturated: weight 15 > 3, so the length is the gain, 2, pointing away (-y here)
-    np.testing.assert_allclose(m.advance(at((0.25, -0.75)), live), [[0.0, -2.0]], atol=1e-12)
+    np.testing.assert_allclose(m.advance(at((0.25, -0.75)), FAR, live), [[0.0, -2.0]], atol=1e-12)
 
 
 def test_cells_beyond_the_radius_and_the_robots_own_centre_do_not_push() -> None:
     m = memory()
     live = np.ones(1, dtype=np.bool_)
-    m.advance(at((0.0, 0.0)), live)
+    m.advance(at((0.0, 0.0)), FAR, live)
     m.grid[0] = 0.0
     m.grid[0, 8, 8] = 5.0  # centre (0.25, 0.25)
-    np.testing.assert_array_equal(m.advance(at((2.25, 0.25)), live), [[0.0, 0.0]])  # d = 2
+    np.testing.assert_array_equal(m.advance(at((2.25, 0.25)), FAR, live), [[0.0, 0.0]])  # d = 2
     m.grid[0] = 0.0
     m.grid[0, 8, 8] = 5.0
-    np.testing.assert_array_equal(m.advance(at((0.25, 0.25)), live), [[0.0, 0.0]])  # d = 0
+    np.testing.assert_array_equal(m.advance(at((0.25, 0.25)), FAR, live), [[0.0, 0.0]])  # d = 0
 
 
 def test_two_symmetric_cells_cancel_and_time_outside_the_extent_is_not_kept() -> None:
     m = memory()
     live = np.ones(1, dtype=np.bool_)
-    m.advance(at((0.0, 0.0)), live)
+    m.advance(at((0.0, 0.0)), FAR, live)
     m.grid[0] = 0.0
     m.grid[0, 7, 8] = m.grid[0, 9, 8] = 2.0  # centres (-0.25, 0.25) and (0.75, 0.25)
-    np.testing.assert_allclose(m.advance(at((0.25, 0.25)), live), [[0.0, 0.0]], atol=1e-12)
+    np.testing.assert_allclose(m.advance(at((0.25, 0.25)), FAR, live), [[0.0, 0.0]], atol=1e-12)
     before = m.grid.sum()
-    m.advance(at((50.0, 50.0)), live)
+    m.advance(at((50.0, 50.0)), FAR, live)
     assert m.grid.sum() == before
+
+
+def test_the_push_fades_near_the_goal() -> None:
+    m = PastMemory(CFG.model_copy(update={"goal_fade": 2.0}), 1, dt=0.1)
+    live = np.ones(1, dtype=np.bool_)
+    m.advance(at((0.0, 0.0)), FAR, live)
+    m.grid[0] = 0.0
+    m.grid[0, 8, 8] = 30.0  # saturated: length 2 away from (0.25, 0.25)
+    robot = at((0.25, -0.75))
+    np.testing.assert_allclose(m.advance(robot, FAR, live), [[0.0, -2.0]], atol=1e-12)
+    m.grid[0, 8, 8] = 30.0
+    # the goal 0.5 m from the robot: 0.5 / 2 of the push
+    np.testing.assert_allclose(m.advance(robot, at((0.25, -1.25)), live), [[0.0, -0.5]], atol=1e-12)
+    m.grid[0, 8, 8] = 30.0
+    np.testing.assert_array_equal(m.advance(robot, robot, live), [[0.0, 0.0]])  # at the goal
 
 
 def test_each_robot_of_a_batch_has_its_own_memory_and_reset_clears_one() -> None:
@@ -89,12 +106,12 @@ def test_each_robot_of_a_batch_has_its_own_memory_and_reset_clears_one() -> None
     alone = [memory() for _ in range(3)]
     one = np.ones(1, dtype=np.bool_)
     for k in range(200):
-        out = batch.advance(path[k], live).copy()
+        out = batch.advance(path[k], np.repeat(FAR, 3, axis=0), live).copy()
         for i in range(3):
-            np.testing.assert_array_equal(out[i], alone[i].advance(path[k, i : i + 1], one)[0])
+            np.testing.assert_array_equal(out[i], alone[i].advance(path[k, i : i + 1], FAR, one)[0])
     batch.reset(1)
     live[0] = live[2] = False
-    batch.advance(path[0], live)
+    batch.advance(path[0], np.repeat(FAR, 3, axis=0), live)
     assert batch.grid[1].sum() == pytest.approx(0.1)
     np.testing.assert_array_equal(batch.grid[0], alone[0].grid[0])
 

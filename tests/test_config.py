@@ -337,8 +337,8 @@ def test_a_feature_left_at_its_default_changes_no_digest_and_no_seed() -> None:
     assert config_digest(load_config("paper")) == "9504333e38d0"
     # ... and of default and cautious with the avoid-past schema (before it: ced65048e97b
     # and 5864259f1969), which they lose again with it turned off
-    assert config_digest(SinsConfig()) == "241e82ac46e9"
-    assert config_digest(load_config("cautious")) == "a8ea3d2c6f14"
+    assert config_digest(SinsConfig()) == "fe49b84f9579"
+    assert config_digest(load_config("cautious")) == "e350dbb7161b"
     off = {"navigator": {"avoid_past": {"gain": 0.0, "radius": 9.0}}}
     assert config_digest(SinsConfig.model_validate(off)) == "ced65048e97b"
     dumped = identity_dump(SinsConfig())

@@ -349,7 +349,7 @@ class Lanes:
                     self.set_gains(lane, tuner.end_interval(percept))
             lane = -1
             self.noise.advance(self.persistence, live)
-            past = None if self.past is None else self.past.advance(fleet.odometry, live)
+            past = None if self.past is None else self.past.advance(fleet.odometry, self.goal, live)
             out = schemas(
                 ranges,
                 self.away,
