@@ -91,18 +91,18 @@ def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-THREE_SCHEMAS = {"avoid_past": {"gain": 0.0}}
-"""The reference numbers were written before the avoid-past schema existed: every case
-runs the paper's three schemas, so that what is compared is the CBR cycle."""
+BEFORE = {"navigator": {"avoid_past": {"gain": 0.0}}, "cbr": {"stuck_window": 0}}
+"""The reference numbers were written before the avoid-past schema and the default stuck
+outcome existed: every case runs on the defaults from then (the paper's three schemas,
+``stuck_window`` 0, unless the case sets it), so that what is compared is the CBR cycle."""
 
 
 def case_config(name: str, time_limit: float = TIME_LIMIT) -> SinsConfig:
     """The configuration of :data:`CASES` ``name`` with trials of ``time_limit`` s, on the
-    paper's three schemas (:data:`THREE_SCHEMAS`)."""
+    defaults of :data:`BEFORE`."""
     preset, over = CASES[name]
-    base = load_config(preset).model_dump(mode="python")
-    fixed = {"trial": {"time_limit": time_limit}, "navigator": THREE_SCHEMAS}
-    return SinsConfig.model_validate(_merge(base, {**over, **fixed}))
+    base = _merge(load_config(preset).model_dump(mode="python"), BEFORE)
+    return SinsConfig.model_validate(_merge(base, {**over, "trial": {"time_limit": time_limit}}))
 
 
 def world(name: str) -> World:

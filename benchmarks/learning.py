@@ -12,8 +12,8 @@ The protocol of the learning issue, on worlds nothing was tuned on:
   gaps the generator narrowed to 0.81–1.0 m, close to the robot's 0.68 m width): success
   rate at trial 1 against trials 6–10.
 
-Arms: the default configuration, the paper's (``--config paper``), the default learner on
-the paper's three schemas (no avoid-past schema), the default started
+Arms: the default configuration, the paper's (``--config paper``), the previous default
+(the paper's three schemas, no stuck outcome: before the traps work), the default started
 from the tuned gains ("do no harm"), the default with its library reset at every trial
 (adaptation only) and frozen after 10 trials (retrieval only), and the two fixed
 navigators. Every learner has its own seed (arm, world, learner), so results do not
@@ -55,8 +55,9 @@ NARROW_TRIALS = 10
 
 PAPER = {"preset": "paper"}
 CAUTIOUS = {"preset": "cautious"}
-THREE_SCHEMAS = {"navigator.avoid_past.gain": 0.0}
-"""The paper's navigator (the default one has the avoid-past schema, docs/design.md)."""
+THREE_SCHEMAS = {"navigator.avoid_past.gain": 0.0, "cbr.stuck_window": 0}
+"""The default from before the traps work: the paper's navigator (no avoid-past schema)
+and no stuck outcome (docs/design.md, "Escaping traps")."""
 
 
 def _arms() -> list[tuple[str, Arm, str]]:
@@ -65,7 +66,7 @@ def _arms() -> list[tuple[str, Arm, str]]:
         ("SINS, default configuration", Arm("default"), "default"),
         ("SINS, paper configuration", Arm("paper", PAPER), "default"),
         (
-            "SINS default learner on the paper's three schemas (no avoid-past)",
+            "SINS, the previous default (three schemas, no stuck outcome)",
             Arm("default-3", THREE_SCHEMAS),
             "default",
         ),

@@ -55,8 +55,9 @@ HOLDS = (5, 15, 30)
 
 def config() -> SinsConfig:
     """The configuration of the runs: the benchmark's fixed navigator with the wide ranges
-    (robot, navigator, time limit and control interval at their defaults)."""
-    return SinsConfig.model_validate(_fixed())
+    on the paper's three schemas (a rule of gains alone: no avoid-past schema; robot, time
+    limit and control interval at their defaults)."""
+    return SinsConfig.model_validate(_fixed(three=True))
 
 
 class HandRule:

@@ -47,8 +47,8 @@ SEED = 2026
 WIDE = {"ranges.goal_gain": [0.0, 2.0], "ranges.noise_persistence": [1.0, 100.0]}
 """Ranges that can express an escape: goal gain down to 0, noise held up to 10 s."""
 STUCK = {"cbr.stuck_window": 10}
-THREE_SCHEMAS = {"navigator.avoid_past.gain": 0.0}
-"""The paper's navigator (the default has the avoid-past schema)."""
+THREE_SCHEMAS = {"navigator.avoid_past.gain": 0.0, "cbr.stuck_window": 0}
+"""The defaults before the avoid-past schema: the paper's navigator, no stuck outcome."""
 
 
 def _past(gain: float, radius: float, saturation: float, cell: float) -> dict[str, Any]:
@@ -66,7 +66,11 @@ ARMS: dict[str, dict[str, Any]] = {
     "wide": WIDE,
     "best": {"cbr.motion": "best"},
     "best+wide": {"cbr.motion": "best", **WIDE},
+    "stuck5": {"cbr.stuck_window": 5},
     "stuck10": STUCK,
+    "stuck20": {"cbr.stuck_window": 20},
+    "stuck10reset": {**STUCK, "cbr.memory": "reset"},
+    "stuck10best": {**STUCK, "cbr.motion": "best"},
     "stuck10+wide": {**STUCK, **WIDE},
     "stuck10+hold10+wide": {**STUCK, "cbr.stuck_hold": 10, **WIDE},
     "stuck10+hold30+wide": {**STUCK, "cbr.stuck_hold": 30, **WIDE},
@@ -121,7 +125,8 @@ PAST_ARM = re.compile(
     r"(?:\+(?P<base>\w+))?(?:@(?P<at>[\d.,]+))?"
 )
 """Arms with the avoid-past schema (navigator.avoid_past; docs/design.md, "Traps"):
-``past-G2-r4-s3`` is the default learner with gain 2, radius 4 m, saturation 3 s (cell
+``past-G2-r4-s3`` is the default learner from before (``stuck_window`` 0) with gain 2,
+radius 4 m, saturation 3 s (cell
 0.5 m unless ``-cC``; fading within ``F`` m of the goal with ``-fF``, else not); ``+NAME``
 on the base :data:`PAST_BASES` names;
 ``fixed-past-…@G_o,G_g,G_n,P_n`` the fixed navigator with those gains."""
@@ -132,7 +137,11 @@ PAST_BASES: dict[str, dict[str, Any]] = {
     "wide": WIDE,
     "cautious": {"preset": "cautious"},
     "best": {"cbr.motion": "best"},
+    "stuck5": {"cbr.stuck_window": 5},
     "stuck10": STUCK,
+    "stuck20": {"cbr.stuck_window": 20},
+    "stuck10reset": {**STUCK, "cbr.memory": "reset"},
+    "stuck10best": {**STUCK, "cbr.motion": "best"},
     "stuck10hold30": {**STUCK, "cbr.stuck_hold": 30},
     "stuck10hold30shared": {**STUCK, "cbr.stuck_hold": 30, "cbr.stuck_table": "shared"},
     "frozen1": {"cbr.memory": "frozen", "cbr.freeze_after": 1},
@@ -152,7 +161,8 @@ def arm_overrides(name: str) -> tuple[dict[str, Any], bool]:
         raise ValueError(f"{name!r}: unknown base {m['base']!r}; known: {', '.join(PAST_BASES)}")
     past = _past(float(m["g"]), float(m["r"]), float(m["s"]), float(m["c"] or 0.5))
     past["navigator.avoid_past.goal_fade"] = float(m["f"] or 0.0)
-    return {**PAST_BASES.get(m["base"] or "", {}), **past}, bool(m["fixed"])
+    base = {"cbr.stuck_window": 0, **PAST_BASES.get(m["base"] or "", {})}
+    return {**base, **past}, bool(m["fixed"])
 
 
 def _canyon(name: str, width: float, depth: float, cx: float, bottom: float) -> World:
@@ -195,6 +205,16 @@ def world_set(name: str) -> list[World]:
         return canyon_worlds()
     if name == "clutter-dev":
         return learnlab_worlds("dev")
+    if name == "clutter-fresh":
+        return [
+            dataclasses.replace(generate_clutter(0.15, s, min_gap=1.0), name=f"clutter{s}")
+            for s in range(701, 781)
+        ]
+    if name == "narrow-fresh":
+        return [
+            dataclasses.replace(generate_clutter(0.20, s, min_gap=1.0), name=f"narrow{s}")
+            for s in range(801, 809)
+        ]
     if name == "clutter-extra":
         # Named by seed (generate_clutter names every world "world").
         return [
@@ -232,7 +252,7 @@ def run(
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    sets = ["canyons", "dev", "dev8", "clutter-dev", "clutter-extra"]
+    sets = ["canyons", "dev", "dev8", "clutter-dev", "clutter-extra", "clutter-fresh", "narrow-fresh"]
     parser.add_argument("--set", default="canyons", choices=sets)
     parser.add_argument("--trials", type=int, default=TRIALS)
     parser.add_argument("--arm", action="append", default=[], help="an arm of ARMS or PAST_ARM")

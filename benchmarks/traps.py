@@ -11,8 +11,8 @@ The protocol of issue 17 (*SINS must learn to escape traps*), on worlds nothing 
   (:data:`benchmarks.learnlab.WORLD_SETS`), so that a gain in traps is not paid for in
   clutter.
 * **Arms** (:data:`ARMS`, a list of :class:`BenchArm`: data, so another arm is one more
-  entry): SINS default and ``--config paper``, the default learner on the paper's three
-  schemas (no avoid-past; the default before it), SINS with its library reset every
+  entry): SINS default and ``--config paper``, the previous default (the paper's three
+  schemas and no stuck outcome: before the traps work), SINS with its library reset every
   trial, SINS with ranges that can express an escape (goal gain [0, 2], persistence
   [1, 100]), Learning Momentum on the default navigator and on the three schemas with the
   wide ranges, fixed gains grid-tuned on the dev trap worlds (:data:`GRID`, chosen by
@@ -109,6 +109,8 @@ class BenchArm:
 
 THREE_SCHEMAS = {"navigator": {"avoid_past": {"gain": 0.0}}}
 """The paper's navigator: no avoid-past schema (the default navigator has it)."""
+PREVIOUS = {**THREE_SCHEMAS, "cbr": {"stuck_window": 0}}
+"""The default from before the traps work: three schemas, no stuck outcome."""
 
 
 def _fixed(params: Sequence[float] | None = None, *, three: bool = False) -> dict[str, Any]:
@@ -130,8 +132,8 @@ ARMS: list[BenchArm] = [
     BenchArm("paper", "SINS, paper configuration (--config paper)", {"preset": "paper"}),
     BenchArm(
         "sins-3",
-        "SINS default learner on the paper's three schemas (no avoid-past)",
-        dict(THREE_SCHEMAS),
+        "SINS, the previous default (three schemas, no stuck outcome)",
+        dict(PREVIOUS),
     ),
     BenchArm("reset", "SINS default, library reset every trial", {"cbr": {"memory": "reset"}}),
     BenchArm("momentum", "Learning Momentum (ballooning)", {"tuner": "momentum"}),

@@ -4,8 +4,10 @@ measured on the ``dev`` worlds. Results in ``benchmarks/variants.md``.
 Each variant is a set of configuration overrides on the ``paper`` configuration (or the
 default), run as 8 learners × 30 trials in each of the four ``dev`` worlds (15 %
 clutter, seeds 201–204) — the worlds the variants were chosen on. The final choice is
-judged on other worlds by ``make bench-learning``. Runs are deterministic: the same
-command gives the same numbers, whatever the worker count.
+judged on other worlds by ``make bench-learning``. Every row runs on the paper's three
+schemas (:data:`THREE_SCHEMAS`: the rules were chosen before the avoid-past schema
+existed). Runs are deterministic: the same command gives the same numbers, whatever the
+worker count.
 """
 
 from __future__ import annotations
@@ -26,6 +28,10 @@ TRIAL = {**P, "cbr.exploration": "trial"}
 NEW = {**TRIAL, "cbr.reward_prior": 1.0}
 CAUTIOUS = {"preset": "cautious"}
 TUNED = (0.3, 2.0, 0.5, 10.0)
+THREE_SCHEMAS = {"navigator.avoid_past.gain": 0.0, "cbr.stuck_window": 0}
+"""The learner's rules were chosen on the paper's three schemas, before the avoid-past
+schema and the default stuck outcome existed (docs/design.md): every row runs so, as it
+was measured (rows that set ``stuck_window`` keep theirs)."""
 
 VARIANTS: list[tuple[str, dict[str, object], tuple[float, ...] | None, str]] = [
     ("paper", P, None, "the paper's rules as first implemented"),
@@ -122,7 +128,8 @@ def main() -> None:
         f"`make bench-variants`: sins {__version__}; {args.learners} learners × 30 trials in "
         f"each of the `dev` worlds (seeds {', '.join(str(w.seed) for w in worlds)}), root seed "
         f"{args.seed}. Medians pool {len(worlds) * args.learners * 5} trials. Times in "
-        "simulated seconds. The variants were chosen on these worlds; the default is "
+        "simulated seconds, on the paper's three schemas (no avoid-past schema: the rules "
+        "were chosen before it existed). The variants were chosen on these worlds; the default is "
         "judged on others in `learning.md`. With this many trials a difference under "
         "about 2.5 s between two rows is within the noise.",
         "",
@@ -130,8 +137,8 @@ def main() -> None:
         "|---|---|---|---|---|---|---|",
     ]
     with ProcessPoolExecutor(args.workers) as pool:
-        rows = [(n, Arm(n, o), g, note) for n, o, g, note in VARIANTS]
-        rows += [(n, Arm(n, fixed=True), g, note) for n, g, note in FIXED]
+        rows = [(n, Arm(n, {**THREE_SCHEMAS, **o}), g, note) for n, o, g, note in VARIANTS]
+        rows += [(n, Arm(n, dict(THREE_SCHEMAS), fixed=True), g, note) for n, g, note in FIXED]
         for name, arm, gains, note in rows:
             print(f"running {name} …", flush=True)
             r = run_arm(

@@ -211,7 +211,7 @@ class AvoidPastConfig(Frozen):
     radius: float = Field(4.0, gt=0.0, le=50.0)
     """Cells farther than this from the robot do not push (m); nearer ones push with
     weight ``1 - d / radius``."""
-    saturation: float = Field(3.0, gt=0.0, le=1e5)
+    saturation: float = Field(6.0, gt=0.0, le=1e5)
     """Weighted time (s) spent near the robot at which the push reaches ``gain``."""
     goal_fade: float = Field(2.0, ge=0.0, le=1000.0)
     """Nearer the goal than this (m) the push fades, in proportion to the distance: the
@@ -344,11 +344,12 @@ class CBRConfig(Frozen):
     """What ρ's 'velocity' means: progress towards the goal (default), raw speed (the
     paper's literal reading, which does not learn: see docs/design.md), or progress
     against the best distance to the goal reached so far in the trial (``best``)."""
-    stuck_window: int = Field(0, ge=0, le=1000)
+    stuck_window: int = Field(10, ge=0, le=1000)
     """Intervals over which the robot counts as stuck when its best distance to the goal
     has hardly improved (``sins.cbr.outcome.Stuck``); while stuck, intervals are judged
     by their speed away from where it got stuck instead of ``motion``. 0: never (the
-    paper's rule)."""
+    paper's rule, ``--config paper``); the default 10 was chosen on the development trap
+    worlds with the avoid-past schema (docs/design.md, "Escaping traps")."""
     stuck_hold: int = Field(1, ge=1, le=1000)
     """With ``stuck_window`` and ``exploration: trial``: intervals for which outputs
     explored while stuck stay on trial before they are judged (by the mean ρ over them).
@@ -540,10 +541,12 @@ seeds derive from the configuration; docs/reliability.md)."""
 
 NEUTRAL_WHEN: dict[tuple[str, ...], Any] = {
     ("navigator", "avoid_past"): lambda value: value["gain"] == 0.0,
+    ("cbr", "stuck_window"): lambda value: value == 0,
 }
 """The :data:`NEUTRAL_ADDITIONS` whose neutral value is not their default: a test of the
-field's JSON value. ``navigator.avoid_past`` is on by default, and off (``gain: 0``, as
-``--config paper`` has it) it is the navigator from before the schema existed."""
+field's JSON value. ``navigator.avoid_past`` and ``cbr.stuck_window`` are on by default;
+off (``gain: 0``, ``stuck_window: 0``, as ``--config paper`` has them) they are the
+navigator and the learner from before they existed."""
 
 
 def identity_dump(config: SinsConfig) -> dict[str, Any]:

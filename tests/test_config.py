@@ -326,31 +326,33 @@ def test_a_feature_left_at_its_default_changes_no_digest_and_no_seed() -> None:
     """Configurations digested before ``tuner``, ``momentum``, the ``cbr.stuck_*`` keys and
     ``navigator.avoid_past`` existed keep their digests while those are at their neutral
     value (so sweeps keep their learners' seeds and resume), and setting one of those keys
-    does change the identity. The avoid-past schema is on by default: the default and
-    ``cautious`` configurations changed their navigator, and with it their digests, when
-    it was added; ``paper`` turns it off and kept its own."""
+    does change the identity. The avoid-past schema and the stuck outcome are on by
+    default: the default and ``cautious`` configurations changed, and with them their
+    digests, when they were turned on; ``paper`` turns both off and kept its own."""
     from sins.config import NEUTRAL_ADDITIONS, identity_dump
     from sins.sweep.seeding import cell_identity
     from sins.trials import config_digest
 
     # the digest of paper before those keys were added ...
     assert config_digest(load_config("paper")) == "9504333e38d0"
-    # ... and of default and cautious with the avoid-past schema (before it: ced65048e97b
-    # and 5864259f1969), which they lose again with it turned off
-    assert config_digest(SinsConfig()) == "fe49b84f9579"
-    assert config_digest(load_config("cautious")) == "e350dbb7161b"
-    off = {"navigator": {"avoid_past": {"gain": 0.0, "radius": 9.0}}}
+    # ... and of default and cautious with the avoid-past schema and the stuck outcome
+    # (before them: ced65048e97b and 5864259f1969), which they get back with both off
+    assert config_digest(SinsConfig()) == "f5f21d8860c8"
+    assert config_digest(load_config("cautious")) == "b464fe7c9ba1"
+    off = {"navigator": {"avoid_past": {"gain": 0.0, "radius": 9.0}}, "cbr": {"stuck_window": 0}}
     assert config_digest(SinsConfig.model_validate(off)) == "ced65048e97b"
     dumped = identity_dump(SinsConfig())
     assert "tuner" not in dumped and "momentum" not in dumped
-    assert not {"stuck_window", "stuck_hold", "stuck_table"} & set(dumped["cbr"])
+    assert not {"stuck_hold", "stuck_table"} & set(dumped["cbr"])
+    assert dumped["cbr"]["stuck_window"] == 10
     assert len(NEUTRAL_ADDITIONS) == 6
-    assert "avoid_past" in identity_dump(SinsConfig())["navigator"]
+    assert "avoid_past" in dumped["navigator"]
     base = cell_identity(SinsConfig(), "w")
     for changed in (
         SinsConfig(tuner="momentum"),
         SinsConfig(momentum={"strategy": "squeezing"}),
-        SinsConfig(cbr={"stuck_window": 10}),
+        SinsConfig(cbr={"stuck_window": 0}),
+        SinsConfig(cbr={"stuck_window": 5}),
         SinsConfig(navigator={"avoid_past": {"gain": 1.0}}),
     ):
         assert config_digest(changed) != config_digest(SinsConfig())
