@@ -80,9 +80,10 @@ def test_stuck_judges_by_speed_away_from_where_it_got_stuck(
 
 
 def test_outcome_rule_follows_the_config() -> None:
-    assert isinstance(outcome_rule(CBRConfig()), TowardsGoal)
-    assert isinstance(outcome_rule(CBRConfig(motion="speed")), Speed)
-    assert isinstance(outcome_rule(CBRConfig(motion="best")), BestProgress)
-    rule = outcome_rule(CBRConfig(stuck_window=10))
-    assert isinstance(rule, Stuck) and isinstance(rule.inner, TowardsGoal)
-    assert not rule.stuck
+    assert isinstance(outcome_rule(CBRConfig(stuck_window=0)), TowardsGoal)
+    assert isinstance(outcome_rule(CBRConfig(motion="speed", stuck_window=0)), Speed)
+    assert isinstance(outcome_rule(CBRConfig(motion="best", stuck_window=0)), BestProgress)
+    for rule in (outcome_rule(CBRConfig()), outcome_rule(CBRConfig(stuck_window=10))):
+        # the default: judged towards the goal, by the speed away while stuck for 10 intervals
+        assert isinstance(rule, Stuck) and isinstance(rule.inner, TowardsGoal)
+        assert not rule.stuck
