@@ -107,10 +107,10 @@ class BenchArm:
     dev_tuned: bool = False
 
 
-THREE_SCHEMAS = {"navigator": {"avoid_past": {"gain": 0.0}}}
-"""The paper's navigator: no avoid-past schema (the default navigator has it)."""
-PREVIOUS = {**THREE_SCHEMAS, "cbr": {"stuck_window": 0}}
-"""The default from before the traps work: three schemas, no stuck outcome."""
+PREVIOUS = {"navigator": {"avoid_past": {"gain": 0.0}}, "cbr": {"stuck_window": 0}}
+"""The defaults from before the traps work: the paper's three schemas (no avoid-past
+schema), no stuck outcome. The ``-3`` arms run on them (for fixed gains and Learning
+Momentum the stuck outcome changes nothing but the seeds, which these keep)."""
 
 
 def _fixed(params: Sequence[float] | None = None, *, three: bool = False) -> dict[str, Any]:
@@ -118,7 +118,14 @@ def _fixed(params: Sequence[float] | None = None, *, three: bool = False) -> dic
     if params is not None:
         out["params"] = dict(zip(PARAM_NAMES, (float(p) for p in params), strict=True))
     if three:
-        out.update(THREE_SCHEMAS)
+        out = _merge(out, PREVIOUS)
+    return out
+
+
+def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in over.items():
+        out[key] = _merge(out.get(key, {}), value) if isinstance(value, dict) else value
     return out
 
 
@@ -140,7 +147,7 @@ ARMS: list[BenchArm] = [
     BenchArm(
         "momentum-3",
         "Learning Momentum (ballooning), wide ranges, three schemas",
-        {"tuner": "momentum", "ranges": dict(WIDE_RANGES), **THREE_SCHEMAS},
+        _merge({"tuner": "momentum", "ranges": dict(WIDE_RANGES)}, PREVIOUS),
     ),
     BenchArm("sins-wide", "SINS default, wide ranges", {"ranges": dict(WIDE_RANGES)}),
     BenchArm("fixed-dev", "fixed gains, grid-tuned on the dev trap worlds", _fixed(), True),
