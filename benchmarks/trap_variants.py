@@ -152,6 +152,8 @@ def arm_overrides(name: str) -> tuple[dict[str, Any], bool]:
     """The overrides of arm ``name`` and whether it is a fixed navigator."""
     if name in ARMS:
         return {**THREE_SCHEMAS, **ARMS[name]}, name.startswith("fixed@")
+    if re.fullmatch(r"fixed@[\d.]+(,[\d.]+){3}", name):
+        return dict(THREE_SCHEMAS), True
     m = PAST_ARM.fullmatch(name)
     if m is None:
         raise ValueError(f"unknown arm {name!r}")
