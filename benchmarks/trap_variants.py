@@ -254,7 +254,8 @@ def run(
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    sets = ["canyons", "dev", "dev8", "clutter-dev", "clutter-extra", "clutter-fresh", "narrow-fresh"]
+    sets = ["canyons", "dev", "dev8", "clutter-dev", "clutter-extra", "clutter-fresh"]
+    sets.append("narrow-fresh")
     parser.add_argument("--set", default="canyons", choices=sets)
     parser.add_argument("--trials", type=int, default=TRIALS)
     parser.add_argument("--arm", action="append", default=[], help="an arm of ARMS or PAST_ARM")
