@@ -31,7 +31,16 @@ from sins.errors import InputError
 from sins.fileio import read_regular_file
 from sins.params import DEFAULT_RANGES, PARAM_NAMES, SchemaParams, ranges_array
 
-CONFIG_VERSION = 1
+CONFIG_VERSION = 2
+"""The configuration format. Version 2 turned the avoid-past schema and the stuck outcome
+on by default; a version-1 document that does not mention them gets them off, as it ran
+when it was written (:data:`VERSION_1_DEFAULTS`)."""
+
+VERSION_1_DEFAULTS: dict[tuple[str, ...], Any] = {
+    ("navigator", "avoid_past", "gain"): 0.0,
+    ("cbr", "stuck_window"): 0,
+}
+"""The defaults of version 1 that version 2 changed, by key path."""
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -192,8 +201,9 @@ class RobotConfig(Frozen):
     sonar: SonarConfig = SonarConfig()
 
 
-MAX_PAST_CELLS = 2**16
-"""Most cells of one robot's avoid-past memory (``(extent / cell)²``)."""
+MAX_PAST_CELLS = 2**15
+"""Most cells of one robot's avoid-past memory (``(extent / cell)²``): at 4 bytes a cell,
+a batch of the most robots a fleet takes (4096) fits in ``sins.navigator.MAX_PAST_BYTES``."""
 
 
 class AvoidPastConfig(Frozen):
@@ -212,7 +222,9 @@ class AvoidPastConfig(Frozen):
     """Cells farther than this from the robot do not push (m); nearer ones push with
     weight ``1 - d / radius``."""
     saturation: float = Field(6.0, gt=0.0, le=1e5)
-    """Weighted time (s) spent near the robot at which the push reaches ``gain``."""
+    """Length (s) of the weighted sum of the nearby cells' push vectors (time × weight
+    along the unit vector from each cell to the robot; pushes from all sides cancel) at
+    which the push reaches ``gain``."""
     goal_fade: float = Field(2.0, ge=0.0, le=1000.0)
     """Nearer the goal than this (m) the push fades, in proportion to the distance: the
     place the robot must reach is never one to avoid (without it, a robot that circles a
@@ -503,6 +515,26 @@ class SinsConfig(Frozen):
     ``cbr.enabled: false`` neither does: the fixed navigator at ``params``."""
     momentum: MomentumConfig = MomentumConfig()
 
+    @model_validator(mode="before")
+    @classmethod
+    def _version_1_defaults(cls, data: Any) -> Any:
+        """A version-1 document means what it meant when it was written: each default
+        version 2 changed applies where the document does not set the key itself."""
+        if not isinstance(data, dict) or data.get("version") != 1:
+            return data
+        data = dict(data)
+        for path, value in VERSION_1_DEFAULTS.items():
+            here = data
+            for key in path[:-1]:
+                below = here.get(key, {})
+                if not isinstance(below, dict):
+                    break  # a model instance or bad input: left for validation
+                here[key] = below = dict(below)
+                here = below
+            else:
+                here.setdefault(path[-1], value)
+        return data
+
     @model_validator(mode="after")
     def _version(self) -> SinsConfig:
         if self.version > CONFIG_VERSION:
@@ -552,8 +584,12 @@ navigator and the learner from before they existed."""
 def identity_dump(config: SinsConfig) -> dict[str, Any]:
     """``config`` as the JSON data its identity is computed from (config digests, sweep
     cell and grid identities): every field, except the :data:`NEUTRAL_ADDITIONS` that
-    hold their defaults."""
+    hold their neutral value (their default, or the one :data:`NEUTRAL_WHEN` names), with
+    ``version`` always 1."""
     data = config.model_dump(mode="json")
+    # The format's version is not behaviour (a version-1 document reads as the same
+    # configuration written out as version 2): identities keep the 1 they began with.
+    data["version"] = 1
     defaults = SinsConfig().model_dump(mode="json")
     for path in NEUTRAL_ADDITIONS:
         here, base = data, defaults

@@ -1,6 +1,6 @@
 """The reactive navigator: AuRA motor schemas (paper 3.1; Arkin 1989; docs/design.md).
 
-Three schemas each give a 2-D vector in units of ``v_max``; the robot follows their sum,
+The schemas each give a 2-D vector in units of ``v_max``; the robot follows their sum,
 its length clipped to 1, times ``v_max``:
 
 * ``avoid_obstacles`` — every sonar echo is an obstacle point at clearance ``d``:
@@ -10,6 +10,8 @@ its length clipped to 1, times ``v_max``:
   Echoes combine by ``aggregation``: ``sum`` or ``max``.
 * ``move_to_goal`` — ``G_g`` times the unit vector towards the goal.
 * ``noise`` — ``G_n`` times a random unit vector, redrawn every ``P_n`` steps.
+* ``avoid_past`` (not in the paper; Balch & Arkin 1993; off in ``--config paper``) —
+  away from where the robot has spent time this trial (:class:`PastMemory`).
 """
 
 from __future__ import annotations

@@ -357,3 +357,28 @@ def test_a_feature_left_at_its_default_changes_no_digest_and_no_seed() -> None:
     ):
         assert config_digest(changed) != config_digest(SinsConfig())
         assert cell_identity(changed, "w") != base
+
+
+def test_a_version_1_document_runs_as_it_did_when_it_was_written(tmp_path: Path) -> None:
+    """Version 2 turned the avoid-past schema and the stuck outcome on by default; a
+    version-1 file that does not set them (every ``config.yaml`` written before) gets
+    them off, with the digest it was written with, and keeps what it does set."""
+    from sins.trials import config_digest, config_yaml
+
+    old = tmp_path / "old.yaml"
+    old.write_text("version: 1\ncbr:\n  max_cases: 20\n")
+    cfg = load_config(old)
+    assert cfg.navigator.avoid_past.gain == 0.0 and cfg.cbr.stuck_window == 0
+    assert config_digest(cfg) == "ced65048e97b"  # the default's digest before version 2
+    kept = tmp_path / "kept.yaml"
+    kept.write_text("version: 1\nnavigator: {avoid_past: {gain: 3.0}}\ncbr: {stuck_window: 4}\n")
+    cfg = load_config(kept)
+    assert cfg.navigator.avoid_past.gain == 3.0 and cfg.cbr.stuck_window == 4
+    new = tmp_path / "new.yaml"
+    new.write_text("version: 2\ncbr:\n  max_cases: 20\n")
+    assert config_digest(load_config(new)) == config_digest(SinsConfig())
+    # written out (as version 2, every key) and read back: the same configuration
+    again = tmp_path / "again.yaml"
+    again.write_text(config_yaml(load_config(old)))
+    assert load_config(again) == load_config(old)
+    assert config_digest(load_config(again)) == "ced65048e97b"

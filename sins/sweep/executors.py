@@ -135,18 +135,35 @@ def _context() -> multiprocessing.context.BaseContext:
 def stop_pool(pool: ProcessPoolExecutor, graceful: bool) -> None:
     """Shut ``pool`` down: ``graceful``, after its tasks; otherwise (stopped early: Ctrl-C,
     SIGTERM, a failure) without waiting for the tasks still running — their processes are
-    terminated, so none is left running on its own."""
+    terminated (killed if SIGTERM has not ended one within 5 s), so none is left running
+    on its own."""
     if graceful:
         pool.shutdown(wait=True)
         return
     processes = list((getattr(pool, "_processes", None) or {}).values())
     pool.shutdown(wait=False, cancel_futures=True)
-    for process in processes:
-        with contextlib.suppress(Exception):
-            process.terminate()
-    for process in processes:
-        with contextlib.suppress(Exception):
-            process.join(timeout=5)
+    for stop in ("terminate", "kill"):
+        alive = [p for p in processes if _alive(p)]
+        for process in alive:
+            with contextlib.suppress(Exception):
+                getattr(process, stop)()
+        # Not Process.join: once the pool is shut down its manager thread may close a
+        # worker's sentinel, and join then returns at once. is_alive reaps by pid.
+        deadline = time.monotonic() + STOP_WAIT
+        while any(_alive(p) for p in alive) and time.monotonic() < deadline:
+            time.sleep(0.01)
+
+
+STOP_WAIT = 5.0
+"""Seconds :func:`stop_pool` waits for SIGTERM to end a worker before it kills it (and
+again after the kill)."""
+
+
+def _alive(process: Any) -> bool:
+    try:
+        return bool(process.is_alive())
+    except Exception:  # a process object already closed
+        return False
 
 
 class LocalPool:
