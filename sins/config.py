@@ -235,7 +235,7 @@ class AvoidPastConfig(Frozen):
 
     @model_validator(mode="after")
     def _bounded(self) -> AvoidPastConfig:
-        side = math.ceil(self.extent / self.cell)
+        side = self.side
         if side * side > MAX_PAST_CELLS:
             raise ValueError(
                 f"extent / cell gives {side}×{side} memory cells; at most "

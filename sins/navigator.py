@@ -130,7 +130,7 @@ def schemas(
     out: NDArray[np.float64] | None = None,
     past: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
-    """The three schemas for a batch of ``B`` robots at once.
+    """The schemas for a batch of ``B`` robots at once.
 
     Args:
         ranges: ``(B, S)`` echo clearances (m); ``away``: ``(S, 2)`` :func:`away_vectors`.
@@ -227,6 +227,20 @@ class SchemaOutput:
     goal: NDArray[np.float64]
     noise: NDArray[np.float64]
     past: NDArray[np.float64] = field(default_factory=lambda: np.zeros(2))
+
+    @classmethod
+    def from_row(
+        cls, row: NDArray[np.float64], past: NDArray[np.float64] | None
+    ) -> SchemaOutput:
+        """One robot's row ``(8,)`` of :func:`schemas` and its avoid-past vector ``(2,)``
+        (``None``: the schema is off), as copies."""
+        return cls(
+            row[0:2].copy(),
+            row[2:4].copy(),
+            row[4:6].copy(),
+            row[6:8].copy(),
+            np.zeros(2) if past is None else past.copy(),
+        )
 
 
 NOISE_BLOCK = 64
@@ -336,12 +350,11 @@ def _past_kernel(
         cj = math.floor((py - origin[i, 1]) / cell)
         x = y = 0.0
         for a in range(max(0, ci - reach), min(side, ci + reach + 1)):
-            cx = origin[i, 0] + (a + 0.5) * cell
+            dx = px - (origin[i, 0] + (a + 0.5) * cell)
             for b in range(max(0, cj - reach), min(side, cj + reach + 1)):
                 t = np.float64(grid[i, a, b])
                 if t == 0.0:
                     continue
-                dx = px - cx
                 dy = py - (origin[i, 1] + (b + 0.5) * cell)
                 d = math.sqrt(dx * dx + dy * dy)
                 if d >= radius or d < 1e-9:
@@ -489,10 +502,4 @@ class Navigator:
             self._out,
             past,
         )[0]
-        return SchemaOutput(
-            out[0:2].copy(),
-            out[2:4].copy(),
-            out[4:6].copy(),
-            out[6:8].copy(),
-            np.zeros(2) if past is None else past[0].copy(),
-        )
+        return SchemaOutput.from_row(out, None if past is None else past[0])

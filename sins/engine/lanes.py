@@ -390,13 +390,7 @@ class Lanes:
         observer(
             percept or self.percept(lane),
             params,
-            SchemaOutput(
-                out[0:2].copy(),
-                out[2:4].copy(),
-                out[4:6].copy(),
-                out[6:8].copy(),
-                np.zeros(2) if self.past is None else self.past.vector[lane].copy(),
-            ),
+            SchemaOutput.from_row(out, None if self.past is None else self.past.vector[lane]),
         )
 
     def finish(self, lane: int) -> TrialResult:
