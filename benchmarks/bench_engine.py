@@ -1,7 +1,7 @@
 """The batched engine (``sins.engine``): learners per CPU second in lockstep, against the
 sequential path before it (the code of :data:`BASELINE`, run from ``git archive`` in a
 subprocess in the same run) and the sequential path now; study 1 end to end; memory per
-worker; and where a lockstep step's time goes.
+worker; where a lockstep step's time goes; the avoid-past kernel alone; the vector env.
 
 Every arm runs the same learners (default configuration, ``worlds/clutter15.yaml``,
 fresh tuners, seeds 0, 1, …, :data:`TRIALS` trials each). Trials differ in length, so
@@ -351,9 +351,60 @@ def vector_section(steps: int = 300) -> str:
     return "\n".join(lines) + "\n"
 
 
+def past_section(robots: int = 64, steps: int = 3000) -> str:
+    """The avoid-past kernel alone (``sins.navigator.PastMemory.advance``): CPU µs per
+    robot-step for ``robots`` robots over ``steps`` steps of two seeded synthetic paths,
+    one drifting towards a goal as in clutter, one a random walk that keeps coming back as
+    in a trap (its memory fills more of the cells it scans)."""
+    import numpy as np
+
+    from sins.config import AvoidPastConfig
+    from sins.navigator import PastMemory
+
+    rng = np.random.default_rng(0)
+    walks = {"drifting to the goal": 0.045, "random walk": 0.0}
+    lines = [
+        "## The avoid-past kernel",
+        "",
+        f"CPU µs per robot-step of `PastMemory.advance` alone (default `navigator.avoid_past`, "
+        f"{robots} robots, {steps:,} steps of 0.1 s; steps of sd 0.05 m in x and y, plus "
+        "0.045 m towards the goal for the drifting path), medians of "
+        f"{ROUNDS} runs. The kernel visits, in each row of cells within the radius, only "
+        "the columns that row has time in.",
+        "",
+        "| path | µs / robot-step |",
+        "|---|---|",
+    ]
+    for name, drift in walks.items():
+        step = rng.normal(0.0, 0.05, (steps, robots, 2))
+        step[..., 1] += drift
+        path = np.cumsum(step, axis=0)
+        memory = PastMemory(AvoidPastConfig(), robots, 0.1)
+        live = np.ones(robots, dtype=np.bool_)
+        goal = np.full((robots, 2), 1e3)
+        memory.advance(path[0], goal, live)  # compiled kernel loaded
+        times = []
+        for _ in range(ROUNDS):
+            for robot in range(robots):
+                memory.reset(robot)
+            cpu = time.process_time()
+            for k in range(steps):
+                memory.advance(path[k], goal, live)
+            times.append((time.process_time() - cpu) / (steps * robots) * 1e6)
+        lines.append(f"| {name} | {statistics.median(times):.2f} |")
+    return "\n".join(lines) + "\n"
+
+
 def run() -> str:
     return "\n".join(
-        [speed_section(), profile_section(), vector_section(), memory_section(), study1_section()]
+        [
+            speed_section(),
+            profile_section(),
+            past_section(),
+            vector_section(),
+            memory_section(),
+            study1_section(),
+        ]
     )
 
 

@@ -201,9 +201,10 @@ class RobotConfig(Frozen):
     sonar: SonarConfig = SonarConfig()
 
 
-MAX_PAST_CELLS = 2**15
-"""Most cells of one robot's avoid-past memory (``(extent / cell)²``): at 4 bytes a cell,
-a batch of the most robots a fleet takes (4096) fits in ``sins.navigator.MAX_PAST_BYTES``."""
+MAX_PAST_CELLS = 180**2
+"""Most cells of one robot's avoid-past memory (``(extent / cell)²``, e.g. a 90 m square of
+0.5 m cells): at 4 bytes a cell and 4 a row (``sins.navigator.PastMemory.nbytes``), a batch
+of the most robots a fleet takes (4096) fits in ``sins.navigator.MAX_PAST_BYTES``."""
 
 
 class AvoidPastConfig(Frozen):

@@ -321,6 +321,7 @@ MAX_PAST_BYTES = 512 * 2**20
 @numba.njit(cache=True)
 def _past_kernel(
     grid: NDArray[np.float32],
+    span: NDArray[np.int16],
     origin: NDArray[np.float64],
     fresh: NDArray[np.bool_],
     position: NDArray[np.float64],
@@ -343,6 +344,8 @@ def _past_kernel(
         px, py = position[i, 0], position[i, 1]
         if fresh[i]:
             grid[i, :, :] = np.float32(0.0)
+            span[i, :, 0] = side
+            span[i, :, 1] = -1
             origin[i, 0] = px - 0.5 * side * cell
             origin[i, 1] = py - 0.5 * side * cell
             fresh[i] = False
@@ -350,8 +353,12 @@ def _past_kernel(
         cj = math.floor((py - origin[i, 1]) / cell)
         x = y = 0.0
         for a in range(max(0, ci - reach), min(side, ci + reach + 1)):
+            # Only the row's visited columns: the cells outside them hold no time.
+            low, high = max(cj - reach, span[i, a, 0]), min(cj + reach, span[i, a, 1])
+            if low > high:
+                continue
             dx = px - (origin[i, 0] + (a + 0.5) * cell)
-            for b in range(max(0, cj - reach), min(side, cj + reach + 1)):
+            for b in range(low, high + 1):
                 t = np.float64(grid[i, a, b])
                 if t == 0.0:
                     continue
@@ -371,6 +378,8 @@ def _past_kernel(
             out[i, 0], out[i, 1] = x * scale, y * scale
         if 0 <= ci < side and 0 <= cj < side:
             grid[i, ci, cj] += np.float32(dt)
+            span[i, ci, 0] = min(span[i, ci, 0], cj)
+            span[i, ci, 1] = max(span[i, ci, 1], cj)
 
 
 class PastMemory:
@@ -389,7 +398,7 @@ class PastMemory:
     def __init__(self, config: AvoidPastConfig, size: int, dt: float) -> None:
         self.config, self.dt = config, dt
         side = config.side
-        need = size * side * side * 4
+        need = self.nbytes(config, size)
         if need > MAX_PAST_BYTES:
             raise ValueError(
                 f"avoid-past memory for {size} robots of {side}×{side} cells needs "
@@ -398,15 +407,34 @@ class PastMemory:
             )
         self.grid = np.zeros((size, side, side), dtype=np.float32)
         """``(size, side, side)`` seconds spent in each cell this trial."""
+        self._span = np.empty((size, side, 2), dtype=np.int16)
+        """``(size, side, 2)`` the lowest and highest column with time in each row (the
+        kernel scans only those; empty rows hold ``(side, -1)``)."""
         self.origin = np.zeros((size, 2))
         self._fresh = np.ones(size, dtype=np.bool_)
         self.vector = np.zeros((size, 2))
         """``(size, 2)`` the schema's vectors at the last :meth:`advance` (units of v_max)."""
 
+    @staticmethod
+    def nbytes(config: AvoidPastConfig, size: int) -> int:
+        """Bytes of memory for ``size`` robots: 4 a cell (seconds, float32), and 4 a row
+        (its lowest and highest visited column, int16: the kernel scans only those)."""
+        side = config.side
+        return size * side * (side + 1) * 4
+
     def reset(self, robot: int) -> None:
         """A new trial for ``robot``: its memory is cleared, and centred where its next
         :meth:`advance` finds it."""
         self._fresh[robot] = True
+
+    def refresh(self, robot: int) -> None:
+        """Re-read ``robot``'s visited columns from :attr:`grid` after writing it directly
+        (:meth:`advance` keeps them itself)."""
+        side = self.grid.shape[1]
+        held = self.grid[robot] != 0.0
+        rows = held.any(axis=1)
+        self._span[robot, :, 0] = np.where(rows, held.argmax(axis=1), side)
+        self._span[robot, :, 1] = np.where(rows, side - 1 - held[:, ::-1].argmax(axis=1), -1)
 
     def advance(
         self, position: NDArray[np.float64], goal: NDArray[np.float64], live: NDArray[np.bool_]
@@ -417,6 +445,7 @@ class PastMemory:
         c = self.config
         _past_kernel(
             self.grid,
+            self._span,
             self.origin,
             self._fresh,
             np.ascontiguousarray(position[:, :2], dtype=np.float64),

@@ -14,9 +14,10 @@ from typer.testing import CliRunner
 
 from sins.body import Percept
 from sins.cli import app
-from sins.config import AvoidPastConfig, NavigatorConfig, SinsConfig, load_config
+from sins.config import MAX_PAST_CELLS, AvoidPastConfig, NavigatorConfig, SinsConfig, load_config
 from sins.navigator import MAX_PAST_BYTES, Navigator, PastMemory
 from sins.params import SchemaParams
+from sins.sim.fleet import MAX_FLEET
 
 ROOT = Path(__file__).resolve().parent.parent
 CFG = AvoidPastConfig(gain=2.0, cell=0.5, radius=2.0, saturation=3.0, extent=8.0, goal_fade=0.0)
@@ -50,11 +51,13 @@ def test_one_cell_pushes_away_from_its_centre_with_the_stated_magnitude() -> Non
     m.advance(at((0.0, 0.0)), FAR, live)  # origin (-4, -4); cell (8, 8) centred at (0.25, 0.25)
     m.grid[0] = 0.0
     m.grid[0, 8, 8] = 1.5  # seconds
+    m.refresh(0)
     # from (1.25, 0.25): d = 1, weight 1.5 × (1 - 1/2) = 0.75 along +x; below the
     # saturation of 3 s the length is gain × 0.75 / 3 = 0.5
     np.testing.assert_allclose(m.advance(at((1.25, 0.25)), FAR, live), [[0.5, 0.0]], atol=1e-12)
     m.grid[0] = 0.0
     m.grid[0, 8, 8] = 30.0
+    m.refresh(0)
     # saturated: weight 15 > 3, so the length is the gain, 2, pointing away (-y here)
     np.testing.assert_allclose(m.advance(at((0.25, -0.75)), FAR, live), [[0.0, -2.0]], atol=1e-12)
 
@@ -65,9 +68,11 @@ def test_cells_beyond_the_radius_and_the_robots_own_centre_do_not_push() -> None
     m.advance(at((0.0, 0.0)), FAR, live)
     m.grid[0] = 0.0
     m.grid[0, 8, 8] = 5.0  # centre (0.25, 0.25)
+    m.refresh(0)
     np.testing.assert_array_equal(m.advance(at((2.25, 0.25)), FAR, live), [[0.0, 0.0]])  # d = 2
     m.grid[0] = 0.0
     m.grid[0, 8, 8] = 5.0
+    m.refresh(0)
     np.testing.assert_array_equal(m.advance(at((0.25, 0.25)), FAR, live), [[0.0, 0.0]])  # d = 0
 
 
@@ -77,6 +82,7 @@ def test_two_symmetric_cells_cancel_and_time_outside_the_extent_is_not_kept() ->
     m.advance(at((0.0, 0.0)), FAR, live)
     m.grid[0] = 0.0
     m.grid[0, 7, 8] = m.grid[0, 9, 8] = 2.0  # centres (-0.25, 0.25) and (0.75, 0.25)
+    m.refresh(0)
     np.testing.assert_allclose(m.advance(at((0.25, 0.25)), FAR, live), [[0.0, 0.0]], atol=1e-12)
     before = m.grid.sum()
     m.advance(at((50.0, 50.0)), FAR, live)
@@ -89,12 +95,15 @@ def test_the_push_fades_near_the_goal() -> None:
     m.advance(at((0.0, 0.0)), FAR, live)
     m.grid[0] = 0.0
     m.grid[0, 8, 8] = 30.0  # saturated: length 2 away from (0.25, 0.25)
+    m.refresh(0)
     robot = at((0.25, -0.75))
     np.testing.assert_allclose(m.advance(robot, FAR, live), [[0.0, -2.0]], atol=1e-12)
     m.grid[0, 8, 8] = 30.0
+    m.refresh(0)
     # the goal 0.5 m from the robot: 0.5 / 2 of the push
     np.testing.assert_allclose(m.advance(robot, at((0.25, -1.25)), live), [[0.0, -0.5]], atol=1e-12)
     m.grid[0, 8, 8] = 30.0
+    m.refresh(0)
     np.testing.assert_array_equal(m.advance(robot, robot, live), [[0.0, 0.0]])  # at the goal
 
 
@@ -114,6 +123,24 @@ def test_each_robot_of_a_batch_has_its_own_memory_and_reset_clears_one() -> None
     batch.advance(path[0], np.repeat(FAR, 3, axis=0), live)
     assert batch.grid[1].sum() == pytest.approx(0.1)
     np.testing.assert_array_equal(batch.grid[0], alone[0].grid[0])
+
+
+def test_scanning_only_the_visited_columns_gives_the_full_scans_bits() -> None:
+    # A wandering path that crosses itself: the kernel scans each row only between its
+    # lowest and highest visited column; with every row's span forced to the whole row
+    # it scans every cell. The cells it skips hold no time, so the sums are the same bits.
+    rng = np.random.default_rng(11)
+    path = np.cumsum(rng.normal(0.0, 0.15, (1500, 4, 2)), axis=0)
+    live = np.ones(4, dtype=np.bool_)
+    spans, full = memory(4), memory(4)
+    goal = np.repeat(FAR, 4, axis=0)
+    for k in range(len(path)):
+        out = spans.advance(path[k], goal, live).copy()
+        if k:
+            full._span[..., 0], full._span[..., 1] = 0, full.grid.shape[1] - 1
+        np.testing.assert_array_equal(out, full.advance(path[k], goal, live))
+    np.testing.assert_array_equal(spans.grid, full.grid)
+    assert np.abs(out).max() > 0.1  # the memory did push
 
 
 def test_the_navigator_adds_the_push_and_forgets_it_at_a_new_trial() -> None:
@@ -154,6 +181,12 @@ def test_the_configuration_and_the_memory_are_bounded() -> None:
     too_many = MAX_PAST_BYTES // (side * side * 4) + 1
     with pytest.raises(ValueError, match="MiB"):
         PastMemory(AvoidPastConfig(), too_many, 0.1)
+    # the largest memory a configuration allows fits for the most robots a fleet takes
+    largest = AvoidPastConfig(cell=0.5, extent=90.0)
+    assert largest.side**2 == MAX_PAST_CELLS
+    assert PastMemory.nbytes(largest, MAX_FLEET) <= MAX_PAST_BYTES
+    with pytest.raises(ValidationError, match="memory cells"):
+        AvoidPastConfig(cell=0.5, extent=90.5)
 
 
 def test_a_wrong_avoid_past_key_is_one_line_and_exit_2(tmp_path: Path) -> None:
