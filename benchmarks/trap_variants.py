@@ -1,8 +1,10 @@
 """Learning variants for traps, on development worlds only (results: ``traps-variants.md``).
 
 ``python -m benchmarks.trap_variants --set canyons|dev|dev8|clutter-dev [--arm NAME …]
-[--learners 3] [--trials 10]`` runs each arm (:data:`ARMS`, or an avoid-past arm named
-as :data:`PAST_ARM` says) as ``learners`` independent learners × ``trials`` trials in
+[--learners 3] [--trials 10]`` runs each arm (:data:`ARMS`, an avoid-past arm named
+as :data:`PAST_ARM` says, or ``set:KEY=VALUE;…`` / ``fixed-set:KEY=VALUE;…@G_o,G_g,G_n,P_n``:
+the current defaults with those dotted-path overrides, values read as YAML) as
+``learners`` independent learners × ``trials`` trials in
 every world of the set and prints, per arm, the success rate and median time (a failure
 counts as the 300 s limit) of trials 1–2, 6–10 and all, and the success per world.
 
@@ -35,6 +37,8 @@ from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import numpy as np
+import pydantic
+import yaml
 
 from benchmarks.learnlab import ROOT, Arm, arm_seed, map_learners
 from benchmarks.learnlab import world_set as learnlab_worlds
@@ -154,6 +158,8 @@ def arm_overrides(name: str) -> tuple[dict[str, Any], bool]:
         return {**THREE_SCHEMAS, **ARMS[name]}, name.startswith("fixed@")
     if re.fullmatch(r"fixed@[\d.]+(,[\d.]+){3}", name):
         return dict(THREE_SCHEMAS), True
+    if name.startswith(("set:", "fixed-set:")):
+        return _set_arm(name), name.startswith("fixed-")
     m = PAST_ARM.fullmatch(name)
     if m is None:
         raise ValueError(f"unknown arm {name!r}")
@@ -165,6 +171,27 @@ def arm_overrides(name: str) -> tuple[dict[str, Any], bool]:
     past["navigator.avoid_past.goal_fade"] = float(m["f"] or 0.0)
     base = {"cbr.stuck_window": 0, **PAST_BASES.get(m["base"] or "", {})}
     return {**base, **past}, bool(m["fixed"])
+
+
+def _set_arm(name: str) -> dict[str, Any]:
+    """``set:KEY=VALUE;KEY=VALUE[@G_o,G_g,G_n,P_n]`` (``fixed-set:…@…``): the current
+    defaults with those overrides (values read as YAML)."""
+    body = name.partition(":")[2].partition("@")[0]
+    overrides: dict[str, Any] = {}
+    for item in filter(None, body.split(";")):
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise ValueError(f"{name!r}: {item!r} is not KEY=VALUE")
+        overrides[key] = yaml.safe_load(value)
+    if name.startswith("fixed-") and "@" not in name:
+        raise ValueError(f"{name!r}: a fixed arm needs its gains (@G_o,G_g,G_n,P_n)")
+    try:
+        Arm(name, overrides).config()
+    except pydantic.ValidationError as error:
+        first = error.errors()[0]
+        where = ".".join(str(p) for p in first["loc"])
+        raise ValueError(f"{name!r}: {where}: {first['msg']}") from None
+    return overrides
 
 
 def _canyon(name: str, width: float, depth: float, cx: float, bottom: float) -> World:
@@ -258,7 +285,9 @@ def main() -> None:
     sets.append("narrow-fresh")
     parser.add_argument("--set", default="canyons", choices=sets)
     parser.add_argument("--trials", type=int, default=TRIALS)
-    parser.add_argument("--arm", action="append", default=[], help="an arm of ARMS or PAST_ARM")
+    parser.add_argument(
+        "--arm", action="append", default=[], help="an arm of ARMS, PAST_ARM, or set:K=V;…[@gains]"
+    )
     parser.add_argument("--learners", type=int, default=3)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     args = parser.parse_args()
