@@ -40,7 +40,19 @@ def cpu_name() -> str:
     return platform.processor() or platform.machine()
 
 
-def header() -> str:
+def yardstick(rounds: int = 5) -> float:
+    """CPU ms of a fixed piece of plain Python (``sum(range(10**7))``), the fastest of
+    ``rounds``: the same code on every run, so that two reports' ratio of it says how much
+    faster one machine (or one moment of a shared one) was than the other."""
+    best = float("inf")
+    for _ in range(rounds):
+        cpu = time.process_time()
+        sum(range(10**7))
+        best = min(best, time.process_time() - cpu)
+    return best * 1e3
+
+
+def header(before: float, after: float) -> str:
     load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
     return "\n".join(
         [
@@ -49,6 +61,11 @@ def header() -> str:
             f"sins {__version__}; Python {platform.python_version()} on {platform.machine()} "
             f"({cpu_name()}), {os.cpu_count()} cores; load average before the run {load[0]:.2f}; "
             f"written {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.",
+            "",
+            f"Yardstick (`sum(range(10**7))`, fastest of 5, CPU): {before:.0f} ms before the "
+            f"run, {after:.0f} ms after. The machine is shared: absolute figures of two "
+            "reports compare only in proportion to their yardsticks; the ratios within one "
+            "report (against a baseline measured in the same run) do not depend on it.",
             "",
         ]
     )
@@ -59,7 +76,8 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results.md"))
     parser.add_argument("--only", nargs="*", default=list(SECTIONS))
     args = parser.parse_args()
-    parts = [header()]
+    before = yardstick()
+    parts: list[str] = []
     for name in args.only:
         module = importlib.import_module(f"benchmarks.{name}")
         print(f"running {name} …", flush=True)
@@ -67,6 +85,7 @@ def main() -> None:
         section = module.run()
         parts.append(section + f"\n_({name}: {time.perf_counter() - t0:.0f} s)_\n")
         print(section, flush=True)
+    parts.insert(0, header(before, yardstick()))
     atomic_write_text(args.out, "\n".join(parts))
     print(f"wrote {args.out}")
 
