@@ -32,7 +32,7 @@ WORLD = ROOT / "worlds" / "clutter15.yaml"
 BASELINE = "bc3febd"
 """The last commit before the batched engine: its sequential path is "before"."""
 TRIALS = 3
-ROUNDS = 3
+ROUNDS = 5
 TARGETS = {"static": 20.0, "sins": 10.0}
 """Trials per CPU second over the sequential path before the engine (issue 18)."""
 
@@ -149,23 +149,31 @@ def speed_section() -> str:
         "trials each). *Before*: the sequential path of the code before the engine "
         f"(commit `{BASELINE}`, from `git archive`, in a subprocess of this run). *Lockstep, "
         "B*: B learners in one `sins.engine.run_lockstep`; rows identical to the sequential "
-        "path's (`tests/engine`, `tests/sweep/test_sweep_batch.py`).",
+        "path's (`tests/engine`, `tests/sweep/test_sweep_batch.py`). *× before*: the median "
+        "of the rounds' own ratios (each round's baseline against the same round's arm, so "
+        "that the machine's drift between rounds cancels), with their range.",
         "",
-        "| navigator | path | µs / step | trials / CPU s | × before | target |",
-        "|---|---|---|---|---|---|",
+        "| navigator | path | µs / step | trials / CPU s | × before | range | target |",
+        "|---|---|---|---|---|---|---|",
     ]
     for kind in ("static", "sins"):
-        base = None
+        base: list[float] | None = None
         for name in arms:
             ms = runs[(kind, name)]
             us = statistics.median(per_step(m) for m in ms)
             tps = statistics.median(m["trials"] / m["cpu"] for m in ms)
             if name.startswith("before"):
-                base = us
-            ratio = f"**{base / us:.1f}×**" if base is not None else "–"
+                base = [per_step(m) for m in ms]
+            ratio, spread = "–", ""
+            if base is not None:
+                ratios = [b / per_step(m) for b, m in zip(base, ms, strict=True)]
+                ratio = f"**{statistics.median(ratios):.1f}×**"
+                spread = f"{min(ratios):.1f}–{max(ratios):.1f}×"
             target = f"≥ {TARGETS[kind]:g}×" if name == "lockstep, 64" else ""
             label = "fixed gains" if kind == "static" else "SINS (default)"
-            lines.append(f"| {label} | {name} | {us:.1f} | {tps:.1f} | {ratio} | {target} |")
+            lines.append(
+                f"| {label} | {name} | {us:.1f} | {tps:.1f} | {ratio} | {spread} | {target} |"
+            )
     if "before (sequential)" not in arms:
         lines += ["", "(No git history here: the baseline arm was not run.)"]
     return "\n".join(lines) + "\n"
