@@ -247,7 +247,7 @@ def profile_section(learners: int = 64) -> str:
     import sins.engine.lanes as lanes_module
     from sins.cbr.perception import PerceptionBatch
     from sins.cbr.tuner import SinsTuner
-    from sins.navigator import NoiseDirections
+    from sins.navigator import NoiseDirections, PastMemory
     from sins.sim.fleet import Fleet
 
     spent: dict[str, float] = {}
@@ -274,6 +274,7 @@ def profile_section(learners: int = 64) -> str:
         timed(Fleet, "act", "physics: slew, contacts, pymunk step, odometry"),
         timed(lanes_module, "schemas", "motor schemas (one kernel call)"),
         timed(NoiseDirections, "advance", "noise persistence"),
+        timed(PastMemory, "advance", "avoid-past memory (one kernel call)"),
         timed(PerceptionBatch, "add", "perception (one kernel call)"),
         timed(SinsTuner, "end_interval", "CBR cycles (retrieval, learning), per learner"),
     ]

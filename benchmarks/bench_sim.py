@@ -56,7 +56,7 @@ def stage_costs(config: SinsConfig) -> dict[str, float]:
     world = load_world(WORLD)
     rng = np.random.default_rng(0)
     body = SimBody(world, config.robot, rng)
-    nav = Navigator(config.navigator, body.v_max, rng)
+    nav = Navigator(config.navigator, body.v_max, rng, dt=body.dt)
     params = SchemaParams()
     percept = body.sense()
     n = 5000
@@ -78,7 +78,7 @@ def step_profile(path: Path, config: SinsConfig, steps: int = 3000) -> dict[str,
     world = load_world(path)
     rng = np.random.default_rng(0)
     body = SimBody(world, config.robot, rng)
-    nav = Navigator(config.navigator, body.v_max, rng)
+    nav = Navigator(config.navigator, body.v_max, rng, dt=body.dt)
     params = config.params.to_params()
     spent = {"sense": 0.0, "schemas": 0.0, "act": 0.0}
     clock = time.thread_time

@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sins.body import Percept
-from sins.config import AvoidPastConfig, NavigatorConfig, RobotConfig
+from sins.config import AvoidPastConfig, NavigatorConfig
 from sins.params import SchemaParams
 
 
@@ -466,8 +466,9 @@ class Navigator:
     """The motor schemas with their state (the persistent noise direction, and the
     avoid-past memory if ``config.avoid_past.gain`` > 0), for one robot: :func:`schemas`,
     :class:`NoiseDirections` and :class:`PastMemory` for a batch of one. ``dt`` (s) is the
-    control step, the time one :meth:`step` adds to the avoid-past memory (the trial loops
-    pass the body's)."""
+    control step, the time one :meth:`step` adds to the avoid-past memory: the body's
+    (``body.dt``), which the caller must give (a default would be silently wrong for a
+    body with another step)."""
 
     def __init__(
         self,
@@ -475,7 +476,7 @@ class Navigator:
         v_max: float,
         rng: np.random.Generator,
         *,
-        dt: float = RobotConfig.model_fields["dt"].default,
+        dt: float,
     ) -> None:
         self.config = config
         self.v_max = v_max

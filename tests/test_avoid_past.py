@@ -163,7 +163,8 @@ def test_the_navigator_adds_the_push_and_forgets_it_at_a_new_trial() -> None:
 
 
 def test_gain_zero_is_the_papers_navigator_and_keeps_no_memory() -> None:
-    nav = Navigator(NavigatorConfig(avoid_past={"gain": 0.0}), 0.5, np.random.default_rng(1))
+    off = NavigatorConfig(avoid_past={"gain": 0.0})
+    nav = Navigator(off, 0.5, np.random.default_rng(1), dt=0.1)
     assert nav._past is None
     paper = load_config("paper")
     assert paper.navigator.avoid_past.gain == 0.0

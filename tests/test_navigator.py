@@ -203,7 +203,7 @@ def quiet_percept(count: int = 24) -> Percept:
 
 
 def noise_sequence(persistence: float, steps: int, seed: int, gain: float = 1.0) -> np.ndarray:
-    nav = Navigator(NavigatorConfig(), 0.5, np.random.default_rng(seed))
+    nav = Navigator(NavigatorConfig(), 0.5, np.random.default_rng(seed), dt=0.1)
     params = SchemaParams(0.0, 0.0, gain, persistence)
     percept = quiet_percept()
     goal = np.array([5.0, 5.0])
@@ -233,20 +233,20 @@ def test_noise_same_seed_same_noise_different_seed_different():
 
 
 def test_reset_redraws_the_noise_direction_from_the_new_stream():
-    nav = Navigator(NavigatorConfig(), 0.5, np.random.default_rng(1))
+    nav = Navigator(NavigatorConfig(), 0.5, np.random.default_rng(1), dt=0.1)
     params = SchemaParams(0.0, 0.0, 1.0, 100.0)
     percept, goal = quiet_percept(), np.array([5.0, 5.0])
     first = nav.step(percept, goal, params).noise
     nav.reset(np.random.default_rng(99))
     after_reset = nav.step(percept, goal, params).noise
-    fresh = Navigator(NavigatorConfig(), 0.5, np.random.default_rng(99))
+    fresh = Navigator(NavigatorConfig(), 0.5, np.random.default_rng(99), dt=0.1)
     np.testing.assert_array_equal(after_reset, fresh.step(percept, goal, params).noise)
     assert not np.array_equal(first, after_reset)
 
 
 def test_step_velocity_is_the_clipped_sum_of_the_three_schemas():
     cfg = NavigatorConfig(sphere_of_influence=S, safety_margin=M, margin_magnitude=BIG)
-    nav = Navigator(cfg, v_max=0.5, rng=np.random.default_rng(0))
+    nav = Navigator(cfg, v_max=0.5, rng=np.random.default_rng(0), dt=0.1)
     percept = quiet_percept(4)
     ranges = np.array([1.1, 8.0, 8.0, 8.0])
     percept = Percept(0.0, np.array([0.0, 0.0, 0.0]), ranges, percept.bearings, 8.0, 0)
@@ -260,7 +260,7 @@ def test_step_velocity_is_the_clipped_sum_of_the_three_schemas():
 
 def test_navigator_max_aggregation_is_used_when_configured():
     cfg = NavigatorConfig(sphere_of_influence=S, safety_margin=M, aggregation="max")
-    nav = Navigator(cfg, v_max=1.0, rng=np.random.default_rng(0))
+    nav = Navigator(cfg, v_max=1.0, rng=np.random.default_rng(0), dt=0.1)
     bearings = np.array([0.0, 0.0])
     percept = Percept(0.0, np.zeros(3), np.array([1.1, 1.1]), bearings, 8.0, 0)
     out = nav.step(percept, np.zeros(2), SchemaParams(0.8, 0.0, 0.0, 1.0))

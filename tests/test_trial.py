@@ -59,7 +59,9 @@ class FakeBody:
 
 
 def run_fake(body: FakeBody, time_limit: float, margin: float = 0.15, **kw) -> TrialResult:
-    nav = Navigator(NavigatorConfig(safety_margin=margin), body.v_max, np.random.default_rng(0))
+    nav = Navigator(
+        NavigatorConfig(safety_margin=margin), body.v_max, np.random.default_rng(0), dt=body.dt
+    )
     return run_trial(
         body,
         np.array([100.0, 0.0]),
