@@ -266,6 +266,11 @@ class NavigatorConfig(Frozen):
     wall seen by several transducers repels more), ``max`` keeps only the strongest."""
     avoid_past: AvoidPastConfig = AvoidPastConfig()
     """The avoid-past schema (not in the paper; ``gain: 0`` turns it off)."""
+    noise: bool = True
+    """The NOISE schema (paper 3.1). ``false``: its vector is not added to the sum (its
+    gain and persistence are still drawn and learned, and do nothing): a variant for a
+    navigator with ``avoid_past``, where the memory does NOISE's job of escaping local
+    minima (benchmarks/traps-variants.md, "The noise schema beside the memory")."""
 
     @model_validator(mode="after")
     def _margin_inside_sphere(self) -> NavigatorConfig:
@@ -565,6 +570,7 @@ NEUTRAL_ADDITIONS: tuple[tuple[str, ...], ...] = (
     ("cbr", "stuck_hold"),
     ("cbr", "stuck_table"),
     ("navigator", "avoid_past"),
+    ("navigator", "noise"),
 )
 """Fields added after configurations were first digested, each with a value that leaves a
 run exactly as it was before the field existed (its default, or the value

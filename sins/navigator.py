@@ -98,6 +98,7 @@ def _schemas_kernel(
     live: NDArray[np.bool_],
     past: NDArray[np.float64],
     use_past: bool,
+    use_noise: bool,
     out: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled
     for i in range(ranges.shape[0]):
@@ -107,7 +108,9 @@ def _schemas_kernel(
             continue
         ax, ay = _avoid(ranges[i], away, gains[i, 0], sphere, margin, margin_magnitude, use_max)
         gx, gy = _to_goal(position[i, 0], position[i, 1], goal[i, 0], goal[i, 1], gains[i, 1])
-        nx, ny = noise[i, 0] * gains[i, 2], noise[i, 1] * gains[i, 2]
+        nx = ny = 0.0
+        if use_noise:
+            nx, ny = noise[i, 0] * gains[i, 2], noise[i, 1] * gains[i, 2]
         sx, sy = ax + gx + nx, ay + gy + ny
         if use_past:
             sx += past[i, 0]
@@ -164,6 +167,7 @@ def schemas(
         live,
         _NO_PAST if past is None else past,
         past is not None,
+        config.noise,
         out,
     )
     return out

@@ -323,12 +323,13 @@ def test_sins_run_takes_config_default(tmp_path: Path) -> None:
 
 
 def test_a_feature_left_at_its_default_changes_no_digest_and_no_seed() -> None:
-    """Configurations digested before ``tuner``, ``momentum``, the ``cbr.stuck_*`` keys and
-    ``navigator.avoid_past`` existed keep their digests while those are at their neutral
-    value (so sweeps keep their learners' seeds and resume), and setting one of those keys
-    does change the identity. The avoid-past schema and the stuck outcome are on by
-    default: the default and ``cautious`` configurations changed, and with them their
-    digests, when they were turned on; ``paper`` turns both off and kept its own."""
+    """Configurations digested before ``tuner``, ``momentum``, the ``cbr.stuck_*`` keys,
+    ``navigator.avoid_past`` and ``navigator.noise`` existed keep their digests while
+    those are at their neutral value (so sweeps keep their learners' seeds and resume),
+    and setting one of those keys does change the identity. The avoid-past schema and the
+    stuck outcome are on by default: the default and ``cautious`` configurations changed,
+    and with them their digests, when they were turned on; ``paper`` turns both off and
+    kept its own."""
     from sins.config import NEUTRAL_ADDITIONS, identity_dump
     from sins.sweep.seeding import cell_identity
     from sins.trials import config_digest
@@ -345,8 +346,8 @@ def test_a_feature_left_at_its_default_changes_no_digest_and_no_seed() -> None:
     assert "tuner" not in dumped and "momentum" not in dumped
     assert not {"stuck_hold", "stuck_table"} & set(dumped["cbr"])
     assert dumped["cbr"]["stuck_window"] == 10
-    assert len(NEUTRAL_ADDITIONS) == 6
-    assert "avoid_past" in dumped["navigator"]
+    assert len(NEUTRAL_ADDITIONS) == 7
+    assert "avoid_past" in dumped["navigator"] and "noise" not in dumped["navigator"]
     base = cell_identity(SinsConfig(), "w")
     for changed in (
         SinsConfig(tuner="momentum"),
@@ -354,6 +355,7 @@ def test_a_feature_left_at_its_default_changes_no_digest_and_no_seed() -> None:
         SinsConfig(cbr={"stuck_window": 0}),
         SinsConfig(cbr={"stuck_window": 5}),
         SinsConfig(navigator={"avoid_past": {"gain": 1.0}}),
+        SinsConfig(navigator={"noise": False}),
     ):
         assert config_digest(changed) != config_digest(SinsConfig())
         assert cell_identity(changed, "w") != base

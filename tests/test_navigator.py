@@ -224,6 +224,20 @@ def test_noise_has_the_gain_as_length():
     np.testing.assert_allclose(np.hypot(seq[:, 0], seq[:, 1]), 0.7, rtol=1e-12)
 
 
+def test_noise_off_adds_no_noise_vector_and_keeps_the_noise_stream():
+    # navigator.noise: false — the sum is avoid + goal alone; the noise direction is still
+    # drawn (so turning it off moves no other random number), only not added.
+    on, off = NavigatorConfig(), NavigatorConfig(noise=False)
+    params = SchemaParams(obstacle_gain=0.0, goal_gain=0.3, noise_gain=1.0, noise_persistence=1)
+    percept, goal = quiet_percept(), np.array([0.0, 10.0])
+    noisy = Navigator(on, 1.0, np.random.default_rng(5), dt=0.1).step(percept, goal, params)
+    quiet = Navigator(off, 1.0, np.random.default_rng(5), dt=0.1).step(percept, goal, params)
+    assert np.hypot(*noisy.noise) == pytest.approx(1.0)
+    np.testing.assert_array_equal(quiet.noise, [0.0, 0.0])
+    np.testing.assert_allclose(quiet.velocity, quiet.goal, atol=1e-12)  # the goal's pull alone
+    np.testing.assert_array_equal(quiet.goal, noisy.goal)
+
+
 def test_noise_same_seed_same_noise_different_seed_different():
     a = noise_sequence(3.0, 30, seed=11)
     b = noise_sequence(3.0, 30, seed=11)

@@ -39,5 +39,6 @@ cbr:
   freeze_after: 0
 navigator:
   # The paper's three schemas: no avoid-past memory (docs/design.md, "Traps").
+  noise: true
   avoid_past:
     gain: 0.0
