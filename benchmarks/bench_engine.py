@@ -301,6 +301,8 @@ def profile_section(learners: int = 64) -> str:
     return "\n".join(lines) + "\n"
 
 
+TRIP = 750
+"""Steps of one drifting trial in :func:`past_section` (75 s, 30 m)."""
 VECTOR_TARGET = 20_000
 """Env steps per CPU second of the vector env at N = 64 (issue 18)."""
 
@@ -362,42 +364,48 @@ def vector_section(steps: int = 300) -> str:
 
 def past_section(robots: int = 64, steps: int = 3000) -> str:
     """The avoid-past kernel alone (``sins.navigator.PastMemory.advance``): CPU µs per
-    robot-step for ``robots`` robots over ``steps`` steps of two seeded synthetic paths,
-    one drifting towards a goal as in clutter, one a random walk that keeps coming back as
-    in a trap (its memory fills more of the cells it scans)."""
+    robot-step for ``robots`` robots over ``steps`` steps of two seeded synthetic paths:
+    trials of :data:`TRIP` steps drifting towards a goal as in clutter (30 m, inside the
+    default memory's 64 m square; the memory cleared at each), and one random walk that
+    keeps coming back, as in a trap (its memory fills more of the cells it scans)."""
     import numpy as np
 
     from sins.config import AvoidPastConfig
     from sins.navigator import PastMemory
 
     rng = np.random.default_rng(0)
-    walks = {"drifting to the goal": 0.045, "random walk": 0.0}
+    paths = {}
+    drift = rng.normal(0.0, 0.05, (steps, robots, 2))
+    drift[..., 1] += 0.04
+    trips = [np.cumsum(drift[k : k + TRIP], axis=0) for k in range(0, steps, TRIP)]
+    paths["drifting to the goal"] = (np.concatenate(trips), TRIP)
+    paths["random walk"] = (np.cumsum(rng.normal(0.0, 0.05, (steps, robots, 2)), axis=0), steps)
     lines = [
         "## The avoid-past kernel",
         "",
         f"CPU µs per robot-step of `PastMemory.advance` alone (default `navigator.avoid_past`, "
-        f"{robots} robots, {steps:,} steps of 0.1 s; steps of sd 0.05 m in x and y, plus "
-        "0.045 m towards the goal for the drifting path), medians of "
-        f"{ROUNDS} runs. The kernel visits, in each row of cells within the radius, only "
-        "the columns that row has time in.",
+        f"{robots} robots, {steps:,} steps of 0.1 s, steps of sd 0.05 m in x and y): trials "
+        f"of {TRIP} steps drifting 0.04 m a step towards the goal (30 m; the start and goal "
+        "of `worlds/clutter15.yaml` are 34 m apart), the memory cleared at each, and one "
+        "random walk of "
+        f"{steps:,} steps (as in a trap). Medians of {ROUNDS} runs. The kernel visits, in "
+        "each row of cells within the radius, only the columns that row has time in.",
         "",
         "| path | µs / robot-step |",
         "|---|---|",
     ]
-    for name, drift in walks.items():
-        step = rng.normal(0.0, 0.05, (steps, robots, 2))
-        step[..., 1] += drift
-        path = np.cumsum(step, axis=0)
+    for name, (path, trip) in paths.items():
         memory = PastMemory(AvoidPastConfig(), robots, 0.1)
         live = np.ones(robots, dtype=np.bool_)
         goal = np.full((robots, 2), 1e3)
         memory.advance(path[0], goal, live)  # compiled kernel loaded
         times = []
         for _ in range(ROUNDS):
-            for robot in range(robots):
-                memory.reset(robot)
             cpu = time.process_time()
             for k in range(steps):
+                if k % trip == 0:
+                    for robot in range(robots):
+                        memory.reset(robot)
                 memory.advance(path[k], goal, live)
             times.append((time.process_time() - cpu) / (steps * robots) * 1e6)
         lines.append(f"| {name} | {statistics.median(times):.2f} |")

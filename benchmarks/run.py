@@ -52,14 +52,13 @@ def yardstick(rounds: int = 5) -> float:
     return best * 1e3
 
 
-def header(before: float, after: float) -> str:
-    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+def header(load: float, before: float, after: float) -> str:
     return "\n".join(
         [
             "# Benchmarks",
             "",
             f"sins {__version__}; Python {platform.python_version()} on {platform.machine()} "
-            f"({cpu_name()}), {os.cpu_count()} cores; load average before the run {load[0]:.2f}; "
+            f"({cpu_name()}), {os.cpu_count()} cores; load average before the run {load:.2f}; "
             f"written {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.",
             "",
             f"Yardstick (`sum(range(10**7))`, fastest of 5, CPU): {before:.0f} ms before the "
@@ -76,6 +75,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results.md"))
     parser.add_argument("--only", nargs="*", default=list(SECTIONS))
     args = parser.parse_args()
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     before = yardstick()
     parts: list[str] = []
     for name in args.only:
@@ -85,7 +85,7 @@ def main() -> None:
         section = module.run()
         parts.append(section + f"\n_({name}: {time.perf_counter() - t0:.0f} s)_\n")
         print(section, flush=True)
-    parts.insert(0, header(before, yardstick()))
+    parts.insert(0, header(load, before, yardstick()))
     atomic_write_text(args.out, "\n".join(parts))
     print(f"wrote {args.out}")
 
