@@ -260,10 +260,18 @@ def grid_tune(
     return grid[best], scores[best]
 
 
-def _parse_value(text: str) -> Any:
+def parse_overrides(text: str, sep: str = ",") -> dict[str, Any]:
+    """``path=value`` items separated by ``sep`` as dotted-path overrides, each value read
+    as YAML (``yaml.safe_load``); an item without ``=`` is a ``ValueError``."""
     import yaml
 
-    return yaml.safe_load(text)
+    overrides: dict[str, Any] = {}
+    for item in filter(None, text.split(sep)):
+        path, eq, value = item.partition("=")
+        if not eq:
+            raise ValueError(f"{item!r} is not PATH=VALUE")
+        overrides[path] = yaml.safe_load(value)
+    return overrides
 
 
 def main() -> None:
@@ -281,10 +289,7 @@ def main() -> None:
             head, _, gain_text = spec.partition("@")
             name, _, rest = head.partition(":")
             gains = [float(v) for v in gain_text.split(",")] if gain_text else None
-            overrides = dict(ARMS.get(name, {}))
-            for item in filter(None, rest.split(",")):
-                path, _, value = item.partition("=")
-                overrides[path] = _parse_value(value)
+            overrides = {**ARMS.get(name, {}), **parse_overrides(rest)}
             fixed = name == "fixed"
             arm = Arm(spec, overrides, fixed=fixed)
             t0 = time.perf_counter()

@@ -38,9 +38,8 @@ from typing import Any
 
 import numpy as np
 import pydantic
-import yaml
 
-from benchmarks.learnlab import ROOT, Arm, arm_seed, map_learners
+from benchmarks.learnlab import ROOT, Arm, arm_seed, map_learners, parse_overrides
 from benchmarks.learnlab import world_set as learnlab_worlds
 from sins.sim.generate import generate_clutter
 from sins.sim.traps import generate_traps
@@ -176,13 +175,10 @@ def arm_overrides(name: str) -> tuple[dict[str, Any], bool]:
 def _set_arm(name: str) -> dict[str, Any]:
     """``set:KEY=VALUE;KEY=VALUE[@G_o,G_g,G_n,P_n]`` (``fixed-set:…@…``): the current
     defaults with those overrides (values read as YAML)."""
-    body = name.partition(":")[2].partition("@")[0]
-    overrides: dict[str, Any] = {}
-    for item in filter(None, body.split(";")):
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise ValueError(f"{name!r}: {item!r} is not KEY=VALUE")
-        overrides[key] = yaml.safe_load(value)
+    try:
+        overrides = parse_overrides(name.partition(":")[2].partition("@")[0], sep=";")
+    except ValueError as error:
+        raise ValueError(f"{name!r}: {error}") from None
     if name.startswith("fixed-") and "@" not in name:
         raise ValueError(f"{name!r}: a fixed arm needs its gains (@G_o,G_g,G_n,P_n)")
     try:
