@@ -255,7 +255,8 @@ def run(
     pool: ProcessPoolExecutor, name: str, worlds: list[World], learners: int, trials: int = TRIALS
 ) -> str:
     """One arm's line of results: success and median time of trials 1–2, 6–10 (when run)
-    and all trials, then the success per world over all trials."""
+    and all trials, the success per world over all trials, and the median time of each
+    trial (1, 2, …) over every world and learner."""
     overrides, fixed = arm_overrides(name)
     start = name.partition("@")[2]
     gains = tuple(float(g) for g in start.split(",")) if start else None
@@ -272,7 +273,8 @@ def run(
     rates = " | ".join(f"{ok[..., s].mean():.0%}" for s in spans[:-1])
     rates += f" | {ok.mean():.1%} ({int((~ok.astype(bool)).sum())} failed)"
     medians = " | ".join(f"{np.median(t[..., s]):.1f}" for s in spans)
-    return f"| {name} | {rates} | {medians} | {per_world} |"
+    curve = " ".join(f"{np.median(t[..., k]):.0f}" for k in range(trials))
+    return f"| {name} | {rates} | {medians} | {per_world} | {curve} |"
 
 
 def main() -> None:
@@ -299,9 +301,9 @@ def main() -> None:
         + " | ".join(f"success {c}" for c in cols)
         + " | "
         + " | ".join(f"median {c} (s)" for c in cols)
-        + " | per world (all trials) |"
+        + " | per world (all trials) | median per trial (s) |"
     )
-    print("|---" * (2 + 2 * len(cols)) + "|")
+    print("|---" * (3 + 2 * len(cols)) + "|")
     with ProcessPoolExecutor(args.workers) as pool:
         for name in args.arm or list(ARMS):
             t0 = time.perf_counter()

@@ -11,14 +11,17 @@ The protocol of issue 17 (*SINS must learn to escape traps*), on worlds nothing 
   (:data:`benchmarks.learnlab.WORLD_SETS`), so that a gain in traps is not paid for in
   clutter.
 * **Arms** (:data:`ARMS`, a list of :class:`BenchArm`: data, so another arm is one more
-  entry): SINS default and ``--config paper``, the previous default (the paper's three
-  schemas and no stuck outcome: before the traps work), SINS with its library reset every
-  trial, SINS with ranges that can express an escape (goal gain [0, 2], persistence
-  [1, 100]), Learning Momentum on the default navigator and on the three schemas with the
-  wide ranges, fixed gains grid-tuned on the dev trap worlds (:data:`GRID`, chosen by
-  success rate then median time on ``dev`` only) with and without avoid-past, and the
-  gains tuned on clutter (``benchmarks/learning.md``) with and without it. Each arm runs
-  ``LEARNERS`` learners × ``TRIALS`` trials in every world, each learner from nothing.
+  entry): SINS default and ``--config paper``, the default before the traps work (the
+  paper's three schemas and no stuck outcome), SINS without the dead ends kept from
+  trial to trial (``keep: trial``, the default before configuration version 3), SINS
+  with its library and its dead ends reset every trial, SINS with ranges that can
+  express an escape (goal gain [0, 2], persistence [1, 100]), Learning Momentum on the
+  default navigator and on the three schemas with the wide ranges, fixed gains
+  grid-tuned on the dev trap worlds (:data:`GRID`, chosen by success rate then median
+  time on ``dev`` only) with and without avoid-past and with and without the dead ends
+  kept, and the gains tuned on clutter (``benchmarks/learning.md``) with and without it.
+  Each arm runs ``LEARNERS`` learners × ``TRIALS`` trials in every world, each learner
+  from nothing.
 * **Measures**, pooled over worlds and learners, per arm: the success rate and the median
   time (a failure counts as the 300 s limit) of trials 1–2 and of trials 6–10, each with
   a 95 % interval from a bootstrap over worlds (trials in one world are not independent),
@@ -107,6 +110,10 @@ class BenchArm:
     dev_tuned: bool = False
 
 
+KEEP_TRIAL = {"navigator": {"avoid_past": {"keep": "trial"}}}
+"""Every trial's memory begins empty (configuration version 2): nothing of a learner's
+earlier trials is kept but its library."""
+
 PREVIOUS = {"navigator": {"avoid_past": {"gain": 0.0}}, "cbr": {"stuck_window": 0}}
 """The defaults from before the traps work: the paper's three schemas (no avoid-past
 schema), no stuck outcome. The ``-3`` arms run on them (for fixed gains and Learning
@@ -142,7 +149,16 @@ ARMS: list[BenchArm] = [
         "SINS, the previous default (three schemas, no stuck outcome)",
         dict(PREVIOUS),
     ),
-    BenchArm("reset", "SINS default, library reset every trial", {"cbr": {"memory": "reset"}}),
+    BenchArm(
+        "sins-trial",
+        "SINS, dead ends not kept (keep: trial, the previous default)",
+        dict(KEEP_TRIAL),
+    ),
+    BenchArm(
+        "reset",
+        "SINS default, library and dead ends reset every trial",
+        _merge({"cbr": {"memory": "reset"}}, KEEP_TRIAL),
+    ),
     BenchArm("momentum", "Learning Momentum (ballooning)", {"tuner": "momentum"}),
     BenchArm(
         "momentum-3",
@@ -151,6 +167,12 @@ ARMS: list[BenchArm] = [
     ),
     BenchArm("sins-wide", "SINS default, wide ranges", {"ranges": dict(WIDE_RANGES)}),
     BenchArm("fixed-dev", "fixed gains, grid-tuned on the dev trap worlds", _fixed(), True),
+    BenchArm(
+        "fixed-dev-trial",
+        "fixed gains, grid-tuned on the dev trap worlds, dead ends not kept",
+        _merge(_fixed(), KEEP_TRIAL),
+        True,
+    ),
     BenchArm(
         "fixed-dev-3",
         "fixed gains, grid-tuned on the dev trap worlds, three schemas",
@@ -391,9 +413,18 @@ def criteria(results: dict[str, dict[str, Outcome]]) -> list[str]:
         )
     )
     if "reset" in judge:
-        reset = summary(judge["reset"])["late_rate"][0]
+        reset = summary(judge["reset"])
+        rate = reset["late_rate"][0]
         rows.append(
-            ("the library-reset arm stays below", f"{reset:.0f} % vs {late:.0f} %", reset < late)
+            ("the reset-every-trial arm stays below", f"{rate:.0f} % vs {late:.0f} %", rate < late)
+        )
+        med, own = reset["late_median"][0], s["late_median"][0]
+        rows.append(
+            (
+                "(not asked) late median time below the reset-every-trial arm's",
+                f"{own:.0f} s vs {med:.0f} s",
+                own < med,
+            )
         )
     if "momentum" in judge:
         lm = summary(judge["momentum"])["late_rate"][0]

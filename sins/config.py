@@ -31,16 +31,24 @@ from sins.errors import InputError
 from sins.fileio import read_regular_file
 from sins.params import DEFAULT_RANGES, PARAM_NAMES, SchemaParams, ranges_array
 
-CONFIG_VERSION = 2
+CONFIG_VERSION = 3
 """The configuration format. Version 2 turned the avoid-past schema and the stuck outcome
-on by default; a version-1 document that does not mention them gets them off, as it ran
-when it was written (:data:`VERSION_1_DEFAULTS`)."""
+on by default; version 3 keeps the dead ends from trial to trial
+(``navigator.avoid_past.keep: dead-ends``). An older document that does not mention a
+key it predates gets that key's old default, as it ran when it was written
+(:data:`CHANGED_DEFAULTS`)."""
 
-VERSION_1_DEFAULTS: dict[tuple[str, ...], Any] = {
-    ("navigator", "avoid_past", "gain"): 0.0,
-    ("cbr", "stuck_window"): 0,
+CHANGED_DEFAULTS: dict[int, dict[tuple[str, ...], Any]] = {
+    2: {
+        ("navigator", "avoid_past", "gain"): 0.0,
+        ("cbr", "stuck_window"): 0,
+    },
+    3: {
+        ("navigator", "avoid_past", "keep"): "trial",
+    },
 }
-"""The defaults of version 1 that version 2 changed, by key path."""
+"""For each version, the defaults it changed, by key path, with the value they had
+before it: a document of version ``v`` gets those of every version above ``v``."""
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -210,8 +218,9 @@ of the most robots a fleet takes (4096) fits in ``sins.navigator.MAX_PAST_BYTES`
 class AvoidPastConfig(Frozen):
     """AVOID-PAST, a fourth motor schema that is not in the paper (Balch & Arkin 1993,
     *Avoiding the past: a simple but effective strategy for reactive navigation*;
-    docs/design.md, "Traps"): a spatial memory of where the robot has been this trial,
-    pushing it away from the places it has spent most time in. ``gain: 0`` is the
+    docs/design.md, "Traps"): a spatial memory of where the robot has been this trial
+    (and of the dead ends of its earlier trials, ``keep``), pushing it away from the
+    places it has spent most time in. ``gain: 0`` is the
     paper's navigator, with no memory at all (``--config paper``); the defaults were
     chosen on the development trap and clutter worlds (benchmarks/traps-variants.md)."""
 
@@ -233,6 +242,17 @@ class AvoidPastConfig(Frozen):
     extent: float = Field(64.0, gt=0.0, le=1000.0)
     """Side of the square remembered, centred on the start (m); time spent outside it is
     not remembered."""
+    keep: Literal["trial", "dead-ends"] = "dead-ends"
+    """What the memory keeps from one trial of a learner to its next (in the same world,
+    from the same start). ``trial``: nothing, every trial begins with an empty memory.
+    ``dead-ends`` (the default since configuration version 3): at the end of each trial
+    the trial's route — its path with every loop cut out — is forgotten and the rest is
+    kept: the time spent in dead ends and in loops, which pushes the next trial away from
+    them before it enters
+    (:class:`~sins.navigator.DeadEnds`; benchmarks/traps-variants.md, "Dead ends kept
+    across trials"). Kept for the trials of one run (``sins run``, one learner of a
+    sweep). The Gym environments' episodes are independent: each begins with an empty
+    memory, whatever this says."""
 
     @model_validator(mode="after")
     def _bounded(self) -> AvoidPastConfig:
@@ -523,13 +543,20 @@ class SinsConfig(Frozen):
 
     @model_validator(mode="before")
     @classmethod
-    def _version_1_defaults(cls, data: Any) -> Any:
-        """A version-1 document means what it meant when it was written: each default
-        version 2 changed applies where the document does not set the key itself."""
-        if not isinstance(data, dict) or data.get("version") != 1:
+    def _older_defaults(cls, data: Any) -> Any:
+        """An older document means what it meant when it was written: each default a
+        later version changed keeps its old value where the document does not set the
+        key itself."""
+        if not isinstance(data, dict):
+            return data
+        version = data.get("version")
+        if isinstance(version, bool) or not isinstance(version, int):
+            return data  # the current version, or bad input left for validation
+        old = {p: v for n, c in CHANGED_DEFAULTS.items() if n > version for p, v in c.items()}
+        if not old:
             return data
         data = dict(data)
-        for path, value in VERSION_1_DEFAULTS.items():
+        for path, value in old.items():
             here = data
             for key in path[:-1]:
                 below = here.get(key, {})
@@ -571,6 +598,7 @@ NEUTRAL_ADDITIONS: tuple[tuple[str, ...], ...] = (
     ("cbr", "stuck_table"),
     ("navigator", "avoid_past"),
     ("navigator", "noise"),
+    ("navigator", "avoid_past", "keep"),
 )
 """Fields added after configurations were first digested, each with a value that leaves a
 run exactly as it was before the field existed (its default, or the value
@@ -581,6 +609,7 @@ seeds derive from the configuration; docs/reliability.md)."""
 NEUTRAL_WHEN: dict[tuple[str, ...], Any] = {
     ("navigator", "avoid_past"): lambda value: value["gain"] == 0.0,
     ("cbr", "stuck_window"): lambda value: value == 0,
+    ("navigator", "avoid_past", "keep"): lambda value: value == "trial",
 }
 """The :data:`NEUTRAL_ADDITIONS` whose neutral value is not their default: a test of the
 field's JSON value. ``navigator.avoid_past`` and ``cbr.stuck_window`` are on by default;
@@ -601,7 +630,9 @@ def identity_dump(config: SinsConfig) -> dict[str, Any]:
     for path in NEUTRAL_ADDITIONS:
         here, base = data, defaults
         for key in path[:-1]:
-            here, base = here[key], base[key]
+            here, base = here.get(key, {}), base[key]
+        if path[-1] not in here:  # its parent, itself neutral, is already left out
+            continue
         neutral = NEUTRAL_WHEN.get(path)
         value = here[path[-1]]
         if neutral(value) if neutral is not None else value == base[path[-1]]:

@@ -386,6 +386,68 @@ def _past_kernel(
             span[i, ci, 1] = max(span[i, ci, 1], cj)
 
 
+@dataclass
+class DeadEnds:
+    """What one learner's avoid-past memory keeps from trial to trial with
+    ``navigator.avoid_past.keep: dead-ends`` (:class:`~sins.config.AvoidPastConfig`):
+    the time spent off the route of its trials so far, cell by cell.
+
+    At the end of a trial, the trial's route — its path with every loop cut out, in the
+    order the cells were entered (:func:`route_cells`) — is wiped from the memory, and
+    what remains is kept: time in the dead ends the robot entered and backed out of, and
+    in the loops it drove. The next trial begins with it (:meth:`PastMemory.recall`), so
+    it is pushed away from those places before it enters them. Cells are in the memory's
+    grid, centred where the learner's first trial began (its odometry: trials must start
+    from the same place). Empty (``origin`` ``None``) before the first trial ends."""
+
+    origin: NDArray[np.float64] | None = None
+    """``(2,)`` odometry of the grid's corner (m)."""
+    cells: NDArray[np.int16] = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int16))
+    """``(m, 2)`` row and column of every cell holding time."""
+    time: NDArray[np.float32] = field(default_factory=lambda: np.zeros(0, dtype=np.float32))
+    """``(m,)`` seconds held in each."""
+
+
+@numba.njit(cache=True)
+def _erase_loops(
+    rows: NDArray[np.int64], cols: NDArray[np.int64], side: int, out: NDArray[np.int64]
+) -> int:  # pragma: no cover - compiled
+    where = np.full(side * side, -1, dtype=np.int64)
+    n = 0
+    for k in range(rows.size):
+        a, b = rows[k], cols[k]
+        if a < 0 or a >= side or b < 0 or b >= side:
+            continue
+        key = a * side + b
+        if n > 0 and out[n - 1] == key:
+            continue
+        at = where[key]
+        if at >= 0:  # back on the route: the loop since it is cut out
+            for q in range(at + 1, n):
+                where[out[q]] = -1
+            n = at + 1
+        else:
+            where[key] = n
+            out[n] = key
+            n += 1
+    return n
+
+
+def route_cells(
+    path: NDArray[np.float64], origin: NDArray[np.float64], cell: float, side: int
+) -> NDArray[np.int64]:
+    """The ``(m, 2)`` cells (row, column) of a ``side`` × ``side`` grid of ``cell`` m
+    cells with its corner at ``origin`` that ``path`` ``(rows, 2)`` goes through once its
+    loops are cut out (loop erasure: each time the path comes back to a cell on the route
+    so far, the route since that cell is dropped). Points off the grid are skipped."""
+    ij = np.floor((np.asarray(path, dtype=np.float64) - origin) / cell)
+    ij = np.clip(ij, -1, side).astype(np.int64)
+    out = np.empty(ij.shape[0], dtype=np.int64)
+    n = _erase_loops(np.ascontiguousarray(ij[:, 0]), np.ascontiguousarray(ij[:, 1]), side, out)
+    keys = out[:n]
+    return np.stack([keys // side, keys % side], axis=1)
+
+
 class PastMemory:
     """The AVOID-PAST schema's spatial memory for ``size`` robots (Balch & Arkin 1993;
     :class:`~sins.config.AvoidPastConfig`; not in the paper).
@@ -440,6 +502,32 @@ class PastMemory:
         self._span[robot, :, 0] = np.where(rows, held.argmax(axis=1), side)
         self._span[robot, :, 1] = np.where(rows, side - 1 - held[:, ::-1].argmax(axis=1), -1)
 
+    def recall(self, robot: int, kept: DeadEnds) -> None:
+        """Begin ``robot``'s trial (after :meth:`reset`) with what ``kept`` holds of its
+        earlier trials, if anything (its first trial's memory begins empty)."""
+        if kept.origin is None:
+            return
+        grid = self.grid[robot]
+        grid[:] = 0.0
+        grid[kept.cells[:, 0], kept.cells[:, 1]] = kept.time
+        self.origin[robot] = kept.origin
+        self._fresh[robot] = False
+        self.refresh(robot)
+
+    def keep(self, robot: int, path: NDArray[np.float64], kept: DeadEnds) -> None:
+        """End ``robot``'s trial: keep in ``kept`` the memory off the trial's route (the
+        ``(rows, ≥2)`` odometry ``path`` with its loops cut out, :func:`route_cells`)."""
+        if self._fresh[robot]:  # the trial never stepped: nothing new to keep
+            return
+        side = self.grid.shape[1]
+        grid = self.grid[robot].copy()
+        route = route_cells(path[:, :2], self.origin[robot], self.config.cell, side)
+        grid[route[:, 0], route[:, 1]] = 0.0
+        cells = np.argwhere(grid != 0.0).astype(np.int16)
+        kept.origin = self.origin[robot].copy()
+        kept.cells = cells
+        kept.time = grid[cells[:, 0], cells[:, 1]]
+
     def advance(
         self, position: NDArray[np.float64], goal: NDArray[np.float64], live: NDArray[np.bool_]
     ) -> NDArray[np.float64]:
@@ -481,8 +569,12 @@ class Navigator:
         rng: np.random.Generator,
         *,
         dt: float,
+        kept: DeadEnds | None = None,
     ) -> None:
         self.config = config
+        self.kept = kept if config.avoid_past.gain > 0.0 else None
+        """What the avoid-past memory keeps between trials (``None``: nothing; the
+        learner's, with ``keep: dead-ends``)."""
         self.v_max = v_max
         self._noise = NoiseDirections(1)
         self._noise.reset(0, rng)
@@ -500,10 +592,19 @@ class Navigator:
         self._goal = np.zeros((1, 2))
 
     def reset(self, rng: np.random.Generator) -> None:
-        """Start a new trial with a new random stream (and no memory of the last)."""
+        """Start a new trial with a new random stream (and no memory of the last, but
+        what :attr:`kept` holds)."""
         self._noise.reset(0, rng)
         if self._past is not None:
             self._past.reset(0)
+            if self.kept is not None:
+                self._past.recall(0, self.kept)
+
+    def end_trial(self, path: NDArray[np.float64]) -> None:
+        """The trial is over; ``path`` ``(rows, ≥2)`` is where it went (odometry): keep its
+        dead ends in :attr:`kept`, if given."""
+        if self._past is not None and self.kept is not None:
+            self._past.keep(0, path, self.kept)
 
     def step(
         self, percept: Percept, goal: NDArray[np.float64], params: SchemaParams

@@ -264,6 +264,8 @@ class TrialRun:
             raise RuntimeError("finish() needs a begun trial")
         self.body.stop()
         self.tuner.end_trial(self.reached)
+        path = self._path[0, : int(self._rows[0])].copy()
+        self.navigator.end_trial(path)
         return TrialResult(
             time=min(percept.time, self.time_limit) if self.reached else self.time_limit,
             reached=self.reached,
@@ -271,7 +273,7 @@ class TrialRun:
             virtual_collisions=self._virtual.count,
             path_length=float(self._path_length[0]),
             steps=self.steps,
-            path=self._path[0, : int(self._rows[0])].copy(),
+            path=path,
         )
 
 

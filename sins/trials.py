@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from sins.body import Body
 from sins.config import SinsConfig, canonical_json, identity_dump
 from sins.fileio import atomic_write_text
-from sins.navigator import Navigator
+from sins.navigator import DeadEnds, Navigator
 from sins.sim.body import SimBody
 from sins.sim.world import World
 from sins.trial import StaticTuner, StepObserver, TrialResult, Tuner, run_trial
@@ -243,11 +243,14 @@ def drive_trial(
     tuner: Tuner,
     agent_rng: np.random.Generator,
     observer: StepObserver | None = None,
+    kept: DeadEnds | None = None,
 ) -> TrialResult:
     """One trial of a ready ``robot`` towards ``goal`` (in the body's frame), with the
     navigator, time limit, goal tolerance and safety margin of ``config``; ``agent_rng``
-    is the agent's stream (the second child of the trial's stream)."""
-    navigator = Navigator(config.navigator, robot.v_max, agent_rng, dt=robot.dt)
+    is the agent's stream (the second child of the trial's stream). ``kept`` is what the
+    learner's avoid-past memory keeps between its trials (:func:`kept_memory`): the trial
+    begins with it and updates it."""
+    navigator = Navigator(config.navigator, robot.v_max, agent_rng, dt=robot.dt, kept=kept)
     return run_trial(
         robot,
         goal,
@@ -269,14 +272,23 @@ def run_one_trial(
     observer: StepObserver | None = None,
     body: BodyFactory | None = None,
     goal: ArrayLike | None = None,
+    kept: DeadEnds | None = None,
 ) -> TrialResult:
     """One trial towards ``goal`` (default ``world.goal``): a body from ``body`` (by
-    default a fresh simulated robot at the start), the tuner carried over. ``rng`` is
-    split into the body's stream and the agent's. A ``world`` given by name only (no
-    map) needs both ``body`` and ``goal``."""
+    default a fresh simulated robot at the start), the tuner carried over, and ``kept``
+    (:func:`drive_trial`). ``rng`` is split into the body's stream and the agent's. A
+    ``world`` given by name only (no map) needs both ``body`` and ``goal``."""
     body_rng, agent_rng = rng.spawn(2)
     robot = _body_factory(world, config, body)(body_rng)
-    return drive_trial(robot, _goal_of(world, goal), config, tuner, agent_rng, observer)
+    return drive_trial(robot, _goal_of(world, goal), config, tuner, agent_rng, observer, kept)
+
+
+def kept_memory(config: SinsConfig) -> DeadEnds | None:
+    """What a new learner's avoid-past memory keeps between its trials under ``config``:
+    an empty :class:`~sins.navigator.DeadEnds` with ``navigator.avoid_past.keep:
+    dead-ends`` (and the schema on), else ``None`` (every trial begins empty)."""
+    past = config.navigator.avoid_past
+    return DeadEnds() if past.gain > 0.0 and past.keep == "dead-ends" else None
 
 
 def iter_trials(
@@ -290,6 +302,7 @@ def iter_trials(
     observers: dict[int, StepObserver] | None = None,
     body: BodyFactory | None = None,
     goal: ArrayLike | None = None,
+    kept: DeadEnds | None = None,
 ) -> Iterator[TrialRecord]:
     """Run ``trials`` trials in order, yielding each as it finishes: the one trial loop of
     ``sins run``, sweeps, the API and the robot.
@@ -302,17 +315,22 @@ def iter_trials(
     called once per trial in order just before it starts (default: a fresh simulated
     robot, :func:`sim_body`); ``goal`` is where the trials go in the body's frame
     (default ``world.goal``). A ``world`` given by name only (a real robot's room, no
-    map) needs both. ``wall_time`` counts from when the body is ready.
+    map) needs both. ``wall_time`` counts from when the body is ready. ``kept`` is what
+    the avoid-past memory carries from trial to trial (default: a new
+    :func:`kept_memory`, so the trials of one call share it; pass one to carry it on
+    across calls).
     """
     make_body = _body_factory(world, config, body)
     target = _goal_of(world, goal)
+    if kept is None:
+        kept = kept_memory(config)
     for k in range(1, trials + 1):
         experience = experience_start + k
         body_rng, agent_rng = trial_rng(seed, experience).spawn(2)
         robot = make_body(body_rng)
         t0 = wallclock.perf_counter()
         observer = (observers or {}).get(k)
-        result = drive_trial(robot, target, config, tuner, agent_rng, observer)
+        result = drive_trial(robot, target, config, tuner, agent_rng, observer, kept)
         n_cases, mean_len = library_profile(tuner)
         yield TrialRecord(
             trial=k,

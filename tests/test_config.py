@@ -336,18 +336,25 @@ def test_a_feature_left_at_its_default_changes_no_digest_and_no_seed() -> None:
 
     # the digest of paper before those keys were added ...
     assert config_digest(load_config("paper")) == "9504333e38d0"
-    # ... and of default and cautious with the avoid-past schema and the stuck outcome
-    # (before them: ced65048e97b and 5864259f1969), which they get back with both off
-    assert config_digest(SinsConfig()) == "f5f21d8860c8"
-    assert config_digest(load_config("cautious")) == "b464fe7c9ba1"
+    # ... and of default and cautious with the avoid-past schema, the stuck outcome and
+    # the dead ends kept (before them: ced65048e97b and 5864259f1969; with the first two
+    # only, f5f21d8860c8 and b464fe7c9ba1), which they get back with those off
+    assert config_digest(SinsConfig()) == "80806ec63f48"
+    assert config_digest(load_config("cautious")) == "44751b0f1086"
+    trial = {"navigator": {"avoid_past": {"keep": "trial"}}}
+    assert config_digest(SinsConfig.model_validate(trial)) == "f5f21d8860c8"
+    cautious = load_config("cautious").model_dump(mode="json")
+    cautious["navigator"]["avoid_past"]["keep"] = "trial"
+    assert config_digest(SinsConfig.model_validate(cautious)) == "b464fe7c9ba1"
     off = {"navigator": {"avoid_past": {"gain": 0.0, "radius": 9.0}}, "cbr": {"stuck_window": 0}}
     assert config_digest(SinsConfig.model_validate(off)) == "ced65048e97b"
     dumped = identity_dump(SinsConfig())
     assert "tuner" not in dumped and "momentum" not in dumped
     assert not {"stuck_hold", "stuck_table"} & set(dumped["cbr"])
     assert dumped["cbr"]["stuck_window"] == 10
-    assert len(NEUTRAL_ADDITIONS) == 7
+    assert len(NEUTRAL_ADDITIONS) == 8
     assert "avoid_past" in dumped["navigator"] and "noise" not in dumped["navigator"]
+    assert dumped["navigator"]["avoid_past"]["keep"] == "dead-ends"
     base = cell_identity(SinsConfig(), "w")
     for changed in (
         SinsConfig(tuner="momentum"),
@@ -356,6 +363,7 @@ def test_a_feature_left_at_its_default_changes_no_digest_and_no_seed() -> None:
         SinsConfig(cbr={"stuck_window": 5}),
         SinsConfig(navigator={"avoid_past": {"gain": 1.0}}),
         SinsConfig(navigator={"noise": False}),
+        SinsConfig(navigator={"avoid_past": {"keep": "trial"}}),
     ):
         assert config_digest(changed) != config_digest(SinsConfig())
         assert cell_identity(changed, "w") != base
@@ -377,10 +385,32 @@ def test_a_version_1_document_runs_as_it_did_when_it_was_written(tmp_path: Path)
     cfg = load_config(kept)
     assert cfg.navigator.avoid_past.gain == 3.0 and cfg.cbr.stuck_window == 4
     new = tmp_path / "new.yaml"
-    new.write_text("version: 2\ncbr:\n  max_cases: 20\n")
+    new.write_text("version: 3\ncbr:\n  max_cases: 20\n")
     assert config_digest(load_config(new)) == config_digest(SinsConfig())
     # written out (as version 2, every key) and read back: the same configuration
     again = tmp_path / "again.yaml"
     again.write_text(config_yaml(load_config(old)))
     assert load_config(again) == load_config(old)
     assert config_digest(load_config(again)) == "ced65048e97b"
+
+
+def test_a_version_2_document_keeps_nothing_between_trials_as_it_ran(tmp_path: Path) -> None:
+    """Version 3 keeps the dead ends from trial to trial by default; a version-2 file
+    that does not set ``navigator.avoid_past.keep`` (every ``config.yaml`` written before)
+    gets ``trial``, with the digest it was written with, and keeps what it does set."""
+    from sins.trials import config_digest, config_yaml
+
+    old = tmp_path / "old.yaml"
+    old.write_text("version: 2\ncbr:\n  max_cases: 20\n")
+    cfg = load_config(old)
+    assert cfg.navigator.avoid_past.keep == "trial"
+    assert cfg.navigator.avoid_past.gain > 0.0 and cfg.cbr.stuck_window > 0  # version 2's
+    assert config_digest(cfg) == "f5f21d8860c8"  # the default's digest before version 3
+    assert SinsConfig().navigator.avoid_past.keep == "dead-ends"
+    kept = tmp_path / "kept.yaml"
+    kept.write_text("version: 2\nnavigator: {avoid_past: {keep: dead-ends}}\n")
+    assert config_digest(load_config(kept)) == config_digest(SinsConfig())
+    again = tmp_path / "again.yaml"
+    again.write_text(config_yaml(cfg))
+    assert "keep: trial" in again.read_text()
+    assert load_config(again) == cfg

@@ -23,7 +23,14 @@ from numpy.typing import NDArray
 from sins.body import Percept
 from sins.cbr.perception import PerceptionBatch
 from sins.config import NavigatorConfig, RobotConfig
-from sins.navigator import NoiseDirections, PastMemory, SchemaOutput, away_vectors, schemas
+from sins.navigator import (
+    DeadEnds,
+    NoiseDirections,
+    PastMemory,
+    SchemaOutput,
+    away_vectors,
+    schemas,
+)
 from sins.params import SchemaParams
 from sins.sim.fleet import Fleet
 from sins.sim.world import World
@@ -213,6 +220,8 @@ class Lanes:
         self.ranges = np.full((b, robot.sonar.count), robot.sonar.max_range)
         self.out = np.zeros((b, 8))
         self.observers: list[StepObserver | None] = [None] * b
+        self.kept: list[DeadEnds | None] = [None] * b
+        """What each lane's avoid-past memory keeps from its trial (``None``: nothing)."""
 
     def percept(self, lane: int, ranges: NDArray[np.float64] | None = None) -> Percept:
         """What lane ``lane``'s robot senses now (``ranges``: its latest sonar)."""
@@ -243,10 +252,13 @@ class Lanes:
         goal_tolerance: float,
         safety_margin: float,
         observer: StepObserver | None = None,
+        kept: DeadEnds | None = None,
     ) -> Percept:
         """Start a trial in ``lane`` (a fresh robot at the start): what
         :func:`sins.trials.run_one_trial` does with ``body_rng`` and ``agent_rng``, up to
-        ``TrialRun.begin``. Returns the first percept."""
+        ``TrialRun.begin``. Returns the first percept. ``kept``: what the learner's
+        avoid-past memory carries between trials (:func:`sins.trials.drive_trial`); the
+        trial begins with it, and :meth:`finish` updates it."""
         if self.live[lane]:
             raise RuntimeError(f"lane {lane} is running a trial")
         if self.path.shape[1] < path_capacity(time_limit, self.robot.dt):
@@ -256,8 +268,11 @@ class Lanes:
         self.fleet.place(lane, body_rng)
         nav_rng, tuner_rng = agent_rng.spawn(2)
         self.noise.reset(lane, nav_rng)
+        self.kept[lane] = kept if self.past is not None else None
         if self.past is not None:
             self.past.reset(lane)
+            if kept is not None:
+                self.past.recall(lane, kept)
         self.time_limit[lane] = time_limit
         self.tolerance[lane] = goal_tolerance
         self.margin[lane] = safety_margin
@@ -406,6 +421,9 @@ class Lanes:
         now = float(fleet.steps[lane]) * self.robot.dt
         rows = int(self.rows[lane])
         self.live[lane] = False
+        kept = self.kept[lane]
+        if kept is not None and self.past is not None:
+            self.past.keep(lane, self.path[lane, :rows], kept)
         return TrialResult(
             time=min(now, limit) if reached else limit,
             reached=reached,

@@ -18,9 +18,10 @@ import numpy as np
 
 from sins.config import SinsConfig
 from sins.engine.lanes import LaneError, Lanes
+from sins.navigator import DeadEnds
 from sins.sim.world import World
 from sins.trial import StepObserver, Tuner
-from sins.trials import TrialRecord, library_profile, trial_rng
+from sins.trials import TrialRecord, kept_memory, library_profile, trial_rng
 
 MAX_BATCH = 4096
 """Most learners one lockstep run takes (each holds a robot, a path buffer and a tuner)."""
@@ -40,6 +41,9 @@ class Learner:
     seed: int
     experience_start: int = 0
     observers: Mapping[int, StepObserver] | None = None
+    kept: DeadEnds | None = None
+    """What the avoid-past memory carries between the learner's trials (default: a new
+    :func:`~sins.trials.kept_memory`, as ``iter_trials`` makes)."""
 
 
 class LearnerError(Exception):
@@ -61,6 +65,9 @@ class _Group:
         self.trial = [0] * len(learners)
         """Trials begun per lane (the current one's number, 1-based)."""
         self.started = [0.0] * len(learners)
+        self.kept = [
+            kept_memory(x.config) if x.kept is None else x.kept for x in self.learners
+        ]
         for lane, learner in enumerate(self.learners):
             if learner.trials > 0:
                 with self._blame(lane):
@@ -97,6 +104,7 @@ class _Group:
             goal_tolerance=trial.goal_tolerance,
             safety_margin=learner.config.navigator.safety_margin,
             observer=(learner.observers or {}).get(k),
+            kept=self.kept[lane],
         )
 
     def step(self) -> Iterator[tuple[int, TrialRecord]]:

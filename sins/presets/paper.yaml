@@ -2,7 +2,7 @@
 # documented in docs/design.md, as the project first implemented it. Every learning
 # key is written out, so this configuration does not move when the defaults do.
 # Use it with `sins run --config paper`, or `preset: paper` in a config or grid base.
-version: 2
+version: 3
 cbr:
   max_cases: 20
   max_case_size: 10

@@ -38,6 +38,11 @@ def jobs():
     static = default.model_copy(update={"cbr": default.cbr.model_copy(update={"enabled": False})})
     momentum = default.model_copy(update={"tuner": "momentum"})
     paper = short(load_config("paper"))
+    past = default.navigator.avoid_past.model_copy(update={"keep": "dead-ends"})
+    keep = default.model_copy(
+        update={"navigator": default.navigator.model_copy(update={"avoid_past": past})}
+    )
+    static_keep = keep.model_copy(update={"cbr": static.cbr})
     out = []
     for k, (world, config) in enumerate(
         [
@@ -48,6 +53,8 @@ def jobs():
             (clutter, paper),
             (canyon, static),
             (clutter, default),
+            (canyon, keep),  # the dead ends kept from trial to trial (keep: dead-ends)
+            (canyon, static_keep),
         ]
     ):
         out.append((world, config, 3 + k % 3, 11 + k))

@@ -1,0 +1,189 @@
+"""Dead ends kept from trial to trial (``navigator.avoid_past.keep: dead-ends``;
+sins.navigator.DeadEnds): the loop erasure against hand-traced paths, what the memory
+keeps and recalls, the default and the version-2 navigator, and that the Gym
+environments never carry it from one episode to the next."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from sins.cli import app
+from sins.config import AvoidPastConfig, SinsConfig, load_config
+from sins.navigator import DeadEnds, PastMemory, route_cells
+from sins.sim.world import load_world
+from sins.trials import config_digest, iter_trials, kept_memory
+from sins.tuners import make_tuner
+
+ROOT = Path(__file__).resolve().parent.parent
+CANYON = ROOT / "worlds" / "box-canyon.yaml"
+CFG = AvoidPastConfig(gain=2.0, cell=1.0, radius=2.0, saturation=3.0, extent=8.0, goal_fade=0.0)
+"""An 8 × 8 memory of 1 m cells."""
+ORIGIN = np.zeros(2)
+
+
+def cells(*ij: tuple[int, int]) -> list[tuple[int, int]]:
+    return [tuple(c) for c in ij]
+
+
+def route(*xy: tuple[float, float]) -> list[tuple[int, int]]:
+    got = route_cells(np.array(xy, dtype=float), ORIGIN, 1.0, 8)
+    return [(int(a), int(b)) for a, b in got]
+
+
+def test_a_path_without_loops_is_its_own_route_one_cell_each():
+    assert route((0.5, 0.5), (0.7, 0.5), (1.5, 0.5), (2.5, 0.5), (2.5, 1.5)) == cells(
+        (0, 0), (1, 0), (2, 0), (2, 1)
+    )
+
+
+def test_a_dead_end_entered_and_left_is_cut_out():
+    # along row 0 to x = 3, up a blind alley (3, 1) → (3, 2), back down, then on to x = 5
+    path = [(0.5, 0.5), (1.5, 0.5), (2.5, 0.5), (3.5, 0.5), (3.5, 1.5), (3.5, 2.5)]
+    path += [(3.5, 1.5), (3.5, 0.5), (4.5, 0.5), (5.5, 0.5)]
+    assert route(*path) == cells((0, 0), (1, 0), (2, 0), (3, 0), (4, 0), (5, 0))
+
+
+def test_a_loop_is_cut_back_to_where_it_closed_and_off_grid_points_are_skipped():
+    # a square loop from (1, 1) round and back to it, a step off the grid, then on
+    path = [(1.5, 1.5), (2.5, 1.5), (2.5, 2.5), (1.5, 2.5), (1.5, 1.5), (-3.0, 1.5)]
+    path += [(1.5, 0.5), (9.5, 0.5), (2.5, 0.5)]
+    assert route(*path) == cells((1, 1), (1, 0), (2, 0))
+
+
+def memory() -> PastMemory:
+    m = PastMemory(CFG, 2, dt=0.5)
+    live = np.ones(2, dtype=np.bool_)
+    # origin: the first position less half the extent, (4, 4) - 4 = (0, 0)
+    m.advance(np.array([[4.0, 4.0], [4.0, 4.0]]), np.full((2, 2), 100.0), live)
+    return m
+
+
+def test_keep_holds_the_time_off_the_route_and_recall_starts_the_next_trial_with_it():
+    m = memory()
+    m.grid[0] = 0.0
+    m.grid[0, 4, 4] = 1.0  # on the route below
+    m.grid[0, 5, 4] = 2.0  # on it
+    m.grid[0, 4, 6] = 7.5  # a dead end beside it
+    m.grid[0, 1, 1] = 0.5  # a loop's cell
+    m.refresh(0)
+    path = np.array([[4.5, 4.5], [5.5, 4.5]])
+    kept = DeadEnds()
+    m.keep(0, path, kept)
+    np.testing.assert_array_equal(kept.origin, [0.0, 0.0])
+    assert sorted(map(tuple, kept.cells.tolist())) == [(1, 1), (4, 6)]
+    assert dict(zip(map(tuple, kept.cells.tolist()), kept.time.tolist(), strict=True)) == {
+        (1, 1): 0.5,
+        (4, 6): 7.5,
+    }
+    # robot 1 begins a trial with it: its memory is what was kept, and pushes as a
+    # memory written cell by cell would
+    m.reset(1)
+    m.recall(1, kept)
+    want = PastMemory(CFG, 1, dt=0.5)
+    want.grid[0, 1, 1], want.grid[0, 4, 6] = 0.5, 7.5
+    want.origin[0], want._fresh[0] = 0.0, False
+    want.refresh(0)
+    np.testing.assert_array_equal(m.grid[1], want.grid[0])
+    np.testing.assert_array_equal(m._span[1], want._span[0])
+    at = np.array([[4.5, 5.5], [4.5, 5.5]])
+    live = np.array([False, True])
+    push = m.advance(at, np.full((2, 2), 100.0), live)[1]
+    assert push[1] < 0.0  # away from the dead end at y = 6.5
+
+
+def test_recalling_an_empty_keep_is_a_fresh_trial():
+    m = memory()
+    m.reset(0)
+    m.recall(0, DeadEnds())
+    assert m._fresh[0]
+
+
+def test_keep_is_on_by_default_and_keep_trial_is_the_version_2_navigator():
+    default = SinsConfig()
+    assert default.navigator.avoid_past.keep == "dead-ends"
+    assert isinstance(kept_memory(default), DeadEnds)
+    trial = SinsConfig.model_validate({"navigator": {"avoid_past": {"keep": "trial"}}})
+    assert kept_memory(trial) is None
+    assert config_digest(trial) == config_digest(SinsConfig.model_validate({"version": 2}))
+    assert config_digest(trial) != config_digest(default)
+    # without the schema there is no memory to keep, and nothing changes
+    paper = load_config("paper")
+    assert paper.navigator.avoid_past.keep == "dead-ends" and kept_memory(paper) is None
+    doc = paper.model_dump(mode="json")
+    doc["navigator"]["avoid_past"]["keep"] = "trial"
+    assert config_digest(SinsConfig.model_validate(doc)) == config_digest(paper)
+
+
+def _fixed(keep: str) -> SinsConfig:
+    return SinsConfig.model_validate(
+        {"cbr": {"enabled": False}, "navigator": {"avoid_past": {"keep": keep}}}
+    )
+
+
+def test_fixed_gains_that_keep_the_canyon_learn_to_pass_it():
+    """Fixed gains in the project's box canyon, six trials from the same start: the first
+    trial is the same either way; with the dead ends kept, the last trials stay out of
+    the U and take well under the time they take when every trial begins empty."""
+    world = load_world(CANYON)
+    runs = {}
+    for keep in ("trial", "dead-ends"):
+        config = _fixed(keep)
+        records = list(iter_trials(world, config, make_tuner(config), trials=6, seed=0))
+        runs[keep] = [r.result for r in records]
+    empty, kept = runs["trial"], runs["dead-ends"]
+    np.testing.assert_array_equal(empty[0].path, kept[0].path)
+
+    def in_canyon(path: np.ndarray) -> int:
+        # steps inside the U (worlds/box-canyon.yaml: walls at x 11 and 19, y 12 to 18)
+        x, y = path[:, 0], path[:, 1]
+        return int(((x > 11.0) & (x < 19.0) & (y > 12.0) & (y < 18.0)).sum())
+
+    assert all(r.reached for r in kept[-2:])
+    assert sum(r.time for r in kept[-2:]) < 0.8 * sum(r.time for r in empty[-2:])
+    assert in_canyon(kept[-1].path) < 0.5 * in_canyon(empty[-1].path)
+
+
+def test_the_gym_environment_carries_nothing_from_one_episode_to_the_next():
+    """An episode is the same whatever ran before it (gymnasium's ``reset(seed=…)``),
+    with the default configuration's ``keep: dead-ends`` too."""
+    pytest.importorskip("gymnasium")
+    from sins.gym import NavigationEnv
+
+    env = NavigationEnv(CANYON, SinsConfig(trial={"time_limit": 60.0}))
+    action = np.full(4, 0.5)
+
+    def episode(seed: int) -> np.ndarray:
+        env.reset(seed=seed)
+        while True:
+            _, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                assert env.result is not None
+                return env.result.path
+
+    first = episode(3)
+    episode(4)
+    np.testing.assert_array_equal(episode(3), first)
+
+
+def test_sins_run_keeps_dead_ends_and_refuses_a_wrong_value(tmp_path: Path):
+    config = tmp_path / "c.yaml"
+    config.write_text("trial: {time_limit: 30}\nnavigator: {avoid_past: {keep: dead-ends}}\n")
+    out = tmp_path / "out"
+    args = ["run", str(CANYON), "--config", str(config), "--out", str(out), "--trials", "2"]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.stderr
+    assert len((out / "trials.csv").read_text().splitlines()) == 3
+    assert "keep: dead-ends" in (out / "config.yaml").read_text()
+    config.write_text("navigator: {avoid_past: {keep: forever}}\n")
+    bad = tmp_path / "bad"
+    args = ["run", str(CANYON), "--config", str(config), "--out", str(bad)]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 2
+    assert "keep" in result.stderr and "dead-ends" in result.stderr
+    assert "Traceback" not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert not bad.exists()
