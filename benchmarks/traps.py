@@ -18,8 +18,7 @@ The protocol of issue 17 (*SINS must learn to escape traps*), on worlds nothing 
   express an escape (goal gain [0, 2], persistence [1, 100]), Learning Momentum on the
   default navigator and on the three schemas with the wide ranges, fixed gains
   grid-tuned on the dev trap worlds (:data:`GRID`, chosen by success rate then median
-  time on ``dev`` only) with and without avoid-past and with and without the dead ends
-  kept, and the gains tuned on clutter (``benchmarks/learning.md``) with and without it.
+  time on ``dev`` only) with and without avoid-past, and the gains tuned on clutter (``benchmarks/learning.md``) with and without it.
   Each arm runs ``LEARNERS`` learners × ``TRIALS`` trials in every world, each learner
   from nothing.
 * **Measures**, pooled over worlds and learners, per arm: the success rate and the median
@@ -167,12 +166,6 @@ ARMS: list[BenchArm] = [
     ),
     BenchArm("sins-wide", "SINS default, wide ranges", {"ranges": dict(WIDE_RANGES)}),
     BenchArm("fixed-dev", "fixed gains, grid-tuned on the dev trap worlds", _fixed(), True),
-    BenchArm(
-        "fixed-dev-trial",
-        "fixed gains, grid-tuned on the dev trap worlds, dead ends not kept",
-        _merge(_fixed(), KEEP_TRIAL),
-        True,
-    ),
     BenchArm(
         "fixed-dev-3",
         "fixed gains, grid-tuned on the dev trap worlds, three schemas",

@@ -283,12 +283,19 @@ def run_one_trial(
     return drive_trial(robot, _goal_of(world, goal), config, tuner, agent_rng, observer, kept)
 
 
-def kept_memory(config: SinsConfig) -> DeadEnds | None:
-    """What a new learner's avoid-past memory keeps between its trials under ``config``:
-    an empty :class:`~sins.navigator.DeadEnds` with ``navigator.avoid_past.keep:
-    dead-ends`` (and the schema on), else ``None`` (every trial begins empty)."""
+def kept_memory(config: SinsConfig, tuner: Tuner) -> DeadEnds | None:
+    """What the avoid-past memory of the learner ``tuner`` keeps between its trials
+    under ``config``: with ``navigator.avoid_past.keep: dead-ends`` (and the schema on),
+    an empty :class:`~sins.navigator.DeadEnds` the learner's trials share; else ``None``,
+    every trial beginning empty. Fixed gains learn nothing, not even dead ends, and a
+    SINS learner whose library is new every trial (``cbr.memory: reset``) keeps none
+    either."""
     past = config.navigator.avoid_past
-    return DeadEnds() if past.gain > 0.0 and past.keep == "dead-ends" else None
+    if past.gain <= 0.0 or past.keep != "dead-ends" or isinstance(tuner, StaticTuner):
+        return None
+    if config.cbr.memory == "reset" and hasattr(tuner, "library"):
+        return None
+    return DeadEnds()
 
 
 def iter_trials(
@@ -316,14 +323,13 @@ def iter_trials(
     robot, :func:`sim_body`); ``goal`` is where the trials go in the body's frame
     (default ``world.goal``). A ``world`` given by name only (a real robot's room, no
     map) needs both. ``wall_time`` counts from when the body is ready. ``kept`` is what
-    the avoid-past memory carries from trial to trial (default: a new
-    :func:`kept_memory`, so the trials of one call share it; pass one to carry it on
-    across calls).
+    the avoid-past memory carries from trial to trial (default: :func:`kept_memory`, so
+    the trials of one call share it; pass one to carry it on across calls).
     """
     make_body = _body_factory(world, config, body)
     target = _goal_of(world, goal)
     if kept is None:
-        kept = kept_memory(config)
+        kept = kept_memory(config, tuner)
     for k in range(1, trials + 1):
         experience = experience_start + k
         body_rng, agent_rng = trial_rng(seed, experience).spawn(2)

@@ -105,34 +105,33 @@ def test_recalling_an_empty_keep_is_a_fresh_trial():
 def test_keep_is_on_by_default_and_keep_trial_is_the_version_2_navigator():
     default = SinsConfig()
     assert default.navigator.avoid_past.keep == "dead-ends"
-    assert isinstance(kept_memory(default), DeadEnds)
+    assert isinstance(kept_memory(default, make_tuner(default)), DeadEnds)
     trial = SinsConfig.model_validate({"navigator": {"avoid_past": {"keep": "trial"}}})
-    assert kept_memory(trial) is None
+    assert kept_memory(trial, make_tuner(trial)) is None
     assert config_digest(trial) == config_digest(SinsConfig.model_validate({"version": 2}))
     assert config_digest(trial) != config_digest(default)
     # without the schema there is no memory to keep, and nothing changes
     paper = load_config("paper")
-    assert paper.navigator.avoid_past.keep == "dead-ends" and kept_memory(paper) is None
+    assert paper.navigator.avoid_past.keep == "dead-ends"
+    assert kept_memory(paper, make_tuner(paper)) is None
     doc = paper.model_dump(mode="json")
     doc["navigator"]["avoid_past"]["keep"] = "trial"
     assert config_digest(SinsConfig.model_validate(doc)) == config_digest(paper)
 
 
-def _fixed(keep: str) -> SinsConfig:
-    return SinsConfig.model_validate(
-        {"cbr": {"enabled": False}, "navigator": {"avoid_past": {"keep": keep}}}
-    )
+def _config(keep: str, **over: object) -> SinsConfig:
+    return SinsConfig.model_validate({"navigator": {"avoid_past": {"keep": keep}}, **over})
 
 
-def test_fixed_gains_that_keep_the_canyon_learn_to_pass_it():
-    """Fixed gains in the project's box canyon, six trials from the same start: the first
-    trial is the same either way; with the dead ends kept, the last trials stay out of
-    the U and take well under the time they take when every trial begins empty."""
+def test_a_learner_that_keeps_the_canyon_learns_to_pass_it():
+    """SINS in the project's box canyon, six trials from the same start: the first trial
+    is the same either way; with the dead ends kept, the last trials stay out of the U
+    and take well under the time they take when every trial begins empty."""
     world = load_world(CANYON)
     runs = {}
     for keep in ("trial", "dead-ends"):
-        config = _fixed(keep)
-        records = list(iter_trials(world, config, make_tuner(config), trials=6, seed=0))
+        config = _config(keep)
+        records = list(iter_trials(world, config, make_tuner(config), trials=6, seed=3))
         runs[keep] = [r.result for r in records]
     empty, kept = runs["trial"], runs["dead-ends"]
     np.testing.assert_array_equal(empty[0].path, kept[0].path)
@@ -145,6 +144,18 @@ def test_fixed_gains_that_keep_the_canyon_learn_to_pass_it():
     assert all(r.reached for r in kept[-2:])
     assert sum(r.time for r in kept[-2:]) < 0.8 * sum(r.time for r in empty[-2:])
     assert in_canyon(kept[-1].path) < 0.5 * in_canyon(empty[-1].path)
+
+
+def test_fixed_gains_and_a_library_reset_every_trial_keep_nothing():
+    world = load_world(CANYON)
+    for over in ({"cbr": {"enabled": False}}, {"cbr": {"memory": "reset"}}):
+        keep, trial = _config("dead-ends", **over), _config("trial", **over)
+        assert kept_memory(keep, make_tuner(keep)) is None
+        times = [
+            [r.result.time for r in iter_trials(world, c, make_tuner(c), trials=2, seed=3)]
+            for c in (keep, trial)
+        ]
+        assert times[0] == times[1]
 
 
 def test_the_gym_environment_carries_nothing_from_one_episode_to_the_next():
