@@ -18,9 +18,9 @@ The protocol of issue 17 (*SINS must learn to escape traps*), on worlds nothing 
   express an escape (goal gain [0, 2], persistence [1, 100]), Learning Momentum on the
   default navigator and on the three schemas with the wide ranges, fixed gains
   grid-tuned on the dev trap worlds (:data:`GRID`, chosen by success rate then median
-  time on ``dev`` only) with and without avoid-past, and the gains tuned on clutter (``benchmarks/learning.md``) with and without it.
-  Each arm runs ``LEARNERS`` learners × ``TRIALS`` trials in every world, each learner
-  from nothing.
+  time on ``dev`` only) with and without avoid-past, and the gains tuned on clutter
+  (``benchmarks/learning.md``) with and without it. Each arm runs ``LEARNERS`` learners
+  × ``TRIALS`` trials in every world, each learner from nothing.
 * **Measures**, pooled over worlds and learners, per arm: the success rate and the median
   time (a failure counts as the 300 s limit) of trials 1–2 and of trials 6–10, each with
   a 95 % interval from a bootstrap over worlds (trials in one world are not independent),

@@ -250,9 +250,9 @@ class AvoidPastConfig(Frozen):
     kept: the time spent in dead ends and in loops, which pushes the next trial away from
     them before it enters
     (:class:`~sins.navigator.DeadEnds`; benchmarks/traps-variants.md, "Dead ends kept
-    across trials"). Kept for the trials of one run (``sins run``, one learner of a
-    sweep). The Gym environments' episodes are independent: each begins with an empty
-    memory, whatever this says."""
+    across trials"). A learner keeps them (a SINS library saves them with its cases);
+    fixed gains learn nothing, not even these. The Gym environments' episodes are
+    independent: each begins with an empty memory, whatever this says."""
 
     @model_validator(mode="after")
     def _bounded(self) -> AvoidPastConfig:

@@ -13,6 +13,7 @@ import dataclasses
 import functools
 import hashlib
 import io
+import json
 import time as wallclock
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -24,11 +25,11 @@ import yaml
 from numpy.typing import ArrayLike, NDArray
 
 from sins.body import Body
-from sins.config import SinsConfig, canonical_json, identity_dump
+from sins.config import AvoidPastConfig, SinsConfig, canonical_json, identity_dump
 from sins.fileio import atomic_write_text
 from sins.navigator import DeadEnds, Navigator
 from sins.sim.body import SimBody
-from sins.sim.world import World
+from sins.sim.world import World, world_digest
 from sins.trial import StaticTuner, StepObserver, TrialResult, Tuner, run_trial
 
 NUMERICS = 2
@@ -283,19 +284,32 @@ def run_one_trial(
     return drive_trial(robot, _goal_of(world, goal), config, tuner, agent_rng, observer, kept)
 
 
-def kept_memory(config: SinsConfig, tuner: Tuner) -> DeadEnds | None:
-    """What the avoid-past memory of the learner ``tuner`` keeps between its trials
-    under ``config``: with ``navigator.avoid_past.keep: dead-ends`` (and the schema on),
-    an empty :class:`~sins.navigator.DeadEnds` the learner's trials share; else ``None``,
-    every trial beginning empty. Fixed gains learn nothing, not even dead ends, and a
-    SINS learner whose library is new every trial (``cbr.memory: reset``) keeps none
+def dead_end_place(world: World | str, past: AvoidPastConfig) -> str:
+    """Where dead ends kept with ``past`` belong: the world (its digest; a real robot's
+    room by name) and the memory's grid (JSON text, as a library stores it)."""
+    where = world_digest(world) if isinstance(world, World) else f"room {world}"[:200]
+    return json.dumps({"world": where, "cell": past.cell, "side": past.side}, sort_keys=True)
+
+
+def kept_memory(config: SinsConfig, tuner: Tuner, world: World | str) -> DeadEnds | None:
+    """What the avoid-past memory of the learner ``tuner`` keeps between its trials in
+    ``world`` under ``config``: with ``navigator.avoid_past.keep: dead-ends`` (and the
+    schema on), the :class:`~sins.navigator.DeadEnds` its trials share — a SINS
+    learner's library holds them (:meth:`~sins.cbr.library.CaseLibrary.dead_ends_at`),
+    so that they are saved and continued with it; another learner's are new — else
+    ``None``, every trial beginning empty. Fixed gains learn nothing, not even dead
+    ends, and a SINS library that is new every trial (``cbr.memory: reset``) keeps none
     either."""
     past = config.navigator.avoid_past
     if past.gain <= 0.0 or past.keep != "dead-ends" or isinstance(tuner, StaticTuner):
         return None
-    if config.cbr.memory == "reset" and hasattr(tuner, "library"):
+    library = getattr(tuner, "library", None)
+    if library is None:
+        return DeadEnds()
+    if config.cbr.memory == "reset":
         return None
-    return DeadEnds()
+    kept: DeadEnds = library.dead_ends_at(dead_end_place(world, past))
+    return kept
 
 
 def iter_trials(
@@ -329,7 +343,7 @@ def iter_trials(
     make_body = _body_factory(world, config, body)
     target = _goal_of(world, goal)
     if kept is None:
-        kept = kept_memory(config, tuner)
+        kept = kept_memory(config, tuner, world)
     for k in range(1, trials + 1):
         experience = experience_start + k
         body_rng, agent_rng = trial_rng(seed, experience).spawn(2)

@@ -105,15 +105,15 @@ def test_recalling_an_empty_keep_is_a_fresh_trial():
 def test_keep_is_on_by_default_and_keep_trial_is_the_version_2_navigator():
     default = SinsConfig()
     assert default.navigator.avoid_past.keep == "dead-ends"
-    assert isinstance(kept_memory(default, make_tuner(default)), DeadEnds)
+    assert isinstance(kept_memory(default, make_tuner(default), "w"), DeadEnds)
     trial = SinsConfig.model_validate({"navigator": {"avoid_past": {"keep": "trial"}}})
-    assert kept_memory(trial, make_tuner(trial)) is None
+    assert kept_memory(trial, make_tuner(trial), "w") is None
     assert config_digest(trial) == config_digest(SinsConfig.model_validate({"version": 2}))
     assert config_digest(trial) != config_digest(default)
     # without the schema there is no memory to keep, and nothing changes
     paper = load_config("paper")
     assert paper.navigator.avoid_past.keep == "dead-ends"
-    assert kept_memory(paper, make_tuner(paper)) is None
+    assert kept_memory(paper, make_tuner(paper), "w") is None
     doc = paper.model_dump(mode="json")
     doc["navigator"]["avoid_past"]["keep"] = "trial"
     assert config_digest(SinsConfig.model_validate(doc)) == config_digest(paper)
@@ -150,7 +150,7 @@ def test_fixed_gains_and_a_library_reset_every_trial_keep_nothing():
     world = load_world(CANYON)
     for over in ({"cbr": {"enabled": False}}, {"cbr": {"memory": "reset"}}):
         keep, trial = _config("dead-ends", **over), _config("trial", **over)
-        assert kept_memory(keep, make_tuner(keep)) is None
+        assert kept_memory(keep, make_tuner(keep), world) is None
         times = [
             [r.result.time for r in iter_trials(world, c, make_tuner(c), trials=2, seed=3)]
             for c in (keep, trial)

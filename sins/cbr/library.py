@@ -3,14 +3,14 @@
 In memory, arrays are allocated at capacity (``max_cases``) so learning never
 reallocates; on disk only the ``n_cases`` used rows are stored.
 
-File format (version 1) — a zip of ``.npy`` arrays, loadable with
+File format (version 2) — a zip of ``.npy`` arrays, loadable with
 ``numpy.load(path, allow_pickle=False)``:
 
 =================  ===========================  =========================================
 array              shape / dtype                meaning
 =================  ===========================  =========================================
 ``format``         () str                       ``"sins-library"``
-``version``        () int64                     format version (1)
+``version``        () int64                     format version (2)
 ``meta``           () str                       JSON: the config that shaped the library
                                                 (max_cases, max_case_size, representation,
                                                 input and parameter names, parameter
@@ -27,7 +27,18 @@ array              shape / dtype                meaning
 ``rewards``        (n, P, K, bins) float64      expected reward of each parameter bin, per
                                                 case (P = 1, ``reward_scope: case``) or
                                                 per case position (P = S, ``position``)
+``dead_ends_place``  () str                     JSON: where the dead ends below are (the
+                                                world's digest, the avoid-past memory's
+                                                cell and side); ``""``: none (version 2)
+``dead_ends_origin`` (0,) or (2,) float64       the memory grid's corner (odometry, m)
+``dead_ends_cells``  (m, 2) int16               row and column of each cell kept
+``dead_ends_time``   (m,) float32               seconds kept in each
 =================  ===========================  =========================================
+
+The ``dead_ends_*`` members are what a learner's avoid-past memory keeps between trials
+(``navigator.avoid_past.keep: dead-ends``; :class:`sins.navigator.DeadEnds`), so that a
+run continued from the library continues them too. They are of one world: a library
+used in another starts that world's afresh (:meth:`CaseLibrary.dead_ends_at`).
 
 Files are written byte-stably (fixed zip timestamps, fixed array order): save → load →
 save gives identical bytes. Older versions are upgraded on load by the functions in
@@ -50,13 +61,20 @@ from pydantic import ValidationError
 
 from sins import __version__
 from sins.cbr.perception import INPUT_NAMES, J
-from sins.config import MAX_LIBRARY_MEMORY, CBRConfig, RangesConfig, format_validation_error
+from sins.config import (
+    MAX_LIBRARY_MEMORY,
+    MAX_PAST_CELLS,
+    CBRConfig,
+    RangesConfig,
+    format_validation_error,
+)
 from sins.errors import InputError, param
 from sins.fileio import atomic_write_bytes, check_regular_file
+from sins.navigator import DeadEnds
 from sins.params import PARAM_NAMES
 
 LIBRARY_FORMAT = "sins-library"
-LIBRARY_VERSION = 1
+LIBRARY_VERSION = 2
 K = len(PARAM_NAMES)
 D = J + K
 
@@ -73,11 +91,18 @@ ARRAYS: tuple[str, ...] = (
 )
 
 Migration = Callable[[dict[str, Any]], dict[str, Any]]
-MIGRATIONS: dict[int, Migration] = {}
-"""``MIGRATIONS[v]`` turns the arrays of a version-``v`` file into version ``v + 1``.
+DEAD_END_ARRAYS: tuple[str, ...] = ("dead_ends_origin", "dead_ends_cells", "dead_ends_time")
+"""The array members of a library's dead ends (version 2)."""
 
-Version 1 is the first; when version 2 changes the format, add ``MIGRATIONS[1]`` and a
-test that loads a version-1 file written by this code."""
+
+def _no_dead_ends(arrays: dict[str, Any]) -> dict[str, Any]:
+    """Version 1 → 2: the dead ends, none."""
+    return {**arrays, **_dead_end_arrays("", DeadEnds())}
+
+
+MIGRATIONS: dict[int, Migration] = {1: _no_dead_ends}
+"""``MIGRATIONS[v]`` turns the arrays of a version-``v`` file into version ``v + 1``
+(a test loads a file of every older version written by the code of its time)."""
 
 
 @dataclass(frozen=True)
@@ -147,6 +172,17 @@ class CaseLibrary:
         self.rewards = np.full((c, shape.reward_positions, K, b), reward_prior)
         self.n_cases = 0
         self.experience = 0
+        self.dead_ends = DeadEnds()
+        """What the learner's avoid-past memory keeps between trials (module docstring)."""
+        self.dead_ends_place = ""
+        """Where :attr:`dead_ends` are (:func:`sins.trials.dead_end_place`; ``""``: none)."""
+
+    def dead_ends_at(self, place: str) -> DeadEnds:
+        """The dead ends of ``place`` (:func:`sins.trials.dead_end_place`): those held if
+        they are of ``place``, else new empty ones, which replace them."""
+        if place != self.dead_ends_place:
+            self.dead_ends, self.dead_ends_place = DeadEnds(), place
+        return self.dead_ends
 
     @property
     def full(self) -> bool:
@@ -191,7 +227,17 @@ class CaseLibrary:
             "pred_mean": self.pred_mean[:n].copy(),
             "pred_var": self.pred_var[:n].copy(),
             "rewards": self.rewards[:n].copy(),
+            **_dead_end_arrays(self.dead_ends_place, self.dead_ends),
         }
+
+
+def _dead_end_arrays(place: str, kept: DeadEnds) -> dict[str, NDArray[Any]]:
+    return {
+        "dead_ends_place": np.array(place),
+        "dead_ends_origin": np.zeros(0) if kept.origin is None else kept.origin.copy(),
+        "dead_ends_cells": np.asarray(kept.cells, dtype=np.int16).reshape(-1, 2),
+        "dead_ends_time": np.asarray(kept.time, dtype=np.float32).reshape(-1),
+    }
 
 
 def library_bytes(library: CaseLibrary) -> bytes:
@@ -222,12 +268,17 @@ MAX_META_BYTES = 64 * 2**10
 """Largest ``meta`` member (JSON text, stored as UTF-32)."""
 MAX_SCALAR_BYTES = 4 * 2**10
 """Largest ``format``, ``version`` or ``experience`` member."""
-MAX_LIBRARY_FILE_BYTES = MAX_LIBRARY_MEMORY + 2**20
-"""Largest library file: its arrays at capacity, plus room for zip and .npy headers."""
+MAX_LIBRARY_FILE_BYTES = MAX_LIBRARY_MEMORY + 8 * MAX_PAST_CELLS + 2**20
+"""Largest library file: its arrays at capacity and the most dead ends, plus room for zip
+and .npy headers."""
 _NPY_HEADER = 2**12
 """Room for one member's .npy header (numpy writes 128 bytes, or a multiple)."""
-SCALARS: tuple[str, ...] = ("format", "version", "meta", "experience")
-MEMBERS = frozenset(f"{name}.npy" for name in (*SCALARS, *ARRAYS))
+MAX_DEAD_END_TIME = 1e9
+"""Most seconds a dead end's cell may hold (a trial a second for 30 years)."""
+MAX_PLACE_CHARS = 512
+"""Longest ``dead_ends_place`` (JSON text)."""
+SCALARS: tuple[str, ...] = ("format", "version", "meta", "experience", "dead_ends_place")
+MEMBERS = frozenset(f"{name}.npy" for name in (*SCALARS, *ARRAYS, *DEAD_END_ARRAYS))
 """The members of a case library's zip; anything else is refused."""
 
 
@@ -304,7 +355,11 @@ def _array_limits(shape: LibraryShape) -> dict[str, int]:
         "cases": shape.max_case_size * D,
         "rewards": shape.reward_positions * K * shape.reward_bins,
     }
-    return {name: _NPY_HEADER + 8 * c * rows.get(name, 1) for name in ARRAYS}
+    limits = {name: _NPY_HEADER + 8 * c * rows.get(name, 1) for name in ARRAYS}
+    limits["dead_ends_origin"] = _NPY_HEADER + 16
+    limits["dead_ends_cells"] = _NPY_HEADER + 4 * MAX_PAST_CELLS
+    limits["dead_ends_time"] = _NPY_HEADER + 4 * MAX_PAST_CELLS
+    return limits
 
 
 def _read_library(
@@ -419,12 +474,61 @@ def load_library(
             f"{path}: experience {experience} is outside 0..{MAX_EXPERIENCE} (the limit)"
         )
 
+    place, kept = _dead_ends(arrays, path)
+
     library = CaseLibrary(stored, reward_prior)
     library.n_cases = n
     library.experience = experience
+    library.dead_ends, library.dead_ends_place = kept, place
     for name in ARRAYS:
         getattr(library, name)[:n] = arrays[name]
     return library
+
+
+def _dead_ends(arrays: dict[str, NDArray[Any]], path: Path) -> tuple[str, DeadEnds]:
+    """The dead ends a library holds, checked: a place this sins could have written, and
+    cells inside its grid holding finite, bounded times."""
+    for name in DEAD_END_ARRAYS:
+        if name not in arrays:
+            raise InputError(f"{path}: case library is missing the '{name}' array")
+    place = str(_scalar(arrays, "dead_ends_place", path))
+    origin, cells, time = (arrays[name] for name in DEAD_END_ARRAYS)
+    if not place:
+        if origin.size or cells.size or time.size:
+            raise InputError(f"{path}: dead ends without a place ('dead_ends_place' is empty)")
+        return "", DeadEnds()
+    if len(place) > MAX_PLACE_CHARS:
+        raise InputError(f"{path}: 'dead_ends_place' is longer than {MAX_PLACE_CHARS} characters")
+    try:
+        side = _meta_int(json.loads(place), "side")
+    except (ValueError, KeyError, TypeError, RecursionError) as err:
+        raise InputError(f"{path}: 'dead_ends_place' is unreadable ({err})") from None
+    if not 1 <= side * side <= MAX_PAST_CELLS:
+        raise InputError(f"{path}: dead ends of a {side}×{side} grid, more than the limit")
+    m = cells.shape[0] if cells.ndim == 2 else -1
+    if origin.shape != (2,) or cells.shape != (m, 2) or time.shape != (m,):
+        raise InputError(
+            f"{path}: dead ends of shapes {origin.shape}, {cells.shape} and {time.shape}, "
+            "expected (2,), (m, 2) and (m,)"
+        )
+    if cells.dtype.kind not in "iu" or origin.dtype.kind != "f" or time.dtype.kind != "f":
+        raise InputError(f"{path}: dead ends of dtypes {cells.dtype}, {origin.dtype}, {time.dtype}")
+    if not (np.all(np.isfinite(origin)) and np.abs(origin).max() <= 1e7):
+        raise InputError(f"{path}: 'dead_ends_origin' is not finite or out of range")
+    if m and (cells.min() < 0 or cells.max() >= side):
+        raise InputError(f"{path}: 'dead_ends_cells' holds cells outside its {side}×{side} grid")
+    if m and np.unique(cells[:, 0].astype(np.int64) * side + cells[:, 1]).size != m:
+        raise InputError(f"{path}: 'dead_ends_cells' holds a cell twice")
+    if m and not (np.all(np.isfinite(time)) and time.min() > 0 and time.max() <= MAX_DEAD_END_TIME):
+        raise InputError(
+            f"{path}: 'dead_ends_time' holds times outside (0, {MAX_DEAD_END_TIME:g}] s"
+        )
+    kept = DeadEnds(
+        origin=origin.astype(np.float64),
+        cells=cells.astype(np.int16),
+        time=time.astype(np.float32),
+    )
+    return place, kept
 
 
 def _stored_shape(scalars: dict[str, NDArray[Any]], path: Path) -> LibraryShape:

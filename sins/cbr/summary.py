@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +36,7 @@ def library_summary(lib: CaseLibrary, limit: int = 20) -> tuple[list[str], list[
         "ranges: "
         + ", ".join(f"{k} {list(v)}" for k, v in zip(PARAM_NAMES, s.ranges, strict=True)),
     ]
+    head.append(_dead_ends_line(lib))
     if n:
         used = lib.match_used[:n]
         head.append(f"retrievals: {int(used.sum())} (most used case: {int(used.max())})")
@@ -51,6 +53,20 @@ def library_summary(lib: CaseLibrary, limit: int = 20) -> tuple[list[str], list[
         for i in order
     ]
     return head, rows
+
+
+def _dead_ends_line(lib: CaseLibrary) -> str:
+    """What the library keeps of a world's dead ends (``navigator.avoid_past.keep``)."""
+    kept, place = lib.dead_ends, lib.dead_ends_place
+    if not place or kept.origin is None:
+        return "dead ends: none kept"
+    where = json.loads(place)
+    world = str(where.get("world", "?"))
+    shown = world[:12] + "…" if len(world) == 64 else world  # a digest, or a robot's room
+    return (
+        f"dead ends: {kept.cells.shape[0]} cells of {where.get('cell', '?')} m holding "
+        f"{float(kept.time.sum()):.1f} s (world {shown})"
+    )
 
 
 def plot_library_case(lib: CaseLibrary, path: Path, case: int | None = None) -> int:

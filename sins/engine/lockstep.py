@@ -66,7 +66,8 @@ class _Group:
         """Trials begun per lane (the current one's number, 1-based)."""
         self.started = [0.0] * len(learners)
         self.kept = [
-            kept_memory(x.config, x.tuner) if x.kept is None else x.kept for x in self.learners
+            kept_memory(x.config, x.tuner, x.world) if x.kept is None else x.kept
+            for x in self.learners
         ]
         for lane, learner in enumerate(self.learners):
             if learner.trials > 0:

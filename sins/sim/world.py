@@ -18,6 +18,7 @@ circular obstacles ``{x, y, r}`` and optional wall polylines::
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -258,6 +259,19 @@ def world_from_dict(data: Any, source: str, name: str = "world") -> World:
     for arr in (world.start, world.goal, world.circles, *world.walls):
         arr.setflags(write=False)
     return world
+
+
+def world_digest(world: World) -> str:
+    """SHA-256 of a world's geometry (float64, full precision) and clutter metadata."""
+    h = hashlib.sha256(b"sins-world-digest/1\n")
+    head = [world.width, world.height, *world.start, *world.goal]
+    h.update(np.asarray(head, dtype="<f8").tobytes())
+    h.update(np.ascontiguousarray(world.circles, dtype="<f8").tobytes())
+    for line in world.walls:
+        h.update(b"wall")
+        h.update(np.ascontiguousarray(line, dtype="<f8").tobytes())
+    h.update(f"kind={world.kind};clutter={world.clutter!r}".encode())
+    return h.hexdigest()
 
 
 def load_world(path: Path) -> World:

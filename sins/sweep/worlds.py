@@ -13,19 +13,24 @@ by a digest of its geometry (full precision) and clutter metadata, not by its fi
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import numpy as np
 import yaml
 from pydantic import Field
 
 from sins.config import MAX_ROBOT_RADIUS, MAX_SEED, ROBOT_RADIUS, Frozen, parse_model
 from sins.errors import InputError
 from sins.sim.generate import MAX_CLUTTER, MAX_GAP, MIN_OBSTACLE_RADIUS, generate_clutter
-from sins.sim.world import MAX_ARENA_SIZE, World, load_world, world_from_dict, world_to_yaml
+from sins.sim.world import (
+    MAX_ARENA_SIZE,
+    World,
+    load_world,
+    world_digest,
+    world_from_dict,
+    world_to_yaml,
+)
 
 
 class ClutterWorlds(Frozen):
@@ -71,17 +76,6 @@ class GridWorld:
     origin: str
 
 
-def world_digest(world: World) -> str:
-    """SHA-256 of a world's geometry (float64, full precision) and clutter metadata."""
-    h = hashlib.sha256(b"sins-world-digest/1\n")
-    head = [world.width, world.height, *world.start, *world.goal]
-    h.update(np.asarray(head, dtype="<f8").tobytes())
-    h.update(np.ascontiguousarray(world.circles, dtype="<f8").tobytes())
-    for line in world.walls:
-        h.update(b"wall")
-        h.update(np.ascontiguousarray(line, dtype="<f8").tobytes())
-    h.update(f"kind={world.kind};clutter={world.clutter!r}".encode())
-    return h.hexdigest()
 
 
 def _percent(fraction: float) -> str:
