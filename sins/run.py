@@ -317,6 +317,27 @@ class PreparedRun:
         self.close()
 
 
+def _other_world_dead_ends(
+    tuner: Tuner, config: SinsConfig, world: World, library_path: Path | None
+) -> list[str]:
+    """A note when the library holds the dead ends of another world (or another memory
+    grid): this run keeps this world's instead, and its first save replaces them."""
+    from sins.trials import dead_end_place, kept_memory
+
+    library = getattr(tuner, "library", None)
+    if library is None or library_path is None or not library.dead_ends_place:
+        return []
+    held, n = library.dead_ends_place, library.dead_ends.cells.shape[0]
+    if held == dead_end_place(world, config.navigator.avoid_past):
+        return []
+    if kept_memory(config, tuner, world) is None:
+        return []  # this run keeps none: the library's stay as they are
+    return [
+        f"{library_path}: holds the dead ends of another world or memory grid ({n} cells); "
+        "this run keeps this world's instead, and its first save replaces them"
+    ]
+
+
 def _inside(path: Path, folder: Path) -> bool:
     """Whether ``path`` is written inside ``folder`` (links resolved)."""
     return write_target(path).is_relative_to(write_target(folder))
@@ -393,6 +414,7 @@ def prepare_run(
             )
             repairs += remove_temps([library_path])
         tuner, experience = make_tuner(request, config)
+        repairs += _other_world_dead_ends(tuner, config, world, library_path)
         busy = f"{request.out}: another run is writing its results there"
         locks.enter_context(
             file_lock(

@@ -167,3 +167,29 @@ def test_library_show_says_what_dead_ends_it_holds(library: Any, shape_of: Any) 
     assert "dead ends: 3 cells of 0.5 m holding 15.6 s (world 0123abcd)" in head
     head, _ = library_summary(CaseLibrary(shape_of()))
     assert "dead ends: none kept" in head
+
+
+def test_sins_run_says_when_the_library_holds_another_worlds_dead_ends(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from sins.cli import app
+
+    lib, config = tmp_path / "lib.npz", tmp_path / "c.yaml"
+    config.write_text("trial: {time_limit: 40}\n")
+    runner = CliRunner()
+    args = ["run", str(CANYON), "--library", str(lib), "--config", str(config)]
+    result = runner.invoke(app, [*args, "--out", str(tmp_path / "a")])
+    assert result.exit_code == 0, result.stderr
+    assert load_library(lib).dead_ends.cells.shape[0] > 0
+    assert "dead ends" not in result.stderr
+    again = runner.invoke(app, [*args, "--out", str(tmp_path / "b")])  # the same world: no note
+    assert again.exit_code == 0 and "dead ends" not in again.stderr
+    clutter = str(ROOT / "worlds" / "clutter15.yaml")
+    args[1] = clutter
+    other = runner.invoke(app, [*args, "--out", str(tmp_path / "c")])
+    assert other.exit_code == 0, other.stderr
+    assert "holds the dead ends of another world" in other.stderr
+    library = load_library(lib)
+    assert library.dead_ends_place == dead_end_place(
+        load_world(Path(clutter)), SinsConfig().navigator.avoid_past
+    )
