@@ -441,23 +441,39 @@ def criteria(results: dict[str, dict[str, Outcome]]) -> list[str]:
 
 
 def figure(arms: list[BenchArm], panels: list[tuple[str, dict[str, Outcome]]], path: Path) -> None:
+    """Success rate (top) and median time (bottom; a failure counts as the limit) against
+    trial, one column per world set, one line per arm (its own colour and marker)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(panels), figsize=(6.5 * len(panels), 4.5), squeeze=False)
-    for ax, (title, results) in zip(axes[0], panels, strict=True):
-        for arm in arms:
+    n = len(panels)
+    fig, axes = plt.subplots(2, n, figsize=(6.5 * n, 8.5), squeeze=False, sharex=True)
+    colours = plt.get_cmap("tab20").colors
+    markers = "os^vD<>pPX*h"
+    for col, (title, results) in enumerate(panels):
+        top, bottom = axes[0][col], axes[1][col]
+        for k, arm in enumerate(arms):
             o = results[arm.name]
-            rate = 100.0 * o.reached.mean(axis=(0, 1))
-            ax.plot(np.arange(1, rate.size + 1), rate, marker="o", label=arm.name)
-        ax.set_title(title)
-        ax.set_xlabel("trial (experience)")
-        ax.set_ylabel("success rate (%)")
-        ax.set_ylim(-3, 103)
-        ax.grid(alpha=0.3)
-    axes[0][0].legend(fontsize=8, loc="upper right")
+            trials = np.arange(1, o.reached.shape[2] + 1)
+            style = {
+                "color": colours[(2 * k) % 20 + (2 * k) // 20],
+                "marker": markers[k % len(markers)],
+                "label": arm.name,
+                "markersize": 4,
+            }
+            top.plot(trials, 100.0 * o.reached.mean(axis=(0, 1)), **style)
+            bottom.plot(trials, np.median(o.time.reshape(-1, trials.size), axis=0), **style)
+        top.set_title(title)
+        top.set_ylabel("success rate (%)")
+        top.set_ylim(-3, 103)
+        bottom.set_ylabel(f"median time (s; a failure counts as {TIME_LIMIT:.0f})")
+        bottom.set_xlabel("trial (experience)")
+        bottom.set_ylim(0, TIME_LIMIT * 1.03)
+        for ax in (top, bottom):
+            ax.grid(alpha=0.3)
+    axes[1][0].legend(fontsize=8, loc="center right", bbox_to_anchor=(1.0, 0.62), ncol=2)
     fig.tight_layout()
     tmp = path.with_suffix(".tmp.png")
     fig.savefig(tmp, dpi=110)
@@ -636,7 +652,7 @@ def render(
         "",
         *table(arms, results["clutter"]),
         "",
-        f"![success rate against trial]({png})",
+        f"![success rate and median time against trial]({png})",
         "",
     ]
     return "\n".join(lines)

@@ -89,3 +89,21 @@ def test_the_report_renders_the_tables_and_the_criteria() -> None:
     assert "| late median time ≤ 0.6 × early |" in text
     assert "fixed, tuned: **obstacle_gain 0.3, goal_gain 2, noise_gain 0.5" in text
     assert "| 15 % clutter: late median ≤ 100 s | 120.0 s | no |" in text  # 120 > 100
+
+
+def test_the_figure_draws_success_and_median_time_for_every_arm(tmp_path) -> None:
+    import matplotlib.image
+
+    rng = np.random.default_rng(1)
+
+    def fake() -> traps.Outcome:
+        reached = rng.random((3, 2, 10)) < 0.8
+        return traps.Outcome(reached, np.where(reached, rng.uniform(60, 150, reached.shape), 300))
+
+    arms = traps.ARMS
+    panels = [(where, {a.name: fake() for a in arms}) for where in ("judge", "clutter")]
+    path = tmp_path / "traps.png"
+    traps.figure(arms, panels, path)
+    image = matplotlib.image.imread(path)
+    assert image.shape[0] > 800 and image.shape[1] > 1200  # two rows, two columns
+    assert not path.with_suffix(".tmp.png").exists()
