@@ -38,6 +38,20 @@ on by default; version 3 keeps the dead ends from trial to trial
 key it predates gets that key's old default, as it ran when it was written
 (:data:`CHANGED_DEFAULTS`)."""
 
+def _whole(value: Any) -> int | None:
+    """``value`` as the whole number the ``version`` field reads it as (``1``, ``1.0``,
+    ``"1"``), or ``None`` (absent, or not a whole number: left for validation)."""
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, int):
+        return value
+    if isinstance(value, float) and value.is_integer():
+        return int(value)
+    if isinstance(value, str) and value.strip().isdecimal():
+        return int(value.strip())
+    return None
+
+
 CHANGED_DEFAULTS: dict[int, dict[tuple[str, ...], Any]] = {
     2: {
         ("navigator", "avoid_past", "gain"): 0.0,
@@ -549,8 +563,8 @@ class SinsConfig(Frozen):
         key itself."""
         if not isinstance(data, dict):
             return data
-        version = data.get("version")
-        if isinstance(version, bool) or not isinstance(version, int):
+        version = _whole(data.get("version"))
+        if version is None:
             return data  # the current version, or bad input left for validation
         old = {p: v for n, c in CHANGED_DEFAULTS.items() if n > version for p, v in c.items()}
         if not old:

@@ -406,6 +406,9 @@ class DeadEnds:
     """``(m, 2)`` row and column of every cell holding time."""
     time: NDArray[np.float32] = field(default_factory=lambda: np.zeros(0, dtype=np.float32))
     """``(m,)`` seconds held in each."""
+    learning: bool = True
+    """Whether the end of a trial updates them (``False`` while the case library that
+    holds them is frozen, ``cbr.memory: frozen``; not stored)."""
 
 
 @numba.njit(cache=True)
@@ -517,7 +520,7 @@ class PastMemory:
     def keep(self, robot: int, path: NDArray[np.float64], kept: DeadEnds) -> None:
         """End ``robot``'s trial: keep in ``kept`` the memory off the trial's route (the
         ``(rows, ≥2)`` odometry ``path`` with its loops cut out, :func:`route_cells`)."""
-        if self._fresh[robot]:  # the trial never stepped: nothing new to keep
+        if self._fresh[robot] or not kept.learning:  # never stepped, or frozen
             return
         side = self.grid.shape[1]
         grid = self.grid[robot].copy()

@@ -322,7 +322,7 @@ def _other_world_dead_ends(
 ) -> list[str]:
     """A note when the library holds the dead ends of another world (or another memory
     grid): this run keeps this world's instead, and its first save replaces them."""
-    from sins.trials import dead_end_place, kept_memory
+    from sins.trials import dead_end_place, keeps_dead_ends
 
     library = getattr(tuner, "library", None)
     if library is None or library_path is None or not library.dead_ends_place:
@@ -330,7 +330,7 @@ def _other_world_dead_ends(
     held, n = library.dead_ends_place, library.dead_ends.cells.shape[0]
     if held == dead_end_place(world, config.navigator.avoid_past):
         return []
-    if kept_memory(config, tuner, world) is None:
+    if not keeps_dead_ends(config, tuner):
         return []  # this run keeps none: the library's stay as they are
     return [
         f"{library_path}: holds the dead ends of another world or memory grid ({n} cells); "

@@ -299,17 +299,24 @@ def kept_memory(config: SinsConfig, tuner: Tuner, world: World | str) -> DeadEnd
     so that they are saved and continued with it; another learner's are new — else
     ``None``, every trial beginning empty. Fixed gains learn nothing, not even dead
     ends, and a SINS library that is new every trial (``cbr.memory: reset``) keeps none
-    either."""
-    past = config.navigator.avoid_past
-    if past.gain <= 0.0 or past.keep != "dead-ends" or isinstance(tuner, StaticTuner):
+    either; a frozen one (``cbr.memory: frozen``) uses its dead ends and keeps them as
+    they were (:attr:`~sins.navigator.DeadEnds.learning`)."""
+    if not keeps_dead_ends(config, tuner):
         return None
     library = getattr(tuner, "library", None)
     if library is None:
         return DeadEnds()
-    if config.cbr.memory == "reset":
-        return None
-    kept: DeadEnds = library.dead_ends_at(dead_end_place(world, past))
+    kept: DeadEnds = library.dead_ends_at(dead_end_place(world, config.navigator.avoid_past))
     return kept
+
+
+def keeps_dead_ends(config: SinsConfig, tuner: Tuner) -> bool:
+    """Whether the learner ``tuner`` keeps dead ends between its trials under ``config``
+    (:func:`kept_memory`, which also finds them)."""
+    past = config.navigator.avoid_past
+    if past.gain <= 0.0 or past.keep != "dead-ends" or isinstance(tuner, StaticTuner):
+        return False
+    return not (hasattr(tuner, "library") and config.cbr.memory == "reset")
 
 
 def iter_trials(

@@ -414,3 +414,15 @@ def test_a_version_2_document_keeps_nothing_between_trials_as_it_ran(tmp_path: P
     again.write_text(config_yaml(cfg))
     assert "keep: trial" in again.read_text()
     assert load_config(again) == cfg
+
+
+@pytest.mark.parametrize(
+    ("version", "gain", "keep"),
+    [(1.0, 0.0, "trial"), ("1", 0.0, "trial"), ("2", 2.0, "trial"), (3.0, 2.0, "dead-ends")],
+)
+def test_a_version_written_as_a_float_or_text_gets_its_old_defaults(
+    version: object, gain: float, keep: str
+) -> None:
+    """``version: 1.0`` or ``"1"`` is read as version 1, and means what version 1 meant."""
+    cfg = SinsConfig.model_validate({"version": version})
+    assert (cfg.navigator.avoid_past.gain, cfg.navigator.avoid_past.keep) == (gain, keep)

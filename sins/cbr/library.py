@@ -227,7 +227,10 @@ class CaseLibrary:
             "pred_mean": self.pred_mean[:n].copy(),
             "pred_var": self.pred_var[:n].copy(),
             "rewards": self.rewards[:n].copy(),
-            **_dead_end_arrays(self.dead_ends_place, self.dead_ends),
+            **_dead_end_arrays(
+                self.dead_ends_place if self.dead_ends.origin is not None else "",
+                self.dead_ends,
+            ),
         }
 
 
@@ -419,6 +422,8 @@ def load_library(
     """
     arrays, stored = _read_library(path, lambda scalars: _stored_shape(scalars, path))
     version = _integer(arrays, "version", path)
+    if version < 2 and any(name.startswith("dead_ends") for name in arrays):
+        raise InputError(f"{path}: a version-{version} case library cannot hold dead ends")
     while version < LIBRARY_VERSION:
         arrays = MIGRATIONS[version](arrays)
         version += 1
@@ -503,7 +508,7 @@ def _dead_ends(arrays: dict[str, NDArray[Any]], path: Path) -> tuple[str, DeadEn
         side = _meta_int(json.loads(place), "side")
     except (ValueError, KeyError, TypeError, RecursionError) as err:
         raise InputError(f"{path}: 'dead_ends_place' is unreadable ({err})") from None
-    if not 1 <= side * side <= MAX_PAST_CELLS:
+    if not (1 <= side and side * side <= MAX_PAST_CELLS):
         raise InputError(f"{path}: dead ends of a {side}×{side} grid, more than the limit")
     m = cells.shape[0] if cells.ndim == 2 else -1
     if origin.shape != (2,) or cells.shape != (m, 2) or time.shape != (m,):

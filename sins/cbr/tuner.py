@@ -142,6 +142,7 @@ class SinsTuner:
             self.library = CaseLibrary(self.library.shape, self.cbr.reward_prior)
             self.library.experience = experience
         self._learning = memory != "frozen" or self.library.experience < self.cbr.freeze_after
+        self.library.dead_ends.learning = self._learning  # frozen with the cases
         self.history.clear()
         self._match = None
         self._trial = None

@@ -193,3 +193,46 @@ def test_sins_run_says_when_the_library_holds_another_worlds_dead_ends(tmp_path:
     assert library.dead_ends_place == dead_end_place(
         load_world(Path(clutter)), SinsConfig().navigator.avoid_past
     )
+
+
+def test_a_library_saved_before_its_first_trial_ends_loads(tmp_path: Path) -> None:
+    """A run that fails in its first trial still saves a library (``sins robot`` does):
+    its dead ends have a place but nothing yet, and it must load."""
+    from sins.cbr.library import CaseLibrary, LibraryShape
+
+    config = SinsConfig()
+    library = CaseLibrary(LibraryShape.from_config(config.cbr, config.ranges))
+    library.dead_ends_at(PLACE)  # what iter_trials does before the first trial
+    path = tmp_path / "lib.npz"
+    save_library(library, path)
+    loaded = load_library(path)
+    assert loaded.dead_ends_place == "" and loaded.dead_ends.origin is None
+
+
+def test_a_frozen_library_uses_its_dead_ends_and_keeps_them_as_they_were() -> None:
+    world = load_world(CANYON)
+    config = SinsConfig(trial={"time_limit": 90.0}, cbr={"memory": "frozen", "freeze_after": 1})
+    tuner = make_tuner(config)
+    list(iter_trials(world, config, tuner, trials=1, seed=3))
+    library = tuner.library  # type: ignore[attr-defined]
+    after_one = (library.dead_ends.cells.copy(), library.dead_ends.time.copy())
+    assert after_one[0].shape[0] > 0  # learnt while the library learnt
+    list(iter_trials(world, config, tuner, trials=2, seed=3, experience_start=1))
+    np.testing.assert_array_equal(library.dead_ends.cells, after_one[0])
+    np.testing.assert_array_equal(library.dead_ends.time, after_one[1])
+
+
+def test_odd_places_and_a_version_1_file_with_dead_ends_are_refused(
+    tmp_path: Path, library: Any, npz_writer: Any
+) -> None:
+    empty = {
+        "dead_ends_origin": np.zeros(2),
+        "dead_ends_cells": np.zeros((0, 2), np.int16),
+        "dead_ends_time": np.zeros(0, np.float32),
+    }
+    bad = {**library.to_arrays(), **empty, "dead_ends_place": np.array('{"side": -5}')}
+    with pytest.raises(InputError, match="more than the limit"):
+        load_library(npz_writer(tmp_path / "a.npz", bad))
+    old = {**library.to_arrays(), "version": np.array(1)}
+    with pytest.raises(InputError, match="version-1 case library cannot hold dead ends"):
+        load_library(npz_writer(tmp_path / "b.npz", old))
