@@ -575,9 +575,9 @@ class Navigator:
         kept: DeadEnds | None = None,
     ) -> None:
         self.config = config
-        self.kept = kept if config.avoid_past.gain > 0.0 else None
+        self.kept = kept
         """What the avoid-past memory keeps between trials (``None``: nothing; the
-        learner's, with ``keep: dead-ends``)."""
+        learner's, with ``keep: dead-ends``; unused without the memory)."""
         self.v_max = v_max
         self._noise = NoiseDirections(1)
         self._noise.reset(0, rng)

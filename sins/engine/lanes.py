@@ -421,8 +421,9 @@ class Lanes:
         now = float(fleet.steps[lane]) * self.robot.dt
         rows = int(self.rows[lane])
         self.live[lane] = False
-        kept = self.kept[lane]
-        if kept is not None and self.past is not None:
+        kept = self.kept[lane]  # None without the memory (begin)
+        if kept is not None:
+            assert self.past is not None
             self.past.keep(lane, self.path[lane, :rows], kept)
         return TrialResult(
             time=min(now, limit) if reached else limit,
