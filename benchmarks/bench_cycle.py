@@ -5,7 +5,7 @@ Two jobs:
 
 * **identity** — :func:`digests` runs a few short trials of a set of learner
   configurations (:data:`CASES`) in two worlds and hashes every number they produce:
-  each :class:`~sins.trials.TrialRecord` field but ``wall_time`` (the result's path
+  each :class:`~sins.agent.trials.TrialRecord` field but ``wall_time`` (the result's path
   included) and the final case library's arrays. ``tests/cbr/cycle_identity.json``
   holds the digests of the code before the cycle was optimised; the test
   ``tests/cbr/test_cycle_identity.py`` fails if any number changes. Regenerate it (only
@@ -34,11 +34,11 @@ from typing import Any
 
 import numpy as np
 
+from sins.agent.trial import Tuner
+from sins.agent.trials import TrialRecord, iter_trials
 from sins.config import SinsConfig, load_config
 from sins.engine.lockstep import Learner, run_lockstep
 from sins.sim.world import World, load_world
-from sins.trial import Tuner
-from sins.trials import TrialRecord, iter_trials
 from sins.tuners import make_tuner
 
 ROOT = Path(__file__).resolve().parent.parent

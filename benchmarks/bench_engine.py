@@ -21,10 +21,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from sins.agent.trials import iter_trials
 from sins.config import SinsConfig
 from sins.engine import Learner, run_lockstep
 from sins.sim.world import load_world
-from sins.trials import iter_trials
 from sins.tuners import make_tuner
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -41,9 +41,9 @@ import json, sys, time
 from pathlib import Path
 from sins.config import SinsConfig
 from sins.sim.world import load_world
-from sins.trials import iter_trials
+from sins.agent.trials import iter_trials
 from sins.cbr.tuner import SinsTuner
-from sins.trial import StaticTuner
+from sins.agent.trial import StaticTuner
 world = load_world(Path(sys.argv[1]))
 kind, learners, trials = sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
 config = SinsConfig()
@@ -245,9 +245,10 @@ def memory_section() -> str:
 def profile_section(learners: int = 64) -> str:
     """Where a lockstep step of SINS learners goes: each stage timed in place."""
     import sins.engine.lanes as lanes_module
-    from sins.cbr.perception import PerceptionBatch
+    from sins.agent.avoid_past import PastMemory
+    from sins.agent.navigator import NoiseDirections
+    from sins.agent.perception import PerceptionBatch
     from sins.cbr.tuner import SinsTuner
-    from sins.navigator import NoiseDirections, PastMemory
     from sins.sim.fleet import Fleet
 
     spent: dict[str, float] = {}
@@ -314,7 +315,7 @@ def vector_section(steps: int = 300) -> str:
     import numpy as np
 
     import sins.gym
-    from sins.params import normalise
+    from sins.agent.params import normalise
 
     config = SinsConfig()
     action = normalise(config.params.to_params().as_array(), config.ranges.as_array())
@@ -363,15 +364,15 @@ def vector_section(steps: int = 300) -> str:
 
 
 def past_section(robots: int = 64, steps: int = 3000) -> str:
-    """The avoid-past kernel alone (``sins.navigator.PastMemory.advance``): CPU µs per
+    """The avoid-past kernel alone (``sins.agent.avoid_past.PastMemory.advance``): CPU µs per
     robot-step for ``robots`` robots over ``steps`` steps of two seeded synthetic paths:
     trials of :data:`TRIP` steps drifting towards a goal as in clutter (30 m, inside the
     default memory's 64 m square; the memory cleared at each), and one random walk that
     keeps coming back, as in a trap (its memory fills more of the cells it scans)."""
     import numpy as np
 
+    from sins.agent.avoid_past import PastMemory
     from sins.config import AvoidPastConfig
-    from sins.navigator import PastMemory
 
     rng = np.random.default_rng(0)
     paths = {}

@@ -16,14 +16,14 @@ from pathlib import Path
 
 import numpy as np
 
+from sins.agent.navigator import Navigator
+from sins.agent.params import SchemaParams
+from sins.agent.trial import StaticTuner, Tuner
+from sins.agent.trials import run_one_trial, trial_rng
 from sins.cbr.tuner import SinsTuner
 from sins.config import CBRConfig, SinsConfig
-from sins.navigator import Navigator
-from sins.params import SchemaParams
-from sins.sim.body import SimBody
+from sins.sim.simbody import SimBody
 from sins.sim.world import load_world
-from sins.trial import StaticTuner, Tuner
-from sins.trials import run_one_trial, trial_rng
 
 WORLD = Path(__file__).resolve().parent.parent / "worlds" / "clutter15.yaml"
 MAP_WORLD = Path(__file__).resolve().parent.parent / "worlds" / "turtlebot3.yaml"

@@ -45,8 +45,8 @@ from benchmarks.learnlab import (
     world_set,
 )
 from sins import __version__
+from sins.agent.params import PARAM_NAMES
 from sins.fileio import atomic_write_text
-from sins.params import PARAM_NAMES
 from sins.sim.world import World, load_world
 
 ROOT = Path(__file__).resolve().parent.parent

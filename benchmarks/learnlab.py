@@ -32,15 +32,15 @@ from typing import Any
 
 import numpy as np
 
+from sins.agent.params import PARAM_NAMES, SchemaParams
+from sins.agent.trial import StaticTuner
+from sins.agent.trials import NUMERICS
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig, resolve_preset
 from sins.engine import Learner, run_lockstep
-from sins.params import PARAM_NAMES, SchemaParams
 from sins.sim.generate import generate_clutter
 from sins.sim.world import World, load_world
 from sins.sweep.factors import set_path
-from sins.trial import StaticTuner
-from sins.trials import NUMERICS
 from sins.tuners import make_tuner
 
 ROOT = Path(__file__).resolve().parent.parent

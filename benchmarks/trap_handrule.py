@@ -10,7 +10,7 @@ gain, noise persistence in steps), within the wide ranges (goal gain [0, 2], per
 [1, 100] steps) that :data:`benchmarks.traps.WIDE_RANGES` names.
 
 ``python -m benchmarks.trap_handrule [--holds 5,15,30] [--episodes 4] [--sets dev,judge]``
-runs it through the ordinary trial loop (:func:`sins.trials.iter_trials`) on the trap
+runs it through the ordinary trial loop (:func:`sins.agent.trials.iter_trials`) on the trap
 worlds of :mod:`benchmarks.traps` (both sets), ``episodes`` episodes per world, each with
 the learner seed the benchmark's sweeps would give a fixed navigator with the wide ranges
 in that world (:func:`sins.sweep.seeding.learner_seed`, root seed
@@ -35,13 +35,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from benchmarks.traps import SEED, TIME_LIMIT, TRAP_SETS, _fixed, bootstrap, trap_worlds
-from sins.body import Body, Percept
+from sins.agent.body import Body, Percept
+from sins.agent.params import SchemaParams
+from sins.agent.trials import iter_trials
 from sins.config import SinsConfig
-from sins.params import SchemaParams
 from sins.sim.world import World
 from sins.sweep.seeding import cell_identity, learner_seed
 from sins.sweep.worlds import world_digest
-from sins.trials import iter_trials
 
 NORMAL = SchemaParams(0.3, 2.0, 0.3, 10.0)
 """Gains outside a hold: goal-seeking (close to the clutter-tuned gains)."""
@@ -61,7 +61,7 @@ def config() -> SinsConfig:
 
 
 class HandRule:
-    """The hand rule as a :class:`sins.trial.Tuner`: :data:`NORMAL`, or :data:`ESCAPE` for
+    """The hand rule as a :class:`sins.agent.trial.Tuner`: :data:`NORMAL`, or :data:`ESCAPE` for
     ``hold`` control intervals after :data:`PATIENCE` intervals in a row in which the goal
     distance did not shrink. ``holds`` lists the start times (s) of this trial's holds."""
 

@@ -21,13 +21,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from sins.agent.params import PARAM_LABELS, PARAM_NAMES
+from sins.agent.trials import iter_trials
 from sins.cbr.trace import TraceRecorder
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig, load_config, parse_yaml
-from sins.params import PARAM_LABELS, PARAM_NAMES
 from sins.sim.world import World, load_world
 from sins.sweep.factors import set_path
-from sins.trials import iter_trials
 from sins.viz.plots import draw_world, save_figure
 
 ROOT = Path(__file__).resolve().parent.parent

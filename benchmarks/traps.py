@@ -52,12 +52,12 @@ import yaml
 from benchmarks.learnlab import WORLD_SETS
 from benchmarks.run import cpu_name
 from sins import __version__
+from sins.agent.params import PARAM_NAMES
 from sins.fileio import atomic_write_text
-from sins.params import PARAM_NAMES
 from sins.sim.generate import generate_clutter
 from sins.sim.traps import generate_traps
 from sins.sim.world import World, save_world
-from sins.sweep.run import SweepProgress, run_sweep
+from sins.sweep.execute import SweepProgress, run_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "out" / "bench-traps"

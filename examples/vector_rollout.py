@@ -1,7 +1,7 @@
 """A batched rollout of ``sins/Navigation-v0``: many envs stepped at once on the batched engine.
 
 ``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")`` gives the native
-vector env (:class:`sins.engine.vector.NavigationVectorEnv`): every env's robot in one
+vector env (:class:`sins.gym.vector.NavigationVectorEnv`): every env's robot in one
 simulated world, stepped together. Envs whose episode ends are reset on their next step
 (Gymnasium's next-step autoreset), so the loop never calls ``reset`` after the first::
 
@@ -27,8 +27,8 @@ import numpy as np
 import sins
 import sins.errors
 import sins.gym
+from sins.agent.params import normalise
 from sins.config import MAX_TIME_LIMIT
-from sins.params import normalise
 from sins.sim.fleet import MAX_FLEET
 
 MAX_STEPS = 100_000

@@ -26,17 +26,17 @@ sins`` itself is instantaneous. See docs/api.md.
 
 Where each part of the paper lives:
 
-* ``sins.navigator`` — the AuRA motor schemas (paper 3.1);
-* ``sins.params`` — the four schema parameters, their ranges and normalisation;
-* ``sins.body`` — the ``Body`` protocol (sense / act / clock) the agent drives;
+* ``sins.agent.navigator`` — the AuRA motor schemas (paper 3.1);
+* ``sins.agent.params`` — the four schema parameters, their ranges and normalisation;
+* ``sins.agent.body`` — the ``Body`` protocol (sense / act / clock) the agent drives;
 * ``sins.sim`` — worlds, world generation, sonar ray casting and the pymunk body;
 * ``sins.maps`` — occupancy-grid maps (ROS ``map_server``) imported as worlds;
 * ``sins.cbr`` — continuous case-based reasoning (paper 4);
 * ``sins.momentum`` — Learning Momentum, the baseline tuner beside SINS;
 * ``sins.tuners`` — which tuner a configuration asks for, built in one place;
-* ``sins.trial`` — Algorithm 1: one trial of navigation with on-line tuning;
-* ``sins.trials`` — trials of one learner, results rows and ``trials.csv``;
-* ``sins.run`` — what ``sins run`` does: locks, the case library, resumable outputs;
+* ``sins.agent.trial`` — Algorithm 1: one trial of navigation with on-line tuning;
+* ``sins.agent.trials`` — trials of one learner, results rows and ``trials.csv``;
+* ``sins.runner`` — what ``sins run`` does: locks, the case library, resumable outputs;
 * ``sins.sweep`` — batch experiments over a grid (paper 5.2);
 * ``sins.analysis`` — regression / ANOVA reports (paper 5.3–5.7);
 * ``sins.robot`` — an iRobot Create 2 over its serial Open Interface (paper 5.8);

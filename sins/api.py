@@ -2,7 +2,7 @@
 
 A thin layer over the library (nothing here computes): worlds and configurations are
 loaded by :mod:`sins.sim.world` and :mod:`sins.config`, trials run in
-:func:`sins.trials.iter_trials`, learning is :class:`sins.cbr.tuner.SinsTuner`, the
+:func:`sins.agent.trials.iter_trials`, learning is :class:`sins.cbr.tuner.SinsTuner`, the
 library file format is :mod:`sins.cbr.library`, and the analysis is
 :func:`sins.analysis.pipeline.run_analysis`::
 
@@ -25,6 +25,8 @@ from numbers import Integral
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from sins.agent.trial import StaticTuner, Tuner
+from sins.agent.trials import BodyFactory, TrialRow, iter_trials, static_tuner
 from sins.cbr import library as _library
 from sins.cbr.library import LibraryShape, load_library, save_library
 from sins.cbr.tuner import SinsTuner
@@ -33,15 +35,13 @@ from sins.errors import InputError, param
 from sins.momentum.tuner import MomentumTuner
 from sins.sim import world as _world
 from sins.sim.world import World
-from sins.trial import StaticTuner, Tuner
-from sins.trials import BodyFactory, TrialRow, iter_trials, static_tuner
 from sins.tuners import make_tuner
 
 if TYPE_CHECKING:
     import pandas as pd
 
     from sins.analysis.options import AnalysisOptions
-    from sins.analysis.outcome import Outcome
+    from sins.analysis.result import Outcome
 
 Config = SinsConfig
 """Everything that shapes a run (frozen; unknown keys refused). ``Config()`` gives the
@@ -362,7 +362,7 @@ def run_trials(
         ``params``, ``ranges`` and ``cbr`` must not.
     body : callable, optional
         Makes each trial's body from the trial's body random stream
-        (:data:`sins.trials.BodyFactory`), for a real robot or a wrapped simulator;
+        (:data:`sins.agent.trials.BodyFactory`), for a real robot or a wrapped simulator;
         defaults to a fresh simulated robot at ``world.start``.
 
     Returns

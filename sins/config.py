@@ -27,9 +27,9 @@ from pydantic import (
     model_validator,
 )
 
+from sins.agent.params import DEFAULT_RANGES, PARAM_NAMES, SchemaParams, ranges_array
 from sins.errors import InputError
 from sins.fileio import read_regular_file
-from sins.params import DEFAULT_RANGES, PARAM_NAMES, SchemaParams, ranges_array
 
 CONFIG_VERSION = 3
 """The configuration format. Version 2 turned the avoid-past schema and the stuck outcome
@@ -225,8 +225,8 @@ class RobotConfig(Frozen):
 
 MAX_PAST_CELLS = 180**2
 """Most cells of one robot's avoid-past memory (``(extent / cell)²``, e.g. a 90 m square of
-0.5 m cells): at 4 bytes a cell and 4 a row (``sins.navigator.PastMemory.nbytes``), a batch
-of the most robots a fleet takes (4096) fits in ``sins.navigator.MAX_PAST_BYTES``."""
+0.5 m cells): at 4 bytes a cell and 4 a row (``sins.agent.avoid_past.PastMemory.nbytes``), a batch
+of the most robots a fleet takes (4096) fits in ``sins.agent.avoid_past.MAX_PAST_BYTES``."""
 
 
 class AvoidPastConfig(Frozen):
@@ -263,7 +263,7 @@ class AvoidPastConfig(Frozen):
     the trial's route — its path with every loop cut out — is forgotten and the rest is
     kept: the time spent in dead ends and in loops, which pushes the next trial away from
     them before it enters
-    (:class:`~sins.navigator.DeadEnds`; benchmarks/traps-variants.md, "Dead ends kept
+    (:class:`~sins.agent.avoid_past.DeadEnds`; benchmarks/traps-variants.md, "Dead ends kept
     across trials"). A learner keeps them (a SINS library saves them with its cases);
     fixed gains learn nothing, not even these. The Gym environments' episodes are
     independent: each begins with an empty memory, whatever this says."""
@@ -314,7 +314,7 @@ class NavigatorConfig(Frozen):
 
 
 _DEFAULT_GAINS = SchemaParams()
-"""The default gains are :class:`~sins.params.SchemaParams`'s (declared once, there)."""
+"""The default gains are :class:`~sins.agent.params.SchemaParams`'s (declared once, there)."""
 
 
 class ParamsConfig(Frozen):

@@ -40,9 +40,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from sins.agent.trials import TRIAL_COLUMNS, rows_to_csv
 from sins.errors import InputError
 from sins.fileio import atomic_write_text, remove_stale_temps, write_target
-from sins.trials import TRIAL_COLUMNS, rows_to_csv
 
 Row = dict[str, Any]
 

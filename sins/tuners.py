@@ -1,7 +1,7 @@
 """Who sets the navigator's gains: one place that builds the tuner a configuration asks for.
 
 * ``cbr.enabled: false`` — nobody: the fixed navigator at ``params``
-  (:class:`~sins.trial.StaticTuner`, ``mode`` ``static``);
+  (:class:`~sins.agent.trial.StaticTuner`, ``mode`` ``static``);
 * ``tuner: sins`` (the default) — SINS, continuous case-based reasoning
   (:class:`~sins.cbr.tuner.SinsTuner`, ``mode`` ``learning``), optionally from a library;
 * ``tuner: momentum`` — Learning Momentum (:class:`~sins.momentum.MomentumTuner`,
@@ -15,10 +15,10 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Literal
 
+from sins.agent.trial import Tuner
+from sins.agent.trials import static_tuner
 from sins.config import SinsConfig
 from sins.errors import InputError, param
-from sins.trial import Tuner
-from sins.trials import static_tuner
 
 if TYPE_CHECKING:
     from sins.cbr.library import CaseLibrary

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
+from sins.agent.body import Percept
 from sins.config import SinsConfig, TrialConfig
 from sins.sim.world import World, save_world, world_from_dict
 
@@ -113,7 +114,7 @@ class SerialExecutor:
 @pytest.fixture
 def serial_sweeps(monkeypatch: pytest.MonkeyPatch) -> None:
     """Sweeps run in this process (:class:`SerialExecutor`) instead of a worker pool."""
-    monkeypatch.setattr("sins.sweep.run.make_executor", lambda *a, **k: SerialExecutor())
+    monkeypatch.setattr("sins.sweep.execute.make_executor", lambda *a, **k: SerialExecutor())
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -129,6 +130,47 @@ def compiled_kernels() -> None:
     config = SinsConfig(trial=TrialConfig(time_limit=3.0))
     assert config.robot.radius == ROBOT_RADIUS
     run_lockstep([Learner(world, config, make_tuner(config), 1, 0)])
-    from sins.trials import iter_trials
+    from sins.agent.trials import iter_trials
 
     list(iter_trials(world, config, make_tuner(config), trials=1, seed=0))
+
+
+N_SENSORS = 24
+MAX_RANGE = 8.0
+RING = np.arange(N_SENSORS) * (2.0 * np.pi / N_SENSORS)
+"""Absolute bearings of a 24-sensor ring of a robot facing +x."""
+
+
+def make_percept(
+    x: float,
+    y: float,
+    *,
+    near: int = 0,
+    near_range: float = 1.0,
+    ranges: np.ndarray | None = None,
+    bearings: np.ndarray | None = None,
+    contacts: int = 0,
+    time: float = 0.0,
+    max_range: float = MAX_RANGE,
+) -> Percept:
+    """A percept at ``(x, y)``; by default a 24-sensor ring seeing nothing, or, with
+    ``near = k``, its first ``k`` sensors reading ``near_range``."""
+    if ranges is None:
+        ranges = np.full(N_SENSORS, max_range)
+        ranges[:near] = near_range
+    if bearings is None:
+        bearings = RING.copy()
+    return Percept(
+        time=time,
+        pose=np.array([x, y, 0.0]),
+        ranges=np.asarray(ranges, dtype=np.float64),
+        bearings=np.asarray(bearings, dtype=np.float64),
+        max_range=max_range,
+        contacts=contacts,
+    )
+
+
+@pytest.fixture(scope="session")
+def percept() -> Callable[..., Percept]:
+    """``percept(x, y, near=…, contacts=…)``: see :func:`make_percept`."""
+    return make_percept

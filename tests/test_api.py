@@ -12,9 +12,9 @@ import pandas as pd
 import pytest
 
 import sins
-from sins.body import Body
-from sins.run import RunRequest, execute_run, prepare_run
-from sins.trials import TRIAL_COLUMNS, sim_body
+from sins.agent.body import Body
+from sins.agent.trials import TRIAL_COLUMNS, sim_body
+from sins.runner import RunRequest, execute_run, prepare_run
 
 REPO = Path(__file__).resolve().parents[1]
 WORLD = REPO / "worlds" / "clutter15.yaml"

@@ -10,9 +10,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
 
+from sins.agent.params import DEFAULT_RANGES, PARAM_NAMES, SchemaParams, denormalise, normalise
 from sins.config import CONFIG_VERSION, SinsConfig, load_config
 from sins.errors import InputError
-from sins.params import DEFAULT_RANGES, PARAM_NAMES, SchemaParams, denormalise, normalise
 
 
 def config_error(write_yaml, data, name: str = "cfg.yaml") -> str:
@@ -246,8 +246,8 @@ def test_the_robot_radius_is_one_constant() -> None:
 def test_one_canonical_json() -> None:
     import hashlib
 
+    from sins.agent.trials import config_digest
     from sins.config import canonical_json, identity_dump
-    from sins.trials import config_digest
 
     cfg = SinsConfig()
     text = canonical_json(identity_dump(cfg))
@@ -256,10 +256,10 @@ def test_one_canonical_json() -> None:
 
 
 def test_run_overrides_are_validated_with_the_whole_configuration(tmp_path) -> None:
-    """``sins.run.resolve_config`` validates ``params`` and ``time_limit`` again (it
+    """``sins.runner.resolve_config`` validates ``params`` and ``time_limit`` again (it
     used ``model_copy(update=…)``, which validates nothing)."""
     from sins.cli.support import error_line
-    from sins.run import RunRequest, resolve_config
+    from sins.runner import RunRequest, resolve_config
 
     request = RunRequest(tmp_path / "w.yaml", params={"obstacle_gain": 5.0})
     with pytest.raises(InputError) as info:
@@ -330,9 +330,9 @@ def test_a_feature_left_at_its_default_changes_no_digest_and_no_seed() -> None:
     stuck outcome are on by default: the default and ``cautious`` configurations changed,
     and with them their digests, when they were turned on; ``paper`` turns both off and
     kept its own."""
+    from sins.agent.trials import config_digest
     from sins.config import NEUTRAL_ADDITIONS, identity_dump
     from sins.sweep.seeding import cell_identity
-    from sins.trials import config_digest
 
     # the digest of paper before those keys were added ...
     assert config_digest(load_config("paper")) == "9504333e38d0"
@@ -373,7 +373,7 @@ def test_a_version_1_document_runs_as_it_did_when_it_was_written(tmp_path: Path)
     """Version 2 turned the avoid-past schema and the stuck outcome on by default; a
     version-1 file that does not set them (every ``config.yaml`` written before) gets
     them off, with the digest it was written with, and keeps what it does set."""
-    from sins.trials import config_digest, config_yaml
+    from sins.agent.trials import config_digest, config_yaml
 
     old = tmp_path / "old.yaml"
     old.write_text("version: 1\ncbr:\n  max_cases: 20\n")
@@ -398,7 +398,7 @@ def test_a_version_2_document_keeps_nothing_between_trials_as_it_ran(tmp_path: P
     """Version 3 keeps the dead ends from trial to trial by default; a version-2 file
     that does not set ``navigator.avoid_past.keep`` (every ``config.yaml`` written before)
     gets ``trial``, with the digest it was written with, and keeps what it does set."""
-    from sins.trials import config_digest, config_yaml
+    from sins.agent.trials import config_digest, config_yaml
 
     old = tmp_path / "old.yaml"
     old.write_text("version: 2\ncbr:\n  max_cases: 20\n")

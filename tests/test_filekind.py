@@ -10,10 +10,10 @@ import pytest
 from typer.testing import CliRunner
 
 import sins
+from sins.agent.trials import TRIAL_COLUMNS
 from sins.cbr.trace import TRACE_COLUMNS
 from sins.cli import app
 from sins.filekind import FileKind, sniff
-from sins.trials import TRIAL_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[1]
 WORLD = ROOT / "worlds" / "clutter15.yaml"
@@ -71,9 +71,9 @@ def test_what_it_cannot_tell_is_none(tmp_path: Path) -> None:
 def test_what_runs_write_is_what_commands_read(tmp_path: Path) -> None:
     """The configuration a run writes (OUT/config.yaml) is a configuration, a saved world a
     world: the kinds sins writes are the kinds it reads back."""
+    from sins.agent.trials import config_yaml
     from sins.config import SinsConfig
     from sins.sim.world import load_world, save_world
-    from sins.trials import config_yaml
 
     (tmp_path / "config.yaml").write_text(config_yaml(SinsConfig()))
     save_world(load_world(WORLD), tmp_path / "w.yaml")

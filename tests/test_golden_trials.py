@@ -18,10 +18,10 @@ from typing import Any
 import numpy as np
 import pytest
 
+from sins.agent.trials import TrialRecord, iter_trials
 from sins.config import SinsConfig, load_config
 from sins.engine.lockstep import Learner, run_lockstep
 from sins.sim.world import World, load_world
-from sins.trials import TrialRecord, iter_trials
 from sins.tuners import make_tuner
 
 ROOT = Path(__file__).resolve().parents[1]

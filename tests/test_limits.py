@@ -259,7 +259,7 @@ def test_a_goal_tolerance_the_start_already_meets_is_refused(
     lib = tmp_path / "libs" / "lib.npz"
     result = invoke("run", big, "--config", config, "--out", tmp_path / "o", "--library", lib)
     one_line_error(result, "goal tolerance 4.99 m must be smaller than the start-goal distance")
-    # Refused in sins.run.prepare_run before anything is locked or created.
+    # Refused in sins.runner.prepare_run before anything is locked or created.
     assert not (tmp_path / "o").exists() and not (tmp_path / "libs").exists()
 
 

@@ -46,7 +46,7 @@ main(sys.argv[1:])
 
 CTRL_C_AFTER = """
 import os, signal, sys
-import sins.run as run
+import sins.runner as run
 n, count = int(os.environ["STOP_AFTER"]), 0
 def after(write):
     def written(*args, **kwargs):  # a real SIGINT (Ctrl-C) once the n-th trial is written

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from benchmarks.trap_handrule import ESCAPE, NORMAL, HandRule
-from sins.body import Percept
+from sins.agent.body import Percept
 
 GOAL = np.array([100.0, 0.0])
 DT = 0.1

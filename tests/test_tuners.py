@@ -10,6 +10,8 @@ import pytest
 from typer.testing import CliRunner
 
 import sins
+from sins.agent.trial import StaticTuner
+from sins.agent.trials import run_one_trial
 from sins.cbr.library import CaseLibrary, LibraryShape
 from sins.cbr.tuner import SinsTuner
 from sins.cli import app
@@ -18,8 +20,6 @@ from sins.errors import InputError
 from sins.momentum.tuner import MomentumTuner
 from sins.sim.world import World
 from sins.sweep.tasks import LearnerTask, run_learner
-from sins.trial import StaticTuner
-from sins.trials import run_one_trial
 from sins.tuners import make_tuner, tuner_kind, tuner_mode
 
 SHORT = TrialConfig(time_limit=3.0)

@@ -20,10 +20,10 @@ import numpy as np
 
 from benchmarks.learnlab import Arm, arm_seed, map_learners
 from benchmarks.trap_variants import SEED, arm_overrides
+from sins.agent.trials import iter_trials
 from sins.cbr.trace import TraceRecorder
 from sins.cbr.tuner import SinsTuner
 from sins.sim.generate import generate_clutter
-from sins.trials import iter_trials
 
 ARM = "set:navigator.avoid_past.scale_by=noise_gain;navigator.avoid_past.gain=6"
 LEARNERS, TRIALS, CAP = 4, 30, 6.0

@@ -6,7 +6,7 @@ Entry point:
   out; returns an :class:`AnalysisResult`. :class:`AnalysisOptions` holds the knobs.
 * :func:`run_analysis` — the same computation on a :class:`~sins.analysis.data.Study`
   without writing files (for notebooks), returning an
-  :class:`~sins.analysis.outcome.Outcome`.
+  :class:`~sins.analysis.result.Outcome`.
 
 Modules, one concept each:
 
@@ -35,7 +35,7 @@ Modules, one concept each:
 """
 
 from sins.analysis.options import AnalysisOptions
-from sins.analysis.outcome import Outcome
 from sins.analysis.pipeline import AnalysisResult, analyze, run_analysis
+from sins.analysis.result import Outcome
 
 __all__ = ["AnalysisOptions", "AnalysisResult", "Outcome", "analyze", "run_analysis"]

@@ -18,11 +18,11 @@ from typing import Literal
 import numpy as np
 import pandas as pd
 
+from sins.agent.trials import BOOKKEEPING_COLUMNS, GAIN_COLUMNS, OUTCOME_COLUMNS
 from sins.analysis.notes import Notes
 from sins.analysis.options import RESPONSES, AnalysisOptions
 from sins.errors import InputError
 from sins.fileio import read_regular_file
-from sins.trials import BOOKKEEPING_COLUMNS, GAIN_COLUMNS, OUTCOME_COLUMNS
 
 log = logging.getLogger(__name__)
 
@@ -31,7 +31,7 @@ MAX_TRIALS_CSV_BYTES = 1024 * 2**20
 """Largest ``trials.csv`` read (a sweep's largest, 1,000,000 trials, is about 400 MiB)."""
 
 #: Columns that are measurements or bookkeeping, never factors: those of ``trials.csv``
-#: (:class:`sins.trials.TrialRow`; ``config_digest`` differs between every two
+#: (:class:`sins.agent.trials.TrialRow`; ``config_digest`` differs between every two
 #: configurations, so it would alias the real factors) and a sweep's ``learner``, ``cell``.
 MEASUREMENT_COLUMNS: frozenset[str] = frozenset(
     {"learner", "cell", *OUTCOME_COLUMNS, *BOOKKEEPING_COLUMNS}

@@ -50,9 +50,9 @@ from sins.analysis.natural import natural_coefficients
 from sins.analysis.notes import Notes
 from sins.analysis.ols import coefficient_table, fit_ols, regression_anova, term_anova
 from sins.analysis.options import AnalysisOptions
-from sins.analysis.outcome import Outcome
 from sins.analysis.profiles import best_cell, case_profile, cell_label, learning_curve
 from sins.analysis.report import write_report
+from sins.analysis.result import Outcome
 from sins.analysis.single import compare_all, single_factor_fits
 from sins.analysis.subsets import all_subsets, best_subsets
 from sins.analysis.surface import SurfacePoint, solve_point, stationary_law, surface_table

@@ -25,7 +25,7 @@ from scipy import stats
 from sins.analysis.data import Study
 from sins.analysis.design import Standardisation
 from sins.analysis.ols import OLSFit
-from sins.analysis.outcome import Outcome
+from sins.analysis.result import Outcome
 from sins.analysis.surface import SurfacePoint, contour_grid
 from sins.fileio import atomic_write_bytes
 

@@ -24,7 +24,7 @@ import pandas as pd
 import sins
 from sins.analysis import markdown as md
 from sins.analysis import plots, verdicts
-from sins.analysis.outcome import ANALYSES, Outcome
+from sins.analysis.result import ANALYSES, Outcome
 from sins.analysis.summary import summary_items
 from sins.fileio import atomic_write_text
 

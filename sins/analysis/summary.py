@@ -14,7 +14,7 @@ from sins.analysis import markdown as md
 from sins.analysis import verdicts
 from sins.analysis.data import EXPERIENCE
 from sins.analysis.markdown import fmt_measure, fmt_num, fmt_p
-from sins.analysis.outcome import Outcome
+from sins.analysis.result import Outcome
 
 _WORDS = {
     "time": "time to goal",

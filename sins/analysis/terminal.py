@@ -13,7 +13,7 @@ from rich.table import Table
 from sins.analysis import markdown as md
 from sins.analysis import verdicts
 from sins.analysis.markdown import P_COLUMNS, fmt_num, fmt_p
-from sins.analysis.outcome import ANALYSES, Outcome
+from sins.analysis.result import ANALYSES, Outcome
 from sins.analysis.summary import summary_items
 
 

@@ -11,7 +11,7 @@ import pandas as pd
 
 from sins.analysis import markdown as md
 from sins.analysis.markdown import fmt_level, fmt_measure, fmt_num, fmt_p
-from sins.analysis.outcome import Outcome
+from sins.analysis.result import Outcome
 from sins.analysis.surface import FLAT, MAXIMUM, MINIMUM, RIDGE, SADDLE, SurfacePoint
 
 _VERDICT_WORDS = {

@@ -36,7 +36,7 @@ array              shape / dtype                meaning
 =================  ===========================  =========================================
 
 The ``dead_ends_*`` members are what a learner's avoid-past memory keeps between trials
-(``navigator.avoid_past.keep: dead-ends``; :class:`sins.navigator.DeadEnds`), so that a
+(``navigator.avoid_past.keep: dead-ends``; :class:`sins.agent.avoid_past.DeadEnds`), so that a
 run continued from the library continues them too. They are of one world: a library
 used in another starts that world's afresh (:meth:`CaseLibrary.dead_ends_at`).
 
@@ -60,7 +60,9 @@ from numpy.typing import NDArray
 from pydantic import ValidationError
 
 from sins import __version__
-from sins.cbr.perception import INPUT_NAMES, J
+from sins.agent.avoid_past import DeadEnds
+from sins.agent.params import PARAM_NAMES
+from sins.agent.perception import INPUT_NAMES, J
 from sins.config import (
     MAX_LIBRARY_MEMORY,
     MAX_PAST_CELLS,
@@ -70,8 +72,6 @@ from sins.config import (
 )
 from sins.errors import InputError, param
 from sins.fileio import atomic_write_bytes, check_regular_file
-from sins.navigator import DeadEnds
-from sins.params import PARAM_NAMES
 
 LIBRARY_FORMAT = "sins-library"
 LIBRARY_VERSION = 2
@@ -175,10 +175,10 @@ class CaseLibrary:
         self.dead_ends = DeadEnds()
         """What the learner's avoid-past memory keeps between trials (module docstring)."""
         self.dead_ends_place = ""
-        """Where :attr:`dead_ends` are (:func:`sins.trials.dead_end_place`; ``""``: none)."""
+        """Where :attr:`dead_ends` are (:func:`sins.agent.trials.dead_end_place`; ``""``: none)."""
 
     def dead_ends_at(self, place: str) -> DeadEnds:
-        """The dead ends of ``place`` (:func:`sins.trials.dead_end_place`): those held if
+        """The dead ends of ``place`` (:func:`sins.agent.trials.dead_end_place`): those held if
         they are of ``place``, else new empty ones, which replace them."""
         if place != self.dead_ends_place:
             self.dead_ends, self.dead_ends_place = DeadEnds(), place

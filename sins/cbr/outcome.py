@@ -3,7 +3,7 @@ object chosen by ``cbr.motion``.
 
 ρ = min(1, α·collisions + β·(v_max − v)/v_max) in [0, 1] (``learning.outcome``); the
 rules differ in what the interval's "velocity" ``v`` is. A rule sees the interval's
-:class:`~sins.cbr.perception.Perceiver` at the end of the interval, and is told when a
+:class:`~sins.agent.perception.Perceiver` at the end of the interval, and is told when a
 trial begins (a rule may keep state across the intervals of one trial).
 """
 
@@ -14,8 +14,8 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from sins.agent.perception import Perceiver
 from sins.cbr import learning
-from sins.cbr.perception import Perceiver
 from sins.config import CBRConfig
 
 

@@ -8,10 +8,10 @@ from typing import Any
 
 import numpy as np
 
+from sins.agent.params import PARAM_LABELS, PARAM_NAMES
+from sins.agent.perception import INPUT_LABELS, INPUT_NAMES
 from sins.cbr.library import CaseLibrary
-from sins.cbr.perception import INPUT_LABELS, INPUT_NAMES
 from sins.errors import InputError, param
-from sins.params import PARAM_LABELS, PARAM_NAMES
 
 #: What the columns of :func:`library_summary`'s rows mean (shown under the table).
 COLUMNS_CAPTION = (

@@ -17,8 +17,8 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from sins.agent.params import PARAM_NAMES
 from sins.errors import InputError
-from sins.params import PARAM_NAMES
 
 if TYPE_CHECKING:
     import pandas as pd

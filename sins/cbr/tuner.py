@@ -36,16 +36,17 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from sins.body import Body, Percept
+from sins.agent.body import Body, Percept
+from sins.agent.params import Scale, SchemaParams, clip_unit, denormalise, normalise
+from sins.agent.perception import J, Perceiver
 from sins.cbr import learning
 from sins.cbr.exploration import Match, Trial, accepts, exploration_rules
+from sins.cbr.history import History
 from sins.cbr.library import CaseLibrary, D, K, LibraryShape
 from sins.cbr.outcome import outcome_rule
-from sins.cbr.perception import History, J, Perceiver
 from sins.cbr.retrieve import _scan, retrieve
 from sins.cbr.trace import CycleRecord
 from sins.config import SinsConfig
-from sins.params import Scale, SchemaParams, clip_unit, denormalise, normalise
 
 log = logging.getLogger(__name__)
 

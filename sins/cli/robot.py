@@ -50,7 +50,7 @@ def parse_goal(text: str) -> tuple[float, float]:
 
 
 def _check_speedup(value: float) -> None:
-    from sins.robot.config import MAX_SPEEDUP
+    from sins.robot.configure import MAX_SPEEDUP
 
     check_number(value, "--speedup", 0.0, MAX_SPEEDUP, low_open=True)
 
@@ -160,7 +160,7 @@ def robot(
         return
     from sins.config import MAX_SEED, MAX_TRIALS, TrialConfig, check_field, load_config
     from sins.robot.calibration import load_calibration
-    from sins.robot.config import MAX_WHEEL_SPEED, robot_config
+    from sins.robot.configure import MAX_WHEEL_SPEED, robot_config
     from sins.robot.emuworld import load_emu_world
     from sins.robot.session import RobotTrialsRequest, run_robot_trials
 

@@ -1,4 +1,4 @@
-"""``sins run WORLD_FILE``: trials of one agent in one world (:mod:`sins.run`)."""
+"""``sins run WORLD_FILE``: trials of one agent in one world (:mod:`sins.runner`)."""
 
 from __future__ import annotations
 
@@ -24,8 +24,8 @@ from sins.errors import InputError
 def parse_params(text: str) -> dict[str, float]:
     """``--params`` as ``0.5,1.5,0.5,10`` or ``obstacle_gain=0.5,goal_gain=1.5`` (short
     names ``Go, Gg, Gn, Pn`` work too)."""
+    from sins.agent.params import PARAM_NAMES
     from sins.config import ParamsConfig, check_field
-    from sins.params import PARAM_NAMES
 
     short = dict(zip(("go", "gg", "gn", "pn"), PARAM_NAMES, strict=True))
     parts = [p.strip() for p in text.split(",") if p.strip()]
@@ -147,7 +147,7 @@ def run(
     from sins.config import MAX_SEED, MAX_TRIALS, TrialConfig, check_field, check_number
     from sins.errors import LockBusy
     from sins.filekind import FileKind
-    from sins.run import RunRequest, execute_run, prepare_run
+    from sins.runner import RunRequest, execute_run, prepare_run
 
     check_kind(world_file, FileKind.WORLD)
     for path, kind in ((config, FileKind.CONFIG), (library, FileKind.LIBRARY)):
@@ -234,7 +234,7 @@ def run(
 
 
 def _interrupted_line(prepared: Any) -> str:
-    """What Ctrl-C left (a :class:`sins.run.PreparedRun`), and whether the same command
+    """What Ctrl-C left (a :class:`sins.runner.PreparedRun`), and whether the same command
     can continue it."""
     done = prepared.trials_done()
     asked = prepared.request.trials
@@ -245,7 +245,7 @@ def _interrupted_line(prepared: Any) -> str:
 
 
 def summary_lines(summary: Any) -> list[str]:
-    """What a run wrote (a :class:`sins.run.RunSummary`), one line per file."""
+    """What a run wrote (a :class:`sins.runner.RunSummary`), one line per file."""
     now, before = len(summary.rows), summary.done_before
     n = now + before
     counts = f"{n} trial{'' if n == 1 else 's'}"

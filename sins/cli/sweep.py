@@ -26,7 +26,7 @@ from sins.cli.support import (
     safe,
     sigterm_as_interrupt,
 )
-from sins.sweep.run import SweepProgress, SweepSummary
+from sins.sweep.execute import SweepProgress, SweepSummary
 
 
 def default_out(grid: Path) -> Path:
@@ -158,7 +158,7 @@ def _sweep(
     batch: int | None = None,
 ) -> None:
     from sins.filekind import FileKind
-    from sins.sweep.run import run_sweep
+    from sins.sweep.execute import run_sweep
 
     check_kind(grid, FileKind.GRID)
     target = out if out is not None else default_out(grid)

@@ -1,15 +1,15 @@
 """The batched engine: many learners' trials advanced in lockstep in one process.
 
 * :class:`Learner` — one learner's job: a world, a configuration, a tuner carried through
-  ``trials`` trials seeded ``seed`` (what :func:`sins.trials.iter_trials` takes).
+  ``trials`` trials seeded ``seed`` (what :func:`sins.agent.trials.iter_trials` takes).
 * :func:`iter_lockstep` — every learner at once, one step for all of them per loop: each
   world's robots share one pymunk space (:class:`sins.sim.fleet.Fleet`), the sonar of all
   of them is one ray-casting call, the motor schemas one kernel call
-  (:func:`sins.navigator.schemas`), the bookkeeping one more
-  (:func:`sins.trial.arrive_kernel`). Tuners see each step's percept as they do in
-  :class:`sins.trial.TrialRun`. A learner whose trial ends starts its next trial at once.
+  (:func:`sins.agent.navigator.schemas`), the bookkeeping one more
+  (:func:`sins.agent.trial.arrive_kernel`). Tuners see each step's percept as they do in
+  :class:`sins.agent.trial.TrialRun`. A learner whose trial ends starts its next trial at once.
 
-A learner's rows are identical to :func:`sins.trials.iter_trials`' for the same seed,
+A learner's rows are identical to :func:`sins.agent.trials.iter_trials`' for the same seed,
 whatever else runs beside it: the kernels are the scalar path's own, batches of one there.
 """
 

@@ -1,4 +1,4 @@
-"""Trials in lockstep: the loop of :class:`sins.trial.TrialRun` for many robots of one world.
+"""Trials in lockstep: the loop of :class:`sins.agent.trial.TrialRun` for many robots of one world.
 
 A :class:`Lanes` holds ``size`` lanes; a lane runs one trial at a time, each with its own
 tuner, random streams, goal, time limit and observer. :meth:`Lanes.step` is one step of
@@ -8,9 +8,9 @@ fleet), sense (one ray cast for the whole fleet) and book where each robot arriv
 calls the kernels ``TrialRun`` calls on a batch of one, in the same order, so a trial's
 numbers are the same in a lane as alone.
 
-Tuners that perceive only between interval ends (:class:`sins.trial.IntervalTuner`,
+Tuners that perceive only between interval ends (:class:`sins.agent.trial.IntervalTuner`,
 high-level inputs) are not called every step: their perceivers become rows of the lanes'
-:class:`~sins.cbr.perception.PerceptionBatch`, every step of all of them is one kernel
+:class:`~sins.agent.perception.PerceptionBatch`, every step of all of them is one kernel
 call, and their ``end_interval`` runs when an interval ends.
 """
 
@@ -20,21 +20,12 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from sins.body import Percept
-from sins.cbr.perception import PerceptionBatch
-from sins.config import NavigatorConfig, RobotConfig
-from sins.navigator import (
-    DeadEnds,
-    NoiseDirections,
-    PastMemory,
-    SchemaOutput,
-    away_vectors,
-    schemas,
-)
-from sins.params import SchemaParams
-from sins.sim.fleet import Fleet
-from sins.sim.world import World
-from sins.trial import (
+from sins.agent.avoid_past import DeadEnds, PastMemory
+from sins.agent.body import Percept
+from sins.agent.navigator import NoiseDirections, SchemaOutput, away_vectors, schemas
+from sins.agent.params import SchemaParams
+from sins.agent.perception import PerceptionBatch
+from sins.agent.trial import (
     IntervalTuner,
     StaticTuner,
     StepObserver,
@@ -43,6 +34,9 @@ from sins.trial import (
     arrive_kernel,
     path_capacity,
 )
+from sins.config import NavigatorConfig, RobotConfig
+from sins.sim.fleet import Fleet
+from sins.sim.world import World
 
 
 @numba.njit(cache=True)
@@ -131,7 +125,7 @@ class LaneError(Exception):
 
 
 class LaneBody:
-    """One lane of a fleet as a :class:`sins.body.Body`: what a tuner's ``begin_trial``
+    """One lane of a fleet as a :class:`sins.agent.body.Body`: what a tuner's ``begin_trial``
     reads (the step, speed limit and a percept). The engine drives it, not the tuner."""
 
     def __init__(self, lanes: Lanes, lane: int) -> None:
@@ -255,9 +249,9 @@ class Lanes:
         kept: DeadEnds | None = None,
     ) -> Percept:
         """Start a trial in ``lane`` (a fresh robot at the start): what
-        :func:`sins.trials.run_one_trial` does with ``body_rng`` and ``agent_rng``, up to
+        :func:`sins.agent.trials.run_one_trial` does with ``body_rng`` and ``agent_rng``, up to
         ``TrialRun.begin``. Returns the first percept. ``kept``: what the learner's
-        avoid-past memory carries between trials (:func:`sins.trials.drive_trial`); the
+        avoid-past memory carries between trials (:func:`sins.agent.trials.drive_trial`); the
         trial begins with it, and :meth:`finish` updates it."""
         if self.live[lane]:
             raise RuntimeError(f"lane {lane} is running a trial")

@@ -1,4 +1,4 @@
-"""Learners in lockstep: :func:`sins.trials.iter_trials` for many learners at once.
+"""Learners in lockstep: :func:`sins.agent.trials.iter_trials` for many learners at once.
 
 Learners of one world, robot and navigator share a :class:`~sins.engine.lanes.Lanes`, one
 lane each. Each learner's trials run in order in its lane, each with the random streams
@@ -16,12 +16,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sins.agent.avoid_past import DeadEnds
+from sins.agent.trial import StepObserver, Tuner
+from sins.agent.trials import TrialRecord, kept_memory, library_profile, trial_rng
 from sins.config import SinsConfig
 from sins.engine.lanes import LaneError, Lanes
-from sins.navigator import DeadEnds
 from sins.sim.world import World
-from sins.trial import StepObserver, Tuner
-from sins.trials import TrialRecord, kept_memory, library_profile, trial_rng
 
 MAX_BATCH = 4096
 """Most learners one lockstep run takes (each holds a robot, a path buffer and a tuner)."""
@@ -31,7 +31,7 @@ MAX_BATCH = 4096
 class Learner:
     """One learner: ``tuner`` carried through ``trials`` trials in ``world`` under
     ``config``, seeded ``seed``, after ``experience_start`` trials of experience (a
-    library loaded from disk) — the arguments of :func:`sins.trials.iter_trials`.
+    library loaded from disk) — the arguments of :func:`sins.agent.trials.iter_trials`.
     ``observers`` maps a trial number (1-based) to a step observer."""
 
     world: World
@@ -43,7 +43,7 @@ class Learner:
     observers: Mapping[int, StepObserver] | None = None
     kept: DeadEnds | None = None
     """What the avoid-past memory carries between the learner's trials (default: a new
-    :func:`~sins.trials.kept_memory`, as ``iter_trials`` makes)."""
+    :func:`~sins.agent.trials.kept_memory`, as ``iter_trials`` makes)."""
 
 
 class LearnerError(Exception):
@@ -155,7 +155,7 @@ def _group_key(learner: Learner) -> tuple[str, str, str]:
 def iter_lockstep(learners: Sequence[Learner]) -> Iterator[tuple[int, TrialRecord]]:
     """Run every learner's trials at once, yielding ``(index, record)`` as each trial
     ends: ``index`` into ``learners``, ``record`` exactly what
-    :func:`sins.trials.iter_trials` yields for that learner alone (``wall_time`` aside:
+    :func:`sins.agent.trials.iter_trials` yields for that learner alone (``wall_time`` aside:
     the real time the trial took among the others). A learner's records come in trial
     order; learners of one world, robot and navigator share a fleet."""
     if not 0 <= len(learners) <= MAX_BATCH:

@@ -28,8 +28,8 @@ from sins.config import MAX_ROBOT_RADIUS, ROBOT_RADIUS, check_number, parse_yaml
 from sins.errors import InputError, param
 from sins.maps.geometry import walls_from_grid
 from sins.maps.ros import OccupancyMap, read_map
-from sins.sim.body import WALL_RADIUS
 from sins.sim.generate import MAX_GRID_CELLS
+from sins.sim.simbody import WALL_RADIUS
 from sins.sim.world import (
     MAX_ARENA_SIZE,
     MapMeta,

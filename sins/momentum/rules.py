@@ -22,9 +22,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from sins.agent.params import PARAM_NAMES, clip_unit
 from sins.config import MomentumConfig, ParamDeltas
 from sins.momentum.situation import Situation
-from sins.params import PARAM_NAMES, clip_unit
 
 Table = dict[Situation, NDArray[np.float64]]
 """Situation → ``(4, 2)`` ``[low, high]`` per gain in ``PARAM_NAMES`` order."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from enum import Enum
 
-from sins.cbr.perception import Perceiver
+from sins.agent.perception import Perceiver
 from sins.config import MomentumConfig
 
 

@@ -7,12 +7,12 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from sins.body import Body, Percept
-from sins.cbr.perception import Perceiver
+from sins.agent.body import Body, Percept
+from sins.agent.params import Scale, SchemaParams, clip_unit, denormalise, normalise
+from sins.agent.perception import Perceiver
 from sins.config import SinsConfig
 from sins.momentum.rules import adjust, delta_table
 from sins.momentum.situation import Situation, interval_situation
-from sins.params import Scale, SchemaParams, clip_unit, denormalise, normalise
 
 MODE = "momentum"
 """The ``mode`` column of Learning Momentum's trials."""
@@ -101,7 +101,7 @@ class MomentumTuner:
 
     def _set(self, unit: NDArray[np.float64]) -> None:
         # On floats: the same operations as np.clip and denormalise, bit for bit, for a
-        # fraction of their cost on four values (sins.params.Scale)
+        # fraction of their cost on four values (sins.agent.params.Scale)
         values = clip_unit(unit.tolist())
         self._unit = np.array(values)
         self._params = self._scale.params(values)

@@ -12,7 +12,7 @@ puts each finding beside the paper's with a verdict.
 """
 
 from sins.reproduce.plan import Plan, PlanSize, Stage, build_plan
-from sins.reproduce.run import ReproduceProgress, Reproduction, reproduce
+from sins.reproduce.stages import ReproduceProgress, Reproduction, reproduce
 from sins.reproduce.verdicts import Verdict
 
 __all__ = ["Plan", "PlanSize", "ReproduceProgress", "Reproduction", "Stage", "Verdict",

@@ -51,7 +51,7 @@ def emulated_config(base: dict[str, Any], fixed: bool = False) -> Any:
     ``fixed``, the same start without the adaptation and learning module."""
     from sins.config import SinsConfig, parse_model, resolve_preset
     from sins.robot.calibration import default_calibration
-    from sins.robot.config import robot_config
+    from sins.robot.configure import robot_config
 
     cfg = parse_model(SinsConfig, resolve_preset(dict(base), "plan"), "plan")
     cfg = cfg.model_copy(update={

@@ -21,11 +21,11 @@ PATHS_SEED = ROOT_SEED + 1000
 
 def run_paths(plan: Plan, stage: Stage, out: Path, study1: Any) -> Any:
     """Run the fixed and the learned navigator on study 1's world; save their paths."""
+    from sins.agent.trials import iter_trials, static_tuner
     from sins.cbr.tuner import SinsTuner
     from sins.config import SinsConfig, parse_model, resolve_preset
     from sins.reproduce.plan import StageResult
     from sins.sim.world import load_world
-    from sins.trials import iter_trials, static_tuner
 
     worlds = sorted((study1.directory / "worlds").glob("*.yaml"))
     world = load_world(worlds[0])

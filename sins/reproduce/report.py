@@ -649,8 +649,8 @@ def select_best_converges_faster(paper_rate: float, select_best: Comparison,
 
 
 def _library_stats(directory: Path) -> pd.DataFrame:
+    from sins.agent.params import PARAM_NAMES
     from sins.cbr.library import load_library
-    from sins.params import PARAM_NAMES
 
     rows = []
     trials = pd.read_csv(directory / "trials.csv")

@@ -11,8 +11,8 @@ Modules and their public names:
 * ``sins.robot.kinematics`` — ``holonomic_to_wheels``, ``WheelRateLimiter``, ``DriveLimits``;
 * ``sins.robot.clock`` — ``Clock``, ``WallClock``;
 * ``sins.robot.driver`` — ``CreateDriver`` (watchdog, safe shutdown), ``open_serial``;
-* ``sins.robot.body`` — ``CreateBody``, the ``Body`` protocol over the driver;
-* ``sins.robot.config`` — ``robot_config``: SINS settings fitted to the Create's sensors;
+* ``sins.robot.createbody`` — ``CreateBody``, the ``Body`` protocol over the driver;
+* ``sins.robot.configure`` — ``robot_config``: SINS settings fitted to the Create's sensors;
 * ``sins.robot.session`` — ``run_robot_trials``, ``RobotTrialsRequest`` (study 3);
 * ``sins.robot.plots`` — ``plot_trial_path``, ``plot_study``;
 * ``sins.robot.monitor`` — ``watch_sensors``: the sensors in Passive mode (calibration);

@@ -6,8 +6,8 @@
    is in Passive mode, so it may be lifted and carried back to the start;
 2. arms it (Safe mode, stream on) and zeroes odometry: the start frame is the trial's;
 3. runs one trial of the SINS agent towards the goal — the simulator's trial loop,
-   :func:`sins.trials.iter_trials`, with steps 1–2 as its body factory, so trial
-   ``k`` has the random stream and the ``trials.csv`` row (:class:`~sins.trials.TrialRow`,
+   :func:`sins.agent.trials.iter_trials`, with steps 1–2 as its body factory, so trial
+   ``k`` has the random stream and the ``trials.csv`` row (:class:`~sins.agent.trials.TrialRow`,
    world ``create2``) a simulated trial would have;
 4. stops it and returns to Passive, saves the library (atomically), appends the trial's
    row to ``OUT/trials.csv`` (so ``sins analyze`` works on it) and draws
@@ -41,7 +41,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from sins.body import Percept
+from sins.agent.body import Percept
+from sins.agent.navigator import SchemaOutput
+from sins.agent.params import SchemaParams
+from sins.agent.trial import StepObserver, TrialResult, VirtualCollisions
+from sins.agent.trials import iter_trials, write_trials_csv
 from sins.cbr.library import CaseLibrary, LibraryShape, load_library, save_library
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig
@@ -53,17 +57,13 @@ from sins.fileio import (
     missing_directories,
     remove_empty_directories,
 )
-from sins.navigator import SchemaOutput
-from sins.params import SchemaParams
 from sins.resume import commit_trial, continue_results, discard_pending, remove_temps
-from sins.robot.body import CreateBody
 from sins.robot.calibration import Calibration
 from sins.robot.clock import Clock, WallClock
+from sins.robot.createbody import CreateBody
 from sins.robot.driver import CreateDriver, DriverStats
 from sins.robot.emuworld import EmuWorld
 from sins.robot.plots import RoomMap, plot_study, plot_trial_path
-from sins.trial import StepObserver, TrialResult, VirtualCollisions
-from sins.trials import iter_trials, write_trials_csv
 from sins.tuners import check_library_use, make_tuner, tuner_kind, tuner_mode
 
 logger = logging.getLogger(__name__)
@@ -220,7 +220,7 @@ def run_robot_trials(
 
     Args:
         request: port, goal, trials, library, output, seed, mode.
-        config: the SINS configuration (see :func:`sins.robot.config.robot_config`).
+        config: the SINS configuration (see :func:`sins.robot.configure.robot_config`).
         calibration: the robot's calibration.
         wait_for_operator: called before each trial.
         on_trial: called with each trial's ``trials.csv`` row.
@@ -381,7 +381,7 @@ def _run_trials(
     clock: Clock | None,
     driver_factory: DriverFactory,
 ) -> RobotRunSummary:
-    """The trials on the opened robot: :func:`sins.trials.iter_trials`, the loop of
+    """The trials on the opened robot: :func:`sins.agent.trials.iter_trials`, the loop of
     every body, with the robot as the body factory; rows, library and plots after each."""
     # SINS learns in its library; the fixed navigator and Learning Momentum keep none.
     tuner = make_tuner(config, loaded)

@@ -22,11 +22,11 @@ The format of grid files and results is documented in ``docs/sweep.md``.
 """
 
 from sins.sweep.cells import cell_stats
+from sins.sweep.execute import CellSummary, SweepProgress, SweepSummary, WorkerStats, run_sweep
 from sins.sweep.executors import DaskCluster, Executor, LocalPool, make_executor
 from sins.sweep.grid import Cell, Factor, Grid, GridFile, identity_diff, load_grid
 from sins.sweep.manifest import new_manifest
 from sins.sweep.results import ResultsDir
-from sins.sweep.run import CellSummary, SweepProgress, SweepSummary, WorkerStats, run_sweep
 from sins.sweep.seeding import cell_identity, learner_seed
 from sins.sweep.tasks import LearnerResult, LearnerTask, run_learner, sweep_columns
 from sins.sweep.worlds import ClutterWorlds, GridWorld, world_digest

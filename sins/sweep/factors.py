@@ -32,7 +32,7 @@ STANDARD_COLUMNS: Mapping[str, str] = {
     "cbr.adaptation": "adaptation",
     "cbr.reward": "reward",
 }
-"""Factor paths already reported by :data:`sins.trials.TRIAL_COLUMNS`, and their column."""
+"""Factor paths already reported by :data:`sins.agent.trials.TRIAL_COLUMNS`, and their column."""
 
 NOT_FACTORS: frozenset[str] = frozenset({"version"})
 """Fields that are bookkeeping, never a factor."""

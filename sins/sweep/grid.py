@@ -34,6 +34,7 @@ import numpy as np
 import yaml
 from pydantic import Field, ValidationError, model_validator
 
+from sins.agent.trials import TRIAL_COLUMNS
 from sins.config import (
     MAX_SEED,
     MAX_TIME_LIMIT,
@@ -47,12 +48,11 @@ from sins.config import (
     resolve_preset,
 )
 from sins.errors import InputError
-from sins.sim.body import SimBody
+from sins.sim.simbody import SimBody
 from sins.sim.world import check_goal_tolerance
 from sins.sweep.factors import check_path, column_name, csv_value, get_path, json_value, set_path
 from sins.sweep.seeding import cell_identity, learner_seed
 from sins.sweep.worlds import GridWorld, count_worlds, resolve_worlds
-from sins.trials import TRIAL_COLUMNS
 
 GRID_VERSION = 1
 
@@ -146,7 +146,7 @@ class Grid:
 
     @property
     def extra_columns(self) -> tuple[str, ...]:
-        """Factor columns that ``sins.trials.TRIAL_COLUMNS`` does not already hold."""
+        """Factor columns that ``sins.agent.trials.TRIAL_COLUMNS`` does not already hold."""
         return tuple(f.column for f in self.factors if f.column not in TRIAL_COLUMNS)
 
     @property

@@ -26,10 +26,10 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+from sins.agent.trials import rows_to_csv
 from sins.errors import InputError, RunFailure, param
 from sins.fileio import atomic_open, atomic_write_bytes, atomic_write_text, file_lock
 from sins.sweep.tasks import LearnerResult
-from sins.trials import rows_to_csv
 
 MANIFEST = "manifest.json"
 GRID = "grid.yaml"

@@ -10,7 +10,7 @@ JSON of the full configuration and the world digest). So adding a level to a fac
 reordering factors or running a cell in another grid does not reseed any other cell: the
 same configuration in the same world with the same root seed always gets the same
 learners. The seed is a 63-bit integer (it fits CSV readers' int64) and is what
-``sins.trials.iter_trials`` takes: ``sins run WORLD --seed SEED --trials N`` with the
+``sins.agent.trials.iter_trials`` takes: ``sins run WORLD --seed SEED --trials N`` with the
 cell's configuration replays one learner exactly.
 """
 

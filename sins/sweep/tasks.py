@@ -20,13 +20,13 @@ from typing import Any
 
 import psutil
 
+from sins.agent.trials import TRIAL_COLUMNS
 from sins.cbr.library import library_bytes
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig
 from sins.engine import MAX_BATCH, Learner, iter_lockstep
 from sins.sim.world import World
 from sins.sweep.grid import Grid
-from sins.trials import TRIAL_COLUMNS
 from sins.tuners import make_tuner, tuner_mode
 
 MODE = "learning"
@@ -118,7 +118,7 @@ def run_learners(
     tuner of the kind its configuration asks for (:func:`sins.tuners.make_tuner`: SINS,
     Learning Momentum with ``tuner: momentum``, the fixed navigator when ``cbr.enabled``
     is false) through ``task.trials`` trials seeded ``task.seed``: each learner's rows are
-    those of ``sins.trials.iter_trials`` for it alone, whatever the batch. ``report``
+    those of ``sins.agent.trials.iter_trials`` for it alone, whatever the batch. ``report``
     hears of each trial as it ends; it cannot change what is computed.
 
     The results come in the batch's order. A learner's ``wall_time`` and ``cpu_time`` are

@@ -20,11 +20,11 @@ from matplotlib.patches import Circle, Rectangle
 from numpy.typing import NDArray
 from PIL import Image
 
-from sins.body import Percept
+from sins.agent.body import Percept
+from sins.agent.navigator import SchemaOutput
+from sins.agent.params import SchemaParams
 from sins.errors import InputError, param
 from sins.fileio import atomic_write_bytes
-from sins.navigator import SchemaOutput
-from sins.params import SchemaParams
 from sins.sim.world import World
 from sins.viz.plots import draw_world
 

@@ -188,7 +188,7 @@ def plot_trace(frame: Any, path: Path, experience: int | None = None) -> None:
     use, the reward 1 − ρ with bad intervals shaded and the learning decisions marked,
     and the case in use. ``frame`` is a trace (:func:`sins.cbr.trace.read_trace`);
     ``experience`` picks the trial (default: the last in the trace)."""
-    from sins.params import PARAM_LABELS, PARAM_NAMES
+    from sins.agent.params import PARAM_LABELS, PARAM_NAMES
 
     n_params = len(PARAM_NAMES)
     trials = sorted(int(e) for e in frame["experience"].unique())

@@ -202,14 +202,14 @@ def test_blank_clutter_of_hand_made_worlds_is_not_a_factor(tmp_path: Path) -> No
 
 def _with_run_columns(trials: pd.DataFrame, goal_gain: float = 1.25,
                       digest: str = "0123456789ab") -> pd.DataFrame:
-    """``trials`` with the columns sins.trials.TrialRow adds to the synthetic ones."""
+    """``trials`` with the columns sins.agent.trials.TrialRow adds to the synthetic ones."""
     return trials.assign(obstacle_gain=0.5, goal_gain=goal_gain, noise_gain=0.5,
                          noise_persistence=10.5, config_digest=digest)
 
 
 def test_the_trials_csv_that_sins_run_writes(tmp_path: Path) -> None:
-    """The real column set (sins.trials.TRIAL_COLUMNS): no learner, blank clutter."""
-    from sins.trials import TRIAL_COLUMNS
+    """The real column set (sins.agent.trials.TRIAL_COLUMNS): no learner, blank clutter."""
+    from sins.agent.trials import TRIAL_COLUMNS
 
     trials = _with_run_columns(make_single_run(4, experiences=12))
     trials["clutter"] = ""

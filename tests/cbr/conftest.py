@@ -1,4 +1,4 @@
-"""Fixtures for the CBR tests: percepts built by hand, small libraries, npz writers."""
+"""Fixtures for the CBR tests: small libraries, npz writers (percepts: tests/conftest.py)."""
 
 from __future__ import annotations
 
@@ -10,43 +10,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sins.body import Percept
 from sins.cbr.library import CaseLibrary, LibraryShape
 from sins.config import CBRConfig, RangesConfig
-
-N_SENSORS = 24
-MAX_RANGE = 8.0
-RING = np.arange(N_SENSORS) * (2.0 * np.pi / N_SENSORS)
-"""Absolute bearings of a 24-sensor ring of a robot facing +x."""
-
-
-def make_percept(
-    x: float,
-    y: float,
-    *,
-    near: int = 0,
-    near_range: float = 1.0,
-    ranges: np.ndarray | None = None,
-    bearings: np.ndarray | None = None,
-    contacts: int = 0,
-    time: float = 0.0,
-    max_range: float = MAX_RANGE,
-) -> Percept:
-    """A percept at ``(x, y)``; by default a 24-sensor ring seeing nothing, or, with
-    ``near = k``, its first ``k`` sensors reading ``near_range``."""
-    if ranges is None:
-        ranges = np.full(N_SENSORS, max_range)
-        ranges[:near] = near_range
-    if bearings is None:
-        bearings = RING.copy()
-    return Percept(
-        time=time,
-        pose=np.array([x, y, 0.0]),
-        ranges=np.asarray(ranges, dtype=np.float64),
-        bearings=np.asarray(bearings, dtype=np.float64),
-        max_range=max_range,
-        contacts=contacts,
-    )
 
 
 def small_shape(
@@ -108,12 +73,6 @@ def member_data_offset(path: Path, member: str) -> tuple[int, int]:
 
 # Helpers are handed out as session-scoped fixtures (test modules cannot import this
 # conftest by name, and session scope keeps hypothesis's fixture health check quiet).
-
-
-@pytest.fixture(scope="session")
-def percept() -> Callable[..., Percept]:
-    """``percept(x, y, near=…, contacts=…)``: see :func:`make_percept`."""
-    return make_percept
 
 
 @pytest.fixture(scope="session")

@@ -10,9 +10,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from sins.agent.params import Scale, SchemaParams, clip_unit, denormalise
+from sins.agent.perception import Perceiver
 from sins.cbr import learning
-from sins.cbr.perception import Perceiver
-from sins.params import Scale, SchemaParams, clip_unit, denormalise
 
 EDGES = np.array([0.0, -0.0, 1.0, 0.5, -1e-300, 1.0 + 2**-52, 1.0 - 2**-53, 2.0, -3.0, 0.125])
 

@@ -11,6 +11,8 @@ from typing import Any
 import numpy as np
 import pytest
 
+from sins.agent.avoid_past import DeadEnds
+from sins.agent.trials import dead_end_place, iter_trials
 from sins.cbr.library import (
     LIBRARY_VERSION,
     MAX_DEAD_END_TIME,
@@ -20,9 +22,7 @@ from sins.cbr.library import (
 )
 from sins.config import SinsConfig
 from sins.errors import InputError
-from sins.navigator import DeadEnds
 from sins.sim.world import load_world
-from sins.trials import dead_end_place, iter_trials
 from sins.tuners import make_tuner
 
 ROOT = Path(__file__).resolve().parents[2]

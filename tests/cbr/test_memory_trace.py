@@ -10,13 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sins.agent.trials import iter_trials
 from sins.cbr.library import library_bytes
 from sins.cbr.trace import TRACE_COLUMNS, CycleRecord, TraceRecorder, read_trace, trace_csv
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig, TrialConfig, load_config, preset_names
 from sins.errors import InputError
 from sins.sim.world import World
-from sins.trials import iter_trials
 
 
 def config(**cbr: object) -> SinsConfig:

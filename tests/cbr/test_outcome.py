@@ -8,9 +8,9 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from sins.body import Percept
+from sins.agent.body import Percept
+from sins.agent.perception import Perceiver
 from sins.cbr.outcome import BestProgress, Speed, Stuck, TowardsGoal, outcome_rule
-from sins.cbr.perception import Perceiver
 from sins.config import CBRConfig
 
 V_MAX, DT = 0.5, 0.1

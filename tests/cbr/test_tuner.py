@@ -15,14 +15,14 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sins.body import Body, Percept
+from sins.agent.body import Body, Percept
+from sins.agent.params import SchemaParams
+from sins.agent.trials import iter_trials
 from sins.cbr.library import CaseLibrary, LibraryShape, library_bytes
 from sins.cbr.trace import CycleRecord
 from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig, TrialConfig, resolve_preset
-from sins.params import SchemaParams
 from sins.sim.world import World
-from sins.trials import iter_trials
 
 DT = 0.1
 V_MAX = 0.5

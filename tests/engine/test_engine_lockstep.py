@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sins.agent.trials import iter_trials
 from sins.config import SinsConfig, load_config
 from sins.engine import Learner, run_lockstep
 from sins.sim.world import load_world
-from sins.trials import iter_trials
 from sins.tuners import make_tuner
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -9,15 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import sins.cbr.perception as perception
+import sins.agent.navigator as navigator
+import sins.agent.perception as perception
+import sins.agent.trial as trial
 import sins.engine.lanes as lanes
-import sins.navigator as navigator
 import sins.sim.fleet as fleet
-import sins.trial as trial
+from sins.agent.trials import run_one_trial, trial_rng
 from sins.config import SinsConfig
-from sins.sim.body import SimBody
+from sins.sim.simbody import SimBody
 from sins.sim.world import load_world
-from sins.trials import run_one_trial, trial_rng
 from sins.tuners import make_tuner
 
 ROOT = Path(__file__).resolve().parents[2]

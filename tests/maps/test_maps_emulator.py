@@ -9,7 +9,7 @@ import numpy as np
 from map_helpers import TB3_WORLD
 
 from sins.robot.calibration import default_calibration
-from sins.robot.config import robot_config
+from sins.robot.configure import robot_config
 from sins.robot.emulator import Emulator
 from sins.robot.emuworld import load_emu_world
 from sins.robot.session import RobotTrialsRequest, run_robot_trials

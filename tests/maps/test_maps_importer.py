@@ -10,7 +10,7 @@ from map_helpers import TB3_MAP, TB3_WORLD, MapWriter, room
 import sins
 from sins.errors import InputError
 from sins.maps.importer import import_map
-from sins.sim.body import SimBody
+from sins.sim.simbody import SimBody
 from sins.sim.world import load_world, world_to_yaml
 
 TB3_START, TB3_GOAL = (-2.0, -0.5), (1.8, 0.5)

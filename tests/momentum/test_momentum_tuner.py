@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 import pytest
 
-from sins.body import Percept
+from sins.agent.body import Percept
 from sins.config import SinsConfig
 from sins.momentum.situation import Situation
 from sins.momentum.tuner import MomentumTuner

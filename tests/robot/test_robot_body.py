@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from robot_helpers import EmulatorFactory, FakeClock, ScriptedCreate, wait_until
 
-from sins.body import Body
+from sins.agent.body import Body
 from sins.errors import RunFailure
 from sins.robot import oi
-from sins.robot.body import CreateBody
 from sins.robot.calibration import default_calibration
 from sins.robot.clock import Clock, WallClock
+from sins.robot.createbody import CreateBody
 from sins.robot.driver import CreateDriver
 from sins.robot.emulator import Emulator
 from sins.robot.emuworld import EmuWorld

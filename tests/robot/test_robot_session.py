@@ -9,14 +9,14 @@ from pathlib import Path
 import pytest
 from robot_helpers import EmulatorFactory
 
+from sins.agent.trials import TRIAL_COLUMNS, config_digest
 from sins.cbr.library import load_library
 from sins.errors import InputError, RunFailure
 from sins.robot.calibration import default_calibration
-from sins.robot.config import robot_config
+from sins.robot.configure import robot_config
 from sins.robot.emuworld import lab_world
 from sins.robot.faults import FaultKind
 from sins.robot.session import RobotTrialsRequest, run_robot_trials
-from sins.trials import TRIAL_COLUMNS, config_digest
 
 SPEEDUP = 4.0
 CAL = default_calibration()

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from sins.body import Body
+from sins.agent.body import Body
 from sins.config import RobotConfig, SonarConfig
 from sins.errors import InputError
-from sins.sim.body import WALL_RADIUS, SimBody
+from sins.sim.simbody import WALL_RADIUS, SimBody
 from sins.sim.world import World
 
 R = 0.34

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from sins.config import RobotConfig
-from sins.sim.body import SimBody
 from sins.sim.fleet import MAX_FLEET, Fleet
+from sins.sim.simbody import SimBody
 from sins.sim.world import load_world
 
 ROOT = Path(__file__).resolve().parents[2]

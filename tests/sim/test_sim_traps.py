@@ -5,9 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from sins.agent.params import SchemaParams
+from sins.agent.trial import StaticTuner
+from sins.agent.trials import iter_trials
 from sins.config import SinsConfig, parse_yaml
 from sins.errors import InputError
-from sins.params import SchemaParams
 from sins.sim.generate import is_solvable
 from sins.sim.traps import (
     CLEARANCE,
@@ -21,8 +23,6 @@ from sins.sim.traps import (
     trap_polyline,
 )
 from sins.sim.world import world_from_dict, world_to_yaml
-from sins.trial import StaticTuner
-from sins.trials import iter_trials
 
 
 def test_same_seed_same_world_other_seed_other_world() -> None:

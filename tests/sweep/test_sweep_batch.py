@@ -13,7 +13,7 @@ from sins.errors import InputError
 from sins.sim.generate import generate_clutter
 from sins.sim.world import save_world
 from sins.sweep import run_sweep
-from sins.sweep.run import DEFAULT_BATCH, batch_size
+from sins.sweep.execute import DEFAULT_BATCH, batch_size
 
 
 def same_libraries(a: Path, b: Path) -> None:

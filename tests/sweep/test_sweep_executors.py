@@ -74,7 +74,7 @@ def test_any_executor_gives_the_same_results(
     reference: tuple[Path, Path, SweepSummary], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     grid, ref_out, _ = reference
-    monkeypatch.setattr("sins.sweep.run.make_executor", lambda *a: InProcess())
+    monkeypatch.setattr("sins.sweep.execute.make_executor", lambda *a: InProcess())
     summary = run_sweep(
         grid, tmp_path / "o", workers=1, scheduler=None, save_libraries=False, progress=None
     )
@@ -87,7 +87,7 @@ def test_a_failing_learner_is_a_run_failure(
 ) -> None:
     grid, _, _ = reference
     fake: Any = InProcess(fail_on=(0, 1))
-    monkeypatch.setattr("sins.sweep.run.make_executor", lambda *a: fake)
+    monkeypatch.setattr("sins.sweep.execute.make_executor", lambda *a: fake)
     with pytest.raises(RunFailure, match=r"learner 0000-001 \(tiny10 max_cases=5\) failed"):
         run_sweep(
             grid,

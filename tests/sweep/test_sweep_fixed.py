@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pandas as pd
 
+from sins.agent.trials import iter_trials, static_tuner
 from sins.config import SinsConfig
 from sins.sim.world import load_world
 from sins.sweep import load_grid, run_sweep
-from sins.trials import iter_trials, static_tuner
 
 
 def test_a_disabled_cbr_is_the_fixed_navigator(make_grid: Callable[..., Path],

@@ -39,7 +39,7 @@ run_sweep(Path(sys.argv[1]), Path(sys.argv[2]), workers=2, scheduler=None,
 
 HELD_CLI = """
 import runpy, sys, time
-import sins.sweep.run as sweep_run
+import sins.sweep.execute as sweep_run
 
 real = sweep_run.run_sweep
 

@@ -11,11 +11,11 @@ import pandas as pd
 import pytest
 from sweep_helpers import TINY_GRID, ProgressLog, assert_same_results, numeric_rows
 
+from sins.agent.trials import TRIAL_COLUMNS, iter_trials
 from sins.cbr.library import load_library
 from sins.cbr.tuner import SinsTuner
 from sins.errors import InputError
 from sins.sweep import SweepProgress, SweepSummary, load_grid, run_sweep
-from sins.trials import TRIAL_COLUMNS, iter_trials
 
 Reference = tuple[Path, Path, SweepSummary]
 

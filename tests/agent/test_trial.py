@@ -8,13 +8,13 @@ from collections.abc import Sequence
 import numpy as np
 import pytest
 
-from sins.body import Body, Percept
+from sins.agent.body import Body, Percept
+from sins.agent.navigator import Navigator
+from sins.agent.params import SchemaParams
+from sins.agent.trial import StaticTuner, TrialResult, run_trial
+from sins.agent.trials import iter_trials, run_one_trial, trial_rng
 from sins.config import NavigatorConfig, RobotConfig, SinsConfig, SonarConfig, TrialConfig
-from sins.navigator import Navigator
-from sins.params import SchemaParams
-from sins.sim.body import SimBody
-from sins.trial import StaticTuner, TrialResult, run_trial
-from sins.trials import iter_trials, run_one_trial, trial_rng
+from sins.sim.simbody import SimBody
 
 STRAIGHT = SchemaParams(obstacle_gain=0.5, goal_gain=1.5, noise_gain=0.0, noise_persistence=1.0)
 

@@ -1,4 +1,4 @@
-"""The native vector env (sins.engine.vector): env i is a single NavigationEnv seeded
+"""The native vector env (sins.gym.vector): env i is a single NavigationEnv seeded
 seed + i, bit for bit, across episode ends and Gymnasium's next-step autoreset."""
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 
 import sins
 import sins.gym
-from sins.engine.vector import NavigationVectorEnv
 from sins.gym import NavigationEnv
+from sins.gym.vector import NavigationVectorEnv
 from sins.sim.fleet import MAX_FLEET
 from sins.sim.world import World, world_from_dict
 

@@ -10,10 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sins.config import ParamsConfig, SinsConfig, TrialConfig, load_config
-from sins.run import CONFIG_FILE, RunRequest, execute_run, prepare_run
-from sins.sim.world import World
-from sins.trials import (
+from sins.agent.trials import (
     BOOKKEEPING_COLUMNS,
     CONFIG_COLUMNS,
     GAIN_COLUMNS,
@@ -27,6 +24,9 @@ from sins.trials import (
     static_tuner,
     trial_rng,
 )
+from sins.config import ParamsConfig, SinsConfig, TrialConfig, load_config
+from sins.runner import CONFIG_FILE, RunRequest, execute_run, prepare_run
+from sins.sim.world import World
 
 
 def _rows(path: Path) -> list[dict[str, str]]:

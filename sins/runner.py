@@ -29,6 +29,15 @@ from typing import Any
 
 import numpy as np
 
+from sins.agent.trial import StepObserver, Tuner
+from sins.agent.trials import (
+    TRIAL_COLUMNS,
+    config_digest,
+    config_yaml,
+    iter_trials,
+    static_tuner,
+    write_trials_csv,
+)
 from sins.config import SinsConfig, TrialConfig, check_field, load_config, parse_model
 from sins.errors import InputError, param
 from sins.fileio import (
@@ -51,15 +60,6 @@ from sins.resume import (
     write_plan,
 )
 from sins.sim.world import World, check_goal_tolerance, load_world
-from sins.trial import StepObserver, Tuner
-from sins.trials import (
-    TRIAL_COLUMNS,
-    config_digest,
-    config_yaml,
-    iter_trials,
-    static_tuner,
-    write_trials_csv,
-)
 from sins.tuners import LABELS, check_library_use, tuner_kind, tuner_mode
 from sins.tuners import make_tuner as build_tuner
 
@@ -322,7 +322,7 @@ def _other_world_dead_ends(
 ) -> list[str]:
     """A note when the library holds the dead ends of another world (or another memory
     grid): this run keeps this world's instead, and its first save replaces them."""
-    from sins.trials import dead_end_place, keeps_dead_ends
+    from sins.agent.trials import dead_end_place, keeps_dead_ends
 
     library = getattr(tuner, "library", None)
     if library is None or library_path is None or not library.dead_ends_place:
@@ -394,7 +394,7 @@ def prepare_run(
         if path is not None:
             check_writable_directory(path.parent, label)
     # The body checks that the robot fits at the start; build one now to fail early.
-    from sins.sim.body import SimBody
+    from sins.sim.simbody import SimBody
 
     SimBody(world, config.robot, np.random.default_rng(0))
     locks = contextlib.ExitStack()

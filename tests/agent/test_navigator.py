@@ -11,10 +11,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sins.body import Percept
+from sins.agent.body import Percept
+from sins.agent.navigator import Navigator, avoid_obstacles, combine, move_to_goal
+from sins.agent.params import SchemaParams
 from sins.config import NavigatorConfig
-from sins.navigator import Navigator, avoid_obstacles, combine, move_to_goal
-from sins.params import SchemaParams
 
 S, M, BIG = 2.0, 0.2, 100.0
 """Sphere of influence, safety margin and margin magnitude used by the hand computations."""

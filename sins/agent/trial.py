@@ -16,10 +16,10 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from sins.body import Body, Percept
-from sins.cbr.perception import Perceiver
-from sins.navigator import Navigator, SchemaOutput
-from sins.params import SchemaParams
+from sins.agent.body import Body, Percept
+from sins.agent.navigator import Navigator, SchemaOutput
+from sins.agent.params import SchemaParams
+from sins.agent.perception import Perceiver
 
 
 class Tuner(Protocol):

@@ -1,5 +1,5 @@
 """Dead ends kept from trial to trial (``navigator.avoid_past.keep: dead-ends``;
-sins.navigator.DeadEnds): the loop erasure against hand-traced paths, what the memory
+sins.agent.avoid_past.DeadEnds): the loop erasure against hand-traced paths, what the memory
 keeps and recalls, the default and the version-2 navigator, and that the Gym
 environments never carry it from one episode to the next."""
 
@@ -11,14 +11,14 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from sins.agent.avoid_past import DeadEnds, PastMemory, route_cells
+from sins.agent.trials import config_digest, iter_trials, kept_memory
 from sins.cli import app
 from sins.config import AvoidPastConfig, SinsConfig, load_config
-from sins.navigator import DeadEnds, PastMemory, route_cells
 from sins.sim.world import load_world
-from sins.trials import config_digest, iter_trials, kept_memory
 from sins.tuners import make_tuner
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CANYON = ROOT / "worlds" / "box-canyon.yaml"
 CFG = AvoidPastConfig(gain=2.0, cell=1.0, radius=2.0, saturation=3.0, extent=8.0, goal_fade=0.0)
 """An 8 × 8 memory of 1 m cells."""

@@ -6,7 +6,7 @@ world=..., config=...)`` returns a :class:`NavigationVectorEnv`: ``N`` copies of
 whose robots advance together, one lane each of one :class:`~sins.engine.lanes.Lanes`
 (one pymunk space, one sonar call, one schema kernel call per body step for all of them).
 Their perception inputs are rows of one
-:class:`~sins.cbr.perception.PerceptionBatch`, a body step of every running env one
+:class:`~sins.agent.perception.PerceptionBatch`, a body step of every running env one
 compiled call (high-level representation; the low-level one adds per env). It is also
 what ``make_vec`` gives without a ``vectorization_mode``; ``"sync"`` still gives
 Gymnasium's ``SyncVectorEnv`` of single envs.
@@ -40,14 +40,14 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
+from sins.agent.params import denormalise
+from sins.agent.perception import Perceiver, PerceptionBatch
+from sins.agent.trial import StaticTuner, TrialResult
 from sins.cbr.outcome import Outcome, outcome_rule
-from sins.cbr.perception import Perceiver, PerceptionBatch
 from sins.config import SinsConfig, load_config
 from sins.engine.lanes import Lanes
-from sins.params import denormalise
 from sins.sim.fleet import MAX_FLEET
 from sins.sim.world import World, load_world
-from sins.trial import StaticTuner, TrialResult
 
 __all__ = ["NavigationVectorEnv"]
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from sins.body import Percept
+from sins.agent.body import Percept
 from sins.config import RobotConfig
 from sins.sim.fleet import OBSTACLE_TYPE, ROBOT_TYPE, WALL_RADIUS, Fleet, shared_caster
 from sins.sim.world import World

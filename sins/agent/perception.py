@@ -23,7 +23,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from sins.body import Percept
+from sins.agent.body import Percept
 
 INPUT_NAMES: dict[str, tuple[str, ...]] = {
     "high": ("obstacle_density", "absolute_motion", "relative_motion", "motion_towards_goal"),
@@ -282,31 +282,3 @@ def _high_inputs(
     out[2] = _clip01(net / span)
     out[3] = _clip01(0.5 + 0.5 * progress / span)
 
-
-class History:
-    """The environment history E: the newest ``depth`` associations, newest first.
-
-    A mirrored ring buffer (paper footnote 7: no copying on push): every row is written
-    twice, ``depth`` apart, so ``view()`` is always one contiguous slice.
-    """
-
-    def __init__(self, depth: int, width: int) -> None:
-        self.depth = depth
-        self._buf = np.zeros((2 * depth, width))
-        self._head = depth  # index of the newest row in the upper copy
-        self.length = 0
-
-    def clear(self) -> None:
-        self._buf[:] = 0.0
-        self._head = self.depth
-        self.length = 0
-
-    def push(self, association: NDArray[np.float64]) -> None:
-        self._head = (self._head - 1) % self.depth
-        self._buf[self._head] = association
-        self._buf[self._head + self.depth] = association
-        self.length = min(self.length + 1, self.depth)
-
-    def view(self) -> NDArray[np.float64]:
-        """``(depth, D)``: row 0 is the newest association; rows past ``length`` are zeros."""
-        return self._buf[self._head : self._head + self.depth]

@@ -17,13 +17,13 @@ from gymnasium.utils.env_checker import check_env
 
 import sins
 import sins.gym
+from sins.agent.params import SchemaParams
+from sins.agent.trials import run_one_trial
 from sins.cbr.trace import CycleRecord
 from sins.gym import NavigationEnv, SinsPolicy
-from sins.params import SchemaParams
 from sins.sim.world import World
-from sins.trials import run_one_trial
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 WORLD = REPO / "worlds" / "clutter15.yaml"
 SHORT = sins.Config(trial={"time_limit": 20.0})
 

@@ -1,4 +1,4 @@
-"""``CreateBody``: the ``sins.body.Body`` protocol over a serial Create 2.
+"""``CreateBody``: the ``sins.agent.body.Body`` protocol over a serial Create 2.
 
 Sensing (``S = 8`` range sensors, see ``sins.robot.calibration``): the six light-bump
 signals become clearances through the calibrated signal→range table, at their calibrated
@@ -22,7 +22,7 @@ import threading
 import numpy as np
 from numpy.typing import NDArray
 
-from sins.body import Percept
+from sins.agent.body import Percept
 from sins.errors import RunFailure
 from sins.robot.calibration import Calibration
 from sins.robot.clock import Clock, WallClock

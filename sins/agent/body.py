@@ -1,6 +1,6 @@
 """The ``Body`` protocol: what the agent needs from a robot, simulated or real.
 
-The agent and the CBR code only ever see this. ``sins.sim.body.SimBody`` implements it on
+The agent and the CBR code only ever see this. ``sins.sim.simbody.SimBody`` implements it on
 pymunk; ``sins.robot`` implements it over a serial iRobot Create 2.
 
 Conventions (SI units, odometry frame = the frame the robot started in, or the world

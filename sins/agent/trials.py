@@ -24,13 +24,14 @@ import numpy as np
 import yaml
 from numpy.typing import ArrayLike, NDArray
 
-from sins.body import Body
+from sins.agent.avoid_past import DeadEnds
+from sins.agent.body import Body
+from sins.agent.navigator import Navigator
+from sins.agent.trial import StaticTuner, StepObserver, TrialResult, Tuner, run_trial
 from sins.config import AvoidPastConfig, SinsConfig, canonical_json, identity_dump
 from sins.fileio import atomic_write_text
-from sins.navigator import DeadEnds, Navigator
-from sins.sim.body import SimBody
+from sins.sim.simbody import SimBody
 from sins.sim.world import World, world_digest
-from sins.trial import StaticTuner, StepObserver, TrialResult, Tuner, run_trial
 
 NUMERICS = 2
 """The revision of the arithmetic behind a trial's numbers: raised whenever a change makes
@@ -214,7 +215,7 @@ class BodyFactory(Protocol):
 
 
 def sim_body(world: World, config: SinsConfig) -> BodyFactory:
-    """The default body factory: a fresh :class:`~sins.sim.body.SimBody` at
+    """The default body factory: a fresh :class:`~sins.sim.simbody.SimBody` at
     ``world.start`` with ``config.robot``."""
     return functools.partial(SimBody, world, config.robot)
 
@@ -294,13 +295,13 @@ def dead_end_place(world: World | str, past: AvoidPastConfig) -> str:
 def kept_memory(config: SinsConfig, tuner: Tuner, world: World | str) -> DeadEnds | None:
     """What the avoid-past memory of the learner ``tuner`` keeps between its trials in
     ``world`` under ``config``: with ``navigator.avoid_past.keep: dead-ends`` (and the
-    schema on), the :class:`~sins.navigator.DeadEnds` its trials share — a SINS
+    schema on), the :class:`~sins.agent.avoid_past.DeadEnds` its trials share — a SINS
     learner's library holds them (:meth:`~sins.cbr.library.CaseLibrary.dead_ends_at`),
     so that they are saved and continued with it; another learner's are new — else
     ``None``, every trial beginning empty. Fixed gains learn nothing, not even dead
     ends, and a SINS library that is new every trial (``cbr.memory: reset``) keeps none
     either; a frozen one (``cbr.memory: frozen``) uses its dead ends and keeps them as
-    they were (:attr:`~sins.navigator.DeadEnds.learning`)."""
+    they were (:attr:`~sins.agent.avoid_past.DeadEnds.learning`)."""
     if not keeps_dead_ends(config, tuner):
         return None
     library = getattr(tuner, "library", None)

@@ -1,36 +1,6 @@
-"""SINS' navigation task as a Gymnasium environment: ``sins/Navigation-v0``.
+"""``sins/Navigation-v0``, one environment: :class:`NavigationEnv` and :class:`SinsPolicy`
+(see :mod:`sins.gym`)."""
 
-``import sins.gym`` registers it (``pip install sins[gym]``)::
-
-    import gymnasium
-    import sins.gym
-
-    env = gymnasium.make("sins/Navigation-v0", world="worlds/clutter15.yaml")
-    obs, info = env.reset(seed=1)
-    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
-
-The task is the one :func:`sins.run_trials` runs, through the same trial loop
-(:class:`sins.trial.TrialRun`) on the same simulated robot; only who sets the gains
-changes. One step is one control interval (``cbr.control_interval``, 1 s: the interval
-at which SINS adapts them):
-
-* **action** — the four schema gains ``obstacle_gain, goal_gain, noise_gain,
-  noise_persistence`` normalised to ``Box(0, 1, (4,))`` by ``config.ranges`` (values
-  outside [0, 1] are clipped), held for the whole interval;
-* **observation** ``(6,)`` — the interval's SINS perception inputs
-  (:mod:`sins.cbr.perception`; with the default representation Obstacle-Density,
-  Absolute-Motion, Relative-Motion, Motion-Towards-Goal, each in [0, 1]), then the goal's
-  bearing (rad, [-π, π], odometry frame, counter-clockwise from +x) and distance (m,
-  [0, arena diagonal]) from the robot's odometry at the interval's end;
-* **reward** — 1 − ρ in [0, 1], with ρ the outcome the learner judges every interval by
-  (``cbr.alpha``·collisions + ``cbr.beta``·shortfall of speed towards the goal, paper 4.3);
-* **terminated** when the robot is within ``trial.goal_tolerance`` of the goal;
-  **truncated** at ``trial.time_limit`` seconds of simulated time.
-
-:class:`SinsPolicy` runs a :class:`sins.Learner` (or :class:`sins.FixedGains`, or
-:class:`sins.Momentum`) as the policy, so a learned policy can be compared with SINS on
-the same episodes (``examples/gym_fixed_vs_learned.py``).
-"""
 
 from __future__ import annotations
 
@@ -43,20 +13,18 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
+from sins.agent.body import Body, Percept
+from sins.agent.navigator import Navigator
+from sins.agent.params import SchemaParams, denormalise, normalise
+from sins.agent.perception import Perceiver
+from sins.agent.trial import StaticTuner, TrialResult, TrialRun
 from sins.api import Agent
-from sins.body import Body, Percept
 from sins.cbr.outcome import Outcome, outcome_rule
-from sins.cbr.perception import Perceiver
 from sins.config import CBRConfig, SinsConfig, load_config
-from sins.navigator import Navigator
-from sins.params import SchemaParams, denormalise, normalise
-from sins.sim.body import SimBody
+from sins.sim.simbody import SimBody
 from sins.sim.world import World, load_world
-from sins.trial import StaticTuner, TrialResult, TrialRun
 
-ENV_ID = "sins/Navigation-v0"
-
-__all__ = ["ENV_ID", "NavigationEnv", "SinsPolicy", "interval_rho"]
+__all__ = ["NavigationEnv", "SinsPolicy", "interval_rho"]
 
 
 def interval_rho(perceiver: Perceiver, v_max: float, cbr: CBRConfig) -> float:
@@ -138,7 +106,7 @@ class NavigationEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float64], dict[str, Any]]:
         """A new episode: the robot at the world's start, the body and navigator streams
-        spawned from the seed as :func:`sins.trials.run_one_trial` spawns them from
+        spawned from the seed as :func:`sins.agent.trials.run_one_trial` spawns them from
         its ``rng`` (same seed ⇒ same episode for the same actions). The observation
         holds the first percept's inputs (no motion yet)."""
         super().reset(seed=seed)
@@ -246,10 +214,3 @@ class SinsPolicy:
         """The episode is over (the learner counts a trial of experience)."""
         self.agent.tuner.end_trial(reached)
 
-
-if ENV_ID not in gymnasium.registry:
-    gymnasium.register(
-        id=ENV_ID,
-        entry_point="sins.gym:NavigationEnv",
-        vector_entry_point="sins.engine.vector:NavigationVectorEnv",
-    )

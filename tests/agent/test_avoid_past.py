@@ -1,4 +1,4 @@
-"""The avoid-past schema (Balch & Arkin 1993; sins.navigator.PastMemory) against
+"""The avoid-past schema (Balch & Arkin 1993; sins.agent.avoid_past.PastMemory) against
 hand-computed vectors, its batch independence, its bounds, and what it is for: a box
 canyon that the paper's three schemas cannot leave."""
 
@@ -12,14 +12,15 @@ import pytest
 from pydantic import ValidationError
 from typer.testing import CliRunner
 
-from sins.body import Percept
+from sins.agent.avoid_past import MAX_PAST_BYTES, PastMemory
+from sins.agent.body import Percept
+from sins.agent.navigator import Navigator
+from sins.agent.params import SchemaParams
 from sins.cli import app
 from sins.config import MAX_PAST_CELLS, AvoidPastConfig, NavigatorConfig, SinsConfig, load_config
-from sins.navigator import MAX_PAST_BYTES, Navigator, PastMemory
-from sins.params import SchemaParams
 from sins.sim.fleet import MAX_FLEET
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CFG = AvoidPastConfig(gain=2.0, cell=0.5, radius=2.0, saturation=3.0, extent=8.0, goal_fade=0.0)
 """A 16 × 16 memory of 0.5 m cells, centred where the robot begins, not fading at the goal."""
 FAR = np.array([[100.0, 100.0]])

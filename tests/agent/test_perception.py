@@ -9,8 +9,9 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from sins.body import Percept
-from sins.cbr.perception import History, Perceiver, sector_minima
+from sins.agent.body import Percept
+from sins.agent.perception import Perceiver, sector_minima
+from sins.cbr.history import History
 
 V_MAX = 0.5
 DT = 0.1

@@ -1,0 +1,35 @@
+"""The environment history E (paper 4.1): the newest associations, newest first."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+class History:
+    """The environment history E: the newest ``depth`` associations, newest first.
+
+    A mirrored ring buffer (paper footnote 7: no copying on push): every row is written
+    twice, ``depth`` apart, so ``view()`` is always one contiguous slice.
+    """
+
+    def __init__(self, depth: int, width: int) -> None:
+        self.depth = depth
+        self._buf = np.zeros((2 * depth, width))
+        self._head = depth  # index of the newest row in the upper copy
+        self.length = 0
+
+    def clear(self) -> None:
+        self._buf[:] = 0.0
+        self._head = self.depth
+        self.length = 0
+
+    def push(self, association: NDArray[np.float64]) -> None:
+        self._head = (self._head - 1) % self.depth
+        self._buf[self._head] = association
+        self._buf[self._head + self.depth] = association
+        self.length = min(self.length + 1, self.depth)
+
+    def view(self) -> NDArray[np.float64]:
+        """``(depth, D)``: row 0 is the newest association; rows past ``length`` are zeros."""
+        return self._buf[self._head : self._head + self.depth]
