@@ -3,7 +3,7 @@
 # curve is mostly noise; the median over the learners, with its interquartile range, is the
 # learning curve (`make demo` runs these two commands):
 #   sins sweep experiments/learn.yaml --out out/learn && sins analyze out/learn
-version: 1
+version: 2
 worlds:
   - ../worlds/clutter15.yaml
 learners: 8

@@ -1,10 +1,10 @@
 # Study 2 (paper 5.7): input representation × adaptation method on the 15 % world.
-version: 1
+version: 2
 worlds:
   - ../worlds/clutter15.yaml
 factors:
-  cbr.representation: [high, low]
-  cbr.adaptation: [stochastic, select-best]
+  learner.representation: [high, low]
+  learner.adaptation: [stochastic, select-best]
 learners: 5
 trials: 30
 seed: 1

@@ -5,16 +5,18 @@ The public API (``sins.__all__``; everything else is private and may change)::
     import sins
     world = sins.load_world("worlds/clutter15.yaml")
     config = sins.Config()                     # or sins.load_config("paper" | path)
-    learner = sins.Learner(config)             # SINS with an empty case library
-    records = sins.run_trials(world, learner, trials=5, seed=1, config=config)
+    learner = sins.make_learner(config)        # config.learner: SINS, an empty library
+    records = sins.run_trials(world, learner, trials=5, seed=1)
     learner.library.save("lib.npz")
     sins.analyze(records)                      # the analysis, without files
 
 * ``load_world``, ``World`` — world files;
 * ``import_map`` — a ROS ``map_server`` occupancy-grid map as a world;
 * ``Config``, ``load_config`` — the run configuration (defaults, YAML files, presets);
-* ``Learner``, ``FixedGains`` — SINS, and the non-learning navigator at ``config.params``;
-* ``Momentum`` — Learning Momentum, the lineage's on-line gain adjustment (no library);
+* ``make_learner`` — the learner a configuration names (``learner: {kind: …}``);
+* ``SinsLearner``, ``Momentum``, ``FixedGains`` — SINS, Learning Momentum (the lineage's
+  on-line gain adjustment, no library) and the non-learning navigator at
+  ``config.params``: the registered learners (``sins.learners``);
 * ``CaseLibrary`` — a learner's cases, ``.save(path)`` / ``CaseLibrary.load(path)``;
 * ``run_trials``, ``TrialRow``, ``BodyFactory`` — trials of one learner, one row each;
 * ``analyze`` — regression / ANOVA of trials (paper 5.3–5.7), in memory;
@@ -26,16 +28,18 @@ sins`` itself is instantaneous. See docs/api.md.
 
 Where each part of the paper lives:
 
-* ``sins.agent.navigator`` — the AuRA motor schemas (paper 3.1);
-* ``sins.agent.params`` — the four schema parameters, their ranges and normalisation;
-* ``sins.agent.body`` — the ``Body`` protocol (sense / act / clock) the agent drives;
+* ``sins.agent`` — the agent: the ``Body`` protocol, the four schema parameters, the AuRA
+  motor schemas (paper 3.1) and the avoid-past memory, perception (paper 4.1), the
+  learner contract and its control intervals, and the trial loop of Algorithm 1
+  (``agent.trial``: one trial; ``agent.trials``: trials of one learner, ``trials.csv``);
+* ``sins.config`` — the run configuration: schema, presets, identity, upgrades;
+* ``sins.learners`` — the registry of learners, and fixed gains;
+* ``sins.cbr`` — continuous case-based reasoning (paper 4): the SINS learner;
+* ``sins.momentum`` — Learning Momentum, the lineage's learner beside SINS;
 * ``sins.sim`` — worlds, world generation, sonar ray casting and the pymunk body;
 * ``sins.maps`` — occupancy-grid maps (ROS ``map_server``) imported as worlds;
-* ``sins.cbr`` — continuous case-based reasoning (paper 4);
-* ``sins.momentum`` — Learning Momentum, the baseline tuner beside SINS;
-* ``sins.tuners`` — which tuner a configuration asks for, built in one place;
-* ``sins.agent.trial`` — Algorithm 1: one trial of navigation with on-line tuning;
-* ``sins.agent.trials`` — trials of one learner, results rows and ``trials.csv``;
+* ``sins.engine`` — the batched engine: many learners' trials in lockstep;
+* ``sins.gym`` — the Gymnasium environment and its native vector env;
 * ``sins.runner`` — what ``sins run`` does: locks, the case library, resumable outputs;
 * ``sins.sweep`` — batch experiments over a grid (paper 5.2);
 * ``sins.analysis`` — regression / ANOVA reports (paper 5.3–5.7);
@@ -58,14 +62,15 @@ if TYPE_CHECKING:
         Config,
         FixedGains,
         InputError,
-        Learner,
         Momentum,
+        SinsLearner,
         TrialRow,
         World,
         analyze,
         import_map,
         load_config,
         load_world,
+        make_learner,
         run_trials,
     )
 
@@ -75,8 +80,8 @@ __all__ = [
     "Config",
     "FixedGains",
     "InputError",
-    "Learner",
     "Momentum",
+    "SinsLearner",
     "TrialRow",
     "World",
     "__version__",
@@ -84,6 +89,7 @@ __all__ = [
     "import_map",
     "load_config",
     "load_world",
+    "make_learner",
     "run_trials",
 ]
 
@@ -97,6 +103,18 @@ def __getattr__(name: str) -> Any:
         value = getattr(api, name)
         globals()[name] = value
         return value
+    if name == "Learner":  # the name of SINS' learner before the learner contract
+        import warnings
+
+        warnings.warn(
+            "sins.Learner is now sins.SinsLearner (sins.make_learner(config) builds the "
+            "learner a configuration names)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        from sins import api
+
+        return api.SinsLearner
     raise AttributeError(f"module 'sins' has no attribute {name!r}")
 
 

@@ -2,15 +2,15 @@
 
 A thin layer over the library (nothing here computes): worlds and configurations are
 loaded by :mod:`sins.sim.world` and :mod:`sins.config`, trials run in
-:func:`sins.agent.trials.iter_trials`, learning is :class:`sins.cbr.tuner.SinsTuner`, the
-library file format is :mod:`sins.cbr.library`, and the analysis is
-:func:`sins.analysis.pipeline.run_analysis`::
+:func:`sins.agent.trials.iter_trials`, the learners are :mod:`sins.learners`' (SINS is
+:class:`sins.cbr.learner.SinsLearner`), the library file format is
+:mod:`sins.cbr.library`, and the analysis is :func:`sins.analysis.pipeline.run_analysis`::
 
     import sins
     world = sins.load_world("worlds/clutter15.yaml")
     config = sins.Config()
-    learner = sins.Learner(config)
-    records = sins.run_trials(world, learner, trials=5, seed=1, config=config)
+    learner = sins.make_learner(config)          # SINS: config.learner.kind == "sins"
+    records = sins.run_trials(world, learner, trials=5, seed=1)
     learner.library.save("lib.npz")
 
 Everything :mod:`sins` exports is re-exported from here (``sins.__all__``); the rest of
@@ -19,23 +19,22 @@ the package is private and may change.
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 from numbers import Integral
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from sins.agent.trial import StaticTuner, Tuner
-from sins.agent.trials import BodyFactory, TrialRow, iter_trials, static_tuner
+from sins import learners as _learners
+from sins.agent.learner import Learner
+from sins.agent.trials import BodyFactory, TrialRow, iter_trials
+from sins.cbr import learner as _sins_learner
 from sins.cbr import library as _library
-from sins.cbr.library import LibraryShape, load_library, save_library
-from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig, load_config
 from sins.errors import InputError, param
-from sins.momentum.tuner import MomentumTuner
+from sins.learners import fixed as _fixed
+from sins.momentum import learner as _momentum_learner
 from sins.sim import world as _world
 from sins.sim.world import World
-from sins.tuners import make_tuner
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -53,14 +52,15 @@ __all__ = [
     "Config",
     "FixedGains",
     "InputError",
-    "Learner",
     "Momentum",
+    "SinsLearner",
     "TrialRow",
     "World",
     "analyze",
     "import_map",
     "load_config",
     "load_world",
+    "make_learner",
     "run_trials",
 ]
 
@@ -143,191 +143,61 @@ def import_map(
     )
 
 
-class CaseLibrary(_library.CaseLibrary):
-    """A SINS case library: the cases a :class:`Learner` learns, and their file.
+CaseLibrary = _library.CaseLibrary
+"""A SINS case library: the cases a :class:`SinsLearner` learns, and their versioned,
+byte-stable ``.npz`` file (``CaseLibrary.load(path, config)``, ``library.save(path)``,
+``CaseLibrary.empty(config)``). Libraries are mutable: a learner changes the one it is
+given, in place, trial by trial."""
 
-    The in-memory library of :class:`sins.cbr.library.CaseLibrary` with its versioned,
-    byte-stable ``.npz`` format as methods. Libraries are mutable: a :class:`Learner`
-    changes the one it is given, in place, trial by trial.
+SinsLearner = _sins_learner.SinsLearner
+"""SINS: the reactive navigator with its four gains tuned on-line by continuous
+case-based reasoning (paper Algorithm 1): ``SinsLearner(config, library=None)``, from
+``library`` (learnt in place; it must have the shape ``config.learner`` gives) or an
+empty one; ``.library``, ``.experience``."""
 
-    Attributes
-    ----------
-    n_cases : int
-        Cases in use.
-    experience : int
-        Trials of experience the library holds.
-    """
+Momentum = _momentum_learner.MomentumLearner
+"""Learning Momentum (Clark, Arkin & Ram 1992; Lee & Arkin 2001): the gains move every
+control interval by the situation the robot is in (:mod:`sins.momentum`); it keeps
+nothing between trials but the dead ends, and every trial starts from ``config.params``.
+``Momentum(config)``."""
 
-    @classmethod
-    def empty(cls, config: SinsConfig) -> CaseLibrary:
-        """An empty library shaped by ``config.cbr`` and ``config.ranges``."""
-        return cls(LibraryShape.from_config(config.cbr, config.ranges), config.cbr.reward_prior)
-
-    @classmethod
-    def load(cls, path: str | Path, config: SinsConfig | None = None) -> CaseLibrary:
-        """Load and validate a library file, as ``sins run --library`` does.
-
-        Parameters
-        ----------
-        path : str or Path
-            A ``.npz`` file written by :meth:`save` (or by ``sins run --library``).
-        config : Config, optional
-            The configuration it will be used with: a library shaped differently (another
-            ``max_cases``, representation, ranges, …) is refused here rather than when a
-            :class:`Learner` is built. Defaults to ``Config()``'s reward prior and no
-            shape check.
-
-        Returns
-        -------
-        CaseLibrary
-
-        Raises
-        ------
-        InputError
-            Missing, foreign, corrupt, newer-versioned or (with ``config``) differently
-            shaped file; pickled objects are refused, nothing in the file is executed.
-        """
-        shape = None if config is None else LibraryShape.from_config(config.cbr, config.ranges)
-        prior = (config or SinsConfig()).cbr.reward_prior
-        return cls._adopt(load_library(Path(path), shape, prior))
-
-    @classmethod
-    def _adopt(cls, library: _library.CaseLibrary) -> CaseLibrary:
-        """``library`` (sharing its arrays) as an instance of this class."""
-        if isinstance(library, cls):
-            return library
-        adopted = cls.__new__(cls)
-        adopted.__dict__.update(vars(library))
-        return adopted
-
-    def save(self, path: str | Path) -> None:
-        """Write the library to ``path`` atomically (temp file + rename), byte-stably:
-        save → load → save gives identical bytes."""
-        save_library(self, Path(path))
+FixedGains = _fixed.FixedGains
+"""The non-learning navigator: the motor schemas at ``config.params`` every step.
+``FixedGains(config=None)``."""
 
 
-def _check_shape(library: _library.CaseLibrary, config: SinsConfig) -> None:
-    wanted = LibraryShape.from_config(config.cbr, config.ranges)
-    for f in dataclasses.fields(LibraryShape):
-        have, want = getattr(library.shape, f.name), getattr(wanted, f.name)
-        if have != want:
-            raise InputError(
-                f"the case library was built with {f.name}={have!r} but the config has "
-                f"{f.name}={want!r}"
-            )
-
-
-class Learner:
-    """SINS: the reactive navigator with its four gains tuned on-line by continuous
-    case-based reasoning (paper Algorithm 1).
-
-    Parameters
-    ----------
-    config : Config, optional
-        What shapes the learner (``cbr``, ``ranges``, and ``params`` as the starting
-        gains). Defaults to ``Config()``.
-    library : CaseLibrary, optional
-        Cases to start from (e.g. :meth:`CaseLibrary.load`); it must have the shape
-        ``config`` gives and is learnt in place. New cases take ``config``'s reward
-        prior. Defaults to an empty library.
+def make_learner(config: SinsConfig | None = None, library: CaseLibrary | None = None) -> Learner:
+    """The learner ``config.learner`` names (``kind: sins``, ``momentum``, ``fixed``, or
+    any registered learner; :mod:`sins.learners`), new, or from ``library`` (SINS).
 
     Raises
     ------
     InputError
-        ``library`` was built with another shape than ``config`` gives.
+        A library for a learner that keeps none, or shaped otherwise than ``config``.
     """
-
-    mode = "learning"
-    """The ``mode`` column of this learner's trial rows."""
-
-    def __init__(self, config: SinsConfig | None = None, library: CaseLibrary | None = None):
-        self.config = config if config is not None else SinsConfig()
-        if library is None:
-            library = CaseLibrary.empty(self.config)
-        else:
-            _check_shape(library, self.config)
-            library.reward_prior = self.config.cbr.reward_prior
-        self.tuner = SinsTuner(self.config, library)
-        """The CBR module, as the agent loop sees it (:class:`sins.cbr.tuner.SinsTuner`)."""
-
-    @property
-    def library(self) -> CaseLibrary:
-        """The case library as learnt so far (``cbr.memory: reset`` replaces it at
-        every trial start)."""
-        library = CaseLibrary._adopt(self.tuner.library)
-        self.tuner.library = library
-        return library
-
-    @property
-    def experience(self) -> int:
-        """Trials of experience the learner holds."""
-        return int(self.tuner.library.experience)
+    config = config if config is not None else SinsConfig()
+    if library is not None and not _learners.entry(config.learner.kind).persists:
+        raise InputError(
+            f"{_learners.entry(config.learner.kind).label} keeps no case library: drop "
+            f"{param('library')}"
+        )
+    return _learners.make_learner(config, library)
 
 
-class FixedGains:
-    """The non-learning navigator: the motor schemas at ``config.params`` every step.
-
-    Parameters
-    ----------
-    config : Config, optional
-        ``params`` are the gains; defaults to ``Config()``.
-    """
-
-    mode = "static"
-    """The ``mode`` column of this navigator's trial rows."""
-
-    experience = 0
-    """Fixed gains hold no experience: every run of trials starts at experience 1,
-    as ``sins run --static`` does."""
-
-    def __init__(self, config: SinsConfig | None = None) -> None:
-        self.config = config if config is not None else SinsConfig()
-        self.tuner: StaticTuner = static_tuner(self.config)
-        """The fixed gains, as the agent loop sees them."""
+Agent = Learner
+"""Whatever :func:`run_trials` and ``sins.gym.SinsPolicy`` drive: any learner."""
 
 
-class Momentum:
-    """Learning Momentum (Clark, Arkin & Ram 1992; Lee & Arkin 2001): the gains move
-    every control interval by the situation the robot is in (:mod:`sins.momentum`).
-
-    It adapts within a trial and keeps nothing between trials (no case library): every
-    trial starts from ``config.params``.
-
-    Parameters
-    ----------
-    config : Config, optional
-        ``momentum`` (strategy, thresholds, deltas), ``ranges`` (the gains' limits) and
-        ``params`` (the starting gains); ``tuner`` is set to ``momentum``. Defaults to
-        ``Config(tuner="momentum")``.
-    """
-
-    mode = "momentum"
-    """The ``mode`` column of its trial rows."""
-
-    experience = 0
-    """Learning Momentum holds no experience: every run of trials starts at experience 1."""
-
-    def __init__(self, config: SinsConfig | None = None) -> None:
-        base = config if config is not None else SinsConfig()
-        self.config = base.model_copy(update={"tuner": "momentum"})
-        tuner = make_tuner(self.config)
-        assert isinstance(tuner, MomentumTuner)
-        self.tuner: MomentumTuner = tuner
-        """The adjustment rules, as the agent loop sees them."""
-
-
-Agent = Learner | FixedGains | Momentum
-"""Whatever :func:`run_trials` and ``sins.gym.SinsPolicy`` drive."""
-
-
-def _tuner_config_agrees(agent: Agent, config: SinsConfig) -> None:
-    mine = agent.config
-    for part in ("params", "ranges", "cbr", "momentum"):
+def _learner_config_agrees(agent: Learner, config: SinsConfig) -> None:
+    mine = getattr(agent, "config", None)
+    if not isinstance(mine, SinsConfig):
+        return
+    for part in ("params", "ranges", "learner"):
         if getattr(mine, part) != getattr(config, part):
+            name = type(agent).__name__
             raise ValueError(
-                f"config.{part} differs from the {type(agent).__name__}'s own; build the "
-                f"{type(agent).__name__} with this config (the trial, robot and navigator "
-                "parts may differ)"
+                f"config.{part} differs from the {name}'s own; build the {name} with this "
+                "config (the trial, robot and navigator parts may differ)"
             )
 
 
@@ -350,8 +220,9 @@ def run_trials(
     ----------
     world : World, str or Path
         The world, or its file.
-    agent : Learner, FixedGains or Momentum
-        Carried through the trials; a :class:`Learner` keeps learning in place.
+    agent : Learner
+        Any learner (:class:`SinsLearner`, :class:`Momentum`, :class:`FixedGains`,
+        :func:`make_learner`), carried through the trials; SINS keeps learning in place.
     trials : int, default 1
         How many trials, at least 1.
     seed : int, default 0
@@ -359,7 +230,7 @@ def run_trials(
     config : Config, optional
         The run's configuration; defaults to the agent's. Its ``trial`` (time limit, goal
         tolerance), ``robot`` and ``navigator`` parts may differ from the agent's; its
-        ``params``, ``ranges`` and ``cbr`` must not.
+        ``params``, ``ranges`` and ``learner`` must not.
     body : callable, optional
         Makes each trial's body from the trial's body random stream
         (:data:`sins.agent.trials.BodyFactory`), for a real robot or a wrapped simulator;
@@ -385,16 +256,15 @@ def run_trials(
         if isinstance(value, bool) or not isinstance(value, Integral) or value < least:
             raise ValueError(f"{name} must be an integer >= {least}, got {value!r}")
     if config is None:
-        config = agent.config
+        config = getattr(agent, "config", None) or SinsConfig()
     else:
-        _tuner_config_agrees(agent, config)
-    tuner: Tuner = agent.tuner
+        _learner_config_agrees(agent, config)
     return [
-        record.trial_row(config, world, agent.mode)
+        record.trial_row(config, world, agent.kind)
         for record in iter_trials(
             world,
             config,
-            tuner,
+            agent,
             trials=int(trials),
             seed=int(seed),
             experience_start=agent.experience,

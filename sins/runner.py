@@ -21,7 +21,6 @@ import contextlib
 import dataclasses
 import functools
 import logging
-import typing
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,16 +28,22 @@ from typing import Any
 
 import numpy as np
 
-from sins.agent.trial import StepObserver, Tuner
+from sins.agent.learner import Learner
+from sins.agent.trial import StepObserver
 from sins.agent.trials import (
     TRIAL_COLUMNS,
-    config_digest,
-    config_yaml,
     iter_trials,
-    static_tuner,
     write_trials_csv,
 )
-from sins.config import SinsConfig, TrialConfig, check_field, load_config, parse_model
+from sins.config import (
+    SinsConfig,
+    TrialConfig,
+    check_field,
+    config_digest,
+    config_yaml,
+    load_config,
+    parse_model,
+)
 from sins.errors import InputError, param
 from sins.fileio import (
     atomic_write_text,
@@ -49,6 +54,7 @@ from sins.fileio import (
     remove_empty_directories,
     write_target,
 )
+from sins.learners import entry, make_learner, with_learner
 from sins.resume import (
     RunPlan,
     commit_trial,
@@ -60,11 +66,6 @@ from sins.resume import (
     write_plan,
 )
 from sins.sim.world import World, check_goal_tolerance, load_world
-from sins.tuners import LABELS, check_library_use, tuner_kind, tuner_mode
-from sins.tuners import make_tuner as build_tuner
-
-TUNER_CHOICES: tuple[str, ...] = typing.get_args(SinsConfig.model_fields["tuner"].annotation)
-"""What ``RunRequest.tuner`` may name (``SinsConfig.tuner``)."""
 
 log = logging.getLogger(__name__)
 
@@ -77,7 +78,9 @@ class RunRequest:
     trials: int = 1
     seed: int = 0
     out: Path = Path("out/run")
-    static: bool = True
+    learner: str | None = None
+    """Who sets the gains (a registered learner: ``sins``, ``momentum``, ``fixed``, …),
+    over the configuration's ``learner``; ``None``: the configuration's."""
     library: Path | None = None
     fresh: bool = False
     config_file: Path | None = None
@@ -87,8 +90,6 @@ class RunRequest:
     animate: Path | None = None
     trace: Path | None = None
     """Where to write the learner's per-control-interval trace (``trace.csv``)."""
-    tuner: str | None = None
-    """Who tunes the gains (``sins`` or ``momentum``), over the config's ``tuner``."""
     wait: bool = False
     """When another run holds the library or ``OUT/trials.csv``, wait for it instead of
     refusing (:class:`~sins.errors.LockBusy`)."""
@@ -130,16 +131,20 @@ class RunSummary:
 
 
 def resolve_config(request: RunRequest) -> SinsConfig:
-    """The run's configuration: the config file, then the request's ``params`` and
-    ``time_limit``, the whole validated again (a gain outside its range is refused)."""
+    """The run's configuration: the config file, its learner replaced by the request's
+    (that learner's default settings, unless the file names it), then the request's
+    ``params`` and ``time_limit``, the whole validated again (a gain outside its range is
+    refused)."""
     config = load_config(request.config_file)
     if request.time_limit is not None:
         check_field(TrialConfig, "time_limit", request.time_limit, param("time_limit"), unit="s")
-    if request.tuner is not None and request.tuner not in TUNER_CHOICES:
-        raise InputError(
-            f"{param('tuner')} {request.tuner!r}: choose {' or '.join(TUNER_CHOICES)}"
-        )
-    if not request.params and request.time_limit is None and request.tuner is None:
+    if request.learner is not None:
+        try:
+            entry(request.learner)
+        except InputError as err:
+            raise InputError(f"{param('learner')}: {err}") from None
+        config = with_learner(config, request.learner)
+    if not request.params and request.time_limit is None:
         return config
     data = config.model_dump()
     source = param("config") if request.config_file is not None else "configuration"
@@ -148,8 +153,6 @@ def resolve_config(request: RunRequest) -> SinsConfig:
         source = param("params")
     if request.time_limit is not None:
         data["trial"]["time_limit"] = request.time_limit
-    if request.tuner is not None:
-        data["tuner"] = request.tuner
     return parse_model(SinsConfig, data, source)
 
 
@@ -162,7 +165,7 @@ def _check_out_dir(out: Path) -> None:
 
 
 def _check_previous_results(
-    request: RunRequest, experience: int, same: RunPlan | None
+    request: RunRequest, experience: int, same: RunPlan | None, learns: bool
 ) -> tuple[list[dict[str, Any]], list[str]]:
     """Rows of ``OUT/trials.csv`` this run continues (``[]`` for a new results file), and
     a message for each repair of what a crash left. Call under the run's locks.
@@ -170,8 +173,9 @@ def _check_previous_results(
 
     Results already in ``--out`` are never silently replaced: a library with experience
     continues its ``trials.csv`` (rows are appended) once it is made to agree with the
-    library (:func:`sins.resume.continue_results`); an interrupted static run continues
-    (its trials depend on the seed and the trial's number only); an interrupted learner
+    library (:func:`sins.resume.continue_results`); an interrupted run of a learner that
+    learns nothing (``learns``: false for fixed gains) continues (its trials depend on
+    the seed and the trial's number only); an interrupted learner
     that lived in memory is gone, and a new learner refuses an existing file, unless
     ``fresh``.
     """
@@ -182,11 +186,11 @@ def _check_previous_results(
     if not csv_path.exists() or request.fresh:
         return [], []
     unfinished = same if same is not None and not same.finished else None
-    if unfinished is not None and request.static:
+    if unfinished is not None and not learns:
         rows = read_trials(csv_path)
         if [int(r["experience"]) for r in rows] == list(range(1, len(rows) + 1)):
             return rows, []
-    if unfinished is not None and not request.static and request.library is None:
+    if unfinished is not None and learns and request.library is None:
         n = len(read_trials(csv_path))
         raise InputError(
             f"{param('out')} {request.out}: holds {n} trial(s) of an interrupted run whose "
@@ -210,7 +214,7 @@ def run_command(request: RunRequest, config: SinsConfig) -> dict[str, Any]:
     return {
         "world": str(request.world_file),
         "seed": request.seed,
-        "mode": "static" if request.static else "learning",
+        "mode": config.learner.kind,
         "library": None if request.library is None else str(request.library),
         "config_digest": config_digest(config),
     }
@@ -229,9 +233,10 @@ def _same_command_plan(request: RunRequest, config: SinsConfig) -> RunPlan | Non
 
 def _trials_left(request: RunRequest, now: int, unfinished: RunPlan | None) -> tuple[int, int]:
     """``(start, done)``: the experience the run's ``trials`` count from and how many of
-    them are done already (``now``: the experience, or a static run's rows, so far). A plan
-    whose trials are all done (stopped before it could say so) or that the library is
-    behind of (it was replaced) is not continued: a new one starts from ``now``."""
+    them are done already (``now``: the experience, or the rows of a learner that learns
+    nothing, so far). A plan whose trials are all done (stopped before it could say so)
+    or that the library is behind of (it was replaced) is not continued: a new one starts
+    from ``now``."""
     if unfinished is None:
         return now, 0
     done = now - unfinished.start_experience
@@ -240,28 +245,26 @@ def _trials_left(request: RunRequest, now: int, unfinished: RunPlan | None) -> t
     return unfinished.start_experience, done
 
 
-def make_tuner(request: RunRequest, config: SinsConfig) -> tuple[Tuner, int]:
-    """The tuner for the run (:func:`sins.tuners.make_tuner`) and the experience it
-    already holds (SINS' library; 0 for the others)."""
-    if request.static:
-        return static_tuner(config), 0
-    from sins.cbr.library import LibraryShape, load_library
-
-    if request.library is not None:
-        check_library_use(tuner_kind(config))
-    if request.library is None:  # learn across this run's trials, keep nothing
-        return build_tuner(config), 0
+def make_run_learner(request: RunRequest, config: SinsConfig) -> tuple[Learner, int]:
+    """The run's learner (:func:`sins.learners.make_learner`), from ``request.library``
+    when it exists and the learner persists (SINS' case library), and the experience it
+    already holds. A library for a learner that keeps none is refused."""
+    found = entry(config.learner.kind)
     path = request.library
+    if path is not None and not found.persists:
+        raise InputError(
+            f"{found.label} neither loads nor saves a case library: drop {param('library')}"
+        )
+    if path is None:  # learn across this run's trials, keep nothing
+        return make_learner(config), 0
     if path.exists() and path.is_dir():
         raise InputError(f"{param('library')} {path}: is a directory, expected a .npz file")
     if path.exists() and not request.fresh:
-        shape = LibraryShape.from_config(config.cbr, config.ranges)
-        library = load_library(path, shape, config.cbr.reward_prior)
-        return build_tuner(config, library), library.experience
+        learner = make_learner(config, found.load_state(path, config))
+        return learner, learner.experience
     if path.suffix != ".npz":
         raise InputError(f"{param('library')} {path}: a case library file must end in .npz")
-    return build_tuner(config), 0
-
+    return make_learner(config), 0
 
 
 @dataclass
@@ -275,7 +278,7 @@ class PreparedRun:
     request: RunRequest
     world: World
     config: SinsConfig
-    tuner: Tuner
+    learner: Learner
     experience: int
     previous_rows: list[dict[str, Any]] = field(default_factory=list)
     """Rows of an existing ``trials.csv`` this run continues."""
@@ -295,7 +298,13 @@ class PreparedRun:
 
     @property
     def mode(self) -> str:
-        return "static" if self.request.static else tuner_mode(self.config)
+        """The learner's kind (``trials.csv``'s ``mode``)."""
+        return self.config.learner.kind
+
+    @property
+    def learns(self) -> bool:
+        """Whether the learner carries anything from trial to trial."""
+        return entry(self.config.learner.kind).learns
 
     def trials_done(self) -> int:
         """Trials of this run in ``OUT/trials.csv`` now (after an interruption: what the
@@ -318,19 +327,19 @@ class PreparedRun:
 
 
 def _other_world_dead_ends(
-    tuner: Tuner, config: SinsConfig, world: World, library_path: Path | None
+    learner: Learner, config: SinsConfig, world: World, library_path: Path | None
 ) -> list[str]:
     """A note when the library holds the dead ends of another world (or another memory
     grid): this run keeps this world's instead, and its first save replaces them."""
     from sins.agent.trials import dead_end_place, keeps_dead_ends
 
-    library = getattr(tuner, "library", None)
+    library = getattr(learner, "library", None)
     if library is None or library_path is None or not library.dead_ends_place:
         return []
     held, n = library.dead_ends_place, library.dead_ends.cells.shape[0]
     if held == dead_end_place(world, config.navigator.avoid_past):
         return []
-    if not keeps_dead_ends(config, tuner):
+    if not keeps_dead_ends(config) or getattr(config.learner, "memory", "learn") == "reset":
         return []  # this run keeps none: the library's stay as they are
     return [
         f"{library_path}: holds the dead ends of another world or memory grid ({n} cells); "
@@ -372,15 +381,13 @@ def prepare_run(
             raise InputError(f"{animate} {request.animate}: is a directory")
     if request.library is not None and request.library.exists() and request.library.is_dir():
         raise InputError(f"{library} {request.library}: is a directory, expected a .npz file")
-    static = param("static")
-    if request.static and request.library is not None:
-        raise InputError(f"{static} runs fixed gains: it neither loads nor saves a {library}")
-    if request.static and request.trace is not None:
-        raise InputError(f"{static} runs fixed gains: there are no learning cycles to {trace}")
-    if request.trace is not None and not request.static and tuner_kind(config) != "sins":
+    found = entry(config.learner.kind)
+    if request.library is not None and not found.persists:
         raise InputError(
-            f"{LABELS[tuner_kind(config)]} has no case-based learning cycles to {trace}"
+            f"{found.label} neither loads nor saves a case library: drop {library}"
         )
+    if request.trace is not None and config.learner.kind != "sins":
+        raise InputError(f"{found.label} has no case-based learning cycles to {trace}")
     if request.trace is not None:
         if request.trace.suffix.lower() != ".csv":
             raise InputError(f"{trace} {request.trace}: the trace is written as a .csv file")
@@ -400,7 +407,7 @@ def prepare_run(
     locks = contextlib.ExitStack()
     try:
         repairs: list[str] = []
-        library_path = request.library if not request.static else None
+        library_path = request.library
         # Locking creates the directories; a run that ends with them empty removes them.
         created = missing_directories(request.out)
         for extra in (library_path, request.trace, request.animate):
@@ -413,8 +420,8 @@ def prepare_run(
                 file_lock(lock_file_for(library_path), busy, wait=request.wait, on_wait=on_wait)
             )
             repairs += remove_temps([library_path])
-        tuner, experience = make_tuner(request, config)
-        repairs += _other_world_dead_ends(tuner, config, world, library_path)
+        learner, experience = make_run_learner(request, config)
+        repairs += _other_world_dead_ends(learner, config, world, library_path)
         busy = f"{request.out}: another run is writing its results there"
         locks.enter_context(
             file_lock(
@@ -432,9 +439,10 @@ def prepare_run(
         repairs += remove_temps([request.out, request.trace, request.animate])
         same = _same_command_plan(request, config)
         unfinished = same if same is not None and not same.finished else None
-        previous, fixed = _check_previous_results(request, experience, same)
+        learns = found.learns
+        previous, fixed = _check_previous_results(request, experience, same, learns)
         repairs += fixed
-        now = len(previous) if request.static else experience
+        now = experience if learns else len(previous)
         start, done = _trials_left(request, now, unfinished)
     except BaseException:
         locks.close()
@@ -443,7 +451,7 @@ def prepare_run(
         request,
         world,
         config,
-        tuner,
+        learner,
         experience,
         previous,
         repairs,
@@ -475,7 +483,7 @@ def _execute(
     on_frame: FrameProgress | None,
 ) -> RunSummary:
     request, world, config = prepared.request, prepared.world, prepared.config
-    tuner, experience, mode = prepared.tuner, prepared.experience, prepared.mode
+    learner, experience, mode = prepared.learner, prepared.experience, prepared.mode
     csv_path = request.out / "trials.csv"
     summary = RunSummary(trials_csv=csv_path, config_file=request.out / CONFIG_FILE)
     atomic_write_text(request.out / CONFIG_FILE, config_yaml(config))
@@ -496,14 +504,14 @@ def _execute(
         from sins.cbr.trace import trace_csv
 
         cycles = CycleRecorder()
-        tuner.on_cycle = cycles  # type: ignore[attr-defined]
+        learner.on_cycle = cycles  # type: ignore[attr-defined]
     plan = RunPlan(prepared.start_experience, request.trials, prepared.command)
     write_plan(request.out, plan)  # before the first trial: the promise a rerun finishes
-    first = prepared.done_before if request.static else experience
+    first = experience if prepared.learns else prepared.done_before
     for record in iter_trials(
         world,
         config,
-        tuner,
+        learner,
         trials=prepared.trials,
         seed=request.seed,
         experience_start=first,
@@ -517,11 +525,9 @@ def _execute(
         if cycles is not None and request.trace is not None:
             atomic_write_text(request.trace, trace_csv(cycles.rows))
         rows = [*prepared.previous_rows, *summary.rows]
-        if request.library is not None and not request.static:
-            from sins.cbr.library import save_library
-
+        if request.library is not None:
             # the library first: its experience is what the next run trusts
-            save = functools.partial(save_library, tuner.library, request.library)  # type: ignore[attr-defined]
+            save = functools.partial(learner.save, request.library)  # type: ignore[attr-defined]
             commit_trial(csv_path, rows, save)
         else:
             write_trials_csv(csv_path, rows)
@@ -530,10 +536,10 @@ def _execute(
     write_plan(request.out, dataclasses.replace(plan, finished=True))
     summary.done_before = prepared.done_before
     summary.rows_in_file = len(prepared.previous_rows) + len(summary.rows)
-    if request.library is not None and not request.static:
+    if request.library is not None:
         summary.library = request.library
-        summary.library_experience = tuner.library.experience  # type: ignore[attr-defined]
-        summary.library_cases = tuner.library.n_cases  # type: ignore[attr-defined]
+        summary.library_experience = learner.experience
+        summary.library_cases = getattr(getattr(learner, "library", None), "n_cases", 0)
     if cycles is not None:
         summary.trace = request.trace
         summary.trace_cycles = len(cycles.rows)

@@ -123,16 +123,15 @@ def compiled_kernels() -> None:
     CLI subprocesses and sweep workers the tests start then load them from the cache
     beside the sources instead of compiling them side by side."""
     from sins.config import ROBOT_RADIUS
-    from sins.engine import Learner, run_lockstep
-    from sins.tuners import make_tuner
+    from sins.agent.trials import iter_trials
+    from sins.engine import LearnerJob, run_lockstep
+    from sins.learners import make_learner
 
     world = world_from_dict(TINY_WORLD, "tiny.yaml", name="tiny")
     config = SinsConfig(trial=TrialConfig(time_limit=3.0))
     assert config.robot.radius == ROBOT_RADIUS
-    run_lockstep([Learner(world, config, make_tuner(config), 1, 0)])
-    from sins.agent.trials import iter_trials
-
-    list(iter_trials(world, config, make_tuner(config), trials=1, seed=0))
+    run_lockstep([LearnerJob(world, config, make_learner(config), 1, 0)])
+    list(iter_trials(world, config, make_learner(config), trials=1, seed=0))
 
 
 N_SENSORS = 24

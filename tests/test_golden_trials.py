@@ -19,10 +19,10 @@ import numpy as np
 import pytest
 
 from sins.agent.trials import TrialRecord, iter_trials
-from sins.config import SinsConfig, load_config
-from sins.engine.lockstep import Learner, run_lockstep
+from sins.config import SinsConfig, deep_merge, load_config
+from sins.engine.lockstep import LearnerJob, run_lockstep
+from sins.learners import make_learner
 from sins.sim.world import World, load_world
-from sins.tuners import make_tuner
 
 ROOT = Path(__file__).resolve().parents[1]
 WORLDS = {
@@ -67,34 +67,24 @@ GOLDEN_VECTOR = "96573410b96fa87a"
 """150 steps of a 4-env vector env, seed 11, actions from ``default_rng(5)``."""
 
 
-def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
-    out = dict(base)
-    for key, value in over.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = _merge(out[key], value)
-        else:
-            out[key] = value
-    return out
-
-
 CASES: dict[str, tuple[str, dict[str, Any]]] = {
     "default": ("default", {}),
     "paper": ("paper", {}),
-    "momentum": ("default", {"tuner": "momentum"}),
-    "fixed": ("default", {"cbr": {"enabled": False}}),
+    "momentum": ("default", {"learner": {"kind": "momentum"}}),
+    "fixed": ("default", {"learner": {"kind": "fixed"}}),
     "cautious": ("cautious", {}),
-    "low": ("default", {"cbr": {"representation": "low", "adaptation": "select-best"}}),
-    "reset": ("default", {"cbr": {"memory": "reset"}}),
-    "squeezing": ("default", {"tuner": "momentum", "momentum": {"strategy": "squeezing"}}),
+    "low": ("default", {"learner": {"representation": "low", "adaptation": "select-best"}}),
+    "reset": ("default", {"learner": {"memory": "reset"}}),
+    "squeezing": ("default", {"learner": {"kind": "momentum", "strategy": "squeezing"}}),
 }
 """Each case: a shipped configuration and what it changes (in the current spelling)."""
 
 
 def config_for(case: str, world: str) -> SinsConfig:
     preset, over = CASES[case]
-    data = _merge(load_config(preset).model_dump(mode="json"), over)
+    data = deep_merge(load_config(preset).model_dump(mode="json"), over)
     if world == "turtlebot3":
-        data = _merge(data, TB3_ROBOT)
+        data = deep_merge(data, TB3_ROBOT)
     return SinsConfig.model_validate(data)
 
 
@@ -120,16 +110,16 @@ def _world(name: str) -> World:
 def test_trials_are_those_recorded_before_the_learner_contract(key: str) -> None:
     case, world_name = key.split("/")
     world, config = _world(world_name), config_for(case, world_name)
-    alone = list(iter_trials(world, config, make_tuner(config), trials=2, seed=7))
+    alone = list(iter_trials(world, config, make_learner(config), trials=2, seed=7))
     assert trials_digest(alone) == GOLDEN[key]
-    batched = run_lockstep([Learner(world, config, make_tuner(config), 2, 7)])[0]
+    batched = run_lockstep([LearnerJob(world, config, make_learner(config), 2, 7)])[0]
     assert trials_digest(batched) == GOLDEN[key]
 
 
 def agent_for(kind: str, config: SinsConfig) -> Any:
-    from sins.api import FixedGains, Learner, Momentum
+    from sins.api import FixedGains, Momentum, SinsLearner
 
-    return {"sins": Learner, "momentum": Momentum, "fixed": FixedGains}[kind](config)
+    return {"sins": SinsLearner, "momentum": Momentum, "fixed": FixedGains}[kind](config)
 
 
 @pytest.mark.parametrize("key", sorted(GOLDEN_GYM))

@@ -7,11 +7,13 @@ its length clipped to 1, times ``v_max``:
   magnitude 0 beyond the sphere of influence ``s``, ``G_o (s - d) / (s - m)`` between the
   safety margin ``m`` and ``s``, and ``margin_magnitude`` (a "very large" value that does
   not scale with the gain — a reflex) inside the margin; direction away from the echo.
-  Echoes combine by ``aggregation``: ``sum`` or ``max``.
+  The echoes' vectors are summed (AuRA/MissionLab style: a wall seen by several
+  transducers repels more).
 * ``move_to_goal`` — ``G_g`` times the unit vector towards the goal.
 * ``noise`` — ``G_n`` times a random unit vector, redrawn every ``P_n`` steps.
 * ``avoid_past`` (not in the paper; Balch & Arkin 1993; off in ``--config paper``) —
-  away from where the robot has spent time this trial (:class:`~sins.agent.avoid_past.PastMemory`).
+  away from where the robot has spent time this trial
+  (:class:`~sins.agent.avoid_past.PastMemory`).
 """
 
 from __future__ import annotations
@@ -48,22 +50,14 @@ def _avoid(
     sphere: float,
     margin: float,
     margin_magnitude: float,
-    use_max: bool,
 ) -> tuple[float, float]:  # pragma: no cover - compiled
     scale = gain / (sphere - margin)
     x = y = 0.0
-    best, best_i = -1.0, 0
     for s in range(ranges.shape[0]):
         r = ranges[s]
         m = margin_magnitude if r <= margin else max(sphere - r, 0.0) * scale
-        if use_max:
-            if m > best:
-                best, best_i = m, s
-        else:
-            x += m * away[s, 0]
-            y += m * away[s, 1]
-    if use_max:
-        return away[best_i, 0] * best, away[best_i, 1] * best
+        x += m * away[s, 0]
+        y += m * away[s, 1]
     return x, y
 
 
@@ -95,7 +89,6 @@ def _schemas_kernel(
     sphere: float,
     margin: float,
     margin_magnitude: float,
-    use_max: bool,
     live: NDArray[np.bool_],
     past: NDArray[np.float64],
     use_past: bool,
@@ -107,7 +100,7 @@ def _schemas_kernel(
             for k in range(8):
                 out[i, k] = 0.0
             continue
-        ax, ay = _avoid(ranges[i], away, gains[i, 0], sphere, margin, margin_magnitude, use_max)
+        ax, ay = _avoid(ranges[i], away, gains[i, 0], sphere, margin, margin_magnitude)
         gx, gy = _to_goal(position[i, 0], position[i, 1], goal[i, 0], goal[i, 1], gains[i, 1])
         nx = ny = 0.0
         if use_noise:
@@ -164,7 +157,6 @@ def schemas(
         config.sphere_of_influence,
         config.safety_margin,
         config.margin_magnitude,
-        config.aggregation == "max",
         live,
         _NO_PAST if past is None else past,
         past is not None,
@@ -184,7 +176,6 @@ def avoid_obstacles(
     sphere: float,
     margin: float,
     margin_magnitude: float,
-    aggregation: str = "sum",
     away: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """AVOID-STATIC-OBSTACLE vector ``(2,)`` from echoes at clearances ``ranges`` ``(S,)``
@@ -199,7 +190,6 @@ def avoid_obstacles(
         float(sphere),
         float(margin),
         float(margin_magnitude),
-        aggregation == "max",
     )
     return np.array([x, y])
 

@@ -1,81 +1,27 @@
 """One trial: the agent loop of the paper's Algorithm 1, over any ``Body``.
 
-Every step: sense, let the tuner see the percept (every control interval the SINS tuner
-runs perceive → outcome → learn → retrieve/create → adapt and hands back new schema
-parameters), run the motor schemas, act. The loop neither knows nor cares whether the
-body is simulated or a real robot.
+Every step: sense, count the step into the learner's control interval
+(:class:`~sins.agent.intervals.IntervalBook`) and, when it closes one, let the learner
+decide the gains (SINS runs perceive → outcome → learn → retrieve/create → adapt), run
+the motor schemas, act. The loop neither knows nor cares whether the body is simulated or
+a real robot, nor which learner sets the gains (:class:`~sins.agent.learner.Learner`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
 
 from sins.agent.body import Body, Percept
+from sins.agent.intervals import IntervalBook
+from sins.agent.learner import Learner
 from sins.agent.navigator import Navigator, SchemaOutput
 from sins.agent.params import SchemaParams
 from sins.agent.perception import Perceiver
-
-
-class Tuner(Protocol):
-    """What sets the schema parameters: fixed gains, or the SINS CBR module."""
-
-    def begin_trial(
-        self, goal: NDArray[np.float64], body: Body, rng: np.random.Generator
-    ) -> SchemaParams:
-        """Prepare for a trial towards ``goal``; return the parameters for the first step."""
-        ...
-
-    def observe(self, percept: Percept) -> SchemaParams:
-        """See one step's percept; return the parameters for this step."""
-        ...
-
-    def end_trial(self, reached: bool) -> None:
-        """The trial is over."""
-        ...
-
-
-@runtime_checkable
-class IntervalTuner(Tuner, Protocol):
-    """A tuner that only perceives between the ends of its control intervals (SINS,
-    Learning Momentum): its :meth:`~Tuner.observe` adds each step to :attr:`perceiver`
-    and, every :attr:`interval_steps` steps after the first, calls :meth:`end_interval`.
-    The batched engine does those additions for many tuners at once and calls
-    :meth:`end_interval` itself."""
-
-    @property
-    def interval_steps(self) -> int: ...
-
-    @property
-    def perceiver(self) -> Perceiver | None: ...
-
-    def end_interval(self, percept: Percept) -> SchemaParams:
-        """The interval ``percept`` closes is over (its step already perceived): adapt."""
-        ...
-
-
-class StaticTuner:
-    """The non-learning navigator: the same parameters every step."""
-
-    def __init__(self, params: SchemaParams) -> None:
-        self.params = params
-
-    def begin_trial(
-        self, goal: NDArray[np.float64], body: Body, rng: np.random.Generator
-    ) -> SchemaParams:
-        return self.params
-
-    def observe(self, percept: Percept) -> SchemaParams:
-        return self.params
-
-    def end_trial(self, reached: bool) -> None:
-        return None
-
 
 StepObserver = Callable[[Percept, SchemaParams, SchemaOutput], None]
 """Called every step with what the robot sensed, the parameters and the schema vectors."""
@@ -161,7 +107,7 @@ class TrialRun:
     """One trial in progress: the agent loop of Algorithm 1, one body step at a time.
 
     :meth:`begin` starts it, each :meth:`step` senses → tunes → runs the schemas → acts
-    once, and :meth:`finish` stops the body and tells the tuner the trial is over.
+    once, and :meth:`finish` stops the body and tells the learner the trial is over.
     :func:`run_trial` drives it to the end; an environment that hands control to an
     outside policy between steps (``sins.gym``) drives it step by step. The trial is
     :attr:`done` when the body is within ``goal_tolerance`` of ``goal`` (:attr:`reached`)
@@ -176,7 +122,7 @@ class TrialRun:
         body: Body,
         goal: NDArray[np.float64],
         navigator: Navigator,
-        tuner: Tuner,
+        learner: Learner,
         *,
         time_limit: float,
         goal_tolerance: float,
@@ -186,7 +132,7 @@ class TrialRun:
         self.body = body
         self.goal = goal
         self.navigator = navigator
-        self.tuner = tuner
+        self.learner = learner
         self.time_limit = time_limit
         self.goal_tolerance = goal_tolerance
         self.safety_margin = safety_margin
@@ -196,6 +142,12 @@ class TrialRun:
         self.steps = 0
         self.percept: Percept | None = None
         """The latest percept (``None`` before :meth:`begin`)."""
+        self.params = SchemaParams()
+        """The gains in use: the learner's, from :meth:`begin` on; an outside policy may
+        set them between steps (``sins.gym``) for a learner that never decides."""
+        self.interval: Perceiver | None = None
+        """The control interval being perceived (``None``: the learner does not perceive)."""
+        self._book = IntervalBook(1)
         self._virtual = VirtualCollisions(safety_margin)
         self._contacts0 = 0
         # A batch of one for the engine's bookkeeping kernel (sins.engine).
@@ -210,12 +162,17 @@ class TrialRun:
         self._done = np.zeros(1, dtype=np.bool_)
 
     def begin(self, rng: np.random.Generator) -> Percept:
-        """Start the trial; ``rng`` is split into the navigator's and the tuner's streams.
-        Returns the first percept."""
-        nav_rng, tuner_rng = rng.spawn(2)
+        """Start the trial; ``rng`` is split into the navigator's and the learner's
+        streams. Returns the first percept."""
+        nav_rng, learner_rng = rng.spawn(2)
         self.navigator.reset(nav_rng)
-        self.tuner.begin_trial(self.goal, self.body, tuner_rng)
         percept = self.body.sense()
+        self.params = self.learner.begin_trial(self.goal, percept, self.body.v_max, learner_rng)
+        spec = self.learner.intervals
+        if spec is not None:
+            self.interval = self._book.begin(
+                0, spec, self.body.v_max, self.body.dt, percept, self._goal[0]
+            )
         self._contacts0 = percept.contacts
         self._arrive(percept)
         return percept
@@ -226,7 +183,11 @@ class TrialRun:
         if percept is None or self.done:
             raise RuntimeError("step() needs a begun trial that is not done")
         self._virtual.see(percept)
-        params = self.tuner.observe(percept)
+        interval = self.interval
+        if interval is not None and self._book.step_one(percept):
+            self.params = self.learner.end_interval(interval, percept)
+            self._book.close(0, percept)
+        params = self.params
         out = self.navigator.step(percept, self.goal, params)
         if self.observer is not None:
             self.observer(percept, params, out)
@@ -257,13 +218,15 @@ class TrialRun:
         self.done, self.reached = bool(self._done[0]), bool(self._reached[0])
 
     def finish(self) -> TrialResult:
-        """Stop the body, end the tuner's trial and return the outcome (also when stopped
+        """Stop the body, end the learner's trial and return the outcome (also when stopped
         early, before :attr:`done`)."""
         percept = self.percept
         if percept is None:
             raise RuntimeError("finish() needs a begun trial")
         self.body.stop()
-        self.tuner.end_trial(self.reached)
+        self.learner.end_trial(self.reached)
+        self._book.end(0)
+        self.interval = None
         path = self._path[0, : int(self._rows[0])].copy()
         self.navigator.end_trial(path)
         return TrialResult(
@@ -281,7 +244,7 @@ def run_trial(
     body: Body,
     goal: NDArray[np.float64],
     navigator: Navigator,
-    tuner: Tuner,
+    learner: Learner,
     rng: np.random.Generator,
     *,
     time_limit: float,
@@ -294,13 +257,13 @@ def run_trial(
     ``time_limit`` seconds of body time have passed (a :class:`TrialRun` to its end), or
     ``should_stop()`` says so before a step.
 
-    ``rng`` is split into the navigator's and the tuner's streams.
+    ``rng`` is split into the navigator's and the learner's streams.
     """
     trial = TrialRun(
         body,
         goal,
         navigator,
-        tuner,
+        learner,
         time_limit=time_limit,
         goal_tolerance=goal_tolerance,
         safety_margin=safety_margin,

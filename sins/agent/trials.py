@@ -1,9 +1,10 @@
 """Trials of one learner: the unit of every experiment (paper 5.2).
 
-A *learner* is one tuner (a case library, or fixed gains) carried through trials
-1, 2, … in one world. Each trial gets its own random stream, spawned from the run's
-seed and the trial's experience level, so a learner's trials are reproducible and
-independent of how many learners run beside it.
+A *learner* (:class:`~sins.agent.learner.Learner`: SINS with its case library,
+Learning Momentum, fixed gains, …) is carried through trials 1, 2, … in one world.
+Each trial gets its own random stream, spawned from the run's seed and the trial's
+experience level, so a learner's trials are reproducible and independent of how many
+learners run beside it.
 """
 
 from __future__ import annotations
@@ -11,7 +12,6 @@ from __future__ import annotations
 import csv
 import dataclasses
 import functools
-import hashlib
 import io
 import json
 import time as wallclock
@@ -21,23 +21,25 @@ from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
-import yaml
 from numpy.typing import ArrayLike, NDArray
 
 from sins.agent.avoid_past import DeadEnds
 from sins.agent.body import Body
+from sins.agent.learner import Learner
 from sins.agent.navigator import Navigator
-from sins.agent.trial import StaticTuner, StepObserver, TrialResult, Tuner, run_trial
-from sins.config import AvoidPastConfig, SinsConfig, canonical_json, identity_dump
+from sins.agent.trial import StepObserver, TrialResult, run_trial
+from sins.config import AvoidPastConfig, SinsConfig, config_digest
 from sins.fileio import atomic_write_text
 from sins.sim.simbody import SimBody
 from sins.sim.world import World, world_digest
 
-NUMERICS = 2
+NUMERICS = 3
 """The revision of the arithmetic behind a trial's numbers: raised whenever a change makes
-the same seed give different numbers (2: the batched engine's compiled kernels, in a fixed
-order, without BLAS in the simulator and the retrieval), so that caches of results keyed
-by it are not reused across such a change."""
+the same seed give different numbers, so that caches of results keyed by it are not
+reused across such a change (2: the batched engine's compiled kernels, in a fixed order,
+without BLAS in the simulator and the retrieval; 3: the learner contract — a learner
+sees the trial's first percept instead of sensing again, one fewer sonar noise draw per
+trial where ``robot.sonar.noise_sd`` > 0; without sonar noise every number is as it was)."""
 
 
 @dataclass(frozen=True)
@@ -75,8 +77,8 @@ class TrialRow:
     n_cases: int
     mean_case_length: float
     mode: str
-    max_cases: int
-    max_case_size: int
+    max_cases: int | str
+    max_case_size: int | str
     representation: str
     adaptation: str
     reward: str
@@ -124,22 +126,6 @@ GAIN_COLUMNS: tuple[str, ...] = ("obstacle_gain", "goal_gain", "noise_gain", "no
 its fields."""
 
 
-def config_digest(config: SinsConfig) -> str:
-    """A short fingerprint of everything in ``config``: the first 12 hex digits of the
-    SHA-256 of the canonical JSON (sorted keys, no whitespace) of its
-    :func:`~sins.config.identity_dump`. Equal configurations give equal digests; any
-    changed value changes it (with overwhelming probability)."""
-    text = canonical_json(identity_dump(config))
-    return hashlib.sha256(text.encode()).hexdigest()[:12]
-
-
-def config_yaml(config: SinsConfig) -> str:
-    """``config`` as a YAML file that :func:`sins.config.load_config` reads back to an
-    equal configuration (every field written, in declaration order; same digest)."""
-    head = f"# sins configuration, config_digest {config_digest(config)}\n"
-    return head + yaml.safe_dump(config.model_dump(mode="json"), sort_keys=False)
-
-
 def trial_rng(seed: int, experience: int) -> np.random.Generator:
     """The random stream of the trial at ``experience`` (1-based) of a run seeded ``seed``."""
     return np.random.default_rng(np.random.SeedSequence(entropy=seed, spawn_key=(experience,)))
@@ -160,10 +146,17 @@ class TrialRecord:
     def trial_row(self, config: SinsConfig, world: World | str, mode: str) -> TrialRow:
         """The trial as a :class:`TrialRow` of a run with ``config`` in ``world`` (a world,
         or just the name of a place without a map, such as a real robot's room, whose
-        ``clutter`` is ``""``); ``mode`` is ``"learning"`` or ``"static"``."""
+        ``clutter`` is ``""``); ``mode`` is the learner's kind (``sins``, ``momentum``,
+        ``fixed``, …). The columns of SINS' settings (``max_cases`` … ``reward``) hold
+        ``config.learner``'s values when that learner has them, else ``""``."""
         r = self.result
         name, clutter = (world, None) if isinstance(world, str) else (world.name, world.clutter)
         params = config.params
+        settings = config.learner if config.learner.kind == mode else None
+
+        def setting(key: str) -> Any:
+            return getattr(settings, key, "")
+
         return TrialRow(
             trial=self.trial,
             experience=self.experience,
@@ -177,11 +170,11 @@ class TrialRecord:
             n_cases=self.n_cases,
             mean_case_length=round(self.mean_case_length, 6),
             mode=mode,
-            max_cases=config.cbr.max_cases,
-            max_case_size=config.cbr.max_case_size,
-            representation=config.cbr.representation,
-            adaptation=config.cbr.adaptation,
-            reward=config.cbr.reward,
+            max_cases=setting("max_cases"),
+            max_case_size=setting("max_case_size"),
+            representation=setting("representation"),
+            adaptation=setting("adaptation"),
+            reward=setting("reward"),
             world=name,
             clutter="" if clutter is None else clutter,
             obstacle_gain=params.obstacle_gain,
@@ -197,9 +190,10 @@ class TrialRecord:
         return self.trial_row(config, world, mode).as_dict()
 
 
-def library_profile(tuner: Tuner) -> tuple[int, float]:
-    """Number of cases and mean case length of a tuner's library (0, 0 for fixed gains)."""
-    library = getattr(tuner, "library", None)
+def library_profile(learner: Learner) -> tuple[int, float]:
+    """Number of cases and mean case length of a learner's case library (0, 0 for a
+    learner without one)."""
+    library = getattr(learner, "library", None)
     if library is None:
         return 0, 0.0
     return int(library.n_cases), float(library.mean_length)
@@ -242,7 +236,7 @@ def drive_trial(
     robot: Body,
     goal: NDArray[np.float64],
     config: SinsConfig,
-    tuner: Tuner,
+    learner: Learner,
     agent_rng: np.random.Generator,
     observer: StepObserver | None = None,
     kept: DeadEnds | None = None,
@@ -257,7 +251,7 @@ def drive_trial(
         robot,
         goal,
         navigator,
-        tuner,
+        learner,
         agent_rng,
         time_limit=config.trial.time_limit,
         goal_tolerance=config.trial.goal_tolerance,
@@ -269,7 +263,7 @@ def drive_trial(
 def run_one_trial(
     world: World | str,
     config: SinsConfig,
-    tuner: Tuner,
+    learner: Learner,
     rng: np.random.Generator,
     observer: StepObserver | None = None,
     body: BodyFactory | None = None,
@@ -277,12 +271,12 @@ def run_one_trial(
     kept: DeadEnds | None = None,
 ) -> TrialResult:
     """One trial towards ``goal`` (default ``world.goal``): a body from ``body`` (by
-    default a fresh simulated robot at the start), the tuner carried over, and ``kept``
+    default a fresh simulated robot at the start), the learner carried over, and ``kept``
     (:func:`drive_trial`). ``rng`` is split into the body's stream and the agent's. A
     ``world`` given by name only (no map) needs both ``body`` and ``goal``."""
     body_rng, agent_rng = rng.spawn(2)
     robot = _body_factory(world, config, body)(body_rng)
-    return drive_trial(robot, _goal_of(world, goal), config, tuner, agent_rng, observer, kept)
+    return drive_trial(robot, _goal_of(world, goal), config, learner, agent_rng, observer, kept)
 
 
 def dead_end_place(world: World | str, past: AvoidPastConfig) -> str:
@@ -292,38 +286,29 @@ def dead_end_place(world: World | str, past: AvoidPastConfig) -> str:
     return json.dumps({"world": where, "cell": past.cell, "side": past.side}, sort_keys=True)
 
 
-def kept_memory(config: SinsConfig, tuner: Tuner, world: World | str) -> DeadEnds | None:
-    """What the avoid-past memory of the learner ``tuner`` keeps between its trials in
-    ``world`` under ``config``: with ``navigator.avoid_past.keep: dead-ends`` (and the
-    schema on), the :class:`~sins.agent.avoid_past.DeadEnds` its trials share — a SINS
-    learner's library holds them (:meth:`~sins.cbr.library.CaseLibrary.dead_ends_at`),
-    so that they are saved and continued with it; another learner's are new — else
-    ``None``, every trial beginning empty. Fixed gains learn nothing, not even dead
-    ends, and a SINS library that is new every trial (``cbr.memory: reset``) keeps none
-    either; a frozen one (``cbr.memory: frozen``) uses its dead ends and keeps them as
-    they were (:attr:`~sins.agent.avoid_past.DeadEnds.learning`)."""
-    if not keeps_dead_ends(config, tuner):
+def kept_memory(config: SinsConfig, learner: Learner, world: World | str) -> DeadEnds | None:
+    """What the avoid-past memory of ``learner`` keeps between its trials in ``world``
+    under ``config``: with ``navigator.avoid_past.keep: dead-ends`` (and the schema on),
+    the :class:`~sins.agent.avoid_past.DeadEnds` its trials share, as the learner keeps
+    them (:meth:`~sins.agent.learner.Learner.dead_ends`: a SINS library saves them with
+    its cases; fixed gains learn nothing, not even these); else ``None``, every trial
+    beginning empty."""
+    if not keeps_dead_ends(config):
         return None
-    library = getattr(tuner, "library", None)
-    if library is None:
-        return DeadEnds()
-    kept: DeadEnds = library.dead_ends_at(dead_end_place(world, config.navigator.avoid_past))
-    return kept
+    return learner.dead_ends(dead_end_place(world, config.navigator.avoid_past))
 
 
-def keeps_dead_ends(config: SinsConfig, tuner: Tuner) -> bool:
-    """Whether the learner ``tuner`` keeps dead ends between its trials under ``config``
-    (:func:`kept_memory`, which also finds them)."""
+def keeps_dead_ends(config: SinsConfig) -> bool:
+    """Whether ``config``'s navigator keeps dead ends between a learner's trials (whether
+    the learner does is its own: :func:`kept_memory`)."""
     past = config.navigator.avoid_past
-    if past.gain <= 0.0 or past.keep != "dead-ends" or isinstance(tuner, StaticTuner):
-        return False
-    return not (hasattr(tuner, "library") and config.cbr.memory == "reset")
+    return past.gain > 0.0 and past.keep == "dead-ends"
 
 
 def iter_trials(
     world: World | str,
     config: SinsConfig,
-    tuner: Tuner,
+    learner: Learner,
     *,
     trials: int,
     seed: int,
@@ -336,7 +321,7 @@ def iter_trials(
     """Run ``trials`` trials in order, yielding each as it finishes: the one trial loop of
     ``sins run``, sweeps, the API and the robot.
 
-    ``experience_start`` is how many trials of experience the tuner already holds (a
+    ``experience_start`` is how many trials of experience the learner already holds (a
     library loaded from disk); the first trial here has experience
     ``experience_start + 1`` and the random stream :func:`trial_rng(seed, experience)
     <trial_rng>`. ``observers`` maps a trial number (1-based, this run) to a step
@@ -351,15 +336,15 @@ def iter_trials(
     make_body = _body_factory(world, config, body)
     target = _goal_of(world, goal)
     if kept is None:
-        kept = kept_memory(config, tuner, world)
+        kept = kept_memory(config, learner, world)
     for k in range(1, trials + 1):
         experience = experience_start + k
         body_rng, agent_rng = trial_rng(seed, experience).spawn(2)
         robot = make_body(body_rng)
         t0 = wallclock.perf_counter()
         observer = (observers or {}).get(k)
-        result = drive_trial(robot, target, config, tuner, agent_rng, observer, kept)
-        n_cases, mean_len = library_profile(tuner)
+        result = drive_trial(robot, target, config, learner, agent_rng, observer, kept)
+        n_cases, mean_len = library_profile(learner)
         yield TrialRecord(
             trial=k,
             experience=experience,
@@ -369,11 +354,6 @@ def iter_trials(
             mean_case_length=mean_len,
             wall_time=wallclock.perf_counter() - t0,
         )
-
-
-def static_tuner(config: SinsConfig) -> StaticTuner:
-    """The non-learning navigator with the configured fixed gains."""
-    return StaticTuner(config.params.to_params())
 
 
 def rows_to_csv(rows: Sequence[dict[str, Any]], columns: Sequence[str] = TRIAL_COLUMNS) -> str:

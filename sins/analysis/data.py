@@ -49,6 +49,10 @@ RESPONSE = "time"
 Kind = Literal["numeric", "categorical"]
 Role = Literal["design", "domain", "experience"]
 
+FIXED_MODES = frozenset({"fixed", "static"})
+"""``mode`` values of trials with fixed gains: the learner's kind, and its name in
+``trials.csv`` files written before the learner contract."""
+
 
 @dataclass(frozen=True)
 class Factor:
@@ -91,12 +95,13 @@ class Study:
     def static(self) -> bool:
         """Whether every trial ran with fixed gains (no learning).
 
-        True when the ``mode`` column is constantly ``static``, or, without a ``mode``
-        column, when the library never held a case (``n_cases`` is 0 throughout).
+        True when the ``mode`` column is constantly ``fixed`` (``static`` in the files
+        of sins before the learner contract), or, without a ``mode`` column, when the
+        library never held a case (``n_cases`` is 0 throughout).
         """
         mode = self.constant.get("mode")
         if mode is not None and str(mode) != "":
-            return str(mode).strip().lower() == "static"
+            return str(mode).strip().lower() in FIXED_MODES
         if "mode" in self.trials.columns or "n_cases" not in self.trials.columns:
             return False
         cases = pd.to_numeric(self.trials["n_cases"], errors="coerce")

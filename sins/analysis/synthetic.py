@@ -142,7 +142,7 @@ def make_trials(
     """
     rng = np.random.default_rng(np.random.SeedSequence(seed))
     base: dict[str, object] = {
-        "mode": "learning",
+        "mode": "sins",
         "max_cases": 40,
         "max_case_size": 10,
         "representation": "high",

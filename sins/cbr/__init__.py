@@ -1,18 +1,17 @@
-"""Continuous case-based reasoning (paper 4).
+"""Continuous case-based reasoning (paper 4): the SINS learner.
 
-Public names:
+* ``settings`` — ``SinsSettings``, the learner's ``learner:`` section (``kind: sins``);
+* ``learner`` — ``SinsLearner``: Algorithm 1's learning and adaptation module, a
+  :class:`sins.learners.Learner` of the reactive navigator;
+* ``retrieve`` — the exhaustive sliding-window match as a pure array kernel
+  (``retrieve``, ``similarity_matrix``);
+* ``history`` — the environment history E;
+* ``learning`` — the learning rules (``update_stats``, ``outcome``, ``reinforce``,
+  ``explore``, …); ``outcome`` and ``exploration`` — the rule objects built from the
+  settings;
+* ``library`` — ``CaseLibrary``, ``LibraryShape`` and the versioned ``.npz`` format;
+* ``trace`` and ``summary`` — what a run's cycles and a library hold, for people.
 
-* ``retrieve``, ``similarity_matrix`` (``retrieve``) — the exhaustive sliding-window
-  match as a pure array kernel;
-* ``Perceiver``, ``History``, ``INPUT_NAMES`` (``perception``) — associations and the
-  environment history;
-* ``update_stats``, ``outcome``, ``reinforce``, ``explore``, ``choose_values`` … (``learning``)
-  — the learning rules;
-* ``CaseLibrary``, ``LibraryShape``, ``save_library``, ``load_library`` (``library``) — cases
-  and the versioned ``.npz`` format;
-* ``SinsTuner`` (``tuner``) — Algorithm 1 as a tuner of the reactive navigator.
+Nothing is imported with the package: ``import sins.cbr.settings`` (which every
+configuration reads) costs no compiled kernel.
 """
-
-from sins.cbr.retrieve import retrieve, similarity_matrix
-
-__all__ = ["retrieve", "similarity_matrix"]

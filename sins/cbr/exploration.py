@@ -1,18 +1,18 @@
-"""Exploration after an interval (paper 4.4), as small rule objects chosen by the config.
+"""Exploration after a bad interval (paper 4.4), as small rule objects chosen by the
+settings. A bad interval moves the outputs by a step of ρ (the paper's rule); two
+independent choices, one protocol each, say what becomes of them:
 
-Three independent choices, one protocol each:
-
-* **step** (``cbr.explore_step``) — how far a bad interval moves the outputs:
-  :class:`RhoStep` (by ρ, the paper's rule) or :class:`ConfidenceStep`;
-* **placement** (``cbr.exploration``) — where explored outputs go: :class:`InCase`
+* **placement** (``exploration``) — where explored outputs go: :class:`InCase`
   (written into the case at once, the paper's rule) or :class:`OnTrial` (installed for
-  the next interval and kept only if it goes well; with ``probe_rate`` a good interval
-  is sometimes followed by a trial of nearby outputs too);
-* **commit** (``cbr.commit``) — what a trial must earn to be written into the case:
+  the next interval and kept only if it goes well);
+* **commit** (``commit``) — what a trial must earn to be written into the case:
   :class:`CommitGood` or :class:`CommitBetter`.
 
-:class:`Exploration` bundles the three; :func:`exploration_rules` builds it from a
-``CBRConfig``. The rules hold no per-trial state; the tuner keeps the trial in flight.
+:class:`Exploration` bundles the two; :func:`exploration_rules` builds it from a
+learner's :class:`~sins.cbr.settings.SinsSettings`. The rules hold no per-trial state;
+the learner keeps the trial in flight. (Variants that lost their benchmark rows — a
+confidence-scaled step, probes after good intervals — were removed in configuration
+version 4: docs/config.md.)
 """
 
 from __future__ import annotations
@@ -23,8 +23,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from sins.cbr import learning
-from sins.config import CBRConfig
+from sins.cbr.settings import SinsSettings
 
 
 @dataclass
@@ -48,36 +47,6 @@ class Trial:
     bar: float | None
 
 
-# ---------------------------------------------------------------- step
-
-
-class Step(Protocol):
-    """How far exploration moves the outputs after a bad interval."""
-
-    def size(self, rho: float, good_count: int, bad_run: int) -> float:
-        """The step in [0, 1] for outcome ``rho`` of a case with ``good_count`` good
-        outcomes so far, after ``bad_run`` consecutive bad intervals."""
-        ...
-
-
-class RhoStep:
-    """``explore_step: rho`` (paper 4.4): the step is ρ."""
-
-    def size(self, rho: float, good_count: int, bad_run: int) -> float:
-        return rho
-
-
-@dataclass(frozen=True)
-class ConfidenceStep:
-    """``explore_step: confidence``: ρ scaled down for a confident case on its first bad
-    intervals (``learning.confident_step``)."""
-
-    count: float
-
-    def size(self, rho: float, good_count: int, bad_run: int) -> float:
-        return learning.confident_step(rho, good_count, self.count, bad_run)
-
-
 # ---------------------------------------------------------------- commit
 
 
@@ -89,21 +58,19 @@ class Commit(Protocol):
         """Whether :meth:`bar` reads ``case_value`` (the tuner skips computing it if not)."""
         ...
 
-    def bar(self, case_value: float, reward: float | None) -> float | None:
-        """The bar for a trial proposed now: ``case_value`` is the expected reward of the
-        case's own outputs, ``reward`` that of the interval just judged when it was good
-        (a probe), ``None`` after a bad one."""
+    def bar(self, case_value: float) -> float | None:
+        """The bar for a trial proposed now (``None``: a good outcome is enough);
+        ``case_value`` is the expected reward of the case's own outputs."""
         ...
 
 
 class CommitGood:
-    """``commit: good``: a good outcome is enough after a bad interval; a probe must
-    beat the good interval before it."""
+    """``commit: good``: a good outcome is enough."""
 
     uses_case_value = False
 
-    def bar(self, case_value: float, reward: float | None) -> float | None:
-        return reward
+    def bar(self, case_value: float) -> float | None:
+        return None
 
 
 class CommitBetter:
@@ -112,7 +79,7 @@ class CommitBetter:
 
     uses_case_value = True
 
-    def bar(self, case_value: float, reward: float | None) -> float | None:
+    def bar(self, case_value: float) -> float | None:
         return case_value
 
 
@@ -135,14 +102,10 @@ class Placement(Protocol):
         for the next interval."""
         ...
 
-    def probes(self, rng: np.random.Generator) -> bool:
-        """Whether the good interval just judged is followed by a probe."""
-        ...
-
 
 class InCase:
     """``exploration: case`` (paper 4.4): explored outputs are written into the case,
-    to be used the next time it recommends that position. No probes."""
+    to be used the next time it recommends that position."""
 
     def place(
         self, case_outputs: NDArray[np.float64], explored: NDArray[np.float64], trial: Trial
@@ -150,26 +113,14 @@ class InCase:
         case_outputs[:] = explored
         return None
 
-    def probes(self, rng: np.random.Generator) -> bool:
-        return False
 
-
-@dataclass(frozen=True)
 class OnTrial:
-    """``exploration: trial``: explored outputs are tried in the next interval; a good
-    interval is followed by a probe with probability ``probe_rate``."""
-
-    probe_rate: float
+    """``exploration: trial``: explored outputs are tried in the next interval."""
 
     def place(
         self, case_outputs: NDArray[np.float64], explored: NDArray[np.float64], trial: Trial
     ) -> Trial | None:
         return trial
-
-    def probes(self, rng: np.random.Generator) -> bool:
-        # Draw only when probing is on: a probe-free learner's random stream is the
-        # same as it was before probes existed.
-        return self.probe_rate > 0.0 and bool(rng.random() < self.probe_rate)
 
 
 # ---------------------------------------------------------------- the bundle
@@ -179,16 +130,12 @@ class OnTrial:
 class Exploration:
     """The exploration rules of one learner."""
 
-    step: Step
     placement: Placement
     commit: Commit
 
 
-def exploration_rules(cbr: CBRConfig) -> Exploration:
-    """The rules ``cbr`` chooses."""
-    step: Step = (
-        ConfidenceStep(cbr.confidence_count) if cbr.explore_step == "confidence" else RhoStep()
-    )
-    placement: Placement = OnTrial(cbr.probe_rate) if cbr.exploration == "trial" else InCase()
-    commit: Commit = CommitBetter() if cbr.commit == "better" else CommitGood()
-    return Exploration(step, placement, commit)
+def exploration_rules(settings: SinsSettings) -> Exploration:
+    """The rules ``settings`` choose."""
+    placement: Placement = OnTrial() if settings.exploration == "trial" else InCase()
+    commit: Commit = CommitBetter() if settings.commit == "better" else CommitGood()
+    return Exploration(placement, commit)

@@ -241,20 +241,6 @@ def _mix(
     return out
 
 
-def confident_step(rho: float, good: int, count: float, bad_run: int) -> float:
-    """Exploration step for a case with ``good`` good outcomes so far, after ``bad_run``
-    consecutive bad intervals: ``ρ · max(1 − c, min(1, (bad_run − 1)/2))`` with the
-    confidence ``c = good / (good + count)``.
-
-    A confident case takes a small step on its first bad interval (an ordinary detour
-    is not evidence against its outputs), and the full step ρ from the third bad
-    interval in a row on (a trap: large jumps are what gets the robot out).
-    """
-    confidence = good / (good + count) if count > 0 else 1.0
-    persistence = min(1.0, max(0, bad_run - 1) / 2.0)
-    return float(rho * max(1.0 - confidence, persistence))
-
-
 def is_poor_match(sm: float, used: int, mean: float, var: float) -> bool:
     """Relative-similarity criterion: worse than the case's mean past match by more than
     one standard deviation. Needs two past matches (before that there is no spread)."""

@@ -63,11 +63,12 @@ from sins import __version__
 from sins.agent.avoid_past import DeadEnds
 from sins.agent.params import PARAM_NAMES
 from sins.agent.perception import INPUT_NAMES, J
+from sins.cbr.settings import SinsSettings
 from sins.config import (
     MAX_LIBRARY_MEMORY,
     MAX_PAST_CELLS,
-    CBRConfig,
     RangesConfig,
+    SinsConfig,
     format_validation_error,
 )
 from sins.errors import InputError, param
@@ -117,13 +118,16 @@ class LibraryShape:
     ranges: tuple[tuple[float, float], ...]
 
     @classmethod
-    def from_config(cls, cbr: CBRConfig, ranges: RangesConfig) -> LibraryShape:
+    def from_config(cls, settings: SinsSettings, ranges: RangesConfig) -> LibraryShape:
+        """The shape a SINS learner with ``settings`` and ``ranges`` builds (one reward
+        table per case: ``reward_scope`` ``case``, the only one since configuration
+        version 4; files keep the field)."""
         return cls(
-            max_cases=cbr.max_cases,
-            max_case_size=cbr.max_case_size,
-            representation=cbr.representation,
-            reward_bins=cbr.reward_bins,
-            reward_scope=cbr.reward_scope,
+            max_cases=settings.max_cases,
+            max_case_size=settings.max_case_size,
+            representation=settings.representation,
+            reward_bins=settings.reward_bins,
+            reward_scope="case",
             ranges=tuple(tuple(float(v) for v in getattr(ranges, n)) for n in PARAM_NAMES),  # type: ignore[misc]
         )
 
@@ -176,6 +180,39 @@ class CaseLibrary:
         """What the learner's avoid-past memory keeps between trials (module docstring)."""
         self.dead_ends_place = ""
         """Where :attr:`dead_ends` are (:func:`sins.agent.trials.dead_end_place`; ``""``: none)."""
+
+    @classmethod
+    def empty(cls, config: SinsConfig) -> CaseLibrary:
+        """An empty library for the SINS learner of ``config`` (``config.learner``'s
+        shape and reward prior; another learner's configuration: SINS' defaults)."""
+        settings = _sins_settings(config)
+        return cls(LibraryShape.from_config(settings, config.ranges), settings.reward_prior)
+
+    @classmethod
+    def load(cls, path: str | Path, config: SinsConfig | None = None) -> CaseLibrary:
+        """Load and validate a library file, as ``sins run --library`` does; with
+        ``config``, a library shaped otherwise than its SINS learner builds is refused
+        (one line naming the setting). Pickled objects are refused; nothing in the file
+        is executed."""
+        if config is None:
+            return load_library(Path(path))
+        return load_for(Path(path), config)
+
+    def save(self, path: str | Path) -> None:
+        """Write the library to ``path`` atomically (temp file + rename), byte-stably:
+        save → load → save gives identical bytes."""
+        save_library(self, Path(path))
+
+    def check_shape(self, wanted: LibraryShape) -> None:
+        """Refuse to be used where ``wanted`` is the shape (one line naming what differs)."""
+        for name in ("representation", "max_cases", "max_case_size", "reward_bins",
+                     "reward_scope", "ranges"):
+            have, want = getattr(self.shape, name), getattr(wanted, name)
+            if have != want:
+                raise InputError(
+                    f"the case library was built with {name}={have!r} but the config has "
+                    f"{name}={want!r}"
+                )
 
     def dead_ends_at(self, place: str) -> DeadEnds:
         """The dead ends of ``place`` (:func:`sins.agent.trials.dead_end_place`): those held if
@@ -562,12 +599,15 @@ def _stored_shape(scalars: dict[str, NDArray[Any]], path: Path) -> LibraryShape:
         )
     except (ValueError, KeyError, TypeError, RecursionError) as err:
         raise InputError(f"{path}: case library metadata is unreadable ({err})") from None
-    fields = ("max_cases", "max_case_size", "representation", "reward_bins", "reward_scope")
+    if stored.reward_scope not in ("case", "position"):
+        scope = stored.reward_scope
+        raise InputError(f"{path}: case library metadata: unknown reward_scope {scope!r}")
+    fields = ("max_cases", "max_case_size", "representation", "reward_bins")
     try:
-        CBRConfig.model_validate({f: getattr(stored, f) for f in fields})
+        SinsSettings.model_validate({f: getattr(stored, f) for f in fields})
         RangesConfig.model_validate(dict(zip(PARAM_NAMES, stored.ranges, strict=True)))
     except ValidationError as err:
-        problem = format_validation_error(err, str(path), CBRConfig).split(": ", 1)[1]
+        problem = format_validation_error(err, str(path), SinsSettings).split(": ", 1)[1]
         raise InputError(f"{path}: case library metadata out of limits: {problem}") from None
     return stored
 
@@ -596,3 +636,18 @@ def _check_compatible(path: Path, stored: LibraryShape, wanted: LibraryShape) ->
                 f"has {field}={want!r} (use a matching {param('config')}, or {param('fresh')} "
                 "to start over)"
             )
+
+
+def _sins_settings(config: SinsConfig) -> SinsSettings:
+    """``config``'s SINS settings (SINS' defaults for another learner's configuration)."""
+    settings = config.learner
+    return settings if isinstance(settings, SinsSettings) else SinsSettings()
+
+
+def load_for(path: Path, config: SinsConfig) -> CaseLibrary:
+    """The library at ``path`` for the SINS learner of ``config``: shaped as it builds
+    one (else refused, one line naming the setting), new cases taking its reward prior.
+    The state loader of the registered ``sins`` learner (:mod:`sins.learners`)."""
+    settings = _sins_settings(config)
+    shape = LibraryShape.from_config(settings, config.ranges)
+    return load_library(path, shape, settings.reward_prior)

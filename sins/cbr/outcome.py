@@ -1,10 +1,14 @@
-"""How the tuner judges a control interval: the outcome ρ (paper 4.3), as a small rule
-object chosen by ``cbr.motion``.
+"""How the SINS learner judges a control interval: the outcome ρ (paper 4.3), as a small
+rule object chosen by the settings.
 
-ρ = min(1, α·collisions + β·(v_max − v)/v_max) in [0, 1] (``learning.outcome``); the
-rules differ in what the interval's "velocity" ``v`` is. A rule sees the interval's
+ρ = min(1, α·collisions + β·(v_max − v)/v_max) in [0, 1] (``learning.outcome``), with
+``v`` the interval's mean speed towards the goal (:class:`TowardsGoal`); with
+``stuck_window`` a robot stuck in a trap is judged by its speed away from where it got
+stuck instead (:class:`Stuck`). A rule sees the interval's
 :class:`~sins.agent.perception.Perceiver` at the end of the interval, and is told when a
-trial begins (a rule may keep state across the intervals of one trial).
+trial begins (a rule may keep state across the intervals of one trial). (The paper's
+literal raw speed and a best-progress measure lost their benchmark rows and were removed
+in configuration version 4: docs/config.md.)
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ from numpy.typing import NDArray
 
 from sins.agent.perception import Perceiver
 from sins.cbr import learning
-from sins.config import CBRConfig
+from sins.cbr.settings import SinsSettings
 
 
 class Outcome(Protocol):
@@ -60,39 +64,11 @@ class _Motion:
 
 
 class TowardsGoal(_Motion):
-    """``motion: towards-goal`` (the default): ``v`` is the interval's mean speed towards
-    the goal — the reduction of the distance to it over the interval's duration; moving
-    away from the goal gives ρ = 1."""
+    """``v`` is the interval's mean speed towards the goal — the reduction of the distance
+    to it over the interval's duration; moving away from the goal gives ρ = 1."""
 
     def moved(self, perceiver: Perceiver) -> float:
         return perceiver.goal_progress()
-
-
-class Speed(_Motion):
-    """``motion: speed`` (the paper's literal reading): ``v`` is the raw mean speed."""
-
-    def moved(self, perceiver: Perceiver) -> float:
-        return perceiver.travelled
-
-
-class BestProgress(_Motion):
-    """``motion: best``: ``v`` is the interval's reduction of the *smallest* distance to
-    the goal reached so far in the trial. Moving away from the goal and coming back
-    both earn nothing until the robot is nearer than it has ever been: a detour is not
-    paid for twice, and going back into a trap it left is not rewarded."""
-
-    def __init__(self, alpha: float, beta: float) -> None:
-        super().__init__(alpha, beta)
-        self.best = float("inf")
-
-    def begin_trial(self, start: NDArray[np.float64], goal: NDArray[np.float64]) -> None:
-        self.best = float(np.hypot(*(goal - start)))
-
-    def moved(self, perceiver: Perceiver) -> float:
-        now = float(np.hypot(*(perceiver.goal - perceiver.last)))
-        gained = max(0.0, self.best - now)
-        self.best = min(self.best, now)
-        return gained
 
 
 STUCK_PROGRESS = 0.1
@@ -160,14 +136,9 @@ class Stuck:
         return learning.outcome(perceiver.contacts, moved / span, v_max, self.alpha, self.beta)
 
 
-def outcome_rule(cbr: CBRConfig) -> Outcome:
-    """The outcome rule ``cbr`` chooses."""
-    kinds: dict[str, type[_Motion]] = {
-        "towards-goal": TowardsGoal,
-        "speed": Speed,
-        "best": BestProgress,
-    }
-    rule: Outcome = kinds[cbr.motion](cbr.alpha, cbr.beta)
-    if cbr.stuck_window > 0:
-        rule = Stuck(rule, cbr.stuck_window, cbr.alpha, cbr.beta)
+def outcome_rule(settings: SinsSettings) -> Outcome:
+    """The outcome rule ``settings`` choose."""
+    rule: Outcome = TowardsGoal(settings.alpha, settings.beta)
+    if settings.stuck_window > 0:
+        rule = Stuck(rule, settings.stuck_window, settings.alpha, settings.beta)
     return rule

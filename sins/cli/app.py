@@ -15,6 +15,7 @@ import typer
 
 from sins import __version__
 from sins.cli.analyze import analyze
+from sins.cli.config import config_app
 from sins.cli.library import library_app, trace_app
 from sins.cli.reproduce import reproduce_command
 from sins.cli.robot import robot_app
@@ -50,6 +51,7 @@ def root(
 
 
 app.add_typer(world_app, name="world")
+app.add_typer(config_app, name="config")
 app.add_typer(library_app, name="library")
 app.add_typer(trace_app, name="trace")
 command(app, "run")(run)

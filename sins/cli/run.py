@@ -16,9 +16,28 @@ from sins.cli.support import (
     handle_errors,
     progress,
     safe,
+    warn_line,
 )
 from sins.config import preset_list
 from sins.errors import InputError
+
+
+def deprecated_learner(learner: str | None, static: bool, tuner: str | None) -> str | None:
+    """``--learner``, from the spellings it replaced (``--static``: ``fixed``; ``--tuner
+    NAME``: ``NAME``), each with a warning line; two that disagree are refused."""
+    chosen = {"--learner": learner}
+    if static:
+        warn_line("--static is deprecated; use --learner fixed")
+        chosen["--static"] = "fixed"
+    if tuner is not None:
+        warn_line(f"--tuner is deprecated; use --learner {safe(tuner)}")
+        chosen["--tuner"] = tuner
+    named = {flag: kind for flag, kind in chosen.items() if kind is not None}
+    if len(set(named.values())) > 1:
+        raise InputError(
+            "choose the learner once: " + ", ".join(f"{f} {k}" for f, k in named.items())
+        )
+    return next(iter(named.values()), None)
 
 
 def parse_params(text: str) -> dict[str, float]:
@@ -75,9 +94,18 @@ def run(
     trials: Annotated[int, typer.Option(min=1, help="Number of trials.")] = 1,
     seed: Annotated[int, typer.Option(min=0, help="Root random seed.")] = 0,
     out: Annotated[Path, typer.Option(help="Output directory.")] = Path("out/run"),
+    learner: Annotated[
+        str | None,
+        typer.Option(
+            help="Who sets the gains: sins (case-based reasoning, the default), momentum "
+            "(Learning Momentum; no --library) or fixed (fixed gains, no learning). "
+            "Replaces the configuration's learner (with its defaults, unless the file names "
+            "it)."
+        ),
+    ] = None,
     static: Annotated[
         bool,
-        typer.Option("--static", help="Fixed gains, no learning (the non-learning navigator)."),
+        typer.Option("--static", hidden=True, help="Deprecated: --learner fixed."),
     ] = False,
     library: Annotated[
         Path | None,
@@ -100,7 +128,7 @@ def run(
         str | None,
         typer.Option(
             help="Gains: 'Go,Gg,Gn,Pn' (obstacle, goal, noise gain, noise persistence) or "
-            "'obstacle_gain=0.3,Gg=2,...'. The static navigator's gains; SINS starts from them."
+            "'obstacle_gain=0.3,Gg=2,...'. Fixed gains' gains; every learner starts from them."
         ),
     ] = None,
     time_limit: Annotated[
@@ -129,13 +157,11 @@ def run(
     ] = False,
     tuner: Annotated[
         str | None,
-        typer.Option(
-            help="Who tunes the gains: 'sins' (case-based reasoning) or 'momentum' "
-            "(Learning Momentum; no --library). Overrides the config's 'tuner'."
-        ),
+        typer.Option(hidden=True, help="Deprecated: --learner NAME."),
     ] = None,
 ) -> None:
-    """Run trials of one agent in a world, learning across them (--static: fixed gains).
+    """Run trials of one learner in a world, learning across them (--learner fixed: fixed
+    gains).
 
     With --library the case library is loaded if it exists and saved after every trial, so
     learning continues across invocations; without it, it lives for this run only. After a
@@ -157,12 +183,13 @@ def run(
     check_number(seed, "--seed", 0, MAX_SEED, integer=True)
     if time_limit is not None:
         check_field(TrialConfig, "time_limit", time_limit, "--time-limit", unit="s")
+    learner = deprecated_learner(learner, static, tuner)
     request = RunRequest(
         world_file=world_file,
         trials=trials,
         seed=seed,
         out=out,
-        static=static,
+        learner=learner,
         library=library,
         fresh=fresh,
         config_file=config,
@@ -171,7 +198,6 @@ def run(
         plot=plot,
         animate=animate,
         trace=trace,
-        tuner=tuner,
         wait=wait,
     )
 
@@ -204,7 +230,7 @@ def run(
         def on_trial(row: dict[str, Any]) -> None:
             table.add_row(
                 str(row["trial"]),
-                "–" if row["mode"] == "static" else str(row["experience"]),
+                "–" if row["mode"] == "fixed" else str(row["experience"]),
                 f"{row['time']:.1f}",
                 "yes" if row["reached"] else "[red]no[/]",
                 str(row["collisions"]),
@@ -239,7 +265,7 @@ def _interrupted_line(prepared: Any) -> str:
     done = prepared.trials_done()
     asked = prepared.request.trials
     line = f"interrupted after {done} of {asked} trials"
-    if prepared.request.static or prepared.request.library is not None:
+    if not prepared.learns or prepared.request.library is not None:
         return line + ": the same command finishes the run"
     return line + ": this learner had no --library, so it cannot continue"
 

@@ -54,6 +54,11 @@ def flag(name: str) -> str:
     return "--" + name.replace("_", "-")
 
 
+def warn_line(text: str) -> None:
+    """One ``warning:`` line on stderr (``text`` already safe for the terminal)."""
+    err_console.print(f"warning: {text}", highlight=False, soft_wrap=True)
+
+
 def error_line(err: SinsError) -> str:
     """The one line a library error is shown as, its parameters spelt as options."""
     return err.render(flag)

@@ -1,17 +1,14 @@
 """Trials in lockstep: the loop of :class:`sins.agent.trial.TrialRun` for many robots of one world.
 
 A :class:`Lanes` holds ``size`` lanes; a lane runs one trial at a time, each with its own
-tuner, random streams, goal, time limit and observer. :meth:`Lanes.step` is one step of
-every running trial at once: count virtual collisions, let each tuner see its percept,
-age the noise directions, run the motor schemas, act (one pymunk step for the whole
-fleet), sense (one ray cast for the whole fleet) and book where each robot arrived. It
-calls the kernels ``TrialRun`` calls on a batch of one, in the same order, so a trial's
-numbers are the same in a lane as alone.
-
-Tuners that perceive only between interval ends (:class:`sins.agent.trial.IntervalTuner`,
-high-level inputs) are not called every step: their perceivers become rows of the lanes'
-:class:`~sins.agent.perception.PerceptionBatch`, every step of all of them is one kernel
-call, and their ``end_interval`` runs when an interval ends.
+learner, random streams, goal, time limit and observer. :meth:`Lanes.step` is one step
+of every running trial at once: count virtual collisions, count the step into each
+learner's control interval (one :class:`~sins.agent.intervals.IntervalBook` for all
+lanes: the high-level perception of every lane is one kernel call) and let the learners
+whose interval it closed decide, age the noise directions, run the motor schemas, act
+(one pymunk step for the whole fleet), sense (one ray cast for the whole fleet) and book
+where each robot arrived. It calls the kernels ``TrialRun`` calls on a batch of one, in
+the same order, so a trial's numbers are the same in a lane as alone.
 """
 
 from __future__ import annotations
@@ -22,45 +19,26 @@ from numpy.typing import NDArray
 
 from sins.agent.avoid_past import DeadEnds, PastMemory
 from sins.agent.body import Percept
+from sins.agent.intervals import IntervalBook
+from sins.agent.learner import Learner
 from sins.agent.navigator import NoiseDirections, SchemaOutput, away_vectors, schemas
 from sins.agent.params import SchemaParams
-from sins.agent.perception import PerceptionBatch
-from sins.agent.trial import (
-    IntervalTuner,
-    StaticTuner,
-    StepObserver,
-    TrialResult,
-    Tuner,
-    arrive_kernel,
-    path_capacity,
-)
+from sins.agent.trial import StepObserver, TrialResult, arrive_kernel, path_capacity
 from sins.config import NavigatorConfig, RobotConfig
 from sins.sim.fleet import Fleet
 from sins.sim.world import World
 
 
 @numba.njit(cache=True)
-def _pre_step(
+def _virtual_kernel(
     ranges: NDArray[np.float64],
     margin: NDArray[np.float64],
     live: NDArray[np.bool_],
     inside: NDArray[np.bool_],
     virtual: NDArray[np.int64],
-    batched: NDArray[np.bool_],
-    observed: NDArray[np.int64],
-    interval: NDArray[np.int64],
-    contacts: NDArray[np.int64],
-    seen_contacts: NDArray[np.int64],
-    bumps: NDArray[np.int64],
-    adding: NDArray[np.intp],
-    due: NDArray[np.intp],
-) -> tuple[int, int]:  # pragma: no cover - compiled
-    """The bookkeeping of a step before the tuners act, for every live lane: a virtual
-    collision each time the nearest echo enters the safety margin (``VirtualCollisions``);
-    for batched lanes, the bumps since their perceiver last saw them, which of them add
-    this step (``adding``: all but a trial's first) and whose interval it ends (``due``),
-    and their observe count. Returns how many lanes of ``adding`` and ``due`` are set."""
-    n_add = n_due = 0
+) -> None:  # pragma: no cover - compiled
+    """A virtual collision for every live lane whose nearest echo enters the safety margin
+    (``sins.agent.trial.VirtualCollisions``)."""
     for i in range(ranges.shape[0]):
         if not live[i]:
             continue
@@ -71,18 +49,6 @@ def _pre_step(
         if near and not inside[i]:
             virtual[i] += 1
         inside[i] = near
-        if not batched[i]:
-            continue
-        if observed[i] > 0:
-            bumps[i] = contacts[i] - seen_contacts[i]
-            seen_contacts[i] = contacts[i]
-            adding[n_add] = i
-            n_add += 1
-            if observed[i] % interval[i] == 0:
-                due[n_due] = i
-                n_due += 1
-        observed[i] += 1
-    return n_add, n_due
 
 
 @numba.njit(cache=True)
@@ -116,46 +82,12 @@ def _ended(
 
 
 class LaneError(Exception):
-    """A lane's tuner or observer raised during :meth:`Lanes.step`: ``lane`` is which,
+    """A lane's learner or observer raised during :meth:`Lanes.step`: ``lane`` is which,
     ``__cause__`` the error."""
 
     def __init__(self, lane: int) -> None:
         super().__init__(f"lane {lane}")
         self.lane = lane
-
-
-class LaneBody:
-    """One lane of a fleet as a :class:`sins.agent.body.Body`: what a tuner's ``begin_trial``
-    reads (the step, speed limit and a percept). The engine drives it, not the tuner."""
-
-    def __init__(self, lanes: Lanes, lane: int) -> None:
-        self._lanes = lanes
-        self._lane = lane
-
-    @property
-    def dt(self) -> float:
-        return self._lanes.robot.dt
-
-    @property
-    def radius(self) -> float:
-        return self._lanes.robot.radius
-
-    @property
-    def v_max(self) -> float:
-        return self._lanes.robot.v_max
-
-    def sense(self) -> Percept:
-        lanes, i = self._lanes, self._lane
-        return lanes.percept(i, lanes.fleet.ranges_of(i))
-
-    def act(self, velocity: NDArray[np.float64]) -> None:
-        raise RuntimeError("a lane's robot is driven by the engine")
-
-    def clock(self) -> float:
-        return float(self._lanes.fleet.steps[self._lane]) * self._lanes.robot.dt
-
-    def stop(self) -> None:
-        self._lanes.fleet.stop(self._lane)
 
 
 class Lanes:
@@ -192,22 +124,11 @@ class Lanes:
         self.past = (
             PastMemory(navigator.avoid_past, b, robot.dt) if navigator.avoid_past.gain > 0 else None
         )
-        self.tuners: list[Tuner | None] = [None] * b
-        self.static = np.zeros(b, dtype=np.bool_)
-        self.perception = PerceptionBatch(b)
-        self.batched = np.zeros(b, dtype=np.bool_)
-        """Lanes whose tuner perceives through :attr:`perception` (see the module)."""
-        self.interval = np.ones(b, dtype=np.int64)
-        self.observed = np.zeros(b, dtype=np.int64)
-        """Steps each batched lane's tuner has seen this trial (its ``observe`` count)."""
-        self.seen_contacts = np.zeros(b, dtype=np.int64)
-        self.per_step = np.zeros(b, dtype=np.bool_)
-        """Lanes whose tuner sees every step itself (neither fixed nor batched)."""
+        self.learners: list[Learner | None] = [None] * b
+        self.book = IntervalBook(b)
+        """Every lane's control interval (lanes whose learner perceives are active)."""
         self.watching = 0
         """Lanes with a step observer."""
-        self._bumps = np.zeros(b, dtype=np.int64)
-        self._adding = np.zeros(b, dtype=np.intp)
-        self._due = np.zeros(b, dtype=np.intp)
         self._arriving_mask = np.zeros(b, dtype=np.bool_)
         self._time = np.zeros(b)
         self._done_lanes = np.zeros(b, dtype=np.intp)
@@ -238,7 +159,7 @@ class Lanes:
     def begin(
         self,
         lane: int,
-        tuner: Tuner,
+        learner: Learner,
         body_rng: np.random.Generator,
         agent_rng: np.random.Generator,
         *,
@@ -260,7 +181,7 @@ class Lanes:
             grown[:, : self.path.shape[1]] = self.path
             self.path = grown
         self.fleet.place(lane, body_rng)
-        nav_rng, tuner_rng = agent_rng.spawn(2)
+        nav_rng, learner_rng = agent_rng.spawn(2)
         self.noise.reset(lane, nav_rng)
         self.kept[lane] = kept if self.past is not None else None
         if self.past is not None:
@@ -270,25 +191,18 @@ class Lanes:
         self.time_limit[lane] = time_limit
         self.tolerance[lane] = goal_tolerance
         self.margin[lane] = safety_margin
-        self.tuners[lane] = tuner
-        params = tuner.begin_trial(self.goal[lane].copy(), LaneBody(self, lane), tuner_rng)
-        self.static[lane] = isinstance(tuner, StaticTuner)
-        self.batched[lane] = False
-        if self.static[lane]:
-            self.set_gains(lane, tuner.observe(self.percept(lane)))
-        elif isinstance(tuner, IntervalTuner):
-            perceiver = tuner.perceiver
-            if perceiver is not None and perceiver.representation == "high":
-                self.perception.adopt(lane, perceiver)
-                self.batched[lane] = True
-                self.interval[lane] = tuner.interval_steps
-                self.observed[lane] = 0
-                self.seen_contacts[lane] = self.fleet.contacts[lane]
-                self.set_gains(lane, params)
-        self.per_step[lane] = not (self.static[lane] or self.batched[lane])
+        self.learners[lane] = learner
+        self.ranges[lane] = self.fleet.ranges_of(lane)
+        start = self.percept(lane)
+        goal = self.goal[lane]
+        self.set_gains(lane, learner.begin_trial(goal.copy(), start, self.robot.v_max, learner_rng))
+        spec = learner.intervals
+        if spec is None:
+            self.book.end(lane)
+        else:
+            self.book.begin(lane, spec, self.robot.v_max, self.robot.dt, start, goal)
         self.watching += (observer is not None) - (self.observers[lane] is not None)
         self.observers[lane] = observer
-        self.ranges[lane] = self.fleet.ranges_of(lane)
         self.rows[lane] = 0
         self.steps[lane] = 0
         self.path_length[lane] = 0.0
@@ -324,38 +238,26 @@ class Lanes:
         live = self.live
         ranges = self.ranges
         fleet = self.fleet
-        n_add, n_due = _pre_step(
-            ranges,
-            self.margin,
-            live,
-            self.inside,
-            self.virtual,
-            self.batched,
-            self.observed,
-            self.interval,
-            fleet.contacts,
-            self.seen_contacts,
-            self._bumps,
-            self._adding,
-            self._due,
-        )
+        _virtual_kernel(ranges, self.margin, live, self.inside, self.virtual)
         lane = -1
         try:
             percepts: dict[int, Percept] = {}
-            if self.per_step.any():
-                for lane in np.flatnonzero(live & self.per_step).tolist():
-                    tuner = self.tuners[lane]
-                    assert tuner is not None
-                    percept = self.percept(lane, ranges[lane])
-                    percepts[lane] = percept
-                    self.set_gains(lane, tuner.observe(percept))
-            if n_add:
-                self.perception.add(self._adding[:n_add], fleet.odometry, ranges, self._bumps)
-                for lane in self._due[:n_due].tolist():
-                    percept = self.percept(lane, ranges[lane])
-                    percepts[lane] = percept
-                    tuner = self.tuners[lane]
-                    self.set_gains(lane, tuner.end_interval(percept))
+
+            def percept_of(row: int) -> Percept:
+                found = percepts.get(row)
+                if found is None:
+                    found = percepts[row] = self.percept(row, ranges[row])
+                return found
+
+            due = self.book.step(live, fleet.odometry, ranges, fleet.contacts, percept_of)
+            for lane in due.tolist():
+                learner = self.learners[lane]
+                assert learner is not None
+                interval = self.book.perceivers[lane]
+                assert interval is not None
+                percept = percept_of(lane)
+                self.set_gains(lane, learner.end_interval(interval, percept))
+                self.book.close(lane, percept)
             lane = -1
             self.noise.advance(self.persistence, live)
             past = None if self.past is None else self.past.advance(fleet.odometry, self.goal, live)
@@ -403,14 +305,15 @@ class Lanes:
         )
 
     def finish(self, lane: int) -> TrialResult:
-        """``TrialRun.finish``: stop the robot, end the tuner's trial, return the outcome.
+        """``TrialRun.finish``: stop the robot, end the learner's trial, return the outcome.
         The lane is free for :meth:`begin` (its robot stays until then, or :meth:`clear`)."""
         fleet = self.fleet
-        tuner = self.tuners[lane]
-        assert tuner is not None
+        learner = self.learners[lane]
+        assert learner is not None
         fleet.stop(lane)
         reached = bool(self.reached[lane])
-        tuner.end_trial(reached)
+        learner.end_trial(reached)
+        self.book.end(lane)
         limit = float(self.time_limit[lane])
         now = float(fleet.steps[lane]) * self.robot.dt
         rows = int(self.rows[lane])

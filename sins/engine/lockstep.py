@@ -17,26 +17,27 @@ from dataclasses import dataclass
 import numpy as np
 
 from sins.agent.avoid_past import DeadEnds
-from sins.agent.trial import StepObserver, Tuner
+from sins.agent.learner import Learner
+from sins.agent.trial import StepObserver
 from sins.agent.trials import TrialRecord, kept_memory, library_profile, trial_rng
 from sins.config import SinsConfig
 from sins.engine.lanes import LaneError, Lanes
 from sins.sim.world import World
 
 MAX_BATCH = 4096
-"""Most learners one lockstep run takes (each holds a robot, a path buffer and a tuner)."""
+"""Most learners one lockstep run takes (each holds a robot, a path buffer and a learner)."""
 
 
 @dataclass(frozen=True)
-class Learner:
-    """One learner: ``tuner`` carried through ``trials`` trials in ``world`` under
+class LearnerJob:
+    """One learner's job: ``learner`` carried through ``trials`` trials in ``world`` under
     ``config``, seeded ``seed``, after ``experience_start`` trials of experience (a
     library loaded from disk) — the arguments of :func:`sins.agent.trials.iter_trials`.
     ``observers`` maps a trial number (1-based) to a step observer."""
 
     world: World
     config: SinsConfig
-    tuner: Tuner
+    learner: Learner
     trials: int
     seed: int
     experience_start: int = 0
@@ -47,7 +48,7 @@ class Learner:
 
 
 class LearnerError(Exception):
-    """Learner ``index`` (of the learners given) raised; ``__cause__`` is its error."""
+    """LearnerJob ``index`` (of the learners given) raised; ``__cause__`` is its error."""
 
     def __init__(self, index: int, error: BaseException) -> None:
         super().__init__(f"{type(error).__name__}: {error}")
@@ -57,7 +58,7 @@ class LearnerError(Exception):
 class _Group:
     """The learners of one world, robot and navigator, one lane each."""
 
-    def __init__(self, learners: list[tuple[int, Learner]]) -> None:
+    def __init__(self, learners: list[tuple[int, LearnerJob]]) -> None:
         first = learners[0][1]
         self.index = [i for i, _ in learners]
         self.learners = [learner for _, learner in learners]
@@ -66,7 +67,7 @@ class _Group:
         """Trials begun per lane (the current one's number, 1-based)."""
         self.started = [0.0] * len(learners)
         self.kept = [
-            kept_memory(x.config, x.tuner, x.world) if x.kept is None else x.kept
+            kept_memory(x.config, x.learner, x.world) if x.kept is None else x.kept
             for x in self.learners
         ]
         for lane, learner in enumerate(self.learners):
@@ -98,7 +99,7 @@ class _Group:
         trial = learner.config.trial
         self.lanes.begin(
             lane,
-            learner.tuner,
+            learner.learner,
             body_rng,
             agent_rng,
             time_limit=trial.time_limit,
@@ -124,7 +125,7 @@ class _Group:
         """``iter_trials``' record of the lane's trial; then its next trial, if any."""
         learner = self.learners[lane]
         result = self.lanes.finish(lane)
-        n_cases, mean_len = library_profile(learner.tuner)
+        n_cases, mean_len = library_profile(learner.learner)
         k = self.trial[lane]
         record = TrialRecord(
             trial=k,
@@ -142,7 +143,7 @@ class _Group:
         return record
 
 
-def _group_key(learner: Learner) -> tuple[str, str, str]:
+def _group_key(learner: LearnerJob) -> tuple[str, str, str]:
     """Learners with equal keys share a fleet: the same world (by content: copies made
     by pickling a batch of tasks still share), robot and navigator."""
     w, cfg = learner.world, learner.config
@@ -152,7 +153,7 @@ def _group_key(learner: Learner) -> tuple[str, str, str]:
     return digest.hexdigest(), cfg.robot.model_dump_json(), cfg.navigator.model_dump_json()
 
 
-def iter_lockstep(learners: Sequence[Learner]) -> Iterator[tuple[int, TrialRecord]]:
+def iter_lockstep(learners: Sequence[LearnerJob]) -> Iterator[tuple[int, TrialRecord]]:
     """Run every learner's trials at once, yielding ``(index, record)`` as each trial
     ends: ``index`` into ``learners``, ``record`` exactly what
     :func:`sins.agent.trials.iter_trials` yields for that learner alone (``wall_time`` aside:
@@ -163,7 +164,7 @@ def iter_lockstep(learners: Sequence[Learner]) -> Iterator[tuple[int, TrialRecor
     for learner in learners:
         if learner.trials < 0:
             raise ValueError(f"trials must be >= 0, not {learner.trials}")
-    by_key: dict[tuple[str, str, str], list[tuple[int, Learner]]] = {}
+    by_key: dict[tuple[str, str, str], list[tuple[int, LearnerJob]]] = {}
     for i, learner in enumerate(learners):
         by_key.setdefault(_group_key(learner), []).append((i, learner))
     groups = [_Group(members) for members in by_key.values()]
@@ -175,7 +176,7 @@ def iter_lockstep(learners: Sequence[Learner]) -> Iterator[tuple[int, TrialRecor
             yield from group.step()
 
 
-def run_lockstep(learners: Sequence[Learner]) -> list[list[TrialRecord]]:
+def run_lockstep(learners: Sequence[LearnerJob]) -> list[list[TrialRecord]]:
     """:func:`iter_lockstep` to the end: each learner's records, in trial order."""
     records: list[list[TrialRecord]] = [[] for _ in learners]
     for i, record in iter_lockstep(learners):

@@ -14,25 +14,43 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from sins.agent.body import Body, Percept
+from sins.agent.intervals import IntervalBook
+from sins.agent.learner import IntervalSpec, Learner
 from sins.agent.navigator import Navigator
 from sins.agent.params import SchemaParams, denormalise, normalise
 from sins.agent.perception import Perceiver
-from sins.agent.trial import StaticTuner, TrialResult, TrialRun
-from sins.api import Agent
+from sins.agent.trial import TrialResult, TrialRun
 from sins.cbr.outcome import Outcome, outcome_rule
-from sins.config import CBRConfig, SinsConfig, load_config
+from sins.cbr.settings import SinsSettings
+from sins.config import SinsConfig, load_config
+from sins.learners.fixed import FixedGains
 from sins.sim.simbody import SimBody
 from sins.sim.world import World, load_world
 
-__all__ = ["NavigationEnv", "SinsPolicy", "interval_rho"]
+__all__ = ["NavigationEnv", "SinsPolicy", "interval_rho", "task_settings"]
 
 
-def interval_rho(perceiver: Perceiver, v_max: float, cbr: CBRConfig) -> float:
+def task_settings(config: SinsConfig) -> SinsSettings:
+    """The SINS settings that define the task of ``config`` (the interval, the
+    perception inputs and ρ): ``config.learner`` when it is SINS', else SINS' defaults
+    (the environment's agent is its policy, not the configuration's learner)."""
+    settings = config.learner
+    return settings if isinstance(settings, SinsSettings) else SinsSettings()
+
+
+def task_intervals(settings: SinsSettings) -> IntervalSpec:
+    """What one environment step perceives: SINS' control interval and inputs."""
+    return IntervalSpec(
+        settings.control_interval, settings.representation, settings.obstacle_density_radius
+    )
+
+
+def interval_rho(perceiver: Perceiver, v_max: float, settings: SinsSettings) -> float:
     """ρ of the interval ``perceiver`` holds (at least one step), in [0, 1], by the
-    outcome rule ``cbr`` chooses (:func:`sins.cbr.outcome.outcome_rule`) for one interval
-    judged alone. Rules that remember the trial (``motion: best``, ``stuck_window``) need
-    the episode's rule: the environment keeps one and judges every step with it."""
-    return outcome_rule(cbr).rho(perceiver, v_max)
+    outcome rule ``settings`` choose (:func:`sins.cbr.outcome.outcome_rule`) for one
+    interval judged alone. A rule that remembers the trial (``stuck_window``) needs the
+    episode's rule: the environment keeps one and judges every step with it."""
+    return outcome_rule(settings).rho(perceiver, v_max)
 
 
 class NavigationEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
@@ -46,7 +64,8 @@ class NavigationEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
     config : Config, str or Path, optional
         The configuration, a YAML file or a shipped preset name (:func:`sins.load_config`);
         defaults to ``Config()``. ``trial`` sets the time limit and goal tolerance,
-        ``ranges`` the gains an action maps to, ``cbr`` the interval, the perception and ρ.
+        ``ranges`` the gains an action maps to, SINS' settings the interval, the
+        perception and ρ (:func:`task_settings`).
     render_mode : None
         The only mode: the environment does not render.
 
@@ -77,8 +96,11 @@ class NavigationEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
         self.world = world if isinstance(world, World) else load_world(Path(world))
         self.config = config if isinstance(config, SinsConfig) else load_config(config)
         self.goal = np.asarray(self.world.goal, dtype=np.float64)
-        self.interval_steps = max(1, round(self.config.cbr.control_interval / self.config.robot.dt))
-        """Body steps per environment step (the tuner's interval, in steps)."""
+        self.task = task_settings(self.config)
+        """The SINS settings that define the task (:func:`task_settings`)."""
+        self._spec = task_intervals(self.task)
+        self.interval_steps = self._spec.steps(self.config.robot.dt)
+        """Body steps per environment step (SINS' control interval, in steps)."""
         self._ranges = self.config.ranges.as_array()
         self._diagonal = math.hypot(self.world.width, self.world.height)
         self.action_space = spaces.Box(0.0, 1.0, (4,), np.float64)
@@ -87,20 +109,22 @@ class NavigationEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
             np.array([1.0, 1.0, 1.0, 1.0, math.pi, self._diagonal]),
             dtype=np.float64,
         )
-        self._gains = StaticTuner(self.config.params.to_params())
+        self._fixed = FixedGains(self.config)
+        """The trial's learner: the gains stay where :meth:`step` sets them."""
+        self._params = self._fixed.params
         self.body: Body | None = None
         self.interval_percepts: tuple[Percept, ...] = ()
         self.result: TrialResult | None = None
         self._trial: TrialRun | None = None
+        self._book = IntervalBook(1)
         self._perceiver: Perceiver | None = None
-        self._contacts = 0
         self._contacts0 = 0
-        self._outcome: Outcome = outcome_rule(self.config.cbr)
+        self._outcome: Outcome = outcome_rule(self.task)
 
     @property
     def gains(self) -> SchemaParams:
         """The gains the last action set (``config.params`` before the first step)."""
-        return self._gains.params
+        return self._params
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -118,21 +142,21 @@ class NavigationEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
             body,
             self.goal,
             Navigator(cfg.navigator, body.v_max, agent_rng, dt=body.dt),
-            self._gains,
+            self._fixed,
             time_limit=cfg.trial.time_limit,
             goal_tolerance=cfg.trial.goal_tolerance,
             safety_margin=cfg.navigator.safety_margin,
         )
         percept = self._trial.begin(agent_rng)
-        self._perceiver = Perceiver(
-            cfg.cbr.representation, body.v_max, body.dt, cfg.cbr.obstacle_density_radius
-        )
-        self._perceiver.reset(percept.pose[:2], self.goal)
-        self._perceiver.add(percept, 0)
-        observation = self._observation(self._perceiver, percept)
-        self._perceiver.reset(percept.pose[:2], self.goal)
-        self._contacts = self._contacts0 = percept.contacts
-        self._outcome = outcome_rule(cfg.cbr)  # the tuner's rule, with its trial memory
+        self._params = self._fixed.params
+        perceiver = self._book.begin(0, self._spec, body.v_max, body.dt, percept, self.goal)
+        self._book.step_one(percept)  # the first percept begins the interval
+        self._perceiver = perceiver
+        perceiver.add(percept, 0)
+        observation = self._observation(perceiver, percept)
+        perceiver.reset(percept.pose[:2], self.goal)
+        self._contacts0 = percept.contacts
+        self._outcome = outcome_rule(self.task)  # the learner's rule, with its trial memory
         self._outcome.begin_trial(percept.pose[:2].copy(), self.goal)
         self.interval_percepts = (percept,)
         self.result = None
@@ -147,16 +171,16 @@ class NavigationEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
         if trial is None or perceiver is None or trial.done:
             raise RuntimeError("the episode is over (or has not begun): call reset()")
         unit = np.clip(np.asarray(action, dtype=np.float64).reshape(4), 0.0, 1.0)
-        self._gains.params = SchemaParams.from_array(denormalise(unit, self._ranges))
+        self._params = trial.params = SchemaParams.from_array(denormalise(unit, self._ranges))
         percepts: list[Percept] = []
-        while len(percepts) < self.interval_steps and not trial.done:
+        while not trial.done:
             percept = trial.step()
-            perceiver.add(percept, percept.contacts - self._contacts)
-            self._contacts = percept.contacts
             percepts.append(percept)
+            if self._book.step_one(percept):  # the interval is over
+                break
         reward = 1.0 - self._outcome.rho(perceiver, trial.body.v_max)
         observation = self._observation(perceiver, percept)
-        perceiver.reset(percept.pose[:2], self.goal)
+        self._book.close(0, percept)
         self.interval_percepts = tuple(percepts)
         terminated = trial.reached
         truncated = trial.done and not trial.reached
@@ -177,40 +201,60 @@ class NavigationEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
 
 
 class SinsPolicy:
-    """A SINS navigator as the policy of a :class:`NavigationEnv`.
+    """A learner as the policy of a :class:`NavigationEnv`.
 
-    The agent's tuner sees every body step's percept (:attr:`NavigationEnv.interval_percepts`)
-    exactly as in :func:`sins.run_trials` and supplies the gains of each interval; a
-    :class:`sins.Learner` keeps learning across episodes. Call :meth:`begin` after each
-    ``reset``, :meth:`act` after each ``step`` that did not end the episode, and
-    :meth:`end` when it ends.
+    The learner gets every body step's percept (:attr:`NavigationEnv.interval_percepts`)
+    through the trial loop's own interval bookkeeping
+    (:class:`~sins.agent.intervals.IntervalBook`), exactly as in :func:`sins.run_trials`,
+    and supplies the gains of each interval; SINS keeps learning across episodes. Call
+    :meth:`begin` after each ``reset``, :meth:`act` after each ``step`` that did not end
+    the episode, and :meth:`end` when it ends.
 
     Parameters
     ----------
-    agent : Learner, FixedGains or Momentum
-        Its ``config.ranges`` should be the environment's.
+    agent : Learner
+        Any :class:`sins.learners.Learner` (``sins.SinsLearner``, ``sins.Momentum``,
+        ``sins.FixedGains``, :func:`sins.make_learner`); its ``config.ranges`` (the
+        environment's when it has no ``config``) normalise its gains into actions.
     """
 
-    def __init__(self, agent: Agent) -> None:
+    def __init__(self, agent: Learner) -> None:
         self.agent = agent
-        self._ranges = agent.config.ranges.as_array()
+        self._book = IntervalBook(1)
+        self._interval: Perceiver | None = None
+        self._params = SchemaParams()
+        self._ranges: NDArray[np.float64] | None = None
 
     def begin(self, env: NavigationEnv, rng: np.random.Generator) -> NDArray[np.float64]:
         """Start the agent's trial on ``env``'s new episode; returns the first action.
-        ``rng`` is the tuner's random stream (SINS' exploration)."""
+        ``rng`` is the learner's random stream (SINS' exploration)."""
         if env.body is None:
             raise RuntimeError("reset the environment first")
-        self.agent.tuner.begin_trial(env.goal, env.body, rng)
+        config = getattr(self.agent, "config", None)
+        self._ranges = (config if isinstance(config, SinsConfig) else env.config).ranges.as_array()
+        start = env.interval_percepts[0]
+        self._params = self.agent.begin_trial(env.goal, start, env.body.v_max, rng)
+        spec = self.agent.intervals
+        self._interval = (
+            None
+            if spec is None
+            else self._book.begin(0, spec, env.body.v_max, env.body.dt, start, env.goal)
+        )
         return self.act(env)
 
     def act(self, env: NavigationEnv) -> NDArray[np.float64]:
-        """The action for the next interval, after the tuner has seen the last one."""
-        params = self.agent.tuner.observe(env.interval_percepts[0])
-        for percept in env.interval_percepts[1:]:
-            params = self.agent.tuner.observe(percept)
-        return normalise(params.as_array(), self._ranges)
+        """The action for the next interval, after the learner has seen the last one."""
+        interval = self._interval
+        if interval is not None:
+            for percept in env.interval_percepts:
+                if self._book.step_one(percept):
+                    self._params = self.agent.end_interval(interval, percept)
+                    self._book.close(0, percept)
+        assert self._ranges is not None, "begin() first"
+        return normalise(self._params.as_array(), self._ranges)
 
     def end(self, reached: bool) -> None:
         """The episode is over (the learner counts a trial of experience)."""
-        self.agent.tuner.end_trial(reached)
-
+        self.agent.end_trial(reached)
+        self._book.end(0)
+        self._interval = None

@@ -40,12 +40,14 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
+from sins.agent.intervals import IntervalBook
 from sins.agent.params import denormalise
-from sins.agent.perception import Perceiver, PerceptionBatch
-from sins.agent.trial import StaticTuner, TrialResult
+from sins.agent.trial import TrialResult
 from sins.cbr.outcome import Outcome, outcome_rule
 from sins.config import SinsConfig, load_config
 from sins.engine.lanes import Lanes
+from sins.gym.env import task_intervals, task_settings
+from sins.learners.fixed import FixedGains
 from sins.sim.fleet import MAX_FLEET
 from sins.sim.world import World, load_world
 
@@ -114,8 +116,11 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
         self.world = world if isinstance(world, World) else load_world(Path(world))
         self.config = cfg = config if isinstance(config, SinsConfig) else load_config(config)
         self.goal = np.asarray(self.world.goal, dtype=np.float64)
-        self.interval_steps = max(1, round(cfg.cbr.control_interval / cfg.robot.dt))
-        """Body steps per environment step (the tuner's interval, in steps)."""
+        self.task = task_settings(cfg)
+        """The SINS settings that define the task (:func:`sins.gym.env.task_settings`)."""
+        self._spec = task_intervals(self.task)
+        self.interval_steps = self._spec.steps(cfg.robot.dt)
+        """Body steps per environment step (SINS' control interval, in steps)."""
         self._ranges = cfg.ranges.as_array()
         self._diagonal = math.hypot(self.world.width, self.world.height)
         self.single_action_space = spaces.Box(0.0, 1.0, (4,), np.float64)
@@ -128,24 +133,13 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
         self.observation_space = batch_space(self.single_observation_space, n)
 
         self._lanes: Lanes | None = Lanes(self.world, cfg.robot, cfg.navigator, n)
-        self._high = cfg.cbr.representation == "high"
-        self._batch = PerceptionBatch(n)
-        self._perceivers: list[Perceiver] = []
-        for i in range(n):
-            perceiver = Perceiver(
-                cfg.cbr.representation, cfg.robot.v_max, cfg.robot.dt,
-                cfg.cbr.obstacle_density_radius,
-            )
-            self._batch.adopt(i, perceiver)
-            self._perceivers.append(perceiver)
-        self._tuner = StaticTuner(cfg.params.to_params())
-        """Every lane's tuner: a lane reads a static tuner once, at its trial's start;
-        :meth:`step` sets each interval's gains from the actions."""
-        self._outcomes: list[Outcome] = [outcome_rule(cfg.cbr) for _ in range(n)]
+        self._book = IntervalBook(n)
+        """Every env's control interval: the trial loop's bookkeeping, one row per env."""
+        self._fixed = FixedGains(cfg)
+        """Every lane's learner: its gains stay where :meth:`step` sets them."""
+        self._outcomes: list[Outcome] = [outcome_rule(self.task) for _ in range(n)]
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._seeds: list[int | None] = [None] * n
-        self._contacts = np.zeros(n, dtype=np.int64)
-        """Each env's bump count after its last perceived step."""
         self._contacts0 = np.zeros(n, dtype=np.int64)
         self._started = np.zeros(n, dtype=np.bool_)
         self._autoreset = np.zeros(n, dtype=np.bool_)
@@ -213,15 +207,16 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
         body_rng, agent_rng = rng.spawn(2)
         percept = lanes.begin(
             i,
-            self._tuner,
+            self._fixed,
             body_rng,
             agent_rng,
             time_limit=cfg.trial.time_limit,
             goal_tolerance=cfg.trial.goal_tolerance,
             safety_margin=cfg.navigator.safety_margin,
         )
-        perceiver = self._perceivers[i]
-        perceiver.reset(percept.pose[:2], self.goal)
+        book = self._book
+        perceiver = book.begin(i, self._spec, cfg.robot.v_max, cfg.robot.dt, percept, self.goal)
+        book.observed[i] = 1  # the first percept begins the interval
         perceiver.add(percept, 0)
         self._obs[i, :4] = perceiver.inputs()
         self._obs[i, 4:] = goal_bearing_distance(
@@ -229,8 +224,8 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
             self._diagonal,
         )
         perceiver.reset(percept.pose[:2], self.goal)
-        self._contacts[i] = self._contacts0[i] = percept.contacts
-        outcome = outcome_rule(cfg.cbr)  # the tuner's rule, with its trial memory
+        self._contacts0[i] = percept.contacts
+        outcome = outcome_rule(self.task)  # the learner's rule, with its trial memory
         outcome.begin_trial(percept.pose[:2].copy(), self.goal)
         self._outcomes[i] = outcome
         self._started[i] = True
@@ -260,29 +255,23 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
         gains = denormalise(units[stepping], self._ranges)
         lanes.gains[stepping] = gains[:, :3]
         lanes.persistence[stepping] = gains[:, 3]
-        rows = np.flatnonzero(stepping)
-        """The envs still running this interval (the lanes ``Lanes.step`` advances)."""
+        pending = stepping & lanes.live
+        """The envs whose interval is still open (the lanes ``Lanes.step`` advances)."""
         fleet = lanes.fleet
-        for _ in range(self.interval_steps):
-            if rows.size == 0:
-                break
+        while pending.any():
             ended = lanes.step()
-            bumps = fleet.contacts - self._contacts
-            if self._high:
-                self._batch.add(rows, fleet.odometry, lanes.ranges, bumps)
-            else:
-                for i in rows.tolist():
-                    self._perceivers[i].add(lanes.percept(i), int(bumps[i]))
-            self._contacts[rows] = fleet.contacts[rows]
+            due = self._book.step(lanes.live, fleet.odometry, lanes.ranges, fleet.contacts,
+                                  lanes.percept)
+            closing = np.union1d(due, ended).astype(np.intp) if ended.size else due.copy()
+            if closing.size:
+                self._end_intervals(closing, rewards, infos)
+                pending[closing] = False
             if ended.size:
-                self._end_intervals(ended, rewards, infos)
                 terminated[ended] = lanes.reached[ended]
                 truncated[ended] = ~lanes.reached[ended]
                 for i in ended.tolist():
                     self.results[i] = lanes.finish(i)
-                rows = np.flatnonzero(lanes.live)
-        if rows.size:
-            self._end_intervals(rows, rewards, infos)
+                    self._book.end(i)
         for i in np.flatnonzero(self._autoreset).tolist():
             self._begin(i, None, infos)
         self._autoreset = terminated | truncated
@@ -311,7 +300,8 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
         pose = lanes.fleet.odometry[rows]
         v_max = lanes.robot.v_max
         for k, i in enumerate(rows.tolist()):  # each env's own rule and inputs: one copy
-            perceiver = self._perceivers[i]
+            perceiver = self._book.perceivers[i]
+            assert perceiver is not None
             rewards[i] = 1.0 - self._outcomes[i].rho(perceiver, v_max)
             self._obs[i, :4] = perceiver.inputs()
             perceiver.reset(pose[k, :2], self.goal)

@@ -26,10 +26,9 @@ gain); deltas are fractions of each gain's range, so one table serves any ranges
 numbers of the tables are this project's, in the papers' pattern, not copied from them;
 each trial starts from ``params`` (LM adapts within a trial and keeps nothing between
 trials: no case library).
+
+
+Modules: ``settings`` (``MomentumSettings``, ``learner: {kind: momentum}``), ``situation``,
+``rules`` (the delta tables) and ``learner`` (``MomentumLearner``, a
+:class:`sins.learners.Learner`). Nothing is imported with the package.
 """
-
-from sins.momentum.rules import BALLOONING, SQUEEZING, delta_table
-from sins.momentum.situation import Situation, identify
-from sins.momentum.tuner import MomentumTuner
-
-__all__ = ["BALLOONING", "SQUEEZING", "MomentumTuner", "Situation", "delta_table", "identify"]

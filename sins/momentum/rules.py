@@ -14,7 +14,8 @@ between limits). The pattern follows Clark, Arkin & Ram (1992) and Lee & Arkin (
 * **no progress, no obstacle near** — the goal gain and the noise a little up.
 
 The magnitudes are this project's (the papers' own numbers are for MissionLab's
-parameters and units); ``momentum.deltas`` replaces any row.
+parameters and units). Another table is another strategy: a new entry of
+:data:`STRATEGIES` (the settings' ``strategy`` names it).
 """
 
 from __future__ import annotations
@@ -22,8 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from sins.agent.params import PARAM_NAMES, clip_unit
-from sins.config import MomentumConfig, ParamDeltas
+from sins.agent.params import clip_unit
 from sins.momentum.situation import Situation
 
 Table = dict[Situation, NDArray[np.float64]]
@@ -57,18 +57,13 @@ SQUEEZING: Table = {
 """The squeezing strategy's table."""
 
 
-def _from_config(row: ParamDeltas) -> NDArray[np.float64]:
-    return np.array([getattr(row, n) for n in PARAM_NAMES], dtype=np.float64)
+STRATEGIES: dict[str, Table] = {"ballooning": BALLOONING, "squeezing": SQUEEZING}
+"""Each strategy's delta table, by the name ``strategy`` gives it."""
 
 
-def delta_table(config: MomentumConfig) -> Table:
-    """The strategy's table with the rows ``config.deltas`` gives replaced."""
-    table = dict(BALLOONING if config.strategy == "ballooning" else SQUEEZING)
-    for situation in Situation:
-        row = getattr(config.deltas, situation.value)
-        if row is not None:
-            table[situation] = _from_config(row)
-    return table
+def delta_table(strategy: str) -> Table:
+    """The delta table of ``strategy`` (a copy: the caller may change it)."""
+    return dict(STRATEGIES[strategy])
 
 
 def adjust(

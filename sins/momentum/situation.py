@@ -6,7 +6,7 @@ from __future__ import annotations
 from enum import Enum
 
 from sins.agent.perception import Perceiver
-from sins.config import MomentumConfig
+from sins.momentum.settings import MomentumSettings
 
 
 class Situation(Enum):
@@ -23,7 +23,7 @@ class Situation(Enum):
 
 
 def identify(
-    movement: float, progress: float, obstacles: float, config: MomentumConfig
+    movement: float, progress: float, obstacles: float, config: MomentumSettings
 ) -> Situation:
     """The situation of an interval.
 
@@ -42,7 +42,7 @@ def identify(
     return Situation.OPEN
 
 
-def interval_situation(perceiver: Perceiver, config: MomentumConfig) -> Situation:
+def interval_situation(perceiver: Perceiver, config: MomentumSettings) -> Situation:
     """The situation of the interval ``perceiver`` holds (high-level representation:
     Obstacle-Density counts echoes within ``config.obstacle_radius``)."""
     density, _, movement, towards = perceiver.inputs().tolist()

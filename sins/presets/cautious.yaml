@@ -4,8 +4,9 @@
 # a case's only when they beat what its own gains have earned. Measured in
 # benchmarks/learning.md: close to the tuned fixed navigator when started from its
 # gains, but it learns less from a poor start than the default (docs/design.md).
-version: 3
-cbr:
+version: 4
+learner:
+  kind: sins
   exploration: trial
   reward_prior: 1.0
   new_case_outputs: current

@@ -2,8 +2,9 @@
 # documented in docs/design.md, as the project first implemented it. Every learning
 # key is written out, so this configuration does not move when the defaults do.
 # Use it with `sins run --config paper`, or `preset: paper` in a config or grid base.
-version: 3
-cbr:
+version: 4
+learner:
+  kind: sins
   max_cases: 20
   max_case_size: 10
   representation: high
@@ -16,24 +17,14 @@ cbr:
   learning_rate: 0.9
   temperature: 0.1
   reward_bins: 8
-  reward_scope: case
   reward_prior: 0.5
   reward_rate: 0.3
   good_threshold: 0.5
-  good_outcome: threshold
-  motion: towards-goal
   stuck_window: 0
-  stuck_hold: 1
-  stuck_table: case
   obstacle_density_radius: 2.0
   exploration: case
   commit: good
   explore_after: 1
-  reward_pooling: 0.0
-  explore_step: rho
-  confidence_count: 10.0
-  probe_rate: 0.0
-  probe_step: 0.3
   new_case_outputs: random
   memory: learn
   freeze_after: 0

@@ -49,15 +49,24 @@ DONE = "done"
 def emulated_config(base: dict[str, Any], fixed: bool = False) -> Any:
     """The plan's configuration fitted to the emulated Create 2, starting badly; with
     ``fixed``, the same start without the adaptation and learning module."""
+    from sins.cbr.settings import SinsSettings
     from sins.config import SinsConfig, parse_model, resolve_preset
+    from sins.learners.fixed import FixedSettings
     from sins.robot.calibration import default_calibration
     from sins.robot.configure import robot_config
 
     cfg = parse_model(SinsConfig, resolve_preset(dict(base), "plan"), "plan")
+    learner = (
+        FixedSettings()
+        if fixed
+        else (cfg.learner if isinstance(cfg.learner, SinsSettings) else SinsSettings()).model_copy(
+            update={"adaptation": "select-best"}
+        )
+    )
     cfg = cfg.model_copy(update={
         "params": cfg.params.model_copy(update=START_PARAMS),
         "ranges": cfg.ranges.model_copy(update={"goal_gain": GOAL_RANGE}),
-        "cbr": cfg.cbr.model_copy(update={"adaptation": "select-best", "enabled": not fixed}),
+        "learner": learner,
     })
     return robot_config(default_calibration(), max_speed=MAX_SPEED, time_limit=TIME_LIMIT,
                         base=cfg)

@@ -21,9 +21,10 @@ PATHS_SEED = ROOT_SEED + 1000
 
 def run_paths(plan: Plan, stage: Stage, out: Path, study1: Any) -> Any:
     """Run the fixed and the learned navigator on study 1's world; save their paths."""
-    from sins.agent.trials import iter_trials, static_tuner
-    from sins.cbr.tuner import SinsTuner
+    from sins.agent.trials import iter_trials
+    from sins.cbr.learner import SinsLearner
     from sins.config import SinsConfig, parse_model, resolve_preset
+    from sins.learners.fixed import FixedGains
     from sins.reproduce.plan import StageResult
     from sins.sim.world import load_world
 
@@ -32,8 +33,8 @@ def run_paths(plan: Plan, stage: Stage, out: Path, study1: Any) -> Any:
     config = parse_model(SinsConfig, resolve_preset(dict(plan.base), "plan"), "plan")
     config = config.model_copy(update={
         "trial": config.trial.model_copy(update={"time_limit": TIME_LIMIT})})
-    fixed = next(iter_trials(world, config, static_tuner(config), trials=1, seed=PATHS_SEED))
-    learned = list(iter_trials(world, config, SinsTuner(config), trials=plan.size.trials,
+    fixed = next(iter_trials(world, config, FixedGains(config), trials=1, seed=PATHS_SEED))
+    learned = list(iter_trials(world, config, SinsLearner(config), trials=plan.size.trials,
                                seed=PATHS_SEED))
     out.mkdir(parents=True, exist_ok=True)
     rows = []

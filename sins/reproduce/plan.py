@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
-from sins.config import load_config, preset_names
+from sins.config import deep_merge, load_config, preset_names
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -160,10 +160,7 @@ def config_base(config: str) -> dict[str, Any]:
 
 
 def _merge(base: dict[str, Any], **sections: dict[str, Any]) -> dict[str, Any]:
-    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in base.items()}
-    for key, value in sections.items():
-        out[key] = {**out.get(key, {}), **value}
-    return out
+    return deep_merge(base, sections)
 
 
 def _grid(
@@ -176,7 +173,7 @@ def _grid(
     trials: int | None = None,
 ) -> dict[str, Any]:
     return {
-        "version": 1,
+        "version": 2,
         "base": base,
         "factors": factors or {},
         "worlds": worlds,
@@ -209,36 +206,36 @@ def build_plan(size: PlanSize, config: str = "paper") -> Plan:
 
     def study1(_: dict[str, Any]) -> dict[str, Any]:
         return _grid(size, base, [STUDY1_WORLD], {
-            "cbr.max_cases": list(size.max_cases),
-            "cbr.max_case_size": list(size.max_case_size),
+            "learner.max_cases": list(size.max_cases),
+            "learner.max_case_size": list(size.max_case_size),
         })
 
     def robustness(ctx: dict[str, Any]) -> dict[str, Any]:
         best = ctx["robustness_config"]
-        return _grid(size, _merge(base, cbr=best), [STUDY1_WORLD, ROBUSTNESS_WORLD])
+        return _grid(size, _merge(base, learner=best), [STUDY1_WORLD, ROBUSTNESS_WORLD])
 
     def study2(_: dict[str, Any]) -> dict[str, Any]:
         return _grid(size, base, [STUDY1_WORLD], {
-            "cbr.representation": ["high", "low"],
-            "cbr.adaptation": ["stochastic", "select-best"],
+            "learner.representation": ["high", "low"],
+            "learner.adaptation": ["stochastic", "select-best"],
         })
 
     def no_reward(_: dict[str, Any]) -> dict[str, Any]:
-        return _grid(size, base, [STUDY1_WORLD], {"cbr.reward": ["external", "none"]})
+        return _grid(size, base, [STUDY1_WORLD], {"learner.reward": ["external", "none"]})
 
     def tuning(_: dict[str, Any]) -> dict[str, Any]:
         factors = {f"params.{k}": list(v) for k, v in size.tuning.items()}
-        return _grid(size, _merge(base, cbr={"enabled": False}), [STUDY1_WORLD], factors,
+        return _grid(size, _merge(base, learner={"kind": "fixed"}), [STUDY1_WORLD], factors,
                      learners=size.tuning_learners, trials=size.tuning_trials)
 
     def unseen_sins(_: dict[str, Any]) -> dict[str, Any]:
-        return _grid(size, base, unseen_worlds(), {"cbr.memory": ["learn", "reset"]})
+        return _grid(size, base, unseen_worlds(), {"learner.memory": ["learn", "reset"]})
 
     def fixed_default(_: dict[str, Any]) -> dict[str, Any]:
-        return _grid(size, _merge(base, cbr={"enabled": False}), unseen_worlds())
+        return _grid(size, _merge(base, learner={"kind": "fixed"}), unseen_worlds())
 
     def fixed_tuned(ctx: dict[str, Any]) -> dict[str, Any]:
-        return _grid(size, _merge(base, cbr={"enabled": False}, params=ctx["tuned_params"]),
+        return _grid(size, _merge(base, learner={"kind": "fixed"}, params=ctx["tuned_params"]),
                      unseen_worlds())
 
     stages = (

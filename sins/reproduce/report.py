@@ -782,7 +782,7 @@ def _no_reward(res: Any, alpha: float,
     md = [
         "## Learning without external reward (5.9)",
         "",
-        f"{_design_line(res)} With `cbr.reward: none` every outcome counts as good, so only "
+        f"{_design_line(res)} With `learner.reward: none` every outcome counts as good, so only "
         "the consistency of the cases drives learning. Means over the learners' final "
         "libraries (gains in their own units; the predictive mismatch is the mean "
         "squared difference between a case's prediction and what followed):",
@@ -962,8 +962,8 @@ def _beyond(results: dict[str, Any], context: dict[str, Any], figures: Path,
     fixed_t = results["fixed_tuned"].trials
     emax = int(sins_t["experience"].max())
     k = max(1, emax // 6)
-    learn = sins_t[sins_t["cbr.memory"] == "learn"]
-    reset = sins_t[sins_t["cbr.memory"] == "reset"]
+    learn = sins_t[sins_t["learner.memory"] == "learn"]
+    reset = sins_t[sins_t["learner.memory"] == "reset"]
     l_late = learn[learn["experience"] > emax - k]["time"]
     findings: list[Finding] = []
     c_learn = compare(learn[learn["experience"] <= k]["time"], l_late, alpha=alpha)

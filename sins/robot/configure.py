@@ -7,7 +7,7 @@ what the robot can see would make every sensor look like an obstacle, so they ar
 * ``navigator.sphere_of_influence`` ≤ ``max_range_m``;
 * ``navigator.safety_margin`` ≤ 0.2 · ``max_range_m`` (3 cm by default) — entering it is
   a *virtual collision*;
-* ``cbr.obstacle_density_radius`` ≤ 0.8 · ``max_range_m``.
+* SINS' ``learner.obstacle_density_radius`` ≤ 0.8 · ``max_range_m``.
 
 The robot's radius, speed limit and control step come from the calibration and the
 command line. Without a config file, adaptation is ``select-best``, as in the paper's
@@ -16,7 +16,8 @@ real-robot study (5.8).
 
 from __future__ import annotations
 
-from sins.config import SinsConfig
+from sins.cbr.settings import SinsSettings
+from sins.config import LearnerSettings, SinsConfig
 from sins.robot.calibration import Calibration
 
 MAX_WHEEL_SPEED = 0.5
@@ -38,10 +39,7 @@ def robot_config(
 ) -> SinsConfig:
     """``base`` (default: ``SinsConfig()`` with select-best adaptation) fitted to the robot."""
     if base is None:
-        default = SinsConfig()
-        base = default.model_copy(
-            update={"cbr": default.cbr.model_copy(update={"adaptation": "select-best"})}
-        )
+        base = SinsConfig(learner=SinsSettings(adaptation="select-best"))
     reach = calibration.max_range_m
     nav = base.navigator
     sphere = min(nav.sphere_of_influence, reach)
@@ -64,13 +62,16 @@ def robot_config(
             "navigator": nav.model_copy(
                 update={"sphere_of_influence": sphere, "safety_margin": margin}
             ),
-            "cbr": base.cbr.model_copy(
-                update={
-                    "obstacle_density_radius": min(
-                        base.cbr.obstacle_density_radius, DENSITY_RADIUS_FRACTION * reach
-                    )
-                }
-            ),
+            "learner": _fitted_learner(base.learner, reach),
             "trial": base.trial.model_copy(update=trial_update),
         }
     )
+
+
+def _fitted_learner(settings: LearnerSettings, reach: float) -> LearnerSettings:
+    """SINS' Obstacle-Density radius capped by the sensors' reach (other learners as
+    they are)."""
+    if not isinstance(settings, SinsSettings):
+        return settings
+    radius = min(settings.obstacle_density_radius, DENSITY_RADIUS_FRACTION * reach)
+    return settings.model_copy(update={"obstacle_density_radius": radius})

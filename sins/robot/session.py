@@ -16,7 +16,7 @@
 
 If a trial fails — serial link lost, a drop out of Safe mode, Ctrl-C, SIGTERM — the
 robot is stopped, the library is saved as of the last completed control interval (the
-tuner only changes it at interval boundaries; the trial is not counted as experience),
+learner only changes it at interval boundaries; the trial is not counted as experience),
 and the error propagates. An existing ``trials.csv`` is appended to when the library is
 continued; a new learner refuses to mix its rows into one unless ``fresh``.
 
@@ -46,8 +46,7 @@ from sins.agent.navigator import SchemaOutput
 from sins.agent.params import SchemaParams
 from sins.agent.trial import StepObserver, TrialResult, VirtualCollisions
 from sins.agent.trials import iter_trials, write_trials_csv
-from sins.cbr.library import CaseLibrary, LibraryShape, load_library, save_library
-from sins.cbr.tuner import SinsTuner
+from sins.cbr.library import CaseLibrary, save_library
 from sins.config import SinsConfig
 from sins.errors import InputError, param
 from sins.fileio import (
@@ -57,6 +56,7 @@ from sins.fileio import (
     missing_directories,
     remove_empty_directories,
 )
+from sins.learners import entry, make_learner
 from sins.resume import commit_trial, continue_results, discard_pending, remove_temps
 from sins.robot.calibration import Calibration
 from sins.robot.clock import Clock, WallClock
@@ -64,14 +64,11 @@ from sins.robot.createbody import CreateBody
 from sins.robot.driver import CreateDriver, DriverStats
 from sins.robot.emuworld import EmuWorld
 from sins.robot.plots import RoomMap, plot_study, plot_trial_path
-from sins.tuners import check_library_use, make_tuner, tuner_kind, tuner_mode
 
 logger = logging.getLogger(__name__)
 
 WORLD_NAME = "create2"
 """The ``world`` column of robot trials."""
-MODE = "learning"
-"""The ``mode`` column of SINS' robot trials (``sins.tuners.MODES`` gives the others')."""
 
 
 @dataclass(frozen=True)
@@ -148,8 +145,8 @@ def _open_library(
     path = request.library
     if path is None or request.fresh or not path.exists():
         return None, False
-    shape = LibraryShape.from_config(config.cbr, config.ranges)
-    return load_library(path, shape, config.cbr.reward_prior), True
+    library: CaseLibrary = entry(config.learner.kind).load_state(path, config)
+    return library, True
 
 
 def _check_request(request: RobotTrialsRequest) -> None:
@@ -238,8 +235,11 @@ def run_robot_trials(
         RunFailure: the robot failed mid-run (see the module docstring).
     """
     _check_request(request)
-    if request.library is not None:
-        check_library_use(tuner_kind(config))
+    found = entry(config.learner.kind)
+    if request.library is not None and not found.persists:
+        raise InputError(
+            f"{found.label} neither loads nor saves a case library: drop {param('library')}"
+        )
     notices: list[str] = []
     with _locked(request, notices):
         loaded, _ = _open_library(request, config)
@@ -384,9 +384,9 @@ def _run_trials(
     """The trials on the opened robot: :func:`sins.agent.trials.iter_trials`, the loop of
     every body, with the robot as the body factory; rows, library and plots after each."""
     # SINS learns in its library; the fixed navigator and Learning Momentum keep none.
-    tuner = make_tuner(config, loaded)
-    library: CaseLibrary | None = tuner.library if isinstance(tuner, SinsTuner) else None
-    mode = tuner_mode(config)
+    learner = make_learner(config, loaded)
+    library: CaseLibrary | None = getattr(learner, "library", None)
+    mode = config.learner.kind
     goal = np.array(request.goal, dtype=np.float64)
     room = None if request.room is None else RoomMap.from_emu_world(request.room)
     summary = RobotRunSummary(trials_csv=request.out / "trials.csv", library=request.library)
@@ -406,7 +406,7 @@ def _run_trials(
         records = iter_trials(
             WORLD_NAME,
             config,
-            tuner,
+            learner,
             trials=request.trials,
             seed=request.seed,
             experience_start=library.experience if library is not None else 0,

@@ -2,12 +2,12 @@
 
 A grid file is YAML::
 
-    version: 1
+    version: 2
     base: {trial: {goal_tolerance: 0.5}}   # a partial SinsConfig over the defaults
                                             # ({preset: paper, …}: over a shipped one)
     factors:                                # dotted config paths → lists of levels
-      cbr.max_cases: [10, 20, 40, 80]
-      cbr.max_case_size: [5, 10, 15, 20]
+      learner.max_cases: [10, 20, 40, 80]   # (learner.kind: [sins, momentum, fixed]
+      learner.max_case_size: [5, 10, 15, 20] #  varies the learner itself)
     worlds: [../worlds/clutter15.yaml]      # files (relative to this file) and/or specs
     learners: 5                             # independent learners per cell
     trials: 30                              # experience levels per learner
@@ -15,7 +15,10 @@ A grid file is YAML::
     time_limit: 300                         # seconds per trial (sets trial.time_limit)
 
 A *cell* is one world × one level of every factor; cells are numbered from 0 with the
-worlds outermost and the last factor varying fastest. Every problem is a one-line
+worlds outermost and the last factor varying fastest. A learner's setting crossed with a
+learner that lacks it, or two cells of one configuration, are refused (they would be the
+same learners under two labels). A grid of version 1 (configuration version 3's paths,
+``cbr.max_cases``) is refused with the line that upgrades it. Every problem is a one-line
 :class:`~sins.errors.InputError` naming the file, the key and, for typos, a suggestion —
 before anything runs.
 """
@@ -54,7 +57,8 @@ from sins.sweep.factors import check_path, column_name, csv_value, get_path, jso
 from sins.sweep.seeding import cell_identity, learner_seed
 from sins.sweep.worlds import GridWorld, count_worlds, resolve_worlds
 
-GRID_VERSION = 1
+GRID_VERSION = 2
+"""The grid format (2: configuration version 4's paths, ``learner.*``)."""
 
 # Limits (docs/reliability.md, *Limits*), checked before any world is generated or any
 # cell is built, so an absurd grid is refused at once.
@@ -162,7 +166,7 @@ class Grid:
             "clutter": "" if clutter is None else clutter,
         }
         for f in self.factors:
-            out[f.column] = csv_value(get_path(cell.config, f.path))
+            out[f.column] = csv_value(get_path(cell.config, f.path, ""))
         return out
 
     def identity(self) -> dict[str, Any]:
@@ -204,7 +208,7 @@ class Grid:
 
 
 class _GridDumper(yaml.SafeDumper):
-    """Block mappings, one-line lists: ``cbr.max_cases: [10, 20]``."""
+    """Block mappings, one-line lists: ``learner.max_cases: [10, 20]``."""
 
 
 _GridDumper.add_representer(
@@ -275,13 +279,15 @@ def _cells(
     base_data = base.model_dump()
     cells: list[Cell] = []
     fitted: set[tuple[str, str]] = set()
+    seen: dict[str, str] = {}
     for world in worlds:
         for combo in itertools.product(*(f.levels for f in factors)):
             levels = tuple((f.path, v) for f, v in zip(factors, combo, strict=True))
+            label = ", ".join(f"{p}={csv_value(v)}" for p, v in levels) or "the base"
+            _check_learner_settings(levels, base.learner.kind, label, source)
             data = copy.deepcopy(base_data)
             for path, value in levels:
                 set_path(data, path, value)
-            label = ", ".join(f"{p}={csv_value(v)}" for p, v in levels) or "the base"
             try:
                 config = _validated(data)
             except ValidationError as err:
@@ -302,8 +308,36 @@ def _cells(
                     raise InputError(f"{source}: {world.origin} with {label}: {err}") from None
                 fitted.add(robot_key)
             identity = cell_identity(config, world.digest)
+            if identity in seen:
+                raise InputError(
+                    f"{source}: factors: the combinations {seen[identity]} and {label} in "
+                    f"{world.name} are the same configuration: their learners would be one arm "
+                    "under two labels; drop one of the levels"
+                )
+            seen[identity] = label
             cells.append(Cell(len(cells), world, levels, config, identity))
     return tuple(cells)
+
+
+def _check_learner_settings(
+    levels: tuple[tuple[str, Any], ...], base_kind: str, label: str, source: str
+) -> None:
+    """Refuse a combination that sets a learner's setting on a learner without it."""
+    from sins.learners import entry
+
+    kind = next((v for p, v in levels if p == "learner.kind"), base_kind)
+    try:
+        fields = entry(kind).settings.model_fields
+    except InputError:
+        return  # an unknown learner: its level was refused already
+    for path, _ in levels:
+        key = path.removeprefix("learner.")
+        if path.startswith("learner.") and key != "kind" and key not in fields:
+            raise InputError(
+                f"{source}: factors: the combination {label} sets {path}, a setting the "
+                f"{kind} learner does not have; vary a learner's settings in a grid of that "
+                "learner alone"
+            )
 
 
 def check_size(spec: GridFile, source: str) -> None:
@@ -326,6 +360,23 @@ def check_size(spec: GridFile, source: str) -> None:
             )
 
 
+def _refuse_older(raw: Any, source: str) -> None:
+    """A grid of version 1, or whose base is a configuration of version 3 or older, is
+    refused with the line that upgrades it."""
+    from sins.config.upgrade import is_old_grid, old_version
+
+    upgrade = f"`sins config upgrade {source}` writes it out as version {GRID_VERSION}"
+    if is_old_grid(raw):
+        raise InputError(
+            f"{source}: grid version 1 names configuration version 3's keys (cbr.max_cases, "
+            f"tuner, …); {upgrade}"
+        )
+    if isinstance(raw, dict) and old_version(raw.get("base")) is not None:
+        raise InputError(
+            f"{source}: base: a configuration of version {old_version(raw['base'])}; {upgrade}"
+        )
+
+
 GRID_KEYS = frozenset({"factors", "worlds", "learners"})
 """Top-level keys that only a grid file has (a world file has none of them): how
 :func:`sins.filekind.sniff` knows a grid."""
@@ -340,6 +391,7 @@ def load_grid(path: Path) -> Grid:
     """
     source = str(path)
     raw = read_yaml(path)
+    _refuse_older(raw, source)
     if isinstance(raw, dict) and isinstance(raw.get("base"), dict):
         raw = {**raw, "base": resolve_preset(raw["base"], f"{source}: base")}
     spec = parse_model(GridFile, raw, source)
@@ -363,7 +415,7 @@ def load_grid(path: Path) -> Grid:
 
 def identity_diff(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
     """Names of what differs between two grid identities (``learners``,
-    ``factors.cbr.max_cases``, ``base.trial.time_limit``, ``worlds``, …)."""
+    ``factors.learner.max_cases``, ``base.trial.time_limit``, ``worlds``, …)."""
     out: list[str] = []
     for key in sorted(set(old) | set(new)):
         a, b = old.get(key), new.get(key)

@@ -22,16 +22,11 @@ import psutil
 
 from sins.agent.trials import TRIAL_COLUMNS
 from sins.cbr.library import library_bytes
-from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig
-from sins.engine import MAX_BATCH, Learner, iter_lockstep
+from sins.engine import MAX_BATCH, LearnerJob, iter_lockstep
+from sins.learners import make_learner
 from sins.sim.world import World
 from sins.sweep.grid import Grid
-from sins.tuners import make_tuner, tuner_mode
-
-MODE = "learning"
-"""The ``mode`` column of a SINS learner's sweep trials (``sins.tuners.MODES``: fixed
-gains are ``static``, Learning Momentum ``momentum``)."""
 
 
 def sweep_columns(extra: tuple[str, ...]) -> tuple[str, ...]:
@@ -115,9 +110,8 @@ def run_learners(
     batch: Sequence[LearnerTask], report: Callable[[TrialDone], None] | None = None
 ) -> tuple[LearnerResult, ...]:
     """Run a batch of learners in lockstep (:func:`sins.engine.iter_lockstep`), each a fresh
-    tuner of the kind its configuration asks for (:func:`sins.tuners.make_tuner`: SINS,
-    Learning Momentum with ``tuner: momentum``, the fixed navigator when ``cbr.enabled``
-    is false) through ``task.trials`` trials seeded ``task.seed``: each learner's rows are
+    learner of the kind its configuration names (:func:`sins.learners.make_learner`:
+    ``learner.kind``) through ``task.trials`` trials seeded ``task.seed``: each learner's rows are
     those of ``sins.agent.trials.iter_trials`` for it alone, whatever the batch. ``report``
     hears of each trial as it ends; it cannot change what is computed.
 
@@ -127,12 +121,12 @@ def run_learners(
     if not 1 <= len(batch) <= MAX_BATCH:
         raise ValueError(f"a batch holds 1..{MAX_BATCH} learners, not {len(batch)}")
     t0, cpu0 = wallclock.perf_counter(), wallclock.process_time()
-    tuners = [make_tuner(task.config) for task in batch]
+    made = [make_learner(task.config) for task in batch]
     learners = [
-        Learner(task.world, task.config, tuner, task.trials, task.seed)
-        for task, tuner in zip(batch, tuners, strict=True)
+        LearnerJob(task.world, task.config, learner, task.trials, task.seed)
+        for task, learner in zip(batch, made, strict=True)
     ]
-    modes = [tuner_mode(task.config) for task in batch]
+    modes = [task.config.learner.kind for task in batch]
     rows: list[list[dict[str, Any]]] = [[] for _ in batch]
     for i, record in iter_lockstep(learners):
         task = batch[i]
@@ -156,8 +150,8 @@ def run_learners(
             learner=task.learner,
             rows=tuple(rows[i]),
             library=(
-                library_bytes(tuner.library)
-                if task.save_library and isinstance(tuner, SinsTuner)
+                library_bytes(learner.library)
+                if task.save_library and hasattr(learner, "library")
                 else None
             ),
             wall_time=wall,
@@ -166,7 +160,7 @@ def run_learners(
             rss=rss,
             peak_rss=peak,
         )
-        for i, (task, tuner) in enumerate(zip(batch, tuners, strict=True))
+        for i, (task, learner) in enumerate(zip(batch, made, strict=True))
     )
 
 

@@ -14,7 +14,6 @@ from scipy import stats
 
 from sins.cbr.learning import (
     choose_values,
-    confident_step,
     explore,
     is_good_prediction,
     is_poor_match,
@@ -364,16 +363,3 @@ def test_is_good_prediction() -> None:
     assert not is_good_prediction(0.2500001, used=1, mean=0.25, var=-1e-18)
 
 
-@pytest.mark.parametrize(
-    ("rho", "good", "count", "run", "step"),
-    [
-        (0.8, 0, 10.0, 1, 0.8),  # no confidence yet: the full ρ
-        (0.8, 10, 10.0, 1, 0.4),  # c = 1/2 on a first bad interval: ρ/2
-        (0.8, 30, 10.0, 1, 0.2),  # c = 3/4: ρ/4
-        (0.8, 30, 10.0, 2, 0.4),  # second bad interval in a row: at least ρ/2
-        (0.8, 30, 10.0, 3, 0.8),  # third: a trap, the full ρ
-        (0.8, 1000, 10.0, 7, 0.8),
-    ],
-)
-def test_confident_step(rho: float, good: int, count: float, run: int, step: float) -> None:
-    assert confident_step(rho, good, count, run) == pytest.approx(step, abs=1e-12)

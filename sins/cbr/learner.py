@@ -1,8 +1,7 @@
-"""SINS: continuous case-based reasoning as a ``Tuner`` of the reactive navigator
-(paper Algorithm 1).
+"""SINS: continuous case-based reasoning as a :class:`~sins.agent.learner.Learner` of the
+reactive navigator (paper Algorithm 1; ``learner: {kind: sins}``).
 
-Each robot step the tuner accumulates perception; at the end of every control
-interval it
+At the end of every control interval (the trial loop accumulates its perception) it
 
 1. **perceives** — pushes the interval's association (inputs, outputs in use) onto the
    environment history E;
@@ -18,10 +17,10 @@ interval it
 5. **adapts** — installs the outputs of the case's next association (or the outputs on
    trial).
 
-How ρ is computed, how far and where exploration puts new outputs and what a trial must
-earn to be kept are small rule objects chosen by the config (:mod:`sins.cbr.outcome`,
+How ρ is computed, where exploration puts new outputs and what a trial must earn to be
+kept are small rule objects chosen by the settings (:mod:`sins.cbr.outcome`,
 :mod:`sins.cbr.exploration`), so ``_cycle`` is these five steps and nothing else.
-``cbr.memory`` decides what the library carries between trials (everything, nothing, or
+``memory`` decides what the library carries between trials (everything, nothing, or
 everything until it is frozen), and ``on_cycle`` receives a
 :class:`~sins.cbr.trace.CycleRecord` of every cycle.
 """
@@ -31,20 +30,24 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-from sins.agent.body import Body, Percept
+from sins.agent.avoid_past import DeadEnds
+from sins.agent.body import Percept
+from sins.agent.learner import IntervalSpec
 from sins.agent.params import Scale, SchemaParams, clip_unit, denormalise, normalise
 from sins.agent.perception import J, Perceiver
 from sins.cbr import learning
 from sins.cbr.exploration import Match, Trial, accepts, exploration_rules
 from sins.cbr.history import History
-from sins.cbr.library import CaseLibrary, D, K, LibraryShape
+from sins.cbr.library import CaseLibrary, D, K, LibraryShape, save_library
 from sins.cbr.outcome import outcome_rule
 from sins.cbr.retrieve import _scan, retrieve
+from sins.cbr.settings import SinsSettings
 from sins.cbr.trace import CycleRecord
 from sins.config import SinsConfig
 
@@ -75,20 +78,34 @@ class CycleStats:
     explored: int = 0
 
 
-class SinsTuner:
-    """The SINS learning and adaptation module over a ``CaseLibrary``."""
+class SinsLearner:
+    """The SINS learning and adaptation module over a ``CaseLibrary``.
+
+    Built from a configuration whose ``learner`` is SINS' settings (another learner's
+    configuration gives SINS' defaults), and from a ``library`` to continue (learnt in
+    place), else an empty one."""
+
+    kind = "sins"
 
     def __init__(self, config: SinsConfig, library: CaseLibrary | None = None) -> None:
-        self.config = config
-        self.cbr = config.cbr
-        shape = LibraryShape.from_config(config.cbr, config.ranges)
-        self.library = (
-            library if library is not None else CaseLibrary(shape, config.cbr.reward_prior)
-        )
+        from sins.learners import with_learner
+
+        self.config = config = with_learner(config, self.kind)
+        settings = config.learner
+        assert isinstance(settings, SinsSettings)
+        self.settings = settings
+        shape = LibraryShape.from_config(settings, config.ranges)
+        if library is not None:
+            library.check_shape(shape)
+            library.reward_prior = settings.reward_prior
+        self.library = library if library is not None else CaseLibrary(shape, settings.reward_prior)
         self.ranges = config.ranges.as_array()
         self._scale = Scale(self.ranges)
+        self.intervals = IntervalSpec(
+            settings.control_interval, settings.representation, settings.obstacle_density_radius
+        )
         self.weights = np.ones(D)
-        self.history = History(config.cbr.history_depth, D)
+        self.history = History(settings.history_depth, D)
         self._association = np.empty(D)
         self.stats = CycleStats()
         self._initial = normalise(config.params.to_params().as_array(), self.ranges)
@@ -96,98 +113,70 @@ class SinsTuner:
         self._params = SchemaParams.from_array(denormalise(self._outputs, self.ranges))
         self._match: Match | None = None
         self._rng = np.random.default_rng(0)
-        self._perceiver: Perceiver | None = None
-        self._interval_steps = 1
-        self._steps = 0
-        self._contacts = 0
         self._v_max = 1.0
-        self._dt = 1.0
         self._learning = True
         self._bad_run = 0
         self._bad_case = -1
-        self.outcome = outcome_rule(config.cbr)
+        self.outcome = outcome_rule(settings)
         """How an interval is judged (``sins.cbr.outcome``)."""
-        self.rules = exploration_rules(config.cbr)
-        """Exploration step, placement and commit (``sins.cbr.exploration``)."""
+        self.rules = exploration_rules(settings)
+        """Exploration placement and commit (``sins.cbr.exploration``)."""
         self._trial: Trial | None = None
         """Outputs on trial in the current interval (``exploration: trial``)."""
-        self._held: list[tuple[float, int]] | None = None
-        self._escape = np.full((K, config.cbr.reward_bins), config.cbr.reward_prior)
-        """With ``stuck_table: shared``: the expected rewards of the outputs held while
-        stuck, one table for the learner's lifetime (not stored in the library)."""
-        self._judging_hold = False
-        """While a trial is held over several intervals (``stuck_hold``): the ρ and
-        collisions of each interval so far."""
         self.on_cycle: Callable[[CycleRecord], None] | None = None
         """Called with a :class:`~sins.cbr.trace.CycleRecord` at the end of every cycle."""
 
-    # ---------------------------------------------------------------- Tuner
+    # ---------------------------------------------------------------- Learner
+
+    @property
+    def experience(self) -> int:
+        """Trials of experience the library holds."""
+        return int(self.library.experience)
 
     def begin_trial(
-        self, goal: NDArray[np.float64], body: Body, rng: np.random.Generator
+        self, goal: NDArray[np.float64], start: Percept, v_max: float, rng: np.random.Generator
     ) -> SchemaParams:
         self._rng = rng
-        self._v_max, self._dt = body.v_max, body.dt
-        self._interval_steps = max(1, round(self.cbr.control_interval / body.dt))
-        self._perceiver = Perceiver(
-            self.cbr.representation, body.v_max, body.dt, self.cbr.obstacle_density_radius
-        )
-        percept = body.sense()
-        self._perceiver.reset(percept.pose[:2], goal)
-        self.outcome.begin_trial(percept.pose[:2].copy(), np.asarray(goal, dtype=np.float64))
-        self._contacts = percept.contacts
-        self._steps = 0
-        memory = self.cbr.memory
+        self._v_max = v_max
+        self.outcome.begin_trial(start.pose[:2].copy(), np.asarray(goal, dtype=np.float64))
+        memory = self.settings.memory
         if memory == "reset":
             experience = self.library.experience
-            self.library = CaseLibrary(self.library.shape, self.cbr.reward_prior)
+            self.library = CaseLibrary(self.library.shape, self.settings.reward_prior)
             self.library.experience = experience
-        self._learning = memory != "frozen" or self.library.experience < self.cbr.freeze_after
+        self._learning = (
+            memory != "frozen" or self.library.experience < self.settings.freeze_after
+        )
         self.library.dead_ends.learning = self._learning  # frozen with the cases
         self.history.clear()
         self._match = None
         self._trial = None
-        self._held = None
         self._bad_run, self._bad_case = 0, -1
         self._set_outputs(self._initial)
         return self._params
 
-    def observe(self, percept: Percept) -> SchemaParams:
-        perceiver = self._perceiver
-        assert perceiver is not None, "begin_trial first"
-        if self._steps:
-            perceiver.add(percept, percept.contacts - self._contacts)
-            self._contacts = percept.contacts
-            if self._steps % self._interval_steps == 0:
-                self.end_interval(percept)
-        self._steps += 1
-        return self._params
-
-    @property
-    def interval_steps(self) -> int:
-        """Body steps per control interval (set by ``begin_trial``)."""
-        return self._interval_steps
-
-    @property
-    def perceiver(self) -> Perceiver | None:
-        """The current interval's perception (``None`` before the first trial)."""
-        return self._perceiver
-
-    def end_interval(self, percept: Percept) -> SchemaParams:
-        """The control interval ``percept`` closes is over, its step already added to
-        :attr:`perceiver`: run the CBR cycle and begin the next interval. What
-        :meth:`observe` does every ``interval_steps`` steps; the batched engine adds the
-        steps itself and calls this."""
-        perceiver = self._perceiver
-        assert perceiver is not None, "begin_trial first"
-        self._cycle(perceiver, percept.time)
-        perceiver.reset(percept.pose[:2], perceiver.goal)
+    def end_interval(self, interval: Perceiver, percept: Percept) -> SchemaParams:
+        """The control interval ``interval`` holds, closed by ``percept``, is over: run
+        the CBR cycle; returns the gains of the next interval."""
+        self._cycle(interval, percept.time)
         return self._params
 
     def end_trial(self, reached: bool) -> None:
         self.library.experience += 1
         self._match = None
         self._trial = None
+
+    def dead_ends(self, place: str) -> DeadEnds | None:
+        """The library's dead ends of ``place`` (saved and continued with it); none when
+        the library is new every trial (``memory: reset``)."""
+        if self.settings.memory == "reset":
+            return None
+        kept: DeadEnds = self.library.dead_ends_at(place)
+        return kept
+
+    def save(self, path: Path) -> None:
+        """Write the library to ``path`` atomically (:func:`~sins.cbr.library.save_library`)."""
+        save_library(self.library, path)
 
     # ---------------------------------------------------------------- cycle
 
@@ -204,22 +193,9 @@ class SinsTuner:
         used = self._outputs  # _set_outputs replaces the array, never writes into it
         env, env_len = self._perceive(perceiver)
         rho, contacts = self.outcome.rho(perceiver, self._v_max), perceiver.contacts
-        if self._held is not None:
-            self._held.append((rho, contacts))
-            if len(self._held) < self.cbr.stuck_hold:  # the trial goes on: no learning yet
-                if self.on_cycle is not None and self._trial is not None:
-                    verdict = Verdict(action="none")
-                    m = self._trial.match
-                    self.on_cycle(self._record(now, m, verdict, rho, contacts, used, -1))
-                return
-            rho = float(np.mean([r for r, _ in self._held]))
-            contacts = sum(c for _, c in self._held)
-            self._held = None
-            self._judging_hold = True
         trial, self._trial = self._trial, None
         last = trial.match if trial is not None else self._match
         verdict = self._learn(last, trial, env, env_len, rho, contacts)
-        self._judging_hold = False
         created_before = self.stats.created
         self._match = self._retrieve(env, env_len)
         self._adapt()
@@ -245,49 +221,37 @@ class SinsTuner:
         contacts: int,
     ) -> Verdict:
         """Judge the interval the case ``last`` directed (with outputs on ``trial``, if
-        any) and learn on it: keep a trial that earned it, then reinforce or explore,
-        and after a good interval perhaps put nearby outputs on trial (a probe)."""
+        any) and learn on it: keep a trial that earned it, then reinforce or explore."""
         if last is None:
             return Verdict()
         reward = 1.0 - rho
-        # the table's value before this interval's update: for the trace, and for the
-        # bar with good_outcome: expected (skipped when neither wants it)
-        judged = self.cbr.good_outcome == "expected" and self.cbr.reward != "none"
-        expected = (
-            self._table_value(last, env[0, J:])
-            if judged or self.on_cycle is not None
-            else float("nan")
-        )
-        good = contacts == 0 and reward >= (expected if judged else 1.0 - self.cbr.good_threshold)
+        # the table's value before this interval's update, for the trace
+        tracing = self.on_cycle is not None
+        expected = self._table_value(last, env[0, J:]) if tracing else float("nan")
+        good = contacts == 0 and reward >= 1.0 - self.settings.good_threshold
         if not self._learning:
             return Verdict(good=good, expected=expected)
-        lib, rules = self.library, self.rules
+        lib = self.library
         if trial is not None and accepts(trial, good, reward):
             lib.cases[last.n, last.q, J:] = trial.outputs
-        if good or self.cbr.reward == "none":
+        if good or self.settings.reward == "none":
             extended = self._reinforce(last, env, env_len, reward)
-            if trial is None and rules.placement.probes(self._rng):
-                own = self._case_value(last)
-                self._trial = Trial(last, self._probe(last), rules.commit.bar(own, reward))
             return Verdict(good, "reinforce", extended, expected)
         self._rewarded(last, env, reward)
         return Verdict(good, self._explore(last, rho), False, expected)
 
     def _rewarded(self, m: Match, env: NDArray[np.float64], reward: float) -> None:
-        """Update the case's expected-reward table with the interval's reward (a held
-        escape's, with ``stuck_table: shared``, the escape table instead)."""
-        if self._judging_hold and self.cbr.stuck_table == "shared":
-            learning.update_rewards(self._escape, env[0, J:], reward, self.cbr.reward_rate)
-        elif self.cbr.reward == "external":
+        """Update the case's expected-reward table with the interval's reward."""
+        if self.settings.reward == "external":
             learning.update_rewards(
-                self.library.rewards[m.n, self._slot(m.q)], env[0, J:], reward, self.cbr.reward_rate
+                self.library.rewards[m.n, 0], env[0, J:], reward, self.settings.reward_rate
             )
 
     def _reinforce(self, m: Match, env: NDArray[np.float64], env_len: int, reward: float) -> bool:
         """A good interval (or any, without external reward): update the rewards and the
         prediction statistics, reinforce the case, and extend it when it predicted well
         at its end; returns whether it was extended."""
-        cbr, lib, n = self.cbr, self.library, m.n
+        settings, lib, n = self.settings, self.library, m.n
         case = lib.cases[n]
         self._rewarded(m, env, reward)
         self.stats.good += 1
@@ -298,38 +262,33 @@ class SinsTuner:
         lib.pred_used[n], lib.pred_mean[n], lib.pred_var[n] = learning.update_stats(
             used, mean, var, error
         )
-        learning.reinforce(case, env, env_len, m.q, cbr.learning_rate)
+        learning.reinforce(case, env, env_len, m.q, settings.learning_rate)
         self.stats.reinforced += 1
         last = lib.lengths.item(n) - 1
         if not (predicted and m.q == last and last + 1 < lib.shape.max_case_size):
             return False
         case[last + 1] = case[last]
-        if cbr.reward_scope == "position":
-            lib.rewards[m.n, last + 1] = lib.rewards[m.n, last]
         lib.lengths[m.n] = last + 2
         self.stats.extended += 1
         return True
 
     def _explore(self, m: Match, rho: float) -> str:
         """A bad interval: after ``explore_after`` in a row of one case, explore new
-        outputs for its position ``q`` (into the case, or on trial); returns the action."""
-        cbr, lib, rules = self.cbr, self.library, self.rules
+        outputs for its position ``q`` (into the case, or on trial), a step of ρ (paper
+        4.4); returns the action."""
+        settings, lib, rules = self.settings, self.library, self.rules
         self.stats.bad += 1
         self._bad_run = self._bad_run + 1 if self._bad_case == m.n else 1
         self._bad_case = m.n
-        if self._bad_run < cbr.explore_after:
+        if self._bad_run < settings.explore_after:
             return "none"
         case = lib.cases[m.n]
-        step = rules.step.size(rho, int(lib.pred_used[m.n]), self._bad_run)
-        escape = cbr.stuck_table == "shared" and cbr.stuck_hold > 1 and self.outcome.stuck
-        table = self._escape if escape else self._choice_table(m)
         explored = learning.explore(
-            case[m.q, J:], step, table, cbr.adaptation, cbr.temperature, self._rng
+            case[m.q, J:], rho, lib.rewards[m.n, 0], settings.adaptation,
+            settings.temperature, self._rng,
         )
-        bar = rules.commit.bar(self._case_value(m), None)
+        bar = rules.commit.bar(self._case_value(m))
         self._trial = rules.placement.place(case[m.q, J:], explored, Trial(m, explored, bar))
-        if self._trial is not None and self.cbr.stuck_hold > 1 and self.outcome.stuck:
-            self._held = []  # an escape takes many intervals: judge the trial over them
         self.stats.explored += 1
         return "explore"
 
@@ -373,33 +332,10 @@ class SinsTuner:
             gains_next=_gains(self._outputs, self.ranges),
         )
 
-    def _choice_table(self, m: Match) -> NDArray[np.float64]:
-        """The expected rewards exploration draws from: the case's table, shrunk towards
-        the mean table of the library by ``reward_pooling``."""
-        lib, w = self.library, self.cbr.reward_pooling
-        own = lib.rewards[m.n, self._slot(m.q)]
-        if w <= 0.0:
-            return own
-        pooled = lib.rewards[: lib.n_cases].mean(axis=(0, 1))
-        return np.asarray((1.0 - w) * own + w * pooled)
-
-    def _probe(self, m: Match) -> NDArray[np.float64]:
-        """Outputs to try after a good interval: a step of ``probe_step`` from the case's
-        towards values drawn from its expected-reward table."""
-        lib, cbr = self.library, self.cbr
-        return learning.explore(
-            lib.cases[m.n, m.q, J:],
-            cbr.probe_step,
-            self._choice_table(m),
-            cbr.adaptation,
-            cbr.temperature,
-            self._rng,
-        )
-
     def _table_value(self, m: Match, values: NDArray[np.float64]) -> float:
         """Mean expected reward, over the parameters, of the bins of ``values`` ``(K,)``
         (outputs, normalised) in case ``m``'s table."""
-        return learning.table_value(self.library.rewards[m.n, self._slot(m.q)], values)
+        return learning.table_value(self.library.rewards[m.n, 0], values)
 
     def _case_value(self, m: Match) -> float:
         """The expected reward of case position ``m.q``'s own outputs, for the commit
@@ -407,10 +343,6 @@ class SinsTuner:
         if not self.rules.commit.uses_case_value:
             return float("nan")
         return self._table_value(m, self.library.cases[m.n, m.q, J:])
-
-    def _slot(self, q: int) -> int:
-        """The reward table of case position ``q``."""
-        return q if self.cbr.reward_scope == "position" else 0
 
     def _retrieve(self, env: NDArray[np.float64], env_len: int) -> Match | None:
         """The best case and position for ``env`` (``None``: a frozen, empty library)."""
@@ -447,7 +379,7 @@ class SinsTuner:
         recommend at once)."""
         first = env[0]
         second = first.copy()
-        if self.cbr.new_case_outputs == "random":
+        if self.settings.new_case_outputs == "random":
             second[J:] = self._rng.random(K)
         n = self.library.add_case(np.stack([first, second]))
         self.library.match_used[n], self.library.match_mean[n], self.library.match_var[n] = (

@@ -1,0 +1,49 @@
+"""What a configuration is, as data: canonical JSON, its digest and its YAML file.
+
+The identity of a configuration is every field of it (:meth:`SinsConfig.model_dump`
+in JSON form), written canonically: equal configurations give equal digests and equal
+sweep seeds, and any changed value changes them. Nothing is left out: a key added with
+a new version changes every identity once, at that version's boundary.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from typing import Any
+
+import yaml
+
+from sins.config.schema import SinsConfig
+
+
+def canonical_json(data: Any) -> str:
+    """JSON with sorted keys and no whitespace: equal data ⇒ equal text (the basis of every
+    digest: configurations, sweep cells, grids)."""
+    return json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def identity_dump(config: SinsConfig) -> dict[str, Any]:
+    """``config`` as the JSON data its identity is computed from (config digests, sweep
+    cell and grid identities): every field."""
+    data: dict[str, Any] = config.model_dump(mode="json")
+    return data
+
+
+def config_digest(config: SinsConfig) -> str:
+    """A short fingerprint of everything in ``config``: the first 12 hex digits of the
+    SHA-256 of the canonical JSON (sorted keys, no whitespace) of
+    :func:`identity_dump`. Equal configurations give equal digests; any changed value
+    changes it (with overwhelming probability)."""
+    text = canonical_json(identity_dump(config))
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def config_yaml(config: SinsConfig, note: str = "") -> str:
+    """``config`` as a YAML file that :func:`sins.config.load_config` reads back to an
+    equal configuration (every field written, in declaration order; same digest), after
+    a comment line with its digest and ``note``."""
+    head = f"# sins configuration, config_digest {config_digest(config)}\n"
+    if note:
+        head += "".join(f"# {line}\n" for line in note.splitlines())
+    return head + yaml.safe_dump(config.model_dump(mode="json"), sort_keys=False)
