@@ -1,5 +1,5 @@
-"""Benchmark and bit-identity reference of the interval tuners' cycle
-(``SinsTuner.end_interval``, ``MomentumTuner.end_interval``).
+"""Benchmark and bit-identity reference of the interval learners' cycle
+(``SinsLearner.end_interval``, ``MomentumLearner.end_interval``).
 
 Two jobs:
 
@@ -16,7 +16,7 @@ Two jobs:
   trials' CPU µs per body step (lowest of ``--repeat`` runs).
 
 Run with ``python -m benchmarks.bench_cycle`` (``--trials N``, ``--time-limit S``,
-``--cases NAME…``). To time another tree's tuners (e.g. main's) under the same load, run
+``--cases NAME…``). To time another tree's learners (e.g. main's) under the same load, run
 this file with that tree first on ``PYTHONPATH``:
 ``PYTHONPATH=/path/to/main python benchmarks/bench_cycle.py``.
 """
@@ -34,12 +34,11 @@ from typing import Any
 
 import numpy as np
 
-from sins.agent.trial import Tuner
 from sins.agent.trials import TrialRecord, iter_trials
-from sins.config import SinsConfig, load_config
-from sins.engine.lockstep import Learner, run_lockstep
+from sins.config import SinsConfig, deep_merge, load_config
+from sins.engine.lockstep import LearnerJob, run_lockstep
+from sins.learners import Learner, make_learner
 from sins.sim.world import World, load_world
-from sins.tuners import make_tuner
 
 ROOT = Path(__file__).resolve().parent.parent
 WORLDS = ("clutter15", "box-canyon")
@@ -52,57 +51,32 @@ CASES: dict[str, tuple[str | None, dict[str, Any]]] = {
     "default": (None, {}),
     "paper": ("paper", {}),
     "cautious": ("cautious", {}),
-    "motion-best": (None, {"cbr": {"motion": "best"}}),
-    "stuck-window-3": (None, {"cbr": {"stuck_window": 3}}),
-    "stuck-hold-shared": (
-        None,
-        {"cbr": {"stuck_window": 3, "stuck_hold": 4, "stuck_table": "shared"}},
-    ),
-    "exploration-case": (None, {"cbr": {"exploration": "case"}}),
-    "reward-scope-position": (None, {"cbr": {"reward_scope": "position"}}),
-    "frozen-after-2": (None, {"cbr": {"memory": "frozen", "freeze_after": 2}}),
-    "momentum": (None, {"tuner": "momentum"}),
-    "representation-low": (None, {"cbr": {"representation": "low"}}),
-    "select-best-expected": (
-        None,
-        {"cbr": {"adaptation": "select-best", "good_outcome": "expected"}},
-    ),
-    "probes-pooling-confidence": (
-        None,
-        {
-            "cbr": {
-                "probe_rate": 0.3,
-                "reward_pooling": 0.5,
-                "explore_step": "confidence",
-                "commit": "better",
-                "explore_after": 2,
-            }
-        },
-    ),
-    "reward-none-reset": (None, {"cbr": {"reward": "none", "memory": "reset"}}),
+    "stuck-window-3": (None, {"learner": {"stuck_window": 3}}),
+    "exploration-case": (None, {"learner": {"exploration": "case"}}),
+    "frozen-after-2": (None, {"learner": {"memory": "frozen", "freeze_after": 2}}),
+    "momentum": (None, {"learner": {"kind": "momentum"}}),
+    "representation-low": (None, {"learner": {"representation": "low"}}),
+    "reward-none-reset": (None, {"learner": {"reward": "none", "memory": "reset"}}),
 }
 """Name → (shipped configuration or ``None`` for the defaults, overrides)."""
 
 
-def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
-    out = dict(base)
-    for key, value in over.items():
-        out[key] = _merge(out[key], value) if isinstance(value, dict) else value
-    return out
-
-
-BEFORE = {"navigator": {"avoid_past": {"gain": 0.0}}, "cbr": {"stuck_window": 0}}
+BEFORE = {"navigator": {"avoid_past": {"gain": 0.0}}, "learner": {"stuck_window": 0}}
 """The reference numbers were written before the avoid-past schema and the default stuck
 outcome existed: every case runs on the defaults from then (the paper's three schemas,
-``stuck_window`` 0, unless the case sets it), so that what is compared is the CBR cycle."""
+``stuck_window`` 0, unless the case sets it), so that what is compared is the CBR cycle.
+A case of another learner (``learner: {kind: momentum}``) replaces the learner section
+whole (:func:`sins.config.deep_merge`)."""
 
 
 def case_config(name: str, time_limit: float = TIME_LIMIT) -> SinsConfig:
     """The configuration of :data:`CASES` ``name`` with trials of ``time_limit`` s, on the
     defaults of :data:`BEFORE`."""
     preset, over = CASES[name]
-    base = _merge(load_config(preset).model_dump(mode="python"), BEFORE)
-    return SinsConfig.model_validate(_merge(base, {**over, "trial": {"time_limit": time_limit}}))
+    base = deep_merge(load_config(preset).model_dump(mode="python"), BEFORE)
+    return SinsConfig.model_validate(
+        deep_merge(base, {**over, "trial": {"time_limit": time_limit}})
+    )
 
 
 def world(name: str) -> World:
@@ -124,24 +98,24 @@ def run_digest(name: str, world_name: str, trials: int = TRIALS,
     produce (records but ``wall_time``, then the final library's arrays); with
     ``trace``, every ``CycleRecord`` (SINS) or adjustment (Learning Momentum) too."""
     config = case_config(name, time_limit)
-    tuner = make_tuner(config)
+    learner: Any = make_learner(config)
     h = hashlib.sha256()
-    records = iter_trials(world(world_name), config, tuner, trials=trials, seed=SEED)
-    if trace and hasattr(tuner, "on_cycle"):
-        tuner.on_cycle = lambda record: _hash_value(h, record)
-    elif trace and hasattr(tuner, "on_adjust"):
-        tuner.on_adjust = lambda t, situation, params: _hash_value(h, (t, situation, params))
-    return _digest(h, records, tuner)
+    records = iter_trials(world(world_name), config, learner, trials=trials, seed=SEED)
+    if trace and hasattr(learner, "on_cycle"):
+        learner.on_cycle = lambda record: _hash_value(h, record)
+    elif trace and hasattr(learner, "on_adjust"):
+        learner.on_adjust = lambda t, situation, params: _hash_value(h, (t, situation, params))
+    return _digest(h, records, learner)
 
 
-def _digest(h: Any, records: Iterable[TrialRecord], tuner: Tuner) -> str:
+def _digest(h: Any, records: Iterable[TrialRecord], learner: Learner) -> str:
     for rec in records:
         r = rec.result
         for value in (rec.trial, rec.experience, rec.seed, rec.n_cases, rec.mean_case_length,
                       r.time, r.reached, r.collisions, r.virtual_collisions, r.path_length,
                       r.steps, r.path):
             _hash_value(h, value)
-    library = getattr(tuner, "library", None)
+    library = getattr(learner, "library", None)
     if library is not None:
         for attr in ("cases", "rewards", "lengths", "match_used", "match_mean", "match_var",
                      "pred_used", "pred_mean", "pred_var"):
@@ -156,11 +130,11 @@ def lockstep_digests(world_name: str, trials: int = TRIALS,
     engine (``sins.engine.run_lockstep``): its learners' rows match a lone learner's."""
     w = world(world_name)
     configs = {name: case_config(name, time_limit) for name in CASES}
-    learners = [Learner(w, c, make_tuner(c), trials, SEED) for c in configs.values()]
-    results = run_lockstep(learners)
+    jobs = [LearnerJob(w, c, make_learner(c), trials, SEED) for c in configs.values()]
+    results = run_lockstep(jobs)
     return {
-        f"{name}/{world_name}": _digest(hashlib.sha256(), records, learner.tuner)
-        for name, learner, records in zip(configs, learners, results, strict=True)
+        f"{name}/{world_name}": _digest(hashlib.sha256(), records, job.learner)
+        for name, job, records in zip(configs, jobs, results, strict=True)
     }
 
 
@@ -175,17 +149,17 @@ def digests(trials: int = TRIALS, time_limit: float = TIME_LIMIT) -> dict[str, s
     return out
 
 
-def _timed(tuner: Any, samples: list[int]) -> None:
-    """Make ``tuner.end_interval`` append its CPU ns per call to ``samples``."""
-    inner: Callable[..., Any] = tuner.end_interval
+def _timed(learner: Any, samples: list[int]) -> None:
+    """Make ``learner.end_interval`` append its CPU ns per call to ``samples``."""
+    inner: Callable[..., Any] = learner.end_interval
 
-    def timed(percept: Any) -> Any:
+    def timed(*args: Any) -> Any:
         t0 = time.thread_time_ns()
-        out = inner(percept)
+        out = inner(*args)
         samples.append(time.thread_time_ns() - t0)
         return out
 
-    tuner.end_interval = timed
+    learner.end_interval = timed
 
 
 def time_cycles(name: str, world_name: str, trials: int, time_limit: float,
@@ -199,15 +173,15 @@ def time_cycles(name: str, world_name: str, trials: int, time_limit: float,
     w = world(world_name)
     t0 = time.thread_time_ns()
     if lockstep:
-        learners = [Learner(w, config, make_tuner(config), trials, SEED + i)
-                    for i in range(lockstep)]
-        for learner in learners:
-            _timed(learner.tuner, samples)
-        steps = sum(r.result.steps for records in run_lockstep(learners) for r in records)
+        jobs = [LearnerJob(w, config, make_learner(config), trials, SEED + i)
+                for i in range(lockstep)]
+        for job in jobs:
+            _timed(job.learner, samples)
+        steps = sum(r.result.steps for records in run_lockstep(jobs) for r in records)
     else:
-        tuner = make_tuner(config)
-        _timed(tuner, samples)
-        steps = sum(r.result.steps for r in iter_trials(w, config, tuner, trials=trials,
+        learner = make_learner(config)
+        _timed(learner, samples)
+        steps = sum(r.result.steps for r in iter_trials(w, config, learner, trials=trials,
                                                          seed=SEED))
     total = time.thread_time_ns() - t0
     return statistics.median(samples) / 1e3, total / 1e3 / max(1, steps)
@@ -237,7 +211,7 @@ def run() -> str:
     cases = ["default", "paper", "momentum"]
     return "\n\n".join(
         [
-            "## The interval tuners' cycle (`end_interval`)",
+            "## The interval learners' cycle (`end_interval`)",
             "CPU time (`time.thread_time`) of one `end_interval` call — perceive, outcome, "
             "learn, retrieve, adapt — and of the whole trials per body step.",
             table(cases, 10, TIME_LIMIT, 0, 3),

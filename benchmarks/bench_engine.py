@@ -4,7 +4,7 @@ subprocess in the same run) and the sequential path now; study 1 end to end; mem
 worker; where a lockstep step's time goes; the avoid-past kernel alone; the vector env.
 
 Every arm runs the same learners (default configuration, ``worlds/clutter15.yaml``,
-fresh tuners, seeds 0, 1, …, :data:`TRIALS` trials each). Trials differ in length, so
+fresh learners, seeds 0, 1, …, :data:`TRIALS` trials each). Trials differ in length, so
 the ratios are of CPU µs per simulated step; trials per CPU second are given beside them.
 """
 
@@ -23,9 +23,9 @@ from typing import Any
 
 from sins.agent.trials import iter_trials
 from sins.config import SinsConfig
-from sins.engine import Learner, run_lockstep
+from sins.engine import LearnerJob, run_lockstep
+from sins.learners import make_learner, with_learner
 from sins.sim.world import load_world
-from sins.tuners import make_tuner
 
 ROOT = Path(__file__).resolve().parent.parent
 WORLD = ROOT / "worlds" / "clutter15.yaml"
@@ -41,9 +41,9 @@ import json, sys, time
 from pathlib import Path
 from sins.config import SinsConfig
 from sins.sim.world import load_world
-from sins.agent.trials import iter_trials
+from sins.trials import iter_trials
 from sins.cbr.tuner import SinsTuner
-from sins.agent.trial import StaticTuner
+from sins.trial import StaticTuner
 world = load_world(Path(sys.argv[1]))
 kind, learners, trials = sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
 config = SinsConfig()
@@ -60,12 +60,16 @@ for seed in range(learners):
         n += 1
 print(json.dumps({"cpu": time.process_time() - cpu, "steps": steps, "trials": n}))
 """
+"""The sequential path as the :data:`BASELINE` commit has it, run in that commit's tree
+(its own module names and tuners: ``sins.trials``, ``sins.cbr.tuner``, ``cbr.enabled``):
+not this tree's API, and not to be migrated with it."""
 
 
 def config_of(kind: str) -> SinsConfig:
+    """The default configuration, with fixed gains for ``kind`` ``"static"``."""
     config = SinsConfig()
     if kind == "static":
-        return config.model_copy(update={"cbr": config.cbr.model_copy(update={"enabled": False})})
+        return with_learner(config, "fixed")
     return config
 
 
@@ -99,11 +103,11 @@ def before(tree: Path, kind: str, learners: int) -> dict[str, float]:
 def sequential(kind: str, learners: int) -> dict[str, float]:
     """This code's sequential path: ``iter_trials``, one learner after another."""
     world, config = load_world(WORLD), config_of(kind)
-    list(iter_trials(world, config, make_tuner(config), trials=1, seed=99))
+    list(iter_trials(world, config, make_learner(config), trials=1, seed=99))
     steps = n = 0
     cpu = time.process_time()
     for seed in range(learners):
-        for record in iter_trials(world, config, make_tuner(config), trials=TRIALS, seed=seed):
+        for record in iter_trials(world, config, make_learner(config), trials=TRIALS, seed=seed):
             steps += record.result.steps
             n += 1
     return {"cpu": time.process_time() - cpu, "steps": steps, "trials": n}
@@ -112,8 +116,8 @@ def sequential(kind: str, learners: int) -> dict[str, float]:
 def lockstep(kind: str, learners: int) -> dict[str, float]:
     """The engine: ``learners`` learners in one lockstep run."""
     world, config = load_world(WORLD), config_of(kind)
-    run_lockstep([Learner(world, config, make_tuner(config), 1, 99)])
-    jobs = [Learner(world, config, make_tuner(config), TRIALS, s) for s in range(learners)]
+    run_lockstep([LearnerJob(world, config, make_learner(config), 1, 99)])
+    jobs = [LearnerJob(world, config, make_learner(config), TRIALS, s) for s in range(learners)]
     cpu = time.process_time()
     records = run_lockstep(jobs)
     cpu = time.process_time() - cpu
@@ -208,11 +212,11 @@ def memory_section() -> str:
         from pathlib import Path
         import psutil
         from sins.config import SinsConfig
-        from sins.engine import Learner, iter_lockstep
+        from sins.engine import LearnerJob, iter_lockstep
+        from sins.learners import make_learner
         from sins.sim.world import load_world
-        from sins.tuners import make_tuner
         world, config, b = load_world(Path(sys.argv[1])), SinsConfig(), int(sys.argv[2])
-        jobs = [Learner(world, config, make_tuner(config), 3, s) for s in range(b)]
+        jobs = [LearnerJob(world, config, make_learner(config), 3, s) for s in range(b)]
         rss = 0
         for _ in iter_lockstep(jobs):  # after each trial, while every learner is held
             rss = max(rss, psutil.Process().memory_info().rss)
@@ -235,7 +239,7 @@ def memory_section() -> str:
             "(3 trials each) in lockstep: "
             + ", ".join(f"B = {b}: {mib:.0f} MiB" for b, mib in peaks.items())
             + f". Each learner beyond the first adds about {per:.2f} MiB (its robot, path "
-            "buffer, tuner and library); the rest is the interpreter and its libraries, which "
+            "buffer, learner and library); the rest is the interpreter and its libraries, which "
             "a sequential worker pays per process as well.",
             "",
         ]
@@ -248,7 +252,7 @@ def profile_section(learners: int = 64) -> str:
     from sins.agent.avoid_past import PastMemory
     from sins.agent.navigator import NoiseDirections
     from sins.agent.perception import PerceptionBatch
-    from sins.cbr.tuner import SinsTuner
+    from sins.cbr.learner import SinsLearner
     from sins.sim.fleet import Fleet
 
     spent: dict[str, float] = {}
@@ -268,8 +272,8 @@ def profile_section(learners: int = 64) -> str:
         return lambda: setattr(owner, name, original)
 
     world, config = load_world(WORLD), SinsConfig()
-    run_lockstep([Learner(world, config, make_tuner(config), 1, 99)])
-    jobs = [Learner(world, config, make_tuner(config), TRIALS, s) for s in range(learners)]
+    run_lockstep([LearnerJob(world, config, make_learner(config), 1, 99)])
+    jobs = [LearnerJob(world, config, make_learner(config), TRIALS, s) for s in range(learners)]
     undo = [
         timed(Fleet, "ranges", "sonar (one ray-cast call)"),
         timed(Fleet, "act", "physics: slew, contacts, pymunk step, odometry"),
@@ -277,7 +281,7 @@ def profile_section(learners: int = 64) -> str:
         timed(NoiseDirections, "advance", "noise persistence"),
         timed(PastMemory, "advance", "avoid-past memory (one kernel call)"),
         timed(PerceptionBatch, "add", "perception (one kernel call)"),
-        timed(SinsTuner, "end_interval", "CBR cycles (retrieval, learning), per learner"),
+        timed(SinsLearner, "end_interval", "CBR cycles (retrieval, learning), per learner"),
     ]
     try:
         t0 = clock()

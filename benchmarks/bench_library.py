@@ -10,11 +10,14 @@ from pathlib import Path
 import numpy as np
 
 from sins.cbr.library import CaseLibrary, LibraryShape, library_bytes, load_library, save_library
-from sins.config import CBRConfig, RangesConfig
+from sins.cbr.settings import SinsSettings
+from sins.config import RangesConfig
 
 
 def make_library(n: int = 10_000, size: int = 20, seed: int = 0) -> CaseLibrary:
-    shape = LibraryShape.from_config(CBRConfig(max_cases=n, max_case_size=size), RangesConfig())
+    shape = LibraryShape.from_config(
+        SinsSettings(max_cases=n, max_case_size=size), RangesConfig()
+    )
     lib = CaseLibrary(shape)
     rng = np.random.default_rng(seed)
     lib.cases[:] = rng.random(lib.cases.shape)

@@ -1,7 +1,7 @@
 """Benchmark of ``sins.cbr.retrieve.retrieve`` (paper 4.2: exhaustive retrieval, the
 paper's bottleneck, must be fast).
 
-``run()`` returns a Markdown section: median time of one ``retrieve`` call for the tuner's
+``run()`` returns a Markdown section: median time of one ``retrieve`` call for the SINS learner's
 default library (20 and 50 cases of L = 10) and for libraries of N full-length cases
 (L = 20 associations of D = 8 values) against an H = 20 deep environment history, the
 straightforward numpy loop over positions as a baseline at N = 10,000, and the peak
@@ -36,7 +36,7 @@ from sins.cbr.retrieve import retrieve
 SIZES = (10, 100, 1000, 3000, 10_000)
 L, H, D = 20, 20, 8
 SMALL = (20, 50)
-"""Library sizes of the tuner's default shape (``max_cases`` 20, ``max_case_size`` 10)."""
+"""Library sizes of the SINS learner's default shape (``max_cases`` 20, ``max_case_size`` 10)."""
 SMALL_L = 10
 SMALL_TARGET_US = 15.0
 COMPARE_SHAPES = ((20, 10), (50, 10), (10_000, 20))
@@ -150,7 +150,7 @@ def _peak_temporary_bytes(fn: Callable[[], Any]) -> int:
 
 
 def _small_timings() -> dict[int, _Timing]:
-    """The tuner's default library shape: ``SMALL`` cases of ``SMALL_L`` associations (its
+    """The SINS learner's default library shape: ``SMALL`` cases of ``SMALL_L`` associations (its
     own seed, so the rows of ``SIZES`` keep their data)."""
     rng = np.random.default_rng(SEED + 1)
     out: dict[int, _Timing] = {}
@@ -195,7 +195,7 @@ def run() -> str:
         nan_t = _time(partial(retrieve, nan_pad, ragged, env, H, w), min_seconds=0.5)
         zero_t = _time(partial(retrieve, zero_pad, ragged, env, H, w), min_seconds=0.5)
         # Every case a copy of case 0: each one ties with the best, so the scan's early exit
-        # abandons few positions (its slow case; a library the tuner would never build).
+        # abandons few positions (its slow case; a library the learner would never build).
         same = np.repeat(cases[:1], n, axis=0)
         same_t = _time(partial(retrieve, same, lengths, env, H, w), min_seconds=0.5)
         del same
@@ -251,7 +251,7 @@ def run() -> str:
         f"(empty = unset); numpy {np.__version__}; {os.cpu_count()} CPUs, 1-min load "
         f"average {load:.2f} at start.",
         "",
-        "The tuner's default library (`max_cases` 20, `max_case_size` 10), called once per "
+        "The SINS learner's default library (`max_cases` 20, `max_case_size` 10), called once per "
         "control interval by every learner:",
         "",
         "| N cases | L | CPU median (µs) | wall median (µs) | reps |",

@@ -18,10 +18,12 @@ import numpy as np
 
 from sins.agent.navigator import Navigator
 from sins.agent.params import SchemaParams
-from sins.agent.trial import StaticTuner, Tuner
 from sins.agent.trials import run_one_trial, trial_rng
-from sins.cbr.tuner import SinsTuner
-from sins.config import CBRConfig, SinsConfig
+from sins.cbr.learner import SinsLearner
+from sins.cbr.settings import SinsSettings
+from sins.config import SinsConfig
+from sins.learners import Learner
+from sins.learners.fixed import FixedGains
 from sins.sim.simbody import SimBody
 from sins.sim.world import load_world
 
@@ -32,7 +34,7 @@ MAP_TARGET = 2.0
 
 
 def realtime_factor(
-    config: SinsConfig, tuner_factory: Callable[[], Tuner], repeats: int = 5
+    config: SinsConfig, learner_factory: Callable[[], Learner], repeats: int = 5
 ) -> tuple[list[float], list[float]]:
     """Simulated seconds per wall second and per CPU second of ``repeats`` trials.
 
@@ -42,9 +44,9 @@ def realtime_factor(
     world = load_world(WORLD)
     wall_f, cpu_f = [], []
     for k in range(repeats):
-        tuner = tuner_factory()
+        learner = learner_factory()
         t0, c0 = time.perf_counter(), time.thread_time()
-        result = run_one_trial(world, config, tuner, trial_rng(1, k + 1))
+        result = run_one_trial(world, config, learner, trial_rng(1, k + 1))
         wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
         wall_f.append(result.time / wall)
         cpu_f.append(result.time / cpu)
@@ -191,23 +193,23 @@ def map_section(config: SinsConfig, rounds: int = 5) -> str:
 
 def run(rounds: int = 3) -> str:
     config = SinsConfig()
-    learn_cfg = config.model_copy(update={"cbr": CBRConfig(max_cases=50)})
+    learn_cfg = config.model_copy(update={"learner": SinsSettings(max_cases=50)})
 
-    def warm() -> SinsTuner:
+    def warm() -> SinsLearner:
         # A learner holding 50 cases: learn for a few trials first.
-        tuner = SinsTuner(learn_cfg)
+        learner = SinsLearner(learn_cfg)
         world = load_world(WORLD)
         k = 0
-        while tuner.library.n_cases < 50 and k < 40:
+        while learner.library.n_cases < 50 and k < 40:
             k += 1
-            run_one_trial(world, learn_cfg, tuner, trial_rng(99, k))
-        return tuner
+            run_one_trial(world, learn_cfg, learner, trial_rng(99, k))
+        return learner
 
     warmed = warm()
     arms: dict[str, tuple[list[float], list[float]]] = {"static": ([], []), "sins": ([], [])}
     for _ in range(rounds):  # interleaved, so both arms see the same machine noise
         for name, cfg, factory in (
-            ("static", config, lambda: StaticTuner(config.params.to_params())),
+            ("static", config, lambda: FixedGains(config)),
             ("sins", learn_cfg, lambda: warmed),
         ):
             wall, cpu = realtime_factor(cfg, factory)

@@ -29,9 +29,9 @@ WORLD = ROOT / "worlds" / "clutter15.yaml"
 MB = 1024 * 1024
 
 FIXED_GRID: dict[str, Any] = {
-    "version": 1,
+    "version": 2,
     "worlds": [str(WORLD)],
-    "factors": {"cbr.max_cases": [10, 80], "cbr.max_case_size": [5, 20]},
+    "factors": {"learner.max_cases": [10, 80], "learner.max_case_size": [5, 20]},
     "learners": 8,
     "trials": 20,
     "seed": 1,

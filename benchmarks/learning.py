@@ -55,7 +55,7 @@ NARROW_TRIALS = 10
 
 PAPER = {"preset": "paper"}
 CAUTIOUS = {"preset": "cautious"}
-THREE_SCHEMAS = {"navigator.avoid_past.gain": 0.0, "cbr.stuck_window": 0}
+THREE_SCHEMAS = {"navigator.avoid_past.gain": 0.0, "learner.stuck_window": 0}
 """The default from before the traps work: the paper's navigator (no avoid-past schema)
 and no stuck outcome (docs/design.md, "Escaping traps")."""
 
@@ -74,17 +74,17 @@ def _arms() -> list[tuple[str, Arm, str]]:
         ("SINS paper, started from the tuned gains", Arm("paper-tuned", PAPER), "tuned"),
         (
             "SINS default, library reset every trial (adaptation only)",
-            Arm("reset", {"cbr.memory": "reset"}),
+            Arm("reset", {"learner.memory": "reset"}),
             "default",
         ),
         (
             "SINS default, library frozen after 10 trials (retrieval only)",
-            Arm("frozen10", {"cbr.memory": "frozen", "cbr.freeze_after": 10}),
+            Arm("frozen10", {"learner.memory": "frozen", "learner.freeze_after": 10}),
             "default",
         ),
         (
             "SINS paper, library reset every trial (adaptation only)",
-            Arm("paper-reset", {**PAPER, "cbr.memory": "reset"}),
+            Arm("paper-reset", {**PAPER, "learner.memory": "reset"}),
             "default",
         ),
         ("SINS cautious, started from the tuned gains", Arm("cautious-tuned", CAUTIOUS), "tuned"),

@@ -13,7 +13,7 @@ nothing was ever tuned on. Fixed gains are grid-tuned on ``worlds/clutter15.yaml
 (seed 7), a third world.
 
 Run ``python -m benchmarks.learnlab --set dev --arm paper --arm default`` for a quick
-comparison of named arms (see :data:`ARMS`); ``--arm 'default:cbr.max_cases=5'`` adds
+comparison of named arms (see :data:`ARMS`); ``--arm 'default:learner.max_cases=5'`` adds
 overrides, ``--arm 'fixed@0.3,2,0.5,10'`` runs fixed gains.
 """
 
@@ -33,15 +33,15 @@ from typing import Any
 import numpy as np
 
 from sins.agent.params import PARAM_NAMES, SchemaParams
-from sins.agent.trial import StaticTuner
 from sins.agent.trials import NUMERICS
-from sins.cbr.tuner import SinsTuner
+from sins.cbr.learner import SinsLearner
 from sins.config import SinsConfig, resolve_preset
-from sins.engine import Learner, run_lockstep
+from sins.engine import LearnerJob, run_lockstep
+from sins.learners import Learner, make_learner
+from sins.learners.fixed import FixedGains
 from sins.sim.generate import generate_clutter
 from sins.sim.world import World, load_world
 from sins.sweep.factors import set_path
-from sins.tuners import make_tuner
 
 ROOT = Path(__file__).resolve().parent.parent
 TUNING_WORLD = ROOT / "worlds" / "clutter15.yaml"
@@ -65,7 +65,8 @@ GRID: dict[str, tuple[float, ...]] = {
 
 @dataclass(frozen=True)
 class Arm:
-    """One navigator: SINS with ``overrides`` (dotted config paths), or fixed ``gains``."""
+    """One navigator: SINS with ``overrides`` (dotted config paths), or fixed ``gains``
+    (``learner: {kind: fixed}``: the overrides' learner settings do not apply to it)."""
 
     name: str
     overrides: dict[str, Any] = field(default_factory=dict)
@@ -75,6 +76,8 @@ class Arm:
         data: dict[str, Any] = {}
         for path, value in self.overrides.items():
             set_path(data, path, value)
+        if self.fixed:
+            set_path(data, "learner.kind", "fixed")
         if gains is not None:
             data["params"] = dict(zip(PARAM_NAMES, (float(g) for g in gains), strict=True))
         return SinsConfig.model_validate(resolve_preset(data, self.name))
@@ -84,8 +87,8 @@ DEFAULT_GAINS = tuple(SinsConfig().params.to_params().as_array())
 ARMS: dict[str, dict[str, Any]] = {
     "default": {},
     "paper": {"preset": "paper"},
-    "reset": {"cbr.memory": "reset"},
-    "frozen5": {"cbr.memory": "frozen", "cbr.freeze_after": 5},
+    "reset": {"learner.memory": "reset"},
+    "frozen5": {"learner.memory": "frozen", "learner.freeze_after": 5},
 }
 """Named SINS arms for ``--arm NAME[:path=value,…][@G_o,G_g,G_n,P_n]`` (``fixed``: fixed
 gains, the defaults unless given)."""
@@ -113,26 +116,29 @@ BATCH = 64
 def _run_learners(batch: Sequence[LearnerArgs]) -> list[dict[str, Any]]:
     """Learners in lockstep (:func:`sins.engine.run_lockstep`): each one's numbers are
     those of ``iter_trials`` for it alone."""
-    learners, tuners = [], []
+    jobs, learners = [], []
     for arm, gains, world, seed, trials in batch:
         config = arm.config(gains if not arm.fixed else None)
+        learner: Learner
         if arm.fixed:
             assert gains is not None
-            tuner: Any = StaticTuner(SchemaParams(*gains))
+            fixed = FixedGains(config)
+            fixed.params = SchemaParams(*gains)
+            learner = fixed
         else:
-            tuner = make_tuner(config)
-        tuners.append(tuner)
-        learners.append(Learner(world, config, tuner, trials, seed))
+            learner = make_learner(config)
+        learners.append(learner)
+        jobs.append(LearnerJob(world, config, learner, trials, seed))
     outs = []
-    for tuner, records in zip(tuners, run_lockstep(learners), strict=True):
+    for learner, records in zip(learners, run_lockstep(jobs), strict=True):
         out: dict[str, Any] = {
             "time": [r.result.time for r in records],
             "reached": [float(r.result.reached) for r in records],
             "n_cases": [r.n_cases for r in records],
             "mean_len": [r.mean_case_length for r in records],
         }
-        if isinstance(tuner, SinsTuner):
-            out["stats"] = [vars(tuner.stats)]
+        if isinstance(learner, SinsLearner):
+            out["stats"] = [vars(learner.stats)]
         outs.append(out)
     return outs
 

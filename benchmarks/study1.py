@@ -85,7 +85,7 @@ def section(default: Path, paper: Path) -> str:
         "situation-specific gains, while they split the same experience over more cases "
         "(each is explored and corrected less often) and make the gains switch more between "
         "cases. `benchmarks/variants.md` shows the same from the other side: one case "
-        "(`cbr.max_cases: 1`) learns faster and ends faster than 20. The paper's Denning "
+        "(`learner.max_cases: 1`) learns faster and ends faster than 20. The paper's Denning "
         "robot and worlds evidently offered situations whose best gains differ; ours, by "
         "their construction (1 m gaps, no traps narrower than the robot), mostly do not.",
         "",

@@ -1,11 +1,12 @@
 """The hand rule of issue 17 on the trap worlds of ``make bench-traps``: a reference ceiling.
 
-A situation rule, not a learner (and not a product tuner): every control interval
-(``cbr.control_interval``, 1 s) it compares the robot's distance to the goal (odometry)
-with the distance one interval earlier. An interval makes *progress* when that distance
-shrank. After :data:`PATIENCE` intervals in a row without progress it holds the escape
-gains :data:`ESCAPE` for ``hold`` intervals, then goes back to :data:`NORMAL` and counts
-afresh; intervals inside a hold are not counted. Gains as (obstacle gain, goal gain, noise
+A situation rule, not a learning method (and not a registered learner): every control
+interval (:data:`CONTROL_INTERVAL`, SINS' default ``learner.control_interval``, 1 s) it
+compares the robot's distance to the goal (odometry) with the distance one interval
+earlier. An interval makes *progress* when that distance shrank. After :data:`PATIENCE`
+intervals in a row without progress it holds the escape gains :data:`ESCAPE` for ``hold``
+intervals, then goes back to :data:`NORMAL` and counts afresh; intervals inside a hold
+are not counted. Gains as (obstacle gain, goal gain, noise
 gain, noise persistence in steps), within the wide ranges (goal gain [0, 2], persistence
 [1, 100] steps) that :data:`benchmarks.traps.WIDE_RANGES` names.
 
@@ -35,10 +36,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from benchmarks.traps import SEED, TIME_LIMIT, TRAP_SETS, _fixed, bootstrap, trap_worlds
-from sins.agent.body import Body, Percept
+from sins.agent.avoid_past import DeadEnds
+from sins.agent.body import Percept
 from sins.agent.params import SchemaParams
+from sins.agent.perception import Perceiver
 from sins.agent.trials import iter_trials
+from sins.cbr.settings import SinsSettings
 from sins.config import SinsConfig
+from sins.learners import IntervalSpec
 from sins.sim.world import World
 from sins.sweep.seeding import cell_identity, learner_seed
 from sins.sweep.worlds import world_digest
@@ -51,6 +56,9 @@ PATIENCE = 3
 """Intervals in a row without progress before a hold."""
 HOLDS = (5, 15, 30)
 """Hold lengths (intervals) measured; the issue's rule holds 30."""
+CONTROL_INTERVAL = SinsSettings().control_interval
+"""The rule's control interval (s): SINS' default (the runs' learner is fixed gains,
+which has none)."""
 
 
 def config() -> SinsConfig:
@@ -61,17 +69,22 @@ def config() -> SinsConfig:
 
 
 class HandRule:
-    """The hand rule as a :class:`sins.agent.trial.Tuner`: :data:`NORMAL`, or :data:`ESCAPE` for
-    ``hold`` control intervals after :data:`PATIENCE` intervals in a row in which the goal
-    distance did not shrink. ``holds`` lists the start times (s) of this trial's holds."""
+    """The hand rule as a :class:`sins.learners.Learner` (not registered): :data:`NORMAL`,
+    or :data:`ESCAPE` for ``hold`` control intervals after :data:`PATIENCE` intervals in a
+    row in which the goal distance did not shrink. The trial loop hands it every finished
+    interval of ``control_interval`` s; ``holds`` lists the start times (s) of this
+    trial's holds."""
 
-    def __init__(self, hold: int, control_interval: float) -> None:
+    kind = "hand-rule"
+    experience = 0
+    """It keeps nothing from one trial to the next."""
+
+    def __init__(self, hold: int, control_interval: float = CONTROL_INTERVAL) -> None:
         self.hold = hold
         self.control_interval = control_interval
+        self.intervals = IntervalSpec(control_interval)
         self.holds: list[float] = []
         self._goal = np.zeros(2)
-        self._interval_steps = 1
-        self._steps = 0
         self._last = 0.0
         self._without = 0
         self._left = 0
@@ -82,34 +95,33 @@ class HandRule:
         )
 
     def begin_trial(
-        self, goal: NDArray[np.float64], body: Body, rng: np.random.Generator
+        self, goal: NDArray[np.float64], start: Percept, v_max: float, rng: np.random.Generator
     ) -> SchemaParams:
         self._goal = np.asarray(goal, dtype=np.float64)
-        self._interval_steps = max(1, round(self.control_interval / body.dt))
-        self._steps = 0
-        self._last = self._distance(body.sense())
+        self._last = self._distance(start)
         self._without = 0
         self._left = 0
         self.holds = []
         return NORMAL
 
-    def observe(self, percept: Percept) -> SchemaParams:
-        if self._steps and self._steps % self._interval_steps == 0:
-            distance = self._distance(percept)
-            progress = distance < self._last
-            self._last = distance
-            if self._left:
-                self._left -= 1
-            else:
-                self._without = 0 if progress else self._without + 1
-                if self._without >= PATIENCE:
-                    self._without = 0
-                    self._left = self.hold
-                    self.holds.append(percept.time)
-        self._steps += 1
+    def end_interval(self, interval: Perceiver, percept: Percept) -> SchemaParams:
+        distance = self._distance(percept)
+        progress = distance < self._last
+        self._last = distance
+        if self._left:
+            self._left -= 1
+        else:
+            self._without = 0 if progress else self._without + 1
+            if self._without >= PATIENCE:
+                self._without = 0
+                self._left = self.hold
+                self.holds.append(percept.time)
         return ESCAPE if self._left else NORMAL
 
     def end_trial(self, reached: bool) -> None:
+        return None
+
+    def dead_ends(self, place: str) -> DeadEnds | None:
         return None
 
 
@@ -134,10 +146,10 @@ def run_episode(task: tuple[World, int, int]) -> Episode:
     """One episode (one trial) of the hand rule holding ``hold`` intervals, learner ``k``."""
     world, k, hold = task
     cfg = config()
-    tuner = HandRule(hold, cfg.cbr.control_interval)
-    (record,) = iter_trials(world, cfg, tuner, trials=1, seed=episode_seed(world, k))
+    rule = HandRule(hold)
+    (record,) = iter_trials(world, cfg, rule, trials=1, seed=episode_seed(world, k))
     r = record.result
-    return Episode(world.name, k, hold, r.reached, r.time, list(tuner.holds), r.path)
+    return Episode(world.name, k, hold, r.reached, r.time, list(rule.holds), r.path)
 
 
 def row(set_name: str, hold: int, episodes: list[Episode], worlds: list[World]) -> str:
@@ -187,7 +199,7 @@ def plot_failures(episodes: list[Episode], worlds: dict[str, World], path: Path)
         ax.plot(e.path[:, 0], e.path[:, 1], color="tab:blue", lw=0.8)
         for start in e.holds:
             i0 = round(start / dt)
-            i1 = min(len(e.path), i0 + round(e.hold * cfg.cbr.control_interval / dt) + 1)
+            i1 = min(len(e.path), i0 + round(e.hold * CONTROL_INTERVAL / dt) + 1)
             ax.plot(e.path[i0:i1, 0], e.path[i0:i1, 1], color="tab:red", lw=0.8)
         ax.set_title(f"{e.world}, episode {e.index}: {len(e.holds)} holds", fontsize=9)
     fig.tight_layout()

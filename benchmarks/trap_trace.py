@@ -23,8 +23,8 @@ import numpy as np
 
 from sins.agent.params import PARAM_LABELS, PARAM_NAMES
 from sins.agent.trials import iter_trials
+from sins.cbr.learner import SinsLearner
 from sins.cbr.trace import TraceRecorder
-from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig, load_config, parse_yaml
 from sins.sim.world import World, load_world
 from sins.sweep.factors import set_path
@@ -51,7 +51,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--config", default=None, help="configuration file or shipped name")
     parser.add_argument(
-        "--set", action="append", default=[], help="a dotted override, cbr.stuck_window=10"
+        "--set", action="append", default=[], help="a dotted override, learner.stuck_window=10"
     )
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "trap-trace.png")
@@ -64,10 +64,10 @@ def main() -> None:
             set_path(data, path, parse_yaml(value, "--set"))
         config = SinsConfig.model_validate(data)
     world = load_world(WORLD)
-    tuner = SinsTuner(config)
+    learner = SinsLearner(config)
     recorder = TraceRecorder()
-    tuner.on_cycle = recorder
-    records = list(iter_trials(world, config, tuner, trials=TRIALS, seed=args.seed))
+    learner.on_cycle = recorder
+    records = list(iter_trials(world, config, learner, trials=TRIALS, seed=args.seed))
     rows = recorder.rows
     shown = (1, TRIALS)
     fig, axes = plt.subplots(

@@ -49,8 +49,8 @@ TRIALS = 10
 SEED = 2026
 WIDE = {"ranges.goal_gain": [0.0, 2.0], "ranges.noise_persistence": [1.0, 100.0]}
 """Ranges that can express an escape: goal gain down to 0, noise held up to 10 s."""
-STUCK = {"cbr.stuck_window": 10}
-THREE_SCHEMAS = {"navigator.avoid_past.gain": 0.0, "cbr.stuck_window": 0}
+STUCK = {"learner.stuck_window": 10}
+THREE_SCHEMAS = {"navigator.avoid_past.gain": 0.0, "learner.stuck_window": 0}
 """The defaults before the avoid-past schema: the paper's navigator, no stuck outcome."""
 
 
@@ -67,52 +67,13 @@ ARMS: dict[str, dict[str, Any]] = {
     "default": {},
     "paper": {"preset": "paper"},
     "wide": WIDE,
-    "best": {"cbr.motion": "best"},
-    "best+wide": {"cbr.motion": "best", **WIDE},
-    "stuck5": {"cbr.stuck_window": 5},
+    "stuck5": {"learner.stuck_window": 5},
     "stuck10": STUCK,
-    "stuck20": {"cbr.stuck_window": 20},
-    "stuck10reset": {**STUCK, "cbr.memory": "reset"},
-    "stuck10best": {**STUCK, "cbr.motion": "best"},
+    "stuck20": {"learner.stuck_window": 20},
+    "stuck10reset": {**STUCK, "learner.memory": "reset"},
     "stuck10+wide": {**STUCK, **WIDE},
-    "stuck10+hold10+wide": {**STUCK, "cbr.stuck_hold": 10, **WIDE},
-    "stuck10+hold30+wide": {**STUCK, "cbr.stuck_hold": 30, **WIDE},
-    "stuck10+hold30": {**STUCK, "cbr.stuck_hold": 30},
-    "stuck10+hold30+wide+pool1": {
-        **STUCK,
-        "cbr.stuck_hold": 30,
-        "cbr.reward_pooling": 1.0,
-        **WIDE,
-    },
-    "stuck10+hold30+wide+shared": {
-        **STUCK,
-        "cbr.stuck_hold": 30,
-        "cbr.stuck_table": "shared",
-        **WIDE,
-    },
-    "stuck10+hold30+wide+shared+select-best": {
-        **STUCK,
-        "cbr.stuck_hold": 30,
-        "cbr.stuck_table": "shared",
-        "cbr.adaptation": "select-best",
-        **WIDE,
-    },
-    "stuck10+hold15+wide+shared+select-best": {
-        **STUCK,
-        "cbr.stuck_hold": 15,
-        "cbr.stuck_table": "shared",
-        "cbr.adaptation": "select-best",
-        **WIDE,
-    },
     "wide@1.0,1.0,1.0,100": WIDE,
     "cautious+wide@1.0,1.0,1.0,100": {"preset": "cautious", **WIDE},
-    "stuck10+hold30+wide+shared+select-best@1.0,1.0,1.0,100": {
-        **STUCK,
-        "cbr.stuck_hold": 30,
-        "cbr.stuck_table": "shared",
-        "cbr.adaptation": "select-best",
-        **WIDE,
-    },
     "fixed@1.0,1.0,1.0,100": WIDE,
     "fixed@1.0,0.5,1.0,20": {},
     "fixed@0.3,2.0,0.5,10": {},
@@ -120,7 +81,10 @@ ARMS: dict[str, dict[str, Any]] = {
 """Arms by name; ``fixed@G_o,G_g,G_n,P_n`` is the fixed navigator with those gains (and
 the ranges of its overrides); ``NAME@G_o,…`` a learner started from them. Every arm runs
 the paper's three schemas (the rows before the avoid-past schema existed were measured
-so); :func:`arm_overrides` adds the arms with it."""
+so); :func:`arm_overrides` adds the arms with it. The arms of switches configuration
+version 4 removed (``motion: best``, ``stuck_hold``, ``stuck_table``, ``reward_pooling``:
+``best``, ``best+wide``, ``stuck10best``, ``stuck10+hold…``) are gone; their rows stay
+in ``traps-variants.md`` as measured."""
 
 PAST_ARM = re.compile(
     r"(?P<fixed>fixed-)?past-G(?P<g>[\d.]+)-r(?P<r>[\d.]+)-s(?P<s>[\d.]+)(?:-c(?P<c>[\d.]+))?"
@@ -135,20 +99,19 @@ on the base :data:`PAST_BASES` names;
 ``fixed-past-…@G_o,G_g,G_n,P_n`` the fixed navigator with those gains."""
 PAST_BASES: dict[str, dict[str, Any]] = {
     "paper": {"preset": "paper"},
-    "reset": {"cbr.memory": "reset"},
-    "momentum": {"tuner": "momentum"},
+    "reset": {"learner.memory": "reset"},
+    "momentum": {"learner.kind": "momentum"},
     "wide": WIDE,
     "cautious": {"preset": "cautious"},
-    "best": {"cbr.motion": "best"},
-    "stuck5": {"cbr.stuck_window": 5},
+    "stuck5": {"learner.stuck_window": 5},
     "stuck10": STUCK,
-    "stuck20": {"cbr.stuck_window": 20},
-    "stuck10reset": {**STUCK, "cbr.memory": "reset"},
-    "stuck10best": {**STUCK, "cbr.motion": "best"},
-    "stuck10hold30": {**STUCK, "cbr.stuck_hold": 30},
-    "stuck10hold30shared": {**STUCK, "cbr.stuck_hold": 30, "cbr.stuck_table": "shared"},
-    "frozen1": {"cbr.memory": "frozen", "cbr.freeze_after": 1},
+    "stuck20": {"learner.stuck_window": 20},
+    "stuck10reset": {**STUCK, "learner.memory": "reset"},
+    "frozen1": {"learner.memory": "frozen", "learner.freeze_after": 1},
 }
+"""Bases of the avoid-past arms (``+NAME``); ``momentum`` is Learning Momentum (which has
+no ``stuck_window``). The bases of removed switches (``best``, ``stuck10best``,
+``stuck10hold30``, ``stuck10hold30shared``) are gone."""
 
 
 def arm_overrides(name: str) -> tuple[dict[str, Any], bool]:
@@ -168,7 +131,9 @@ def arm_overrides(name: str) -> tuple[dict[str, Any], bool]:
         raise ValueError(f"{name!r}: unknown base {m['base']!r}; known: {', '.join(PAST_BASES)}")
     past = _past(float(m["g"]), float(m["r"]), float(m["s"]), float(m["c"] or 0.5))
     past["navigator.avoid_past.goal_fade"] = float(m["f"] or 0.0)
-    base = {"cbr.stuck_window": 0, **PAST_BASES.get(m["base"] or "", {})}
+    extra = PAST_BASES.get(m["base"] or "", {})
+    # The default learner from before (stuck_window 0); another learner has no stuck window.
+    base = extra if "learner.kind" in extra else {"learner.stuck_window": 0, **extra}
     return {**base, **past}, bool(m["fixed"])
 
 

@@ -98,7 +98,7 @@ TUNED_CLUTTER = (0.3, 2.0, 0.5, 10.0)
 @dataclass(frozen=True)
 class BenchArm:
     """One navigator of the benchmark: a partial configuration over the defaults
-    (``{"preset": "paper"}``, ``{"cbr": {"memory": "reset"}}`` …). A ``dev_tuned`` arm's
+    (``{"preset": "paper"}``, ``{"learner": {"memory": "reset"}}`` …). A ``dev_tuned`` arm's
     configuration is the base of a grid search (:data:`GRID`) on the dev trap worlds, and
     the arm runs the best point."""
 
@@ -113,18 +113,20 @@ KEEP_TRIAL = {"navigator": {"avoid_past": {"keep": "trial"}}}
 """Every trial's memory begins empty (configuration version 2): nothing of a learner's
 earlier trials is kept but its library."""
 
-PREVIOUS = {"navigator": {"avoid_past": {"gain": 0.0}}, "cbr": {"stuck_window": 0}}
+THREE_SCHEMAS = {"navigator": {"avoid_past": {"gain": 0.0}}}
+"""The paper's three schemas: no avoid-past schema."""
+PREVIOUS = {**THREE_SCHEMAS, "learner": {"stuck_window": 0}}
 """The defaults from before the traps work: the paper's three schemas (no avoid-past
-schema), no stuck outcome. The ``-3`` arms run on them (for fixed gains and Learning
-Momentum the stuck outcome changes nothing but the seeds, which these keep)."""
+schema), no stuck outcome. The ``-3`` arms run on them (fixed gains and Learning
+Momentum have no stuck outcome: theirs run on :data:`THREE_SCHEMAS` alone)."""
 
 
 def _fixed(params: Sequence[float] | None = None, *, three: bool = False) -> dict[str, Any]:
-    out: dict[str, Any] = {"cbr": {"enabled": False}, "ranges": dict(WIDE_RANGES)}
+    out: dict[str, Any] = {"learner": {"kind": "fixed"}, "ranges": dict(WIDE_RANGES)}
     if params is not None:
         out["params"] = dict(zip(PARAM_NAMES, (float(p) for p in params), strict=True))
     if three:
-        out = _merge(out, PREVIOUS)
+        out = _merge(out, THREE_SCHEMAS)
     return out
 
 
@@ -156,13 +158,13 @@ ARMS: list[BenchArm] = [
     BenchArm(
         "reset",
         "SINS default, library and dead ends reset every trial",
-        _merge({"cbr": {"memory": "reset"}}, KEEP_TRIAL),
+        _merge({"learner": {"memory": "reset"}}, KEEP_TRIAL),
     ),
-    BenchArm("momentum", "Learning Momentum (ballooning)", {"tuner": "momentum"}),
+    BenchArm("momentum", "Learning Momentum (ballooning)", {"learner": {"kind": "momentum"}}),
     BenchArm(
         "momentum-3",
         "Learning Momentum (ballooning), wide ranges, three schemas",
-        _merge({"tuner": "momentum", "ranges": dict(WIDE_RANGES)}, PREVIOUS),
+        _merge({"learner": {"kind": "momentum"}, "ranges": dict(WIDE_RANGES)}, THREE_SCHEMAS),
     ),
     BenchArm("sins-wide", "SINS default, wide ranges", {"ranges": dict(WIDE_RANGES)}),
     BenchArm("fixed-dev", "fixed gains, grid-tuned on the dev trap worlds", _fixed(), True),
@@ -260,7 +262,7 @@ def run_grid(
     """Run (or resume) the sweep of one grid in ``folder``; returns its ``trials.csv``."""
     folder.mkdir(parents=True, exist_ok=True)
     grid = {
-        "version": 1,
+        "version": 2,
         "base": base,
         "factors": factors or {},
         "worlds": [f"../worlds/{w}" for w in worlds],

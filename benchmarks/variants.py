@@ -24,81 +24,69 @@ from sins.fileio import atomic_write_text
 
 ROOT = Path(__file__).resolve().parent.parent
 P = {"preset": "paper"}
-TRIAL = {**P, "cbr.exploration": "trial"}
-NEW = {**TRIAL, "cbr.reward_prior": 1.0}
+TRIAL = {**P, "learner.exploration": "trial"}
+NEW = {**TRIAL, "learner.reward_prior": 1.0}
 CAUTIOUS = {"preset": "cautious"}
 TUNED = (0.3, 2.0, 0.5, 10.0)
-THREE_SCHEMAS = {"navigator.avoid_past.gain": 0.0, "cbr.stuck_window": 0}
+THREE_SCHEMAS = {"navigator.avoid_past.gain": 0.0, "learner.stuck_window": 0}
 """The learner's rules were chosen on the paper's three schemas, before the avoid-past
 schema and the default stuck outcome existed (docs/design.md): every row runs so, as it
 was measured (rows that set ``stuck_window`` keep theirs)."""
+
+# Variants of switches configuration version 4 removed are no longer here; their rows
+# stay in ``variants.md`` as measured: confidence-scaled exploration steps
+# (``explore_step``), the relative outcome (``good_outcome: expected``), probes
+# (``probe_rate``, ``probe_step``) and pooled rewards (``reward_pooling``).
 
 VARIANTS: list[tuple[str, dict[str, object], tuple[float, ...] | None, str]] = [
     ("paper", P, None, "the paper's rules as first implemented"),
     (
         "paper + optimistic prior 1.0",
-        {**P, "cbr.reward_prior": 1.0},
+        {**P, "learner.reward_prior": 1.0},
         None,
         "untried bins look best",
     ),
     (
         "paper + prior 1.0 + select-best",
-        {**P, "cbr.reward_prior": 1.0, "cbr.adaptation": "select-best"},
+        {**P, "learner.reward_prior": 1.0, "learner.adaptation": "select-best"},
         None,
         "",
     ),
-    ("paper + confidence-scaled step", {**P, "cbr.explore_step": "confidence"}, None, ""),
     ("trial exploration", TRIAL, None, "explored outputs tried at once, kept only if good"),
     ("**trial + prior 1.0 (the default)**", NEW, None, "chosen"),
-    ("default + relative outcome (expected)", {**NEW, "cbr.good_outcome": "expected"}, None, ""),
     (
         "default + new cases keep the gains in use",
-        {**NEW, "cbr.new_case_outputs": "current"},
+        {**NEW, "learner.new_case_outputs": "current"},
         None,
         "",
     ),
-    ("default + select-best", {**NEW, "cbr.adaptation": "select-best"}, None, ""),
+    ("default + select-best", {**NEW, "learner.adaptation": "select-best"}, None, ""),
     (
-        "default + probes 10 %",
-        {**NEW, "cbr.probe_rate": 0.1},
-        None,
-        "hill-climbing after good intervals",
-    ),
-    (
-        "default + probes 20 %, step 0.5, commit better",
-        {**NEW, "cbr.probe_rate": 0.2, "cbr.probe_step": 0.5, "cbr.commit": "better"},
+        "default + commit only if better than expected",
+        {**NEW, "learner.commit": "better"},
         None,
         "",
     ),
-    ("default + commit only if better than expected", {**NEW, "cbr.commit": "better"}, None, ""),
-    ("default + explore after 2 bad intervals", {**NEW, "cbr.explore_after": 2}, None, ""),
+    ("default + explore after 2 bad intervals", {**NEW, "learner.explore_after": 2}, None, ""),
     (
         "default + explore after 2 + commit better",
-        {**NEW, "cbr.explore_after": 2, "cbr.commit": "better"},
+        {**NEW, "learner.explore_after": 2, "learner.commit": "better"},
         None,
         "",
     ),
+    ("default, max cases 10", {**NEW, "learner.max_cases": 10}, None, ""),
+    ("default, max cases 5", {**NEW, "learner.max_cases": 5}, None, ""),
     (
-        "default + rewards pooled 50 % with the library",
-        {**NEW, "cbr.reward_pooling": 0.5},
+        "default, max cases 1",
+        {**NEW, "learner.max_cases": 1},
         None,
-        "",
+        "one case: all evidence pooled",
     ),
-    ("default + confidence-scaled step", {**NEW, "cbr.explore_step": "confidence"}, None, ""),
-    ("default, max cases 10", {**NEW, "cbr.max_cases": 10}, None, ""),
-    ("default, max cases 5", {**NEW, "cbr.max_cases": 5}, None, ""),
-    (
-        "default, max cases 5, rewards fully pooled",
-        {**NEW, "cbr.max_cases": 5, "cbr.reward_pooling": 1.0},
-        None,
-        "",
-    ),
-    ("default, max cases 1", {**NEW, "cbr.max_cases": 1}, None, "one case: all evidence pooled"),
-    ("paper, reset every trial", {**P, "cbr.memory": "reset"}, None, "adaptation only"),
+    ("paper, reset every trial", {**P, "learner.memory": "reset"}, None, "adaptation only"),
     ("default, started from the tuned gains", NEW, TUNED, "do no harm?"),
     (
         "default + new cases keep the gains, from the tuned gains",
-        {**NEW, "cbr.new_case_outputs": "current"},
+        {**NEW, "learner.new_case_outputs": "current"},
         TUNED,
         "",
     ),

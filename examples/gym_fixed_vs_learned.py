@@ -1,9 +1,9 @@
 """SINS' fixed gains and SINS' learned gains through the same Gymnasium environment.
 
 Both policies drive ``sins/Navigation-v0`` on the same episodes (the same seeds): the
-fixed gains of ``config.params``, and a SINS learner whose tuner sees every body step
-and sets the gains each control interval, learning across the episodes. A policy of
-your own (an RL agent) can be compared with them by running it through the same
+fixed gains of ``config.params``, and a SINS learner that is handed each control interval
+the env perceived and sets the gains for the next, learning across the episodes. A policy
+of your own (an RL agent) can be compared with them by running it through the same
 ``episodes``::
 
     python examples/gym_fixed_vs_learned.py --world worlds/clutter15.yaml --episodes 10
@@ -77,7 +77,7 @@ def compare(
     assert isinstance(env, sins.gym.NavigationEnv)
     policies: dict[str, Policy] = {
         "fixed": sins.gym.SinsPolicy(sins.FixedGains(config)),
-        "learned": sins.gym.SinsPolicy(sins.Learner(config)),
+        "learned": sins.gym.SinsPolicy(sins.SinsLearner(config)),
     }
     results = {
         name: [run_episode(env, policy, seed + k) for k in range(episodes)]

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from sins import learners as _learners
-from sins.agent.learner import Learner
+from sins.agent.contract import Learner
 from sins.agent.trials import BodyFactory, TrialRow, iter_trials
 from sins.cbr import learner as _sins_learner
 from sins.cbr import library as _library
@@ -189,10 +189,14 @@ Agent = Learner
 
 
 def _learner_config_agrees(agent: Learner, config: SinsConfig) -> None:
+    """The run's ``config`` may differ from the learner's own in its trial, robot and
+    navigator, not in what shaped the learner (its gains, their ranges, and its settings
+    when ``config`` names the same learner)."""
     mine = getattr(agent, "config", None)
     if not isinstance(mine, SinsConfig):
         return
-    for part in ("params", "ranges", "learner"):
+    parts = ["params", "ranges"] + (["learner"] if config.learner.kind == agent.kind else [])
+    for part in parts:
         if getattr(mine, part) != getattr(config, part):
             name = type(agent).__name__
             raise ValueError(

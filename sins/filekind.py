@@ -123,7 +123,7 @@ def _sniff_yaml(path: Path) -> FileKind | None:
     calibration_only = set(Calibration.model_fields) - {"version"}
     if keys & calibration_only and keys <= set(Calibration.model_fields):
         return FileKind.CALIBRATION
-    from sins.config.upgrade import OLD_SECTIONS
+    from sins.config.versions import OLD_SECTIONS
 
     config_keys = set(SinsConfig.model_fields) | {"preset"} | OLD_SECTIONS  # older versions
     if keys - {"version"} and keys <= config_keys:

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from sins.agent.learner import Learner
+from sins.agent.contract import Learner
 from sins.agent.trial import StepObserver
 from sins.agent.trials import (
     TRIAL_COLUMNS,

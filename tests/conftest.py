@@ -70,7 +70,7 @@ def short_config() -> SinsConfig:
 
 @pytest.fixture
 def short_config_file(write_yaml: Callable[[str, Any], Path]) -> Path:
-    return write_yaml("short.yaml", {"version": 1, "trial": {"time_limit": 3.0}})
+    return write_yaml("short.yaml", {"version": 4, "trial": {"time_limit": 3.0}})
 
 
 def empty_world(width: float = 20.0, height: float = 8.0, **kw: Any) -> World:
@@ -122,8 +122,8 @@ def compiled_kernels() -> None:
     """Compile (or load) the numba kernels once, in this process, before any test: the
     CLI subprocesses and sweep workers the tests start then load them from the cache
     beside the sources instead of compiling them side by side."""
-    from sins.config import ROBOT_RADIUS
     from sins.agent.trials import iter_trials
+    from sins.config import ROBOT_RADIUS
     from sins.engine import LearnerJob, run_lockstep
     from sins.learners import make_learner
 

@@ -34,14 +34,14 @@ def test_the_example_runs_verbatim(in_tmp: Path) -> None:
 
     world = sins.load_world("worlds/clutter15.yaml")  # str or Path
     config = sins.Config()  # defaults; sins.load_config(path) reads YAML
-    learner = sins.Learner(config)  # SINS with an empty library
+    learner = sins.make_learner(config)  # config.learner: SINS, an empty library
     fixed = sins.FixedGains(config)  # the non-learning navigator (config.params)
     records = sins.run_trials(world, learner, trials=5, seed=1, config=config)
     records[0].time, records[0].reached, records[0].collisions, records[0].experience
     learner.library.save("lib.npz")  # atomic, as the CLI does
     library = sins.CaseLibrary.load("lib.npz")  # validated, as the CLI does
     again = sins.run_trials(
-        world, sins.Learner(config, library=library), trials=1, seed=1, config=config
+        world, sins.SinsLearner(config, library=library), trials=1, seed=1, config=config
     )
     assert again[0].experience == 6
     trials_dataframe = pd.DataFrame(records)
@@ -53,7 +53,7 @@ def test_the_example_runs_verbatim(in_tmp: Path) -> None:
     assert list(trials_dataframe.columns) == list(TRIAL_COLUMNS)
     assert "model" in result.ran and "coefficients" in result.tables
     assert sorted(in_tmp.iterdir()) == [in_tmp / "lib.npz", in_tmp / "worlds"]  # no files
-    assert fixed.tuner.params == config.params.to_params()
+    assert fixed.params == config.params.to_params()
 
 
 def test_the_api_runs_what_sins_run_runs(tmp_path: Path) -> None:
@@ -62,17 +62,18 @@ def test_the_api_runs_what_sins_run_runs(tmp_path: Path) -> None:
     lib_cli, lib_api = tmp_path / "cli" / "lib.npz", tmp_path / "lib.npz"
     for trials in (3, 1):
         request = RunRequest(
-            world_file=WORLD, trials=trials, seed=4, static=False, out=tmp_path / "cli",
+            world_file=WORLD, trials=trials, seed=4, learner="sins", out=tmp_path / "cli",
             library=lib_cli,
         )
         execute_run(prepare_run(request))
     cli = pd.read_csv(tmp_path / "cli" / "trials.csv")
 
-    learner = sins.Learner()
+    learner = sins.SinsLearner(sins.Config())
     rows = sins.run_trials(WORLD, learner, trials=3, seed=4)
     learner.library.save(lib_api)
     rows += sins.run_trials(
-        WORLD, sins.Learner(library=sins.CaseLibrary.load(lib_api)), trials=1, seed=4
+        WORLD, sins.SinsLearner(sins.Config(), library=sins.CaseLibrary.load(lib_api)),
+        trials=1, seed=4,
     )
     api = pd.DataFrame(rows)
     # ``trial``: the API numbers each call's trials, sins run the rows of its --out
@@ -86,11 +87,11 @@ def test_the_api_runs_what_sins_run_runs(tmp_path: Path) -> None:
 
 def test_a_saved_library_is_the_cli_library_byte_for_byte(tmp_path: Path) -> None:
     request = RunRequest(
-        world_file=WORLD, trials=2, seed=2, static=False, out=tmp_path / "cli",
+        world_file=WORLD, trials=2, seed=2, learner="sins", out=tmp_path / "cli",
         library=tmp_path / "cli.npz",
     )
     execute_run(prepare_run(request))
-    learner = sins.Learner()
+    learner = sins.SinsLearner(sins.Config())
     sins.run_trials(WORLD, learner, trials=2, seed=2)
     learner.library.save(tmp_path / "api.npz")
     assert (tmp_path / "api.npz").read_bytes() == (tmp_path / "cli.npz").read_bytes()
@@ -123,14 +124,14 @@ def test_fixed_gains_run_the_static_navigator() -> None:
     fixed = sins.FixedGains(config)
     first = sins.run_trials(WORLD, fixed, trials=2, seed=3)
     second = sins.run_trials(WORLD, fixed, trials=2, seed=3)
-    assert [r.experience for r in first] == [1, 2]  # no experience, as sins run --static
+    assert [r.experience for r in first] == [1, 2]  # no experience, as --learner fixed
     assert [r.time for r in first] == [r.time for r in second]
-    assert {r.mode for r in first} == {"static"} and {r.n_cases for r in first} == {0}
-    assert fixed.tuner.params.obstacle_gain == 0.9
+    assert {r.mode for r in first} == {"fixed"} and {r.n_cases for r in first} == {0}
+    assert fixed.params.obstacle_gain == 0.9
 
 
 def test_a_learner_continues_its_experience_and_learns_in_place() -> None:
-    learner = sins.Learner()
+    learner = sins.SinsLearner(sins.Config())
     sins.run_trials(WORLD, learner, trials=2, seed=1)
     assert learner.experience == 2 and learner.library.experience == 2
     rows = sins.run_trials(WORLD, learner, trials=1, seed=1)
@@ -138,12 +139,12 @@ def test_a_learner_continues_its_experience_and_learns_in_place() -> None:
 
 
 def test_a_library_of_another_shape_is_refused(tmp_path: Path) -> None:
-    learner = sins.Learner()
+    learner = sins.SinsLearner(sins.Config())
     sins.run_trials(WORLD, learner, trials=1, seed=1)
     learner.library.save(tmp_path / "lib.npz")
-    other = sins.Config(cbr={"max_cases": 7})
+    other = sins.Config(learner={"max_cases": 7})
     with pytest.raises(sins.InputError, match="max_cases=20 but the config has max_cases=7"):
-        sins.Learner(other, library=sins.CaseLibrary.load(tmp_path / "lib.npz"))
+        sins.SinsLearner(other, library=sins.CaseLibrary.load(tmp_path / "lib.npz"))
     with pytest.raises(sins.InputError, match="max_cases"):
         sins.CaseLibrary.load(tmp_path / "lib.npz", other)
     with pytest.raises(sins.InputError, match="no such case library"):
@@ -152,32 +153,32 @@ def test_a_library_of_another_shape_is_refused(tmp_path: Path) -> None:
 
 def test_a_loaded_library_takes_the_learners_reward_prior(tmp_path: Path) -> None:
     sins.CaseLibrary.empty(sins.Config()).save(tmp_path / "lib.npz")
-    config = sins.Config(cbr={"reward_prior": 0.25})
-    learner = sins.Learner(config, library=sins.CaseLibrary.load(tmp_path / "lib.npz"))
+    config = sins.Config(learner={"reward_prior": 0.25})
+    learner = sins.SinsLearner(config, library=sins.CaseLibrary.load(tmp_path / "lib.npz"))
     assert learner.library.reward_prior == 0.25
 
 
 def test_a_resetting_learners_library_can_still_be_saved(tmp_path: Path) -> None:
-    learner = sins.Learner(sins.Config(cbr={"memory": "reset"}, trial={"time_limit": 5.0}))
+    learner = sins.SinsLearner(sins.Config(learner={"memory": "reset"}, trial={"time_limit": 5.0}))
     sins.run_trials(WORLD, learner, trials=2, seed=1)
     learner.library.save(tmp_path / "lib.npz")
     assert sins.CaseLibrary.load(tmp_path / "lib.npz").experience == 2
 
 
 def test_run_trials_refuses_bad_arguments() -> None:
-    learner = sins.Learner()
+    learner = sins.SinsLearner(sins.Config())
     with pytest.raises(ValueError, match="trials must be an integer >= 1"):
         sins.run_trials(WORLD, learner, trials=0)
     with pytest.raises(ValueError, match="seed must be an integer >= 0"):
         sins.run_trials(WORLD, learner, seed=-1)
-    with pytest.raises(ValueError, match=r"config\.cbr differs"):
-        sins.run_trials(WORLD, learner, config=sins.Config(cbr={"max_cases": 5}))
+    with pytest.raises(ValueError, match=r"config\.learner differs"):
+        sins.run_trials(WORLD, learner, config=sins.Config(learner={"max_cases": 5}))
     assert learner.experience == 0
 
 
 def test_run_trials_takes_the_runs_time_limit_from_config() -> None:
     short = sins.Config(trial={"time_limit": 2.0})
-    rows = sins.run_trials(WORLD, sins.Learner(), trials=1, seed=1, config=short)
+    rows = sins.run_trials(WORLD, sins.SinsLearner(sins.Config()), trials=1, seed=1, config=short)
     assert rows[0].time == 2.0 and not rows[0].reached
 
 
@@ -197,7 +198,7 @@ def test_run_trials_drives_the_bodies_a_factory_makes() -> None:
 
 
 def test_analyze_takes_rows_or_a_frame_and_refuses_what_it_cannot_analyse() -> None:
-    rows = sins.run_trials(WORLD, sins.Learner(), trials=4, seed=2)
+    rows = sins.run_trials(WORLD, sins.SinsLearner(sins.Config()), trials=4, seed=2)
     by_rows, by_frame = sins.analyze(rows), sins.analyze(pd.DataFrame(rows))
     pd.testing.assert_frame_equal(
         by_rows.tables["coefficients"], by_frame.tables["coefficients"]
@@ -212,19 +213,21 @@ def test_every_public_name_is_documented_and_reachable() -> None:
         assert name in dir(sins)
         if name != "__version__":
             assert (value.__doc__ or "").strip(), name
-    for cls in (sins.Learner, sins.FixedGains, sins.CaseLibrary):
+    for cls in (sins.SinsLearner, sins.Momentum, sins.FixedGains, sins.CaseLibrary):
         for member, value in vars(cls).items():
             if not member.startswith("_") and (callable(value) or isinstance(value, property)):
                 assert (getattr(cls, member).__doc__ or "").strip(), member
     with pytest.raises(AttributeError):
         sins.no_such_name  # noqa: B018
+    with pytest.warns(DeprecationWarning, match="sins.Learner is now sins.SinsLearner"):
+        assert sins.Learner is sins.SinsLearner
 
 
 def test_import_sins_is_light() -> None:
     code = (
         "import sys, sins; heavy = ('numpy', 'pandas', 'matplotlib', 'dask', 'statsmodels',"
         " 'pymunk', 'scipy'); print([m for m in heavy if m in sys.modules]);"
-        " sins.Learner; print([m for m in ('matplotlib', 'dask', 'statsmodels', 'pandas')"
+        " sins.SinsLearner; print([m for m in ('matplotlib', 'dask', 'statsmodels', 'pandas')"
         " if m in sys.modules])"
     )
     out = subprocess.run(

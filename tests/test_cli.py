@@ -28,6 +28,9 @@ REQUIRED_COLUMNS = (
     "steps",
 )
 
+FIXED = ("--learner", "fixed")
+"""The fixed-gain navigator (``--static`` before version 4)."""
+
 runner = CliRunner()
 
 
@@ -204,7 +207,7 @@ def test_world_show_bad_world_file(tmp_path, write_yaml, tiny_world_dict, case):
 def test_run_bad_world_file_exit_code_and_message(tmp_path, write_yaml, tiny_world_dict, case):
     path, fragments = bad_world_cases(write_yaml, tiny_world_dict, tmp_path)[case]
     out = tmp_path / "out"
-    assert_input_error(invoke("run", path, "--static", "--out", out), *fragments)
+    assert_input_error(invoke("run", path, *FIXED, "--out", out), *fragments)
     assert not (out / "trials.csv").exists()
 
 
@@ -224,7 +227,7 @@ def test_run_bad_input_stderr_is_one_line(
         args = ["--out", tmp_path / "file"]
     else:
         world, _ = bad_world_cases(write_yaml, tiny_world_dict, tmp_path)[case]
-    assert_one_line(assert_input_error(invoke("run", world, "--static", *args)))
+    assert_one_line(assert_input_error(invoke("run", world, *FIXED, *args)))
 
 
 def test_error_text_is_printed_verbatim_not_as_rich_markup(tmp_path):
@@ -250,10 +253,10 @@ def test_debug_shows_the_traceback_and_keeps_the_exit_code(tmp_path):
 # ---------------------------------------------------------------- run
 
 
-def test_run_static_writes_trials_csv(tmp_path, run_world):
+def test_run_fixed_writes_trials_csv(tmp_path, run_world):
     out = tmp_path / "out"
     result = invoke(
-        "run", run_world, "--static", "--trials", 2, "--seed", 4, "--time-limit", 3, "--out", out
+        "run", run_world, *FIXED, "--trials", 2, "--seed", 4, "--time-limit", 3, "--out", out
     )
     assert_ok(result)
     rows = read_rows(out / "trials.csv")
@@ -266,7 +269,7 @@ def test_run_static_writes_trials_csv(tmp_path, run_world):
         assert 0 < float(r["time"]) <= 3.0
         assert int(r["steps"]) <= 30 and int(r["collisions"]) >= 0
         assert int(r["virtual_collisions"]) >= 0 and float(r["path_length"]) >= 0
-        assert r["mode"] == "static"
+        assert r["mode"] == "fixed"
     assert "trials.csv" in result.stdout
 
 
@@ -275,7 +278,7 @@ def test_run_without_library_learns_in_memory_and_saves_nothing(tmp_path, run_wo
     result = invoke("run", run_world, "--trials", 2, "--time-limit", 3, "--out", out)
     assert_ok(result)
     rows = read_rows(out / "trials.csv")
-    assert [r["mode"] for r in rows] == ["learning", "learning"]
+    assert [r["mode"] for r in rows] == ["sins", "sins"]
     assert [r["experience"] for r in rows] == ["1", "2"]
     assert int(rows[-1]["n_cases"]) >= 1
     assert sorted(p.name for p in out.iterdir()) == ["config.yaml", "run.json", "trials.csv"]
@@ -288,7 +291,7 @@ def test_run_is_reproducible(tmp_path, run_world):
             invoke(
                 "run",
                 run_world,
-                "--static",
+                *FIXED,
                 "--trials",
                 2,
                 "--seed",
@@ -306,7 +309,7 @@ def test_run_is_reproducible(tmp_path, run_world):
 
 def test_run_with_a_config_file(tmp_path, run_world, short_config_file):
     out = tmp_path / "out"
-    assert_ok(invoke("run", run_world, "--static", "--config", short_config_file, "--out", out))
+    assert_ok(invoke("run", run_world, *FIXED, "--config", short_config_file, "--out", out))
     (row,) = read_rows(out / "trials.csv")
     assert float(row["time"]) <= 3.0
 
@@ -322,7 +325,7 @@ def test_run_plot_writes_paths_png(tmp_path, run_world):
     out = tmp_path / "out"
     assert_ok(
         invoke(
-            "run", run_world, "--static", "--trials", 2, "--time-limit", 2, "--out", out, "--plot"
+            "run", run_world, *FIXED, "--trials", 2, "--time-limit", 2, "--out", out, "--plot"
         )
     )
     assert (out / "paths.png").read_bytes()[:8] == PNG
@@ -334,7 +337,7 @@ def test_run_animate_writes_a_gif(tmp_path, run_world):
         invoke(
             "run",
             run_world,
-            "--static",
+            *FIXED,
             "--time-limit",
             0.5,
             "--out",
@@ -354,7 +357,7 @@ def test_run_animate_with_a_bad_suffix_writes_nothing(tmp_path, run_world):
         invoke(
             "run",
             run_world,
-            "--static",
+            *FIXED,
             "--time-limit",
             0.5,
             "--out",
@@ -401,7 +404,7 @@ def test_run_out_pointing_at_an_existing_file(tmp_path, run_world):
     existing = tmp_path / "taken"
     existing.write_text("precious")
     assert_input_error(
-        invoke("run", run_world, "--static", "--out", existing), "--out", "not a directory"
+        invoke("run", run_world, *FIXED, "--out", existing), "--out", "not a directory"
     )
     assert existing.read_text() == "precious"
 
@@ -436,10 +439,10 @@ def test_output_pointing_at_a_directory_is_an_input_error(tmp_path, tiny_world_f
 
 def test_run_refuses_to_replace_results_without_fresh(tmp_path, run_world):
     out = tmp_path / "out"
-    assert_ok(invoke("run", run_world, "--static", "--trials", 1, "--time-limit", 3, "--out", out))
+    assert_ok(invoke("run", run_world, *FIXED, "--trials", 1, "--time-limit", 3, "--out", out))
     before = (out / "trials.csv").read_bytes()
     err = assert_input_error(
-        invoke("run", run_world, "--static", "--trials", 2, "--time-limit", 3, "--out", out),
+        invoke("run", run_world, *FIXED, "--trials", 2, "--time-limit", 3, "--out", out),
         "already holds a trials.csv",
         "--fresh",
     )
@@ -447,7 +450,7 @@ def test_run_refuses_to_replace_results_without_fresh(tmp_path, run_world):
     assert (out / "trials.csv").read_bytes() == before
     assert_ok(
         invoke(
-            "run", run_world, "--static", "--trials", 2, "--time-limit", 3, "--out", out, "--fresh"
+            "run", run_world, *FIXED, "--trials", 2, "--time-limit", 3, "--out", out, "--fresh"
         )
     )
     assert len(read_rows(out / "trials.csv")) == 2
@@ -469,13 +472,13 @@ def test_run_refuses_a_sweep_directory(tmp_path, run_world):
     out.mkdir()
     (out / "manifest.json").write_text("{}")
     (out / "trials.csv").write_text("x\n")
-    assert_input_error(invoke("run", run_world, "--static", "--out", out, "--fresh"), "sweep")
+    assert_input_error(invoke("run", run_world, *FIXED, "--out", out, "--fresh"), "sweep")
     assert (out / "trials.csv").read_text() == "x\n"
 
 
 def test_run_stale_plot_is_removed(tmp_path, run_world):
     out = tmp_path / "out"
-    args = ("run", run_world, "--static", "--time-limit", 3, "--out", out)
+    args = ("run", run_world, *FIXED, "--time-limit", 3, "--out", out)
     assert_ok(invoke(*args, "--plot"))
     assert (out / "paths.png").exists()
     assert_ok(invoke(*args, "--fresh"))
@@ -497,14 +500,14 @@ def test_run_stale_plot_is_removed(tmp_path, run_world):
 )
 def test_run_refuses_non_finite_and_negative_numbers(tmp_path, run_world, extra, fragment):
     out = tmp_path / "out"
-    result = invoke("run", run_world, "--static", "--out", out, *extra)
+    result = invoke("run", run_world, *FIXED, "--out", out, *extra)
     assert result.exit_code == 2, (result.stdout, result.stderr)
     assert fragment in result.stderr
     assert not (out / "trials.csv").exists()
 
 
 def test_config_refuses_nan(tmp_path, run_world, write_yaml):
-    cfg = write_yaml("nan.yaml", {"cbr": {"alpha": float("nan")}})
+    cfg = write_yaml("nan.yaml", {"learner": {"alpha": float("nan")}})
     err = assert_input_error(
         invoke("run", run_world, "--config", cfg, "--out", tmp_path / "o"), "alpha"
     )
@@ -554,7 +557,7 @@ def test_analyze_refuses_a_constant_response(tmp_path):
     world = tmp_path / "canyon.yaml"
     assert_ok(invoke("world", "generate", "--kind", "box-canyon", "-o", world))
     out = tmp_path / "out"
-    assert_ok(invoke("run", world, "--static", "--trials", 4, "--time-limit", 2, "--out", out))
+    assert_ok(invoke("run", world, *FIXED, "--trials", 4, "--time-limit", 2, "--out", out))
     err = assert_input_error(invoke("analyze", out), "constant", "time limit")
     assert_one_line(err)
     assert not (out / "report").exists()

@@ -161,8 +161,8 @@ GRID_VALUES: dict[str, st.SearchStrategy[Any]] = {
     "world.r_min": ANY_NUMBER.filter(outside(0.05, 0.35)),
     "world.min_gap": ANY_NUMBER.filter(outside(0.0, 10.0)),
     "world.robot_radius": ANY_NUMBER,
-    "factor.cbr.temperature": st.one_of(ANY_NUMBER, st.booleans()),
-    "factor.cbr.max_cases": st.one_of(ANY_NUMBER.filter(outside(30, 10_000)), st.booleans()),
+    "factor.learner.temperature": st.one_of(ANY_NUMBER, st.booleans()),
+    "factor.learner.max_cases": st.one_of(ANY_NUMBER.filter(outside(30, 10_000)), st.booleans()),
     "base.trial.goal_tolerance": ANY_NUMBER,
 }
 

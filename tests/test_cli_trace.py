@@ -57,20 +57,20 @@ def test_run_writes_a_trace_and_trace_plot_draws_it(
     one_line_error(invoke("trace", "plot", trace, "-o", tmp_path / "t.jpg"), "PNG")
 
 
-def test_trace_is_refused_for_static_runs_and_odd_names(
+def test_trace_is_refused_for_fixed_gains_and_odd_names(
     tiny_world_file: Path, tmp_path: Path
 ) -> None:
     one_line_error(
         invoke(
             "run",
             tiny_world_file,
-            "--static",
+            "--learner", "fixed",
             "--out",
             tmp_path / "o",
             "--trace",
             tmp_path / "t.csv",
         ),
-        "no learning cycles",
+        "fixed gains has no case-based learning cycles to --trace",
     )
     one_line_error(
         invoke("run", tiny_world_file, "--out", tmp_path / "o", "--trace", tmp_path / "t.txt"),

@@ -51,7 +51,9 @@ def test_run_help_shows_flags_without_a_value_and_the_argument_in_capitals(
     text = result.stdout
     assert "Usage: sins run [OPTIONS] WORLD_FILE" in text
     assert "{world_file}" not in text and "<bool>" not in text
-    assert re.search(r"--static\s+Fixed gains", text), text
+    assert re.search(r"--plot\s+Write paths.png", text), text
+    assert re.search(r"--learner\s+<str>\s+Who sets the gains", text), text
+    assert "--static" not in text and "--tuner" not in text  # deprecated: hidden
     # The docstring's second paragraph is reflowed, not broken where the source broke it.
     flat = " ".join(line.strip(" │") for line in text.splitlines())
     assert "saved after every trial, so learning continues" in re.sub(r"\s+", " ", flat)
@@ -72,8 +74,14 @@ def test_a_usage_error_is_one_line_exit_2(capsys: pytest.CaptureFixture[str]) ->
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: "), err
     assert "--seed" in lines[0] and "sins run --help" in lines[0]
-    code, _, err = _exit(["run", "--static", "true"], capsys)  # a flag takes no value
-    assert code == 2 and len(err.strip().splitlines()) == 1, err
+    code, _, err = _exit(["run", "--plot", "true"], capsys)  # a flag takes no value
+    assert code == 2 and err.strip().splitlines() == ["error: true: no such file"], err
+    code, _, err = _exit(["run", "--static", "true"], capsys)  # deprecated, still a flag
+    assert code == 2, err
+    assert err.strip().splitlines() == [
+        "warning: --static is deprecated; use --learner fixed",
+        "error: true: no such file",
+    ], err
 
 
 def test_debug_keeps_the_exit_code_of_bad_input(

@@ -44,7 +44,7 @@ def test_values_are_read_at_every_depth(write_yaml):
             "cfg.yaml",
             {
                 "robot": {"v_max": 0.8, "sonar": {"count": 12, "max_range": 5.0}},
-                "navigator": {"aggregation": "max"},
+                "navigator": {"noise": False},
                 "params": {"goal_gain": 1.0},
                 "ranges": {"goal_gain": [0.5, 1.5]},
                 "trial": {"time_limit": 12.5},
@@ -53,7 +53,7 @@ def test_values_are_read_at_every_depth(write_yaml):
     )
     assert cfg.robot.v_max == 0.8 and cfg.robot.sonar.count == 12
     assert cfg.robot.sonar.max_range == 5.0 and cfg.robot.radius == 0.34
-    assert cfg.navigator.aggregation == "max"
+    assert cfg.navigator.noise is False
     assert cfg.params.goal_gain == 1.0 and cfg.params.obstacle_gain == 0.5
     assert cfg.ranges.goal_gain == (0.5, 1.5)
     assert cfg.trial.time_limit == 12.5
@@ -81,7 +81,6 @@ def test_config_is_frozen():
         ),
         ({"params": {"goal_gian": 1.0}}, "params.goal_gian", "goal_gain"),
         ({"ranges": {"noise_gian": [0, 1]}}, "ranges.noise_gian", "noise_gain"),
-        ({"cbr": {"max_case": 3}}, "cbr.max_case", "max_cases"),
         ({"trial": {"time_limt": 3}}, "trial.time_limt", "time_limit"),
     ],
 )
@@ -89,6 +88,12 @@ def test_unknown_key_at_every_depth_with_did_you_mean(write_yaml, data, key_path
     msg = config_error(write_yaml, data)
     assert f"unknown key '{key_path}'" in msg
     assert f"did you mean '{suggestion}'?" in msg
+
+
+def test_an_unknown_learner_key_names_the_key_with_did_you_mean(write_yaml):
+    msg = config_error(write_yaml, {"learner": {"max_case": 3}})
+    assert "unknown key 'learner.max_case'" in msg
+    assert "did you mean 'max_cases'?" in msg
 
 
 def test_unknown_key_without_a_close_match_lists_the_allowed_keys(write_yaml):
@@ -105,9 +110,8 @@ def test_unknown_key_without_a_close_match_lists_the_allowed_keys(write_yaml):
         ({"robot": {"radius": -0.3}}, "robot.radius"),
         ({"robot": {"sonar": {"count": 3}}}, "robot.sonar.count"),
         ({"robot": {"sonar": {"noise_sd": -1}}}, "robot.sonar.noise_sd"),
-        ({"navigator": {"aggregation": "mean"}}, "navigator.aggregation"),
-        ({"cbr": {"learning_rate": 1.5}}, "cbr.learning_rate"),
-        ({"cbr": {"max_cases": 0}}, "cbr.max_cases"),
+        ({"learner": {"learning_rate": 1.5}}, "learner.learning_rate"),
+        ({"learner": {"max_cases": 0}}, "learner.max_cases"),
         ({"trial": {"time_limit": 0}}, "trial.time_limit"),
         ({"trial": {"time_limit": "soon"}}, "trial.time_limit"),
     ],
@@ -226,8 +230,8 @@ def test_the_gain_defaults_are_written_once() -> None:
 
 
 def test_history_depth_one_is_refused_by_its_field(write_yaml) -> None:
-    path = write_yaml("c.yaml", {"cbr": {"history_depth": 1}})
-    with pytest.raises(InputError, match=r"cbr\.history_depth: .*greater than or equal to 2"):
+    path = write_yaml("c.yaml", {"learner": {"history_depth": 1}})
+    with pytest.raises(InputError, match=r"learner\.history_depth: .*greater than or equal to 2"):
         load_config(path)
 
 
@@ -246,8 +250,7 @@ def test_the_robot_radius_is_one_constant() -> None:
 def test_one_canonical_json() -> None:
     import hashlib
 
-    from sins.agent.trials import config_digest
-    from sins.config import canonical_json, identity_dump
+    from sins.config import canonical_json, config_digest, identity_dump
 
     cfg = SinsConfig()
     text = canonical_json(identity_dump(cfg))
@@ -286,8 +289,8 @@ def test_one_list_of_named_configurations_default_first() -> None:
 
 def test_a_file_may_start_from_default(tmp_path: Path) -> None:
     path = tmp_path / "c.yaml"
-    path.write_text("preset: default\ncbr:\n  max_cases: 7\n")
-    assert load_config(path).cbr.max_cases == 7
+    path.write_text("preset: default\nlearner:\n  max_cases: 7\n")
+    assert load_config(path).learner.max_cases == 7
 
 
 def test_an_unknown_name_lists_every_named_configuration() -> None:
@@ -317,112 +320,57 @@ def test_sins_run_takes_config_default(tmp_path: Path) -> None:
     from sins.cli import app
 
     world = Path(__file__).resolve().parents[1] / "worlds" / "clutter15.yaml"
-    args = ["run", str(world), "--static", "--time-limit", "1", "--out", str(tmp_path / "o")]
+    args = ["run", str(world), "--learner", "fixed", "--time-limit", "1"]
+    args += ["--out", str(tmp_path / "o")]
     result = CliRunner().invoke(app, [*args, "--config", "default"])
     assert result.exit_code == 0, result.stderr
 
 
-def test_a_feature_left_at_its_default_changes_no_digest_and_no_seed() -> None:
-    """Configurations digested before ``tuner``, ``momentum``, the ``cbr.stuck_*`` keys,
-    ``navigator.avoid_past`` and ``navigator.noise`` existed keep their digests while
-    those are at their neutral value (so sweeps keep their learners' seeds and resume),
-    and setting one of those keys does change the identity. The avoid-past schema and the
-    stuck outcome are on by default: the default and ``cautious`` configurations changed,
-    and with them their digests, when they were turned on; ``paper`` turns both off and
-    kept its own."""
-    from sins.agent.trials import config_digest
-    from sins.config import NEUTRAL_ADDITIONS, identity_dump
+def test_digests_are_pinned_and_every_changed_key_changes_them() -> None:
+    """A configuration's digest is every field of it (``identity_dump`` is its whole
+    ``model_dump``): the shipped configurations keep theirs from run to run (sweeps keep
+    their learners' seeds and resume), and setting any key, the learner's included,
+    changes the identity."""
+    from sins.config import config_digest, identity_dump
     from sins.sweep.seeding import cell_identity
 
-    # the digest of paper before those keys were added ...
-    assert config_digest(load_config("paper")) == "9504333e38d0"
-    # ... and of default and cautious with the avoid-past schema, the stuck outcome and
-    # the dead ends kept (before them: ced65048e97b and 5864259f1969; with the first two
-    # only, f5f21d8860c8 and b464fe7c9ba1), which they get back with those off
-    assert config_digest(SinsConfig()) == "80806ec63f48"
-    assert config_digest(load_config("cautious")) == "44751b0f1086"
+    assert config_digest(load_config("paper")) == "b2baaede8d63"
+    assert config_digest(SinsConfig()) == "678e3a0760f9"
+    assert config_digest(load_config("cautious")) == "e4a1c8221d3c"
     trial = {"navigator": {"avoid_past": {"keep": "trial"}}}
-    assert config_digest(SinsConfig.model_validate(trial)) == "f5f21d8860c8"
+    assert config_digest(SinsConfig.model_validate(trial)) == "092f2730fa94"
     cautious = load_config("cautious").model_dump(mode="json")
     cautious["navigator"]["avoid_past"]["keep"] = "trial"
-    assert config_digest(SinsConfig.model_validate(cautious)) == "b464fe7c9ba1"
-    off = {"navigator": {"avoid_past": {"gain": 0.0, "radius": 9.0}}, "cbr": {"stuck_window": 0}}
-    assert config_digest(SinsConfig.model_validate(off)) == "ced65048e97b"
+    assert config_digest(SinsConfig.model_validate(cautious)) == "0bd4f39a9995"
+    off = {"navigator": {"avoid_past": {"gain": 0.0, "radius": 9.0}},
+           "learner": {"stuck_window": 0}}
+    assert config_digest(SinsConfig.model_validate(off)) == "8d434ee070ae"
     dumped = identity_dump(SinsConfig())
-    assert "tuner" not in dumped and "momentum" not in dumped
-    assert not {"stuck_hold", "stuck_table"} & set(dumped["cbr"])
-    assert dumped["cbr"]["stuck_window"] == 10
-    assert len(NEUTRAL_ADDITIONS) == 8
-    assert "avoid_past" in dumped["navigator"] and "noise" not in dumped["navigator"]
+    assert dumped == SinsConfig().model_dump(mode="json")
+    assert not {"cbr", "tuner", "momentum"} & set(dumped)
+    assert dumped["learner"]["kind"] == "sins" and dumped["learner"]["stuck_window"] == 10
+    assert not {"stuck_hold", "stuck_table"} & set(dumped["learner"])
+    assert dumped["navigator"]["noise"] is True
     assert dumped["navigator"]["avoid_past"]["keep"] == "dead-ends"
     base = cell_identity(SinsConfig(), "w")
-    for changed in (
-        SinsConfig(tuner="momentum"),
-        SinsConfig(momentum={"strategy": "squeezing"}),
-        SinsConfig(cbr={"stuck_window": 0}),
-        SinsConfig(cbr={"stuck_window": 5}),
+    changed_configs = [
+        SinsConfig(learner={"kind": "momentum"}),
+        SinsConfig(learner={"kind": "momentum", "strategy": "squeezing"}),
+        SinsConfig(learner={"kind": "fixed"}),
+        SinsConfig(learner={"stuck_window": 0}),
+        SinsConfig(learner={"stuck_window": 5}),
         SinsConfig(navigator={"avoid_past": {"gain": 1.0}}),
         SinsConfig(navigator={"noise": False}),
         SinsConfig(navigator={"avoid_past": {"keep": "trial"}}),
-    ):
-        assert config_digest(changed) != config_digest(SinsConfig())
+    ]
+    digests = {config_digest(c) for c in changed_configs}
+    assert len(digests) == len(changed_configs) and config_digest(SinsConfig()) not in digests
+    for changed in changed_configs:
         assert cell_identity(changed, "w") != base
 
 
-def test_a_version_1_document_runs_as_it_did_when_it_was_written(tmp_path: Path) -> None:
-    """Version 2 turned the avoid-past schema and the stuck outcome on by default; a
-    version-1 file that does not set them (every ``config.yaml`` written before) gets
-    them off, with the digest it was written with, and keeps what it does set."""
-    from sins.agent.trials import config_digest, config_yaml
-
-    old = tmp_path / "old.yaml"
-    old.write_text("version: 1\ncbr:\n  max_cases: 20\n")
-    cfg = load_config(old)
-    assert cfg.navigator.avoid_past.gain == 0.0 and cfg.cbr.stuck_window == 0
-    assert config_digest(cfg) == "ced65048e97b"  # the default's digest before version 2
-    kept = tmp_path / "kept.yaml"
-    kept.write_text("version: 1\nnavigator: {avoid_past: {gain: 3.0}}\ncbr: {stuck_window: 4}\n")
-    cfg = load_config(kept)
-    assert cfg.navigator.avoid_past.gain == 3.0 and cfg.cbr.stuck_window == 4
-    new = tmp_path / "new.yaml"
-    new.write_text("version: 3\ncbr:\n  max_cases: 20\n")
-    assert config_digest(load_config(new)) == config_digest(SinsConfig())
-    # written out (as version 2, every key) and read back: the same configuration
-    again = tmp_path / "again.yaml"
-    again.write_text(config_yaml(load_config(old)))
-    assert load_config(again) == load_config(old)
-    assert config_digest(load_config(again)) == "ced65048e97b"
-
-
-def test_a_version_2_document_keeps_nothing_between_trials_as_it_ran(tmp_path: Path) -> None:
-    """Version 3 keeps the dead ends from trial to trial by default; a version-2 file
-    that does not set ``navigator.avoid_past.keep`` (every ``config.yaml`` written before)
-    gets ``trial``, with the digest it was written with, and keeps what it does set."""
-    from sins.agent.trials import config_digest, config_yaml
-
-    old = tmp_path / "old.yaml"
-    old.write_text("version: 2\ncbr:\n  max_cases: 20\n")
-    cfg = load_config(old)
-    assert cfg.navigator.avoid_past.keep == "trial"
-    assert cfg.navigator.avoid_past.gain > 0.0 and cfg.cbr.stuck_window > 0  # version 2's
-    assert config_digest(cfg) == "f5f21d8860c8"  # the default's digest before version 3
-    assert SinsConfig().navigator.avoid_past.keep == "dead-ends"
-    kept = tmp_path / "kept.yaml"
-    kept.write_text("version: 2\nnavigator: {avoid_past: {keep: dead-ends}}\n")
-    assert config_digest(load_config(kept)) == config_digest(SinsConfig())
-    again = tmp_path / "again.yaml"
-    again.write_text(config_yaml(cfg))
-    assert "keep: trial" in again.read_text()
-    assert load_config(again) == cfg
-
-
-@pytest.mark.parametrize(
-    ("version", "gain", "keep"),
-    [(1.0, 0.0, "trial"), ("1", 0.0, "trial"), ("2", 2.0, "trial"), (3.0, 2.0, "dead-ends")],
-)
-def test_a_version_written_as_a_float_or_text_gets_its_old_defaults(
-    version: object, gain: float, keep: str
-) -> None:
-    """``version: 1.0`` or ``"1"`` is read as version 1, and means what version 1 meant."""
+@pytest.mark.parametrize("version", [4.0, "4"])
+def test_a_version_written_as_a_float_or_text_is_that_version(version: object) -> None:
+    """``version: 4.0`` or ``"4"`` is read as version 4."""
     cfg = SinsConfig.model_validate({"version": version})
-    assert (cfg.navigator.avoid_past.gain, cfg.navigator.avoid_past.keep) == (gain, keep)
+    assert cfg == SinsConfig() and cfg.version == CONFIG_VERSION == 4

@@ -26,7 +26,7 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> dict[FileKind, Path]:
     """One file of every kind, made without running anything."""
     tmp = tmp_path_factory.mktemp("kinds")
     library = tmp / "lib.npz"
-    sins.Learner().library.save(library)
+    sins.SinsLearner(sins.Config()).library.save(library)
     run_out = tmp / "run"
     run_out.mkdir()
     (run_out / "trials.csv").write_text(",".join(TRIAL_COLUMNS) + "\n")
@@ -71,8 +71,7 @@ def test_what_it_cannot_tell_is_none(tmp_path: Path) -> None:
 def test_what_runs_write_is_what_commands_read(tmp_path: Path) -> None:
     """The configuration a run writes (OUT/config.yaml) is a configuration, a saved world a
     world: the kinds sins writes are the kinds it reads back."""
-    from sins.agent.trials import config_yaml
-    from sins.config import SinsConfig
+    from sins.config import SinsConfig, config_yaml
     from sins.sim.world import load_world, save_world
 
     (tmp_path / "config.yaml").write_text(config_yaml(SinsConfig()))

@@ -12,8 +12,9 @@ import pytest
 from typer.testing import CliRunner
 
 from sins.cbr.library import MAX_EXPERIENCE, CaseLibrary, LibraryShape, save_library
+from sins.cbr.settings import SinsSettings
 from sins.cli import app
-from sins.config import CBRConfig, RangesConfig, check_number, load_config, read_yaml
+from sins.config import RangesConfig, check_number, load_config, read_yaml
 from sins.errors import InputError
 from sins.sim.generate import MAX_GRID_CELLS, is_solvable
 from sins.sim.world import World, load_world
@@ -138,8 +139,8 @@ def test_a_csv_over_its_limit_is_not_read(tmp_path: Path, monkeypatch: Any) -> N
 
 
 def test_booleans_are_not_numbers_in_a_config(write_yaml: Any) -> None:
-    path = write_yaml("c.yaml", {"cbr": {"max_cases": True}})
-    with pytest.raises(InputError, match=r"cbr\.max_cases: expected a number, got a boolean"):
+    path = write_yaml("c.yaml", {"learner": {"max_cases": True}})
+    with pytest.raises(InputError, match=r"learner\.max_cases: expected a number, got a boolean"):
         load_config(path)
     path = write_yaml("r.yaml", {"ranges": {"goal_gain": [True, 2]}})
     with pytest.raises(InputError, match=r"ranges\.goal_gain: expected a number"):
@@ -153,7 +154,7 @@ def test_booleans_are_not_numbers_in_a_config(write_yaml: Any) -> None:
         ("trial", "time_limit", 1e12),
         ("robot", "radius", 1e6),
         ("params", "goal_gain", 1e300),
-        ("cbr", "max_cases", 10**7),
+        ("learner", "max_cases", 10**7),
         ("version", None, -5),
     ],
 )
@@ -166,7 +167,7 @@ def test_config_numbers_have_upper_bounds(
 
 
 def test_a_library_too_big_for_memory_is_refused_in_the_config(write_yaml: Any) -> None:
-    path = write_yaml("c.yaml", {"cbr": {"max_cases": 10_000, "max_case_size": 1000}})
+    path = write_yaml("c.yaml", {"learner": {"max_cases": 10_000, "max_case_size": 1000}})
     with pytest.raises(InputError, match=r"needs \d+ MiB, more than the 256 MiB limit"):
         load_config(path)
 
@@ -266,7 +267,7 @@ def test_a_goal_tolerance_the_start_already_meets_is_refused(
 def test_experience_at_the_int64_limit_is_refused_on_load(
     tmp_path: Path, tiny_world_file: Path
 ) -> None:
-    shape = LibraryShape.from_config(CBRConfig(), RangesConfig())
+    shape = LibraryShape.from_config(SinsSettings(), RangesConfig())
     library = CaseLibrary(shape)
     library.experience = 2**63 - 1
     path = tmp_path / "lib.npz"
@@ -286,7 +287,9 @@ def test_world_names_with_escape_sequences_are_printed_inert(
 ) -> None:
     hostile = tmp_path / f"{ESCAPE}[red]world.yaml"
     hostile.write_bytes(tiny_world_file.read_bytes())
-    result = invoke("run", hostile, "--out", tmp_path / "o", "--static", "--time-limit", 3)
+    result = invoke(
+        "run", hostile, "--out", tmp_path / "o", "--learner", "fixed", "--time-limit", 3
+    )
     assert result.exit_code == 0, result.output
     assert "\x1b" not in result.output and "\x07" not in result.output
     assert "\\x1b]0;pwned\\x07" in result.stdout and "[red]world" in result.stdout
@@ -297,7 +300,7 @@ def test_world_names_with_escape_sequences_are_printed_inert(
 def test_library_metadata_with_escape_sequences_is_printed_inert(tmp_path: Path) -> None:
     import zipfile
 
-    shape = LibraryShape.from_config(CBRConfig(), RangesConfig())
+    shape = LibraryShape.from_config(SinsSettings(), RangesConfig())
     path = tmp_path / "lib.npz"
     save_library(CaseLibrary(shape), path)
     spoiled = tmp_path / "evil.npz"

@@ -195,10 +195,10 @@ def test_an_out_directory_in_use_is_refused(tmp_path: Path, world: Path) -> None
     """Two runs into one --out both said they wrote trials.csv; the first one's rows were
     gone."""
     out = tmp_path / "o"
-    first = sins(*run_args(world, None, out, 100000, "--static", "--seed", 1))
+    first = sins(*run_args(world, None, out, 100000, "--learner", "fixed", "--seed", 1))
     try:
         wait_for(out / "trials.csv", first)
-        args = run_args(world, None, out, 2, "--static", "--seed", 9, "--fresh")
+        args = run_args(world, None, out, 2, "--learner", "fixed", "--seed", 9, "--fresh")
         result = runner.invoke(app, args)
         assert result.exit_code == 2, (result.stdout, result.stderr)
         line = one_line(result.stderr)
@@ -410,13 +410,13 @@ def test_an_interrupted_learner_without_library_cannot_continue(
 
 
 @pytest.mark.slow
-def test_an_interrupted_static_run_continues_as_if_never_stopped(
+def test_an_interrupted_fixed_gain_run_continues_as_if_never_stopped(
     tmp_path: Path, world: Path
 ) -> None:
     """Fixed gains learn nothing: trials 3–4 after Ctrl-C are the uninterrupted run's."""
     whole, out = tmp_path / "whole", tmp_path / "out"
-    assert runner.invoke(app, run_args(world, None, whole, 4, "--static")).exit_code == 0
-    args = run_args(world, None, out, 4, "--static")
+    assert runner.invoke(app, run_args(world, None, whole, 4, "--learner", "fixed")).exit_code == 0
+    args = run_args(world, None, out, 4, "--learner", "fixed")
     ctrl_c_after(2, args)
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.stderr

@@ -6,19 +6,11 @@ import numpy as np
 
 from benchmarks.trap_handrule import ESCAPE, NORMAL, HandRule
 from sins.agent.body import Percept
+from sins.agent.intervals import IntervalBook
 
 GOAL = np.array([100.0, 0.0])
 DT = 0.1
-
-
-class StillBody:
-    """Just enough of a ``Body`` for ``begin_trial``: at the origin, 0.1 s steps."""
-
-    dt = DT
-    v_max = 0.5
-
-    def sense(self) -> Percept:
-        return at(0.0, 0)
+V_MAX = 0.5
 
 
 def at(x: float, step: int) -> Percept:
@@ -26,11 +18,20 @@ def at(x: float, step: int) -> Percept:
 
 
 def gains(rule: HandRule, xs: list[float]) -> list[str]:
-    """``observe`` at steps 0, 1, … with the robot at ``xs[step]``: N(ormal) or E(scape)."""
-    rule.begin_trial(GOAL, StillBody(), np.random.default_rng(0))  # type: ignore[arg-type]
+    """The gains at steps 0, 1, … with the robot at ``xs[step]``, the rule driven as the
+    trial loop drives a learner (the first percept begins the trial and its first
+    interval): N(ormal) or E(scape)."""
+    start = at(xs[0], 0)
+    params = rule.begin_trial(GOAL, start, V_MAX, np.random.default_rng(0))
+    assert rule.intervals is not None
+    book = IntervalBook(1)
+    interval = book.begin(0, rule.intervals, V_MAX, DT, start, GOAL)
     out = []
     for step, x in enumerate(xs):
-        params = rule.observe(at(x, step))
+        percept = start if step == 0 else at(x, step)
+        if book.step_one(percept):
+            params = rule.end_interval(interval, percept)
+            book.close(0, percept)
         assert params in (NORMAL, ESCAPE)
         out.append("E" if params == ESCAPE else "N")
     return out

@@ -21,8 +21,8 @@ import numpy as np
 from benchmarks.learnlab import Arm, arm_seed, map_learners
 from benchmarks.trap_variants import SEED, arm_overrides
 from sins.agent.trials import iter_trials
+from sins.cbr.learner import SinsLearner
 from sins.cbr.trace import TraceRecorder
-from sins.cbr.tuner import SinsTuner
 from sins.sim.generate import generate_clutter
 
 ARM = "set:navigator.avoid_past.scale_by=noise_gain;navigator.avoid_past.gain=6"
@@ -50,10 +50,10 @@ def main() -> None:
     print(f"{len(fails)} failures of {len(tasks) * TRIALS} trials")
     config = arm.config()
     for w, seed, k in fails:
-        tuner = SinsTuner(config)
+        learner = SinsLearner(config)
         recorder = TraceRecorder()
-        tuner.on_cycle = recorder
-        result = list(iter_trials(w, config, tuner, trials=k + 1, seed=seed))[k].result
+        learner.on_cycle = recorder
+        result = list(iter_trials(w, config, learner, trials=k + 1, seed=seed))[k].result
         now = [r for r in recorder.rows if r["experience"] == k + 1][-120:]
         before = [r for r in recorder.rows if r["experience"] <= k]
 

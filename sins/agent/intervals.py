@@ -2,14 +2,14 @@
 
 A learner decides at the end of each control interval (paper Algorithm 1: SINS' CBR
 cycle; Learning Momentum's adjustment), from what the robot sensed over it
-(:class:`~sins.agent.learner.IntervalSpec`). :class:`IntervalBook` holds the intervals of
+(:class:`~sins.agent.contract.IntervalSpec`). :class:`IntervalBook` holds the intervals of
 ``size`` learners, one row each, as arrays with a leading batch axis: every body step it
 counts the step, adds it to each row's :class:`~sins.agent.perception.Perceiver` (the
 high-level ones of all rows in one compiled call) and says whose interval it closed.
 
 A trial's first percept begins its first interval and is not part of it; every later
 percept is added, and the ``n``-th after the first (``n`` = the interval's steps) closes
-it. The learner then gets the interval (:meth:`~sins.agent.learner.Learner.end_interval`)
+it. The learner then gets the interval (:meth:`~sins.agent.contract.Learner.end_interval`)
 and the loop begins the next one where the robot stands (:meth:`IntervalBook.close`).
 
 One trial alone (:class:`sins.agent.trial.TrialRun`), the batched engine's lanes, the Gym
@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sins.agent.body import Percept
-from sins.agent.learner import IntervalSpec
+from sins.agent.contract import IntervalSpec
 from sins.agent.perception import Perceiver, PerceptionBatch
 
 
@@ -71,7 +71,7 @@ class IntervalBook:
     """The control intervals of ``size`` learners, one row each (see the module).
 
     :attr:`active` marks the rows whose learner perceives (a trial of a learner with
-    :attr:`~sins.agent.learner.Learner.intervals`); :attr:`perceivers` holds each row's
+    :attr:`~sins.agent.contract.Learner.intervals`); :attr:`perceivers` holds each row's
     interval, its state a row of :attr:`perception` when it is high-level."""
 
     def __init__(self, size: int) -> None:

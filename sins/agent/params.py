@@ -72,7 +72,7 @@ def clip_unit(values: list[float]) -> list[float]:
 
 
 class Scale:
-    """:func:`denormalise` of one setting, on Python floats: what the tuners' cycle calls
+    """:func:`denormalise` of one setting, on Python floats: what the learners' cycle calls
     every control interval, where numpy's per-call cost is most of the work. The same
     IEEE operations as :func:`denormalise` (``low + clip(u) · (high − low)``), so the
     same bits."""

@@ -4,7 +4,7 @@ Every step: sense, count the step into the learner's control interval
 (:class:`~sins.agent.intervals.IntervalBook`) and, when it closes one, let the learner
 decide the gains (SINS runs perceive → outcome → learn → retrieve/create → adapt), run
 the motor schemas, act. The loop neither knows nor cares whether the body is simulated or
-a real robot, nor which learner sets the gains (:class:`~sins.agent.learner.Learner`).
+a real robot, nor which learner sets the gains (:class:`~sins.agent.contract.Learner`).
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sins.agent.body import Body, Percept
+from sins.agent.contract import Learner
 from sins.agent.intervals import IntervalBook
-from sins.agent.learner import Learner
 from sins.agent.navigator import Navigator, SchemaOutput
 from sins.agent.params import SchemaParams
 from sins.agent.perception import Perceiver

@@ -1,6 +1,6 @@
 """Trials of one learner: the unit of every experiment (paper 5.2).
 
-A *learner* (:class:`~sins.agent.learner.Learner`: SINS with its case library,
+A *learner* (:class:`~sins.agent.contract.Learner`: SINS with its case library,
 Learning Momentum, fixed gains, …) is carried through trials 1, 2, … in one world.
 Each trial gets its own random stream, spawned from the run's seed and the trial's
 experience level, so a learner's trials are reproducible and independent of how many
@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from sins.agent.avoid_past import DeadEnds
 from sins.agent.body import Body
-from sins.agent.learner import Learner
+from sins.agent.contract import Learner
 from sins.agent.navigator import Navigator
 from sins.agent.trial import StepObserver, TrialResult, run_trial
 from sins.config import AvoidPastConfig, SinsConfig, config_digest
@@ -290,7 +290,7 @@ def kept_memory(config: SinsConfig, learner: Learner, world: World | str) -> Dea
     """What the avoid-past memory of ``learner`` keeps between its trials in ``world``
     under ``config``: with ``navigator.avoid_past.keep: dead-ends`` (and the schema on),
     the :class:`~sins.agent.avoid_past.DeadEnds` its trials share, as the learner keeps
-    them (:meth:`~sins.agent.learner.Learner.dead_ends`: a SINS library saves them with
+    them (:meth:`~sins.agent.contract.Learner.dead_ends`: a SINS library saves them with
     its cases; fixed gains learn nothing, not even these); else ``None``, every trial
     beginning empty."""
     if not keeps_dead_ends(config):

@@ -55,7 +55,7 @@ class Commit(Protocol):
 
     @property
     def uses_case_value(self) -> bool:
-        """Whether :meth:`bar` reads ``case_value`` (the tuner skips computing it if not)."""
+        """Whether :meth:`bar` reads ``case_value`` (the learner skips computing it if not)."""
         ...
 
     def bar(self, case_value: float) -> float | None:

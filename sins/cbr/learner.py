@@ -1,4 +1,4 @@
-"""SINS: continuous case-based reasoning as a :class:`~sins.agent.learner.Learner` of the
+"""SINS: continuous case-based reasoning as a :class:`~sins.agent.contract.Learner` of the
 reactive navigator (paper Algorithm 1; ``learner: {kind: sins}``).
 
 At the end of every control interval (the trial loop accumulates its perception) it
@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 
 from sins.agent.avoid_past import DeadEnds
 from sins.agent.body import Percept
-from sins.agent.learner import IntervalSpec
+from sins.agent.contract import IntervalSpec
 from sins.agent.params import Scale, SchemaParams, clip_unit, denormalise, normalise
 from sins.agent.perception import J, Perceiver
 from sins.cbr import learning
@@ -87,10 +87,12 @@ class SinsLearner:
 
     kind = "sins"
 
-    def __init__(self, config: SinsConfig, library: CaseLibrary | None = None) -> None:
+    def __init__(
+        self, config: SinsConfig | None = None, library: CaseLibrary | None = None
+    ) -> None:
         from sins.learners import with_learner
 
-        self.config = config = with_learner(config, self.kind)
+        self.config = config = with_learner(config or SinsConfig(), self.kind)
         settings = config.learner
         assert isinstance(settings, SinsSettings)
         self.settings = settings
@@ -136,6 +138,9 @@ class SinsLearner:
     def begin_trial(
         self, goal: NDArray[np.float64], start: Percept, v_max: float, rng: np.random.Generator
     ) -> SchemaParams:
+        """A trial begins (:meth:`sins.agent.contract.Learner.begin_trial`): the library is
+        emptied (``memory: reset``) or frozen as the settings say, the history cleared;
+        returns the starting gains (``config.params``)."""
         self._rng = rng
         self._v_max = v_max
         self.outcome.begin_trial(start.pose[:2].copy(), np.asarray(goal, dtype=np.float64))
@@ -162,6 +167,7 @@ class SinsLearner:
         return self._params
 
     def end_trial(self, reached: bool) -> None:
+        """The trial is over: the library holds one more trial of experience."""
         self.library.experience += 1
         self._match = None
         self._trial = None

@@ -223,6 +223,7 @@ class CaseLibrary:
 
     @property
     def full(self) -> bool:
+        """Whether the library holds ``max_cases`` cases (no case can be created)."""
         return self.n_cases >= self.shape.max_cases
 
     @property
@@ -248,6 +249,8 @@ class CaseLibrary:
     # ------------------------------------------------------------- persistence
 
     def to_arrays(self) -> dict[str, NDArray[Any]]:
+        """The library as the named arrays of its ``.npz`` file (the module docstring's
+        table), the cases in use only."""
         n = self.n_cases
         meta = {**self.shape.meta(), "sins_version": __version__}
         return {

@@ -7,7 +7,7 @@ use during the interval and the gains installed for the next one, and the expect
 reward the case's table held for the values just used. A researcher reads it to see
 *why* a case got better or worse; ``sins trace plot`` draws it.
 
-The tuner hands records to any callable (``SinsTuner.on_cycle``); :class:`TraceRecorder`
+The learner hands records to any callable (``SinsLearner.on_cycle``); :class:`TraceRecorder`
 keeps them as rows and writes ``trace.csv``.
 """
 
@@ -77,7 +77,7 @@ TRACE_COLUMNS: tuple[str, ...] = (
 
 
 class TraceRecorder:
-    """Collects cycle records as rows; pass it as ``SinsTuner.on_cycle``."""
+    """Collects cycle records as rows; pass it as ``SinsLearner.on_cycle``."""
 
     def __init__(self) -> None:
         self.rows: list[dict[str, Any]] = []

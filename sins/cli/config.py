@@ -67,7 +67,7 @@ def config_show(
         except InputError as err:
             raise InputError(f"--learner: {err}") from None
         config = with_learner(config, learner)
-    console.print(safe(config_yaml(config).rstrip("\n")), highlight=False, soft_wrap=True)
+    _lines(config_yaml(config))
 
 
 @command(config_app, "keys")
@@ -83,7 +83,7 @@ def config_keys(
     from sins.config.keys import keys_markdown
 
     if markdown:
-        console.print(safe(keys_markdown().rstrip("\n")), highlight=False, soft_wrap=True)
+        _lines(keys_markdown())
         return
     rows = keys()
     width = max(len(k.path) for k in rows)
@@ -92,3 +92,9 @@ def config_keys(
         line = f"{k.path:<{width}}  {k.learner or 'all':<9} {default:<12} {k.allowed}"
         console.print(safe(line), highlight=False, soft_wrap=True)
     console.print(f"{len(rows)} keys", highlight=False)
+
+
+def _lines(text: str) -> None:
+    """``text`` on stdout line by line, each made safe for the terminal."""
+    for line in text.splitlines():
+        console.print(safe(line), highlight=False, soft_wrap=True)

@@ -64,16 +64,18 @@ def reproduce_command(
     # --config, --alpha, --out) is one line with no empty bar before it.
     bar = Progress(*columns, console=err_console, transient=False)
     task: TaskID | None = None
+    signals = sigterm_as_interrupt()
 
     def on_progress(p: ReproduceProgress) -> None:
         nonlocal task
+        signals.check()  # a signal whose first raise was lost stops here
         if task is None:
             bar.start()
             task = bar.add_task("reproduce", total=None)
         bar.update(task, completed=p.done, total=p.total, description=p.stage)
 
     try:
-        with sigterm_as_interrupt():
+        with signals:
             result = reproduce(out, quick=quick, config=config, workers=workers,
                                scheduler=scheduler, alpha=alpha, progress=on_progress)
     finally:

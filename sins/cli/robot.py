@@ -222,15 +222,18 @@ def robot(
         finally:
             status.start()
 
+    stopped = "stopped by SIGTERM; robot stopped and returned to Passive"
+    signals = sigterm_raises(lambda: RunFailure(stopped))
+
     def on_step(k: int, t: float, distance: float, virtual: int) -> None:
+        signals.check()  # a signal whose first raise was lost stops the trial here
         status.update(f"trial {k}/{trials}: {t:5.1f} s, {distance:.2f} m to the goal, "
                       f"{virtual} virtual collisions")
 
     def on_notice(line: str) -> None:  # repairs of what a crash left
         err_console.print(f"note: {line}", highlight=False, markup=False, soft_wrap=True)
 
-    stopped = "stopped by SIGTERM; robot stopped and returned to Passive"
-    with status, sigterm_raises(lambda: RunFailure(stopped)):
+    with status, signals:
         summary = run_robot_trials(
             request, cfg, cal, wait_for_operator=wait, on_trial=on_trial, on_notice=on_notice,
             on_step=on_step,
@@ -320,9 +323,9 @@ def emulate(
         console.print(f"fault: {f.kind.value} at {f.at:g} s for {f.duration:g} s", highlight=False)
 
     try:
-        with sigterm_as_interrupt():
+        with sigterm_as_interrupt() as signals:
             while not emu.wait(0.25):
-                pass
+                signals.check()
         if emu.disconnected:
             console.print("emulator disconnected (fault injected)")
     except KeyboardInterrupt:

@@ -9,6 +9,7 @@ import typer
 from rich.table import Table
 
 from sins.cli.support import (
+    StopSignals,
     check_kind,
     console,
     err_console,
@@ -222,7 +223,8 @@ def run(
         "cases",
     ):
         table.add_column(col, justify="right")
-    with prepared, progress() as bar:  # the run's locks are held until it ends
+    signals = StopSignals()
+    with prepared, progress() as bar, signals:  # the run's locks are held until it ends
         task = bar.add_task(
             "trials", total=trials, completed=prepared.done_before, status=""
         )
@@ -239,6 +241,7 @@ def run(
                 str(row["n_cases"]),
             )
             bar.update(task, advance=1, status=f"last {row['time']:.1f} s")
+            signals.check()  # a signal whose first raise was lost stops at this boundary
 
         frames: list[Any] = []  # the GIF's bar, made at its first frame
 

@@ -13,14 +13,12 @@
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import inspect
 import signal
 import sys
 import traceback
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import FrameType
 from typing import Any, TypeVar
@@ -187,31 +185,59 @@ def progress() -> Progress:
     )
 
 
-@contextmanager
-def sigterm_raises(error: Callable[[], BaseException]) -> Iterator[None]:
-    """While the block runs, SIGTERM raises ``error()`` in it, so the library's clean-up
-    runs as for any error (the library installs no signal handler itself). Outside the
-    main thread, nothing changes."""
-    import threading
+class StopSignals:
+    """SIGINT and SIGTERM while a command runs: each raises its error in the main thread at
+    once (SIGINT ``KeyboardInterrupt``, SIGTERM ``sigterm()``), as Python's own Ctrl-C
+    does, so the library's clean-up runs as for any error (the library installs no signal
+    handler itself). The error is also remembered: a raise that lands where Python drops
+    it (inside a finalizer, ``Exception ignored in …``) is raised again by :meth:`check`,
+    which the command calls at each step or trial boundary it is told of. SIGINT is caught
+    even when the process inherited it ignored (a background job of a non-interactive
+    shell, a supervisor's ``kill -INT``). Outside the main thread, nothing changes."""
 
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
+    def __init__(
+        self, sigterm: Callable[[], BaseException] = lambda: KeyboardInterrupt("SIGTERM")
+    ) -> None:
+        self._sigterm = sigterm
+        self.pending: BaseException | None = None
+        """The error of a signal received and not yet raised by :meth:`check`."""
+        self._previous: dict[int, Any] = {}
 
-    def on_sigterm(signum: int, frame: FrameType | None) -> None:
-        raise error()
+    def __enter__(self) -> StopSignals:
+        import threading
 
-    previous = signal.signal(signal.SIGTERM, on_sigterm)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+        if threading.current_thread() is threading.main_thread():
+            for signum in (signal.SIGINT, signal.SIGTERM):
+                self._previous[signum] = signal.signal(signum, self._received)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for signum, previous in self._previous.items():
+            signal.signal(signum, previous)
+        self._previous.clear()
+
+    def _received(self, signum: int, frame: FrameType | None) -> None:
+        error = KeyboardInterrupt() if signum == signal.SIGINT else self._sigterm()
+        self.pending = error
+        raise error
+
+    def check(self) -> None:
+        """Raise the error of a signal received since the last call (if its first raise
+        was lost), else nothing."""
+        error, self.pending = self.pending, None
+        if error is not None:
+            raise error
 
 
-def sigterm_as_interrupt() -> contextlib.AbstractContextManager[None]:
+def sigterm_raises(error: Callable[[], BaseException]) -> StopSignals:
+    """:class:`StopSignals` with SIGTERM raising ``error()``."""
+    return StopSignals(error)
+
+
+def sigterm_as_interrupt() -> StopSignals:
     """SIGTERM ends the block like Ctrl-C (``KeyboardInterrupt``): a sweep stops its
     workers, records that it was interrupted and leaves a directory to resume."""
-    return sigterm_raises(lambda: KeyboardInterrupt("SIGTERM"))
+    return StopSignals()
 
 
 # ---------------------------------------------------------------- help and usage

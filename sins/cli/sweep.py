@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -118,8 +118,8 @@ def sweep_command(
     ] = None,
 ) -> None:
     """Run a grid of independent learners (per cell, 5 by default → median); resumable."""
-    with sigterm_as_interrupt():
-        _sweep(ctx, grid, out, workers, scheduler, save_libraries, batch)
+    with sigterm_as_interrupt() as signals:
+        _sweep(ctx, grid, out, workers, scheduler, save_libraries, batch, signals.check)
 
 
 DASK_LOGGERS = ("distributed", "tornado", "bokeh", "asyncio")
@@ -156,6 +156,7 @@ def _sweep(
     scheduler: str | None,
     save_libraries: bool,
     batch: int | None = None,
+    check_signals: Callable[[], None] = lambda: None,
 ) -> None:
     from sins.filekind import FileKind
     from sins.sweep.execute import run_sweep
@@ -170,6 +171,7 @@ def _sweep(
         bars: dict[str, Any] = {}
 
         def on_progress(p: SweepProgress) -> None:
+            check_signals()  # a signal whose first raise was lost stops the sweep here
             state["done"] = p.done
             trials = p.trials_per_learner
             if not bars:

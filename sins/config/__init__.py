@@ -6,7 +6,9 @@
 * ``reading`` — bounded safe YAML, and validation with one line per problem;
 * ``presets`` — the shipped configurations and :func:`load_config`;
 * ``identity`` — canonical JSON, :func:`config_digest`, :func:`config_yaml`;
-* ``upgrade`` — older versions refused, and upgraded by ``sins config upgrade FILE``;
+* ``versions`` — which version a document is, and the line refusing an older one;
+* ``upgrade`` — older versions upgraded by ``sins config upgrade FILE``;
+* ``registry`` — the learners a configuration may name (``learner.kind``);
 * ``checks`` and ``limits`` — numbers from outside, and the bounds on everything read;
 * ``keys`` — the table of every settable key (docs/config.md).
 """

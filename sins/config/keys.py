@@ -36,15 +36,17 @@ class Key:
     """What it does (the first sentence of its docstring)."""
 
 
-def _number(x: float) -> str:
+def _number(value: Any) -> str:
+    x = float(value)
     return str(int(x)) if float(x).is_integer() and abs(x) < 1e7 else f"{x:g}"
 
 
 def _allowed(info: FieldInfo) -> str:
-    annotation = info.annotation
+    annotation: Any = info.annotation
     if typing.get_origin(annotation) is typing.Literal:
         return " | ".join(str(a) for a in typing.get_args(annotation))
-    low = high = None
+    low: Any = None
+    high: Any = None
     low_open = high_open = False
     for item in info.metadata:
         if isinstance(item, annotated_types.Gt):
@@ -88,7 +90,7 @@ def _walk(model: type[BaseModel], prefix: str, learner: str, defaults: Any) -> I
 def config_keys() -> list[Key]:
     """Every settable key: the sections in declaration order, the learner's after
     ``learner.kind``, grouped by learner."""
-    from sins.learners import entries
+    from sins.config.registry import entries
 
     defaults = SinsConfig()
     out: list[Key] = []
@@ -101,7 +103,7 @@ def config_keys() -> list[Key]:
         out.append(Key("learner.kind", "", "sins", kinds, doc))
         for found in entries().values():
             settings = found.defaults()
-            for sub in _walk(found.settings, "learner.", found.kind, settings):
+            for sub in _walk(found.settings_model, "learner.", found.kind, settings):
                 if sub.path != "learner.kind":
                     out.append(sub)
     return out

@@ -8,7 +8,7 @@ from typing import Any
 
 from sins.config.reading import parse_model, read_yaml
 from sins.config.schema import SinsConfig
-from sins.config.upgrade import refuse_older
+from sins.config.versions import refuse_older
 from sins.errors import InputError
 
 PRESETS_DIR = Path(__file__).resolve().parents[1] / "presets"

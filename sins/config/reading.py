@@ -142,10 +142,21 @@ def format_validation_error(
     tail = f" (and {more} more problem{'s' if more > 1 else ''})" if more else ""
     if not loc and not prefix:  # a check of the whole model names its own fields
         return f"{source}: {msg}{tail}"
-    if loc and msg.startswith(f"{loc[-1]}."):  # a section's check names its own keys
-        head = ".".join(str(p) for p in (*prefix, *loc[:-1]))
-        return f"{source}: {head + '.' if head else ''}{msg}{tail}"
-    return f"{source}: {path}: {msg}{tail}"
+    return f"{source}: {located(msg, (*prefix, *loc))}{tail}"
+
+
+def located(msg: str, loc: tuple[Any, ...]) -> str:
+    """``msg`` about the value at ``loc``, prefixed by its path — unless a section's own
+    check already names the key (``learner.max_cases: …``, ``unknown key
+    'learner.max_case' …``), whose path is then completed instead."""
+    head = ".".join(str(p) for p in loc[:-1])
+    section = str(loc[-1]) if loc else ""
+    if section and msg.startswith(f"{section}."):
+        return f"{head + '.' if head else ''}{msg}"
+    unknown = "unknown key '"
+    if section and msg.startswith(f"{unknown}{section}."):
+        return f"{unknown}{head + '.' if head else ''}{msg.removeprefix(unknown)}"
+    return f"{'.'.join(str(p) for p in loc)}: {msg}" if loc else msg
 
 
 def parse_model(model: type[M], data: Any, source: str, prefix: tuple[Any, ...] = ()) -> M:

@@ -25,6 +25,8 @@ from sins.config.limits import (
     MAX_ROBOT_RADIUS,
     MAX_TIME_LIMIT,
 )
+from sins.config.registry import parse_settings
+from sins.config.versions import refuse_older
 
 CONFIG_VERSION = 4
 """The configuration format. Version 4 names the learner once (``learner: {kind: …}``)
@@ -231,8 +233,6 @@ class SinsConfig(Frozen):
     @classmethod
     def _older_version(cls, data: Any) -> Any:
         if isinstance(data, dict):
-            from sins.config.upgrade import refuse_older
-
             refuse_older(data)
         return data
 
@@ -259,6 +259,4 @@ class SinsConfig(Frozen):
 
 
 def _learner(value: Any) -> LearnerSettings:
-    from sins.learners import parse_settings  # the registry imports the learners' settings
-
     return parse_settings(value)

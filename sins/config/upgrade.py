@@ -22,13 +22,14 @@ import copy
 from pathlib import Path
 from typing import Any
 
+from sins.config.versions import (
+    GRID_VERSION_BEFORE,
+    LAST_OLD_VERSION,
+    is_old_grid,
+    old_version,
+    whole,
+)
 from sins.errors import InputError
-
-LAST_OLD_VERSION = 3
-"""The newest configuration version this module upgrades (the one before 4)."""
-
-GRID_VERSION_BEFORE = 1
-"""Grid files of this version name version-3 configuration paths (``cbr.max_cases``)."""
 
 OLD_DEFAULTS: dict[str, Any] = {
     "robot": {
@@ -125,60 +126,6 @@ IGNORED_WITH: dict[tuple[str, ...], tuple[str, ...]] = {
 """Removed keys that only mattered with another removed switch on: dropped whatever
 their value once that switch holds the behaviour that stayed."""
 
-OLD_SECTIONS = frozenset({"cbr", "tuner", "momentum"})
-"""Top-level keys only a document of version 3 or older has."""
-
-
-def whole(value: Any) -> int | None:
-    """``value`` as the whole number a ``version`` field reads as (``1``, ``1.0``,
-    ``"1"``), or ``None`` (absent, or not a whole number: left for validation)."""
-    if isinstance(value, bool):
-        return None
-    if isinstance(value, int):
-        return value
-    if isinstance(value, float) and value.is_integer():
-        return int(value)
-    if isinstance(value, str) and value.strip().isdecimal():
-        return int(value.strip())
-    return None
-
-
-def old_version(data: Any) -> int | None:
-    """The version of a configuration document older than version 4 (``None``: not
-    one). A document with no ``version`` but a section only older versions had
-    (``cbr``, ``tuner``, ``momentum``) is of version 3."""
-    if not isinstance(data, dict):
-        return None
-    version = whole(data.get("version"))
-    if version is not None:
-        return version if version <= LAST_OLD_VERSION else None
-    if "version" not in data and OLD_SECTIONS & set(data):
-        return LAST_OLD_VERSION
-    return None
-
-
-def older_message(version: int, source: str | None) -> str:
-    """The line that refuses a document of an older version and names the upgrade."""
-    target = source if source else "FILE"
-    return (
-        f"configuration version {version} is older than this sins' (4, which names the "
-        f"learner once: learner: {{kind: ...}}); `sins config upgrade {target}` writes it "
-        "out as version 4"
-    )
-
-
-def refuse_older(data: Any, source: str | None = None) -> None:
-    """Refuse a configuration document older than version 4, with the line naming its
-    upgrade (an :class:`~sins.errors.InputError` naming ``source`` when given, else a
-    ``ValueError`` for a model's validation)."""
-    version = old_version(data)
-    if version is None:
-        return
-    if source is not None:
-        raise InputError(f"{source}: {older_message(version, source)}")
-    raise ValueError(older_message(version, None))
-
-
 def _get(data: dict[str, Any], path: tuple[str, ...]) -> Any:
     here: Any = data
     for key in path:
@@ -218,12 +165,12 @@ def old_meaning(data: dict[str, Any], source: str) -> dict[str, Any]:
                 f"{source}: preset: unknown configuration {name!r} (version 3 shipped "
                 f"{', '.join(OLD_PRESETS)})"
             )
-        data = _merge(OLD_PRESETS[name], data)
+        data = _merge(copy.deepcopy(OLD_PRESETS[name]), data)
     version = whole(data.pop("version", LAST_OLD_VERSION))
     if version is None or not 1 <= version <= LAST_OLD_VERSION:
         raise InputError(f"{source}: version: expected 1, 2 or 3 for an upgrade")
     _check_keys(data, OLD_DEFAULTS, source)
-    full = _merge(OLD_DEFAULTS, {})
+    full = copy.deepcopy(OLD_DEFAULTS)
     for newer, changed in OLD_CHANGED_DEFAULTS.items():
         if newer > version:
             for path, value in changed.items():
@@ -351,7 +298,7 @@ def upgrade_grid(data: Any, source: str) -> dict[str, Any]:
     full = upgrade_document(base_doc, f"{source}: base")
     factors, kind = _upgrade_factors(dict(data.get("factors") or {}), full["learner"]["kind"],
                                      source)
-    from sins.learners import entry
+    from sins.config.registry import entry
 
     defaults = SinsConfig(learner=entry(kind).defaults()).model_dump(mode="json")
     base = _difference(full, defaults)
@@ -379,19 +326,6 @@ def _difference(full: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any
         elif value != base:
             out[key] = value
     return out
-
-
-def is_old_grid(data: Any) -> bool:
-    """Whether ``data`` is a grid file of version 1 (its paths are version 3's): it says
-    so, or says no version and names a version-3 path or base."""
-    if not isinstance(data, dict):
-        return False
-    if "version" in data:
-        return whole(data["version"]) == GRID_VERSION_BEFORE
-    factors = data.get("factors")
-    paths = [str(p) for p in factors] if isinstance(factors, dict) else []
-    old_path = any(p.split(".")[0] in OLD_SECTIONS for p in paths)
-    return old_path or old_version(data.get("base")) is not None
 
 
 def upgrade_file(path: Path, out: Path | None = None) -> tuple[Path, int, str]:

@@ -19,8 +19,8 @@ from numpy.typing import NDArray
 
 from sins.agent.avoid_past import DeadEnds, PastMemory
 from sins.agent.body import Percept
+from sins.agent.contract import Learner
 from sins.agent.intervals import IntervalBook
-from sins.agent.learner import Learner
 from sins.agent.navigator import NoiseDirections, SchemaOutput, away_vectors, schemas
 from sins.agent.params import SchemaParams
 from sins.agent.trial import StepObserver, TrialResult, arrive_kernel, path_capacity

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sins.agent.avoid_past import DeadEnds
-from sins.agent.learner import Learner
+from sins.agent.contract import Learner
 from sins.agent.trial import StepObserver
 from sins.agent.trials import TrialRecord, kept_memory, library_profile, trial_rng
 from sins.config import SinsConfig

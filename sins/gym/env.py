@@ -14,8 +14,8 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from sins.agent.body import Body, Percept
+from sins.agent.contract import IntervalSpec, Learner
 from sins.agent.intervals import IntervalBook
-from sins.agent.learner import IntervalSpec, Learner
 from sins.agent.navigator import Navigator
 from sins.agent.params import SchemaParams, denormalise, normalise
 from sins.agent.perception import Perceiver

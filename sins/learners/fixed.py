@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from sins.agent.learner import IntervalSpec
+from sins.agent.contract import IntervalSpec
 from sins.agent.params import SchemaParams
 from sins.config.base import LearnerSettings
 
@@ -49,13 +49,17 @@ class FixedGains:
     def begin_trial(
         self, goal: NDArray[np.float64], start: Percept, v_max: float, rng: np.random.Generator
     ) -> SchemaParams:
+        """The gains of every step of the trial: :attr:`params`."""
         return self.params
 
     def end_interval(self, interval: Perceiver, percept: Percept) -> SchemaParams:
+        """Never called (no :attr:`intervals`); the gains stay :attr:`params`."""
         return self.params
 
     def end_trial(self, reached: bool) -> None:
+        """Nothing is learnt."""
         return None
 
     def dead_ends(self, place: str) -> DeadEnds | None:
+        """``None``: fixed gains keep nothing, not even the dead ends."""
         return None

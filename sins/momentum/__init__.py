@@ -1,4 +1,4 @@
-"""Learning Momentum: the lineage's on-line gain adjustment, as a tuner beside SINS.
+"""Learning Momentum: the lineage's on-line gain adjustment, a learner beside SINS.
 
 Learning Momentum (LM) was introduced by Clark, Arkin & Ram, "Learning momentum: on-line
 performance enhancement for reactive systems", ICRA 1992 (Georgia Tech report

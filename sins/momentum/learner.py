@@ -1,4 +1,4 @@
-"""Learning Momentum as a :class:`~sins.agent.learner.Learner` of the reactive navigator
+"""Learning Momentum as a :class:`~sins.agent.contract.Learner` of the reactive navigator
 (``learner: {kind: momentum}``)."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 
 from sins.agent.avoid_past import DeadEnds
 from sins.agent.body import Percept
-from sins.agent.learner import IntervalSpec
+from sins.agent.contract import IntervalSpec
 from sins.agent.params import Scale, SchemaParams, clip_unit, denormalise, normalise
 from sins.agent.perception import Perceiver
 from sins.config import SinsConfig
@@ -33,10 +33,10 @@ class MomentumLearner:
     experience = 0
     """Learning Momentum holds no experience: every run of trials starts at experience 1."""
 
-    def __init__(self, config: SinsConfig) -> None:
+    def __init__(self, config: SinsConfig | None = None) -> None:
         from sins.learners import with_learner
 
-        self.config = config = with_learner(config, self.kind)
+        self.config = config = with_learner(config or SinsConfig(), self.kind)
         settings = config.learner
         assert isinstance(settings, MomentumSettings)
         self.settings = settings
@@ -62,6 +62,7 @@ class MomentumLearner:
     def begin_trial(
         self, goal: NDArray[np.float64], start: Percept, v_max: float, rng: np.random.Generator
     ) -> SchemaParams:
+        """A trial begins from ``config.params``; ``rng`` draws its adjustments."""
         self._rng = rng
         self._set(self._initial)
         return self._params
@@ -77,6 +78,7 @@ class MomentumLearner:
         return self._params
 
     def end_trial(self, reached: bool) -> None:
+        """Nothing to keep: every trial starts from ``config.params``."""
         return None
 
     def dead_ends(self, place: str) -> DeadEnds | None:

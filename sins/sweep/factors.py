@@ -50,7 +50,7 @@ def learner_fields() -> list[str]:
 
     names = ["kind"]
     for found in entries().values():
-        names += [f for f in found.settings.model_fields if f not in names]
+        names += [f for f in found.settings_model.model_fields if f not in names]
     return names
 
 

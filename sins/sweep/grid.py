@@ -50,6 +50,7 @@ from sins.config import (
     read_yaml,
     resolve_preset,
 )
+from sins.config.reading import located
 from sins.errors import InputError
 from sins.sim.simbody import SimBody
 from sins.sim.world import check_goal_tolerance
@@ -219,9 +220,8 @@ _GridDumper.add_representer(
 
 def _first_message(err: ValidationError) -> str:
     first = err.errors()[0]
-    loc = ".".join(str(p) for p in first["loc"])
     msg = str(first["msg"]).removeprefix("Value error, ")
-    return f"{loc}: {msg}" if loc else msg
+    return located(msg, tuple(first["loc"]))
 
 
 def _validated(data: dict[str, Any]) -> SinsConfig:
@@ -245,8 +245,21 @@ def _base(spec: GridFile, source: str) -> SinsConfig:
     return _validated(data)
 
 
-def _factor(path: str, raw: Any, base: dict[str, Any], source: str) -> Factor:
+def _factor(
+    path: str, raw: Any, base: dict[str, Any], source: str, kinds: list[Any] | None = None
+) -> Factor:
+    """The factor ``path`` with its levels ``raw``, each validated on ``base`` — a
+    learner's setting on the first of the grid's learners (``kinds``: the levels of its
+    ``learner.kind`` factor, if any) that has it."""
     check_path(path, source)
+    if path.startswith("learner.") and path != "learner.kind" and kinds:
+        base = copy.deepcopy(base)
+        for kind in kinds:
+            set_path(base, "learner.kind", kind)
+            if path.removeprefix("learner.") in base.get("learner", {}) or _has_setting(
+                kind, path
+            ):
+                break
     where = f"{source}: factors.{path}"
     if not isinstance(raw, list):
         raise InputError(
@@ -271,6 +284,15 @@ def _factor(path: str, raw: Any, base: dict[str, Any], source: str) -> Factor:
             raise InputError(f"{where}: level {level!r} is listed twice")
         levels.append(value)
     return Factor(path, column_name(path), tuple(levels))
+
+
+def _has_setting(kind: Any, path: str) -> bool:
+    from sins.learners import entry
+
+    try:
+        return path.removeprefix("learner.") in entry(str(kind)).settings_model.model_fields
+    except InputError:
+        return False
 
 
 def _cells(
@@ -327,7 +349,7 @@ def _check_learner_settings(
 
     kind = next((v for p, v in levels if p == "learner.kind"), base_kind)
     try:
-        fields = entry(kind).settings.model_fields
+        fields = entry(kind).settings_model.model_fields
     except InputError:
         return  # an unknown learner: its level was refused already
     for path, _ in levels:
@@ -363,7 +385,7 @@ def check_size(spec: GridFile, source: str) -> None:
 def _refuse_older(raw: Any, source: str) -> None:
     """A grid of version 1, or whose base is a configuration of version 3 or older, is
     refused with the line that upgrades it."""
-    from sins.config.upgrade import is_old_grid, old_version
+    from sins.config.versions import is_old_grid, old_version
 
     upgrade = f"`sins config upgrade {source}` writes it out as version {GRID_VERSION}"
     if is_old_grid(raw):
@@ -398,7 +420,9 @@ def load_grid(path: Path) -> Grid:
     check_size(spec, source)
     base = _base(spec, source)
     base_data = base.model_dump()
-    factors = [_factor(str(p), raw, base_data, source) for p, raw in spec.factors.items()]
+    kinds = spec.factors.get("learner.kind")
+    kinds = kinds if isinstance(kinds, list) else None
+    factors = [_factor(str(p), raw, base_data, source, kinds) for p, raw in spec.factors.items()]
     worlds = resolve_worlds(spec.worlds, path.parent, source)
     cells = _cells(base, factors, worlds, source)
     return Grid(

@@ -211,13 +211,13 @@ def test_the_memory_leads_fixed_gains_out_of_the_box_canyon(
     canyon for the whole trial with the paper's navigator, and leave it with the memory."""
     config = tmp_path / "c.yaml"
     config.write_text(
-        "cbr: {enabled: false}\n"
+        "learner: fixed\n"
         "params: {obstacle_gain: 0.3, goal_gain: 1.5, noise_gain: 0.5, noise_persistence: 10}\n"
         f"navigator: {{avoid_past: {{gain: {gain}}}}}\n"
     )
     world = str(ROOT / "worlds" / "box-canyon.yaml")
     out = tmp_path / "out"
-    args = ["run", world, "--static", "--config", str(config), "--out", str(out)]
+    args = ["run", world, "--learner", "fixed", "--config", str(config), "--out", str(out)]
     result = CliRunner().invoke(app, [*args, "--seed", "3"])
     assert result.exit_code == 0, result.stderr
     rows = (out / "trials.csv").read_text().splitlines()

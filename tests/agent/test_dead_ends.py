@@ -1,6 +1,6 @@
 """Dead ends kept from trial to trial (``navigator.avoid_past.keep: dead-ends``;
 sins.agent.avoid_past.DeadEnds): the loop erasure against hand-traced paths, what the memory
-keeps and recalls, the default and the version-2 navigator, and that the Gym
+keeps and recalls, the default and ``keep: trial``, and that the Gym
 environments never carry it from one episode to the next."""
 
 from __future__ import annotations
@@ -12,11 +12,11 @@ import pytest
 from typer.testing import CliRunner
 
 from sins.agent.avoid_past import DeadEnds, PastMemory, route_cells
-from sins.agent.trials import config_digest, iter_trials, kept_memory
+from sins.agent.trials import iter_trials, kept_memory
 from sins.cli import app
-from sins.config import AvoidPastConfig, SinsConfig, load_config
+from sins.config import AvoidPastConfig, SinsConfig, config_digest, load_config
+from sins.learners import make_learner
 from sins.sim.world import load_world
-from sins.tuners import make_tuner
 
 ROOT = Path(__file__).resolve().parents[2]
 CANYON = ROOT / "worlds" / "box-canyon.yaml"
@@ -102,21 +102,23 @@ def test_recalling_an_empty_keep_is_a_fresh_trial():
     assert m._fresh[0]
 
 
-def test_keep_is_on_by_default_and_keep_trial_is_the_version_2_navigator():
+def test_keep_is_on_by_default_and_keep_trial_keeps_nothing():
     default = SinsConfig()
     assert default.navigator.avoid_past.keep == "dead-ends"
-    assert isinstance(kept_memory(default, make_tuner(default), "w"), DeadEnds)
+    assert isinstance(kept_memory(default, make_learner(default), "w"), DeadEnds)
     trial = SinsConfig.model_validate({"navigator": {"avoid_past": {"keep": "trial"}}})
-    assert kept_memory(trial, make_tuner(trial), "w") is None
-    assert config_digest(trial) == config_digest(SinsConfig.model_validate({"version": 2}))
+    assert kept_memory(trial, make_learner(trial), "w") is None
     assert config_digest(trial) != config_digest(default)
     # without the schema there is no memory to keep, and nothing changes
     paper = load_config("paper")
     assert paper.navigator.avoid_past.keep == "dead-ends"
-    assert kept_memory(paper, make_tuner(paper), "w") is None
+    assert kept_memory(paper, make_learner(paper), "w") is None
     doc = paper.model_dump(mode="json")
     doc["navigator"]["avoid_past"]["keep"] = "trial"
-    assert config_digest(SinsConfig.model_validate(doc)) == config_digest(paper)
+    paper_trial = SinsConfig.model_validate(doc)
+    assert kept_memory(paper_trial, make_learner(paper_trial), "w") is None
+    # (no identity exceptions since version 4: a value set is a value in the digest)
+    assert config_digest(paper_trial) != config_digest(paper)
 
 
 def _config(keep: str, **over: object) -> SinsConfig:
@@ -131,7 +133,7 @@ def test_a_learner_that_keeps_the_canyon_learns_to_pass_it():
     runs = {}
     for keep in ("trial", "dead-ends"):
         config = _config(keep)
-        records = list(iter_trials(world, config, make_tuner(config), trials=6, seed=3))
+        records = list(iter_trials(world, config, make_learner(config), trials=6, seed=3))
         runs[keep] = [r.result for r in records]
     empty, kept = runs["trial"], runs["dead-ends"]
     np.testing.assert_array_equal(empty[0].path, kept[0].path)
@@ -148,11 +150,11 @@ def test_a_learner_that_keeps_the_canyon_learns_to_pass_it():
 
 def test_fixed_gains_and_a_library_reset_every_trial_keep_nothing():
     world = load_world(CANYON)
-    for over in ({"cbr": {"enabled": False}}, {"cbr": {"memory": "reset"}}):
+    for over in ({"learner": "fixed"}, {"learner": {"memory": "reset"}}):
         keep, trial = _config("dead-ends", **over), _config("trial", **over)
-        assert kept_memory(keep, make_tuner(keep), world) is None
+        assert kept_memory(keep, make_learner(keep), world) is None
         times = [
-            [r.result.time for r in iter_trials(world, c, make_tuner(c), trials=2, seed=3)]
+            [r.result.time for r in iter_trials(world, c, make_learner(c), trials=2, seed=3)]
             for c in (keep, trial)
         ]
         assert times[0] == times[1]

@@ -20,9 +20,9 @@ S, M, BIG = 2.0, 0.2, 100.0
 """Sphere of influence, safety margin and margin magnitude used by the hand computations."""
 
 
-def avoid(ranges: list[float], bearings: list[float], gain: float = 0.8, agg: str = "sum"):
+def avoid(ranges: list[float], bearings: list[float], gain: float = 0.8):
     return avoid_obstacles(
-        np.asarray(ranges, dtype=float), np.asarray(bearings, dtype=float), gain, S, M, BIG, agg
+        np.asarray(ranges, dtype=float), np.asarray(bearings, dtype=float), gain, S, M, BIG
     )
 
 
@@ -61,17 +61,15 @@ def test_avoid_no_echo_in_range_is_zero_for_a_full_ring():
     np.testing.assert_allclose(v, [0.0, 0.0], atol=1e-12)
 
 
-def test_avoid_sum_vs_max_with_two_echoes():
+def test_avoid_sums_two_echoes():
     # East echo d = 1.1 -> 0.4; north echo d = 0.65 -> 0.6.
     ranges, bearings = [1.1, 0.65], [0.0, math.pi / 2]
-    np.testing.assert_allclose(avoid(ranges, bearings, agg="sum"), [-0.4, -0.6], atol=1e-12)
-    np.testing.assert_allclose(avoid(ranges, bearings, agg="max"), [0.0, -0.6], atol=1e-12)
+    np.testing.assert_allclose(avoid(ranges, bearings), [-0.4, -0.6], atol=1e-12)
 
 
-def test_avoid_sum_of_two_echoes_from_one_side_doubles_max_does_not():
+def test_avoid_sum_of_two_echoes_from_one_side_doubles():
     ranges, bearings = [1.1, 1.1], [0.0, 0.0]
-    np.testing.assert_allclose(avoid(ranges, bearings, agg="sum"), [-0.8, 0.0], atol=1e-12)
-    np.testing.assert_allclose(avoid(ranges, bearings, agg="max"), [-0.4, 0.0], atol=1e-12)
+    np.testing.assert_allclose(avoid(ranges, bearings), [-0.8, 0.0], atol=1e-12)
 
 
 def test_avoid_opposite_echoes_cancel_under_sum():
@@ -271,11 +269,3 @@ def test_step_velocity_is_the_clipped_sum_of_the_three_schemas():
     np.testing.assert_allclose(out.noise, [0.0, 0.0], atol=1e-12)
     np.testing.assert_allclose(out.velocity, [-0.2, 0.15], atol=1e-12)  # |(-0.4, 0.3)| = 0.5
 
-
-def test_navigator_max_aggregation_is_used_when_configured():
-    cfg = NavigatorConfig(sphere_of_influence=S, safety_margin=M, aggregation="max")
-    nav = Navigator(cfg, v_max=1.0, rng=np.random.default_rng(0), dt=0.1)
-    bearings = np.array([0.0, 0.0])
-    percept = Percept(0.0, np.zeros(3), np.array([1.1, 1.1]), bearings, 8.0, 0)
-    out = nav.step(percept, np.zeros(2), SchemaParams(0.8, 0.0, 0.0, 1.0))
-    np.testing.assert_allclose(out.avoid, [-0.4, 0.0], atol=1e-12)

@@ -11,12 +11,20 @@ import pytest
 from sins.agent.body import Body, Percept
 from sins.agent.navigator import Navigator
 from sins.agent.params import SchemaParams
-from sins.agent.trial import StaticTuner, TrialResult, run_trial
+from sins.agent.trial import TrialResult, run_trial
 from sins.agent.trials import iter_trials, run_one_trial, trial_rng
 from sins.config import NavigatorConfig, RobotConfig, SinsConfig, SonarConfig, TrialConfig
+from sins.learners.fixed import FixedGains
 from sins.sim.simbody import SimBody
 
 STRAIGHT = SchemaParams(obstacle_gain=0.5, goal_gain=1.5, noise_gain=0.0, noise_persistence=1.0)
+
+
+def fixed_gains(params: SchemaParams) -> FixedGains:
+    """Fixed gains at ``params`` (set on the learner, as an outside policy may)."""
+    learner = FixedGains()
+    learner.params = params
+    return learner
 
 
 class FakeBody:
@@ -66,7 +74,7 @@ def run_fake(body: FakeBody, time_limit: float, margin: float = 0.15, **kw) -> T
         body,
         np.array([100.0, 0.0]),
         nav,
-        StaticTuner(STRAIGHT),
+        fixed_gains(STRAIGHT),
         np.random.default_rng(1),
         time_limit=time_limit,
         goal_tolerance=0.5,
@@ -146,7 +154,7 @@ def sim_trial(
         body,
         np.asarray(world.goal),
         nav,
-        StaticTuner(params),
+        fixed_gains(params),
         np.random.default_rng(seed + 2),
         time_limit=time_limit,
         goal_tolerance=0.5,
@@ -228,10 +236,10 @@ def result_fields(r: TrialResult) -> tuple:
 
 def test_same_seed_same_trial_result(tiny_world):
     config = noisy_config()
-    tuner = StaticTuner(config.params.to_params())
-    a = run_one_trial(tiny_world, config, tuner, trial_rng(5, 1))
-    b = run_one_trial(tiny_world, config, tuner, trial_rng(5, 1))
-    c = run_one_trial(tiny_world, config, tuner, trial_rng(6, 1))
+    learner = FixedGains(config)
+    a = run_one_trial(tiny_world, config, learner, trial_rng(5, 1))
+    b = run_one_trial(tiny_world, config, learner, trial_rng(5, 1))
+    c = run_one_trial(tiny_world, config, learner, trial_rng(6, 1))
     assert result_fields(a) == result_fields(b)
     np.testing.assert_array_equal(a.path, b.path)
     assert not np.array_equal(a.path, c.path)
@@ -251,8 +259,8 @@ def test_iter_trials_is_reproducible_and_trials_differ(tiny_world):
     config = noisy_config()
     rows = []
     for _ in range(2):
-        tuner = StaticTuner(config.params.to_params())
-        records = list(iter_trials(tiny_world, config, tuner, trials=3, seed=9))
+        learner = FixedGains(config)
+        records = list(iter_trials(tiny_world, config, learner, trials=3, seed=9))
         rows.append([(r.trial, r.experience, r.seed, *result_fields(r.result)) for r in records])
     assert rows[0] == rows[1]
     assert [r[0] for r in rows[0]] == [1, 2, 3]

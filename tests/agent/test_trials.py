@@ -16,15 +16,20 @@ from sins.agent.trials import (
     GAIN_COLUMNS,
     OUTCOME_COLUMNS,
     TRIAL_COLUMNS,
-    config_digest,
-    config_yaml,
     iter_trials,
     run_one_trial,
     sim_body,
-    static_tuner,
     trial_rng,
 )
-from sins.config import ParamsConfig, SinsConfig, TrialConfig, load_config
+from sins.config import (
+    ParamsConfig,
+    SinsConfig,
+    TrialConfig,
+    config_digest,
+    config_yaml,
+    load_config,
+)
+from sins.learners.fixed import FixedGains
 from sins.runner import CONFIG_FILE, RunRequest, execute_run, prepare_run
 from sins.sim.world import World
 
@@ -61,25 +66,27 @@ def test_config_yaml_reads_back_to_the_same_configuration(tmp_path: Path) -> Non
 
 def test_a_row_records_the_gains_and_digest(tiny_world: World, short_config: SinsConfig) -> None:
     config = short_config.model_copy(update={"params": ParamsConfig(goal_gain=0.75)})
-    record = next(iter_trials(tiny_world, config, static_tuner(config), trials=1, seed=7))
-    row = record.row(config, tiny_world, "static")
+    record = next(iter_trials(tiny_world, config, FixedGains(config), trials=1, seed=7))
+    row = record.row(config, tiny_world, "fixed")
     assert tuple(row) == TRIAL_COLUMNS
     assert row["seed"] == 7 and row["experience"] == 1
     assert (row["obstacle_gain"], row["goal_gain"], row["noise_gain"]) == (0.5, 0.75, 0.5)
     assert row["noise_persistence"] == config.params.noise_persistence
     assert row["config_digest"] == config_digest(config)
-    named = record.row(config, "create2", "learning")
+    named = record.row(config, "create2", "sins")
     assert named["world"] == "create2" and named["clutter"] == ""
+    # SINS' columns hold its settings, and nothing for a learner without them
+    assert named["max_cases"] == config.learner.max_cases and row["max_cases"] == ""
 
 
 def test_a_place_without_a_map_needs_a_goal_and_a_body(
     tiny_world: World, short_config: SinsConfig
 ) -> None:
-    tuner = static_tuner(short_config)
+    learner = FixedGains(short_config)
     with pytest.raises(ValueError, match="needs a body factory"):
-        next(iter_trials("room", short_config, tuner, trials=1, seed=1, goal=(1.0, 0.0)))
+        next(iter_trials("room", short_config, learner, trials=1, seed=1, goal=(1.0, 0.0)))
     with pytest.raises(ValueError, match="needs a goal"):
-        next(iter_trials("room", short_config, tuner, trials=1, seed=1,
+        next(iter_trials("room", short_config, learner, trials=1, seed=1,
                          body=sim_body(tiny_world, short_config)))
 
 
@@ -88,9 +95,9 @@ def test_a_named_place_runs_the_same_trial_as_its_world(
 ) -> None:
     """The robot's path through the loop (a name, a body factory, a goal) is the world's."""
     body = sim_body(tiny_world, short_config)
-    by_world = run_one_trial(tiny_world, short_config, static_tuner(short_config), trial_rng(3, 1))
+    by_world = run_one_trial(tiny_world, short_config, FixedGains(short_config), trial_rng(3, 1))
     by_name = next(
-        iter_trials("tiny", short_config, static_tuner(short_config), trials=1, seed=3,
+        iter_trials("tiny", short_config, FixedGains(short_config), trials=1, seed=3,
                     body=body, goal=tiny_world.goal)
     ).result
     assert by_name == by_world
@@ -101,7 +108,7 @@ def test_sins_run_writes_its_configuration_and_replays_from_it(
     tiny_world_file: Path, tmp_path: Path
 ) -> None:
     first = RunRequest(
-        world_file=tiny_world_file, trials=2, seed=7, out=tmp_path / "a", static=False,
+        world_file=tiny_world_file, trials=2, seed=7, out=tmp_path / "a",
         params={"goal_gain": 0.9}, time_limit=20.0,
     )
     summary = execute_run(prepare_run(first))
@@ -110,7 +117,7 @@ def test_sins_run_writes_its_configuration_and_replays_from_it(
     config = load_config(written)
     assert config.params.goal_gain == 0.9 and config.trial.time_limit == 20.0
     replay = RunRequest(
-        world_file=tiny_world_file, trials=2, seed=7, out=tmp_path / "b", static=False,
+        world_file=tiny_world_file, trials=2, seed=7, out=tmp_path / "b",
         config_file=written,
     )
     execute_run(prepare_run(replay))

@@ -28,7 +28,7 @@ def test_factors_are_the_varying_config_columns(tmp_path: Path) -> None:
     assert [f.kind for f in study.factors] == ["numeric", "numeric"]
     assert study.factor("max_cases").levels == (10.0, 20.0, 40.0, 80.0)
     assert study.constant == {
-        "mode": "learning", "representation": "high", "adaptation": "stochastic",
+        "mode": "sins", "representation": "high", "adaptation": "stochastic",
         "reward": "external", "world": "synthetic-15", "clutter": 0.15,
     }
     assert study.n_cells == 16

@@ -90,9 +90,12 @@ def test_curvature_from_two_levels_is_not_estimable_rather_than_absent(
 # ---------------------------------------------------------------- a static run
 
 
-def test_a_static_run_is_said_to_be_static_and_skips_the_learning_parts(tmp_path: Path) -> None:
+@pytest.mark.parametrize("mode", ["fixed", "static"])  # static: trials.csv before the contract
+def test_a_static_run_is_said_to_be_static_and_skips_the_learning_parts(
+    tmp_path: Path, mode: str
+) -> None:
     frame = make_single_run(4, experiences=8)
-    frame["mode"] = "static"
+    frame["mode"] = mode
     frame["n_cases"] = 0
     frame["mean_case_length"] = 0.0
     result, text = _run(tmp_path, frame)

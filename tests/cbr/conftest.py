@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import zipfile
 from collections.abc import Callable
 from pathlib import Path
@@ -11,7 +12,8 @@ import numpy as np
 import pytest
 
 from sins.cbr.library import CaseLibrary, LibraryShape
-from sins.config import CBRConfig, RangesConfig
+from sins.cbr.settings import SinsSettings
+from sins.config import RangesConfig
 
 
 def small_shape(
@@ -21,14 +23,16 @@ def small_shape(
     reward_bins: int = 3,
     reward_scope: str = "case",
 ) -> LibraryShape:
-    cbr = CBRConfig(
+    settings = SinsSettings(
         max_cases=max_cases,
         max_case_size=max_case_size,
         representation=representation,  # type: ignore[arg-type]
         reward_bins=reward_bins,
-        reward_scope=reward_scope,  # type: ignore[arg-type]
     )
-    return LibraryShape.from_config(cbr, RangesConfig())
+    shape = LibraryShape.from_config(settings, RangesConfig())
+    # a run's library has one reward table per case; a file may still hold one per
+    # position (``reward_scope: position``, read for ``sins library show``)
+    return dataclasses.replace(shape, reward_scope=reward_scope)
 
 
 def random_library(shape: LibraryShape, n_cases: int, seed: int) -> CaseLibrary:

@@ -1,4 +1,4 @@
-"""The interval tuners' cycle computes the same numbers it did before it was optimised.
+"""The interval learners' cycle computes the same numbers it did before it was optimised.
 
 ``cycle_identity.json`` holds SHA-256 digests of every number short runs of many learner
 configurations produce (trial records, paths, the final case library, and with tracing
@@ -42,7 +42,7 @@ def test_cycle_numbers_are_bit_identical(key: str) -> None:
 def test_a_changed_number_changes_the_digest(monkeypatch: pytest.MonkeyPatch) -> None:
     """The digest sees one learning rate one ulp away from the default's."""
     rate = float(np.nextafter(0.3, 1.0))
-    monkeypatch.setitem(bench_cycle.CASES, "nudged", (None, {"cbr": {"reward_rate": rate}}))
+    monkeypatch.setitem(bench_cycle.CASES, "nudged", (None, {"learner": {"reward_rate": rate}}))
     world = bench_cycle.WORLDS[0]
     assert bench_cycle.run_digest("nudged", world) != REFERENCE["digests"][f"default/{world}"]
 

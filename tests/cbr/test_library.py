@@ -23,7 +23,8 @@ from sins.cbr.library import (
     load_library,
     save_library,
 )
-from sins.config import CBRConfig, RangesConfig
+from sins.cbr.settings import SinsSettings
+from sins.config import RangesConfig
 from sins.errors import InputError
 
 ShapeFactory = Callable[..., LibraryShape]
@@ -376,10 +377,10 @@ def test_refuses_a_string_array_where_numbers_belong(
 # ------------------------------------------------------------------ refusals: wrong shape of run
 
 
-def run_shape(**cbr: Any) -> LibraryShape:
-    ranges = cbr.pop("ranges", RangesConfig())
-    base = {"max_cases": 3, "max_case_size": 4, "reward_bins": 3, **cbr}
-    return LibraryShape.from_config(CBRConfig(**base), ranges)
+def run_shape(**settings: Any) -> LibraryShape:
+    ranges = settings.pop("ranges", RangesConfig())
+    base = {"max_cases": 3, "max_case_size": 4, "reward_bins": 3, **settings}
+    return LibraryShape.from_config(SinsSettings(**base), ranges)
 
 
 def test_loads_with_the_matching_run_shape(good: Path) -> None:
@@ -394,7 +395,6 @@ def test_loads_with_the_matching_run_shape(good: Path) -> None:
         ("max_cases", run_shape(max_cases=30)),
         ("max_case_size", run_shape(max_case_size=10)),
         ("reward_bins", run_shape(reward_bins=8)),
-        ("reward_scope", run_shape(reward_scope="position")),
         ("ranges", run_shape(ranges=RangesConfig(obstacle_gain=(0.0, 2.0)))),
     ],
 )
@@ -403,6 +403,19 @@ def test_refuses_a_library_shaped_differently_from_the_run(
 ) -> None:
     message = assert_refused(good, f"{setting}=", shape=shape)
     assert message.count("=") >= 2, message  # both the stored and the wanted value
+
+
+def test_a_library_of_position_reward_tables_loads_but_no_run_uses_it(
+    tmp_path: Path, shape_of: ShapeFactory, make_library: LibraryFactory
+) -> None:
+    """A run's library has one reward table per case (``reward_scope: case``); a file
+    holding one per position still loads (``sins library show``), but not for a run."""
+    assert run_shape().reward_scope == "case"
+    path = tmp_path / "position.npz"
+    save_library(make_library(shape_of(reward_scope="position"), 2, 11), path)
+    assert load_library(path).shape.reward_scope == "position"
+    message = assert_refused(path, "reward_scope=", shape=run_shape())
+    assert "'position'" in message and "'case'" in message, message
 
 
 def test_refusal_leaves_the_file_untouched(good: Path) -> None:

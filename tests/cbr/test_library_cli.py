@@ -99,7 +99,7 @@ def test_second_run_continues_the_library(tmp_path: Path, tiny_world_file: Path)
         "stochastic",
         "external",
     )
-    assert (last["world"], last["clutter"], last["mode"]) == ("tiny", "", "learning")
+    assert (last["world"], last["clutter"], last["mode"]) == ("tiny", "", "sins")
     assert "experience 4" in second.stdout
 
 
@@ -111,13 +111,22 @@ def test_fresh_starts_the_library_over(
     assert load_library(learned).experience == 2
 
 
-def test_static_run_refuses_a_library_and_leaves_it_alone(
-    tmp_path: Path, tiny_world_file: Path, learned: Path
+@pytest.mark.parametrize(
+    ("choose", "warning"),
+    [
+        (["--learner", "fixed"], None),
+        (["--static"], "warning: --static is deprecated; use --learner fixed"),
+    ],
+)
+def test_fixed_gains_refuse_a_library_and_leave_it_alone(
+    tmp_path: Path, tiny_world_file: Path, learned: Path, choose: list[str], warning: str | None
 ) -> None:
     before = learned.read_bytes()
-    result = learn(tiny_world_file, learned, tmp_path / "d2", "--static")
+    result = learn(tiny_world_file, learned, tmp_path / "d2", *choose)
     assert result.exit_code == 2, (result.stdout, result.stderr)
-    assert "--static" in result.stderr and "--library" in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert "fixed gains neither loads nor saves a case library: drop --library" in lines[-1]
+    assert lines[:-1] == ([] if warning is None else [warning]), lines
     assert learned.read_bytes() == before
     assert not (tmp_path / "d2" / "trials.csv").exists()
 
@@ -170,7 +179,7 @@ def test_bad_library_is_refused_and_left_untouched(
 def test_library_of_another_representation_is_refused(
     tmp_path: Path, tiny_world_file: Path, write_yaml: Any
 ) -> None:
-    low = write_yaml("low.yaml", {"version": 1, "cbr": {"representation": "low"}})
+    low = write_yaml("low.yaml", {"version": 4, "learner": {"representation": "low"}})
     library = tmp_path / "lib.npz"
     assert_ok(learn(tiny_world_file, library, tmp_path / "d1", "--config", low))
     assert load_library(library).shape.representation == "low"
@@ -181,6 +190,23 @@ def test_library_of_another_representation_is_refused(
     # with the matching config it continues
     assert_ok(learn(tiny_world_file, library, tmp_path / "d3", "--config", low))
     assert load_library(library).experience == 4
+
+
+def test_a_library_of_position_reward_tables_is_shown_but_not_run(
+    tmp_path: Path, tiny_world_file: Path, shape_of: Any
+) -> None:
+    """``reward_scope: position`` is gone from runs; its files still load for a look."""
+    from sins.cbr.library import CaseLibrary, save_library
+
+    library = tmp_path / "lib.npz"
+    shape = shape_of(max_cases=20, max_case_size=10, reward_bins=8, reward_scope="position")
+    save_library(CaseLibrary(shape), library)
+    assert_ok(invoke("library", "show", library))
+    before = library.read_bytes()
+    result = learn(tiny_world_file, library, tmp_path / "d")
+    assert_one_line_error(result, "reward_scope='position'", "reward_scope='case'")
+    assert library.read_bytes() == before
+    assert not (tmp_path / "d" / "trials.csv").exists()
 
 
 def test_library_file_must_end_in_npz(tmp_path: Path, tiny_world_file: Path) -> None:

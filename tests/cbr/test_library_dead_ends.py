@@ -22,8 +22,8 @@ from sins.cbr.library import (
 )
 from sins.config import SinsConfig
 from sins.errors import InputError
+from sins.learners import make_learner
 from sins.sim.world import load_world
-from sins.tuners import make_tuner
 
 ROOT = Path(__file__).resolve().parents[2]
 CANYON = ROOT / "worlds" / "box-canyon.yaml"
@@ -138,15 +138,15 @@ def test_a_run_continued_from_the_library_continues_its_dead_ends(tmp_path: Path
     trials, since the library brings the canyon's dead ends back with it."""
     world = load_world(CANYON)
     config = SinsConfig(trial={"time_limit": 90.0})
-    once = [r.result for r in iter_trials(world, config, make_tuner(config), trials=4, seed=3)]
-    tuner = make_tuner(config)
-    first = [r.result for r in iter_trials(world, config, tuner, trials=2, seed=3)]
+    once = [r.result for r in iter_trials(world, config, make_learner(config), trials=4, seed=3)]
+    learner = make_learner(config)
+    first = [r.result for r in iter_trials(world, config, learner, trials=2, seed=3)]
     path = tmp_path / "lib.npz"
-    save_library(tuner.library, path)  # type: ignore[attr-defined]
+    save_library(learner.library, path)  # type: ignore[attr-defined]
     library = load_library(path)
     assert library.dead_ends_place == dead_end_place(world, config.navigator.avoid_past)
     assert library.dead_ends.cells.shape[0] > 0
-    again = make_tuner(config, library)
+    again = make_learner(config, library)
     rest = [
         r.result
         for r in iter_trials(world, config, again, trials=2, seed=3, experience_start=2)
@@ -198,10 +198,9 @@ def test_sins_run_says_when_the_library_holds_another_worlds_dead_ends(tmp_path:
 def test_a_library_saved_before_its_first_trial_ends_loads(tmp_path: Path) -> None:
     """A run that fails in its first trial still saves a library (``sins robot`` does):
     its dead ends have a place but nothing yet, and it must load."""
-    from sins.cbr.library import CaseLibrary, LibraryShape
+    from sins.cbr.library import CaseLibrary
 
-    config = SinsConfig()
-    library = CaseLibrary(LibraryShape.from_config(config.cbr, config.ranges))
+    library = CaseLibrary.empty(SinsConfig())
     library.dead_ends_at(PLACE)  # what iter_trials does before the first trial
     path = tmp_path / "lib.npz"
     save_library(library, path)
@@ -211,13 +210,15 @@ def test_a_library_saved_before_its_first_trial_ends_loads(tmp_path: Path) -> No
 
 def test_a_frozen_library_uses_its_dead_ends_and_keeps_them_as_they_were() -> None:
     world = load_world(CANYON)
-    config = SinsConfig(trial={"time_limit": 90.0}, cbr={"memory": "frozen", "freeze_after": 1})
-    tuner = make_tuner(config)
-    list(iter_trials(world, config, tuner, trials=1, seed=3))
-    library = tuner.library  # type: ignore[attr-defined]
+    config = SinsConfig(
+        trial={"time_limit": 90.0}, learner={"memory": "frozen", "freeze_after": 1}
+    )
+    learner = make_learner(config)
+    list(iter_trials(world, config, learner, trials=1, seed=3))
+    library = learner.library  # type: ignore[attr-defined]
     after_one = (library.dead_ends.cells.copy(), library.dead_ends.time.copy())
     assert after_one[0].shape[0] > 0  # learnt while the library learnt
-    list(iter_trials(world, config, tuner, trials=2, seed=3, experience_start=1))
+    list(iter_trials(world, config, learner, trials=2, seed=3, experience_start=1))
     np.testing.assert_array_equal(library.dead_ends.cells, after_one[0])
     np.testing.assert_array_equal(library.dead_ends.time, after_one[1])
 

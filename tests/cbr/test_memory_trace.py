@@ -1,4 +1,4 @@
-"""What a library carries between trials (``cbr.memory``), the per-cycle trace, and the
+"""What a library carries between trials (``learner.memory``), the per-cycle trace, and the
 shipped ``paper`` configuration."""
 
 from __future__ import annotations
@@ -11,33 +11,33 @@ import numpy as np
 import pytest
 
 from sins.agent.trials import iter_trials
+from sins.cbr.learner import SinsLearner
 from sins.cbr.library import library_bytes
+from sins.cbr.settings import SinsSettings
 from sins.cbr.trace import TRACE_COLUMNS, CycleRecord, TraceRecorder, read_trace, trace_csv
-from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig, TrialConfig, load_config, preset_names
 from sins.errors import InputError
 from sins.sim.world import World
 
 
-def config(**cbr: object) -> SinsConfig:
-    base = SinsConfig(trial=TrialConfig(time_limit=15.0))
-    return base.model_copy(update={"cbr": base.cbr.model_copy(update=cbr)})
+def config(**settings: object) -> SinsConfig:
+    return SinsConfig(trial=TrialConfig(time_limit=15.0), learner=SinsSettings(**settings))
 
 
-def run(world: World, cfg: SinsConfig, trials: int, seed: int = 3) -> tuple[SinsTuner, list]:
-    tuner = SinsTuner(cfg)
+def run(world: World, cfg: SinsConfig, trials: int, seed: int = 3) -> tuple[SinsLearner, list]:
+    learner = SinsLearner(cfg)
     recorder = TraceRecorder()
-    tuner.on_cycle = recorder
-    list(iter_trials(world, cfg, tuner, trials=trials, seed=seed))
-    return tuner, recorder.rows
+    learner.on_cycle = recorder
+    list(iter_trials(world, cfg, learner, trials=trials, seed=seed))
+    return learner, recorder.rows
 
 
 # ------------------------------------------------------------------ memory modes
 
 
 def test_reset_starts_every_trial_from_an_empty_library(tiny_world: World) -> None:
-    tuner, rows = run(tiny_world, config(memory="reset"), trials=3)
-    assert tuner.library.experience == 3  # experience still counts trials
+    learner, rows = run(tiny_world, config(memory="reset"), trials=3)
+    assert learner.library.experience == 3  # experience still counts trials
     for e in (1, 2, 3):
         first = next(r for r in rows if r["experience"] == e)
         assert first["case"] == -1 and first["created"] and first["n_cases"] == 1
@@ -51,13 +51,13 @@ def test_learn_keeps_the_library_across_trials(tiny_world: World) -> None:
 
 def test_frozen_library_stops_changing_after_freeze_after_trials(tiny_world: World) -> None:
     cfg = config(memory="frozen", freeze_after=2)
-    tuner = SinsTuner(cfg)
-    list(iter_trials(tiny_world, cfg, tuner, trials=2, seed=3))
-    before = library_bytes(tuner.library)
+    learner = SinsLearner(cfg)
+    list(iter_trials(tiny_world, cfg, learner, trials=2, seed=3))
+    before = library_bytes(learner.library)
     recorder = TraceRecorder()
-    tuner.on_cycle = recorder
-    list(iter_trials(tiny_world, cfg, tuner, trials=2, seed=4, experience_start=2))
-    after = tuner.library
+    learner.on_cycle = recorder
+    list(iter_trials(tiny_world, cfg, learner, trials=2, seed=4, experience_start=2))
+    after = learner.library
     after.experience = 2  # only the experience counter may move
     assert library_bytes(after) == before
     assert recorder.rows and all(r["action"] == "none" for r in recorder.rows)
@@ -67,8 +67,8 @@ def test_frozen_library_stops_changing_after_freeze_after_trials(tiny_world: Wor
 
 def test_frozen_empty_library_keeps_the_initial_gains(tiny_world: World) -> None:
     cfg = config(memory="frozen", freeze_after=0)
-    tuner, rows = run(tiny_world, cfg, trials=1)
-    assert tuner.library.n_cases == 0
+    learner, rows = run(tiny_world, cfg, trials=1)
+    assert learner.library.n_cases == 0
     initial = cfg.params
     for r in rows:
         assert r["next_case"] == -1
@@ -80,14 +80,14 @@ def test_frozen_empty_library_keeps_the_initial_gains(tiny_world: World) -> None
 
 
 def test_trace_rows_follow_the_learner(tiny_world: World) -> None:
-    tuner, rows = run(tiny_world, config(), trials=2)
-    assert len(rows) == tuner.stats.cycles
+    learner, rows = run(tiny_world, config(), trials=2)
+    assert len(rows) == learner.stats.cycles
     assert list(rows[0]) == list(TRACE_COLUMNS)
     actions = [r["action"] for r in rows]
-    assert actions.count("reinforce") == tuner.stats.reinforced
-    assert actions.count("explore") == tuner.stats.explored
-    assert sum(r["created"] for r in rows) == tuner.stats.created
-    assert sum(r["extended"] for r in rows) == tuner.stats.extended
+    assert actions.count("reinforce") == learner.stats.reinforced
+    assert actions.count("explore") == learner.stats.explored
+    assert sum(r["created"] for r in rows) == learner.stats.created
+    assert sum(r["extended"] for r in rows) == learner.stats.extended
     for prev, cur in itertools.pairwise(rows):
         if prev["experience"] == cur["experience"]:
             # the gains installed at the end of one interval are the next one's in use
@@ -101,7 +101,7 @@ def test_trace_rows_follow_the_learner(tiny_world: World) -> None:
 
 def test_trace_does_not_change_what_is_learned(tiny_world: World) -> None:
     cfg = config()
-    plain = SinsTuner(cfg)
+    plain = SinsLearner(cfg)
     list(iter_trials(tiny_world, cfg, plain, trials=2, seed=9))
     traced, _ = run(tiny_world, cfg, trials=2, seed=9)
     assert library_bytes(plain.library) == library_bytes(traced.library)
@@ -162,21 +162,22 @@ def test_paper_preset_is_shipped_and_complete() -> None:
     assert "paper" in preset_names()
     paper = load_config("paper")
     # the paper's reading of the learning rules (docs/design.md)
-    assert paper.cbr.exploration == "case"
-    assert paper.cbr.explore_step == "rho"
-    assert paper.cbr.new_case_outputs == "random"
-    assert paper.cbr.reward_prior == 0.5
-    assert paper.cbr.max_cases == 20
+    assert isinstance(paper.learner, SinsSettings)
+    assert paper.learner.exploration == "case"
+    assert paper.learner.new_case_outputs == "random"
+    assert paper.learner.reward_prior == 0.5
+    assert paper.learner.max_cases == 20
 
 
 def test_preset_key_in_a_config_file_is_overridden_by_its_siblings(
     tmp_path: Path,
 ) -> None:
     path = tmp_path / "mine.yaml"
-    path.write_text("preset: paper\ncbr:\n  max_cases: 7\n")
+    path.write_text("preset: paper\nlearner:\n  max_cases: 7\n")
     cfg = load_config(path)
-    assert cfg.cbr.max_cases == 7
-    assert cfg.cbr.exploration == "case"  # from the preset
+    assert isinstance(cfg.learner, SinsSettings)
+    assert cfg.learner.max_cases == 7
+    assert cfg.learner.exploration == "case"  # from the preset
     path.write_text("preset: papr\n")
     with pytest.raises(InputError, match="unknown configuration 'papr'"):
         load_config(path)

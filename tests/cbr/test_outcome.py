@@ -10,8 +10,8 @@ import pytest
 
 from sins.agent.body import Percept
 from sins.agent.perception import Perceiver
-from sins.cbr.outcome import BestProgress, Speed, Stuck, TowardsGoal, outcome_rule
-from sins.config import CBRConfig
+from sins.cbr.outcome import Stuck, TowardsGoal, outcome_rule
+from sins.cbr.settings import SinsSettings
 
 V_MAX, DT = 0.5, 0.1
 GOAL = np.array([10.0, 0.0])
@@ -36,25 +36,14 @@ class Drive:
         return self.p
 
 
-def test_towards_goal_and_speed_read_the_paper_formula(percept: PerceptFactory) -> None:
+def test_towards_goal_reads_the_paper_formula(percept: PerceptFactory) -> None:
     d = Drive(percept)
     p = d.interval(0.25)  # half speed towards the goal
     assert TowardsGoal(0.5, 1.0).rho(p, V_MAX) == pytest.approx(0.5)
     p = d.interval(0.0, 0.5)  # full speed sideways: ~no progress, full raw speed
     assert TowardsGoal(0.5, 1.0).rho(p, V_MAX) == pytest.approx(1.0, abs=0.03)
-    assert Speed(0.5, 1.0).rho(p, V_MAX) == pytest.approx(0.0)
     p = d.interval(0.5, contacts=1)
     assert TowardsGoal(0.5, 1.0).rho(p, V_MAX) == pytest.approx(0.5, abs=0.01)  # 0.5·1 + ~0
-
-
-def test_best_progress_pays_only_for_new_ground(percept: PerceptFactory) -> None:
-    d = Drive(percept)
-    rule = BestProgress(0.5, 1.0)
-    rule.begin_trial(np.zeros(2), GOAL)
-    assert rule.rho(d.interval(0.5), V_MAX) == pytest.approx(0.0)  # 10 → 9.5 m: full speed
-    assert rule.rho(d.interval(-0.5), V_MAX) == pytest.approx(1.0)  # away
-    assert rule.rho(d.interval(0.5), V_MAX) == pytest.approx(1.0)  # back: not new ground
-    assert rule.rho(d.interval(0.25), V_MAX) == pytest.approx(0.5)  # 9.5 → 9.25 m
 
 
 def test_stuck_judges_by_speed_away_from_where_it_got_stuck(
@@ -80,10 +69,8 @@ def test_stuck_judges_by_speed_away_from_where_it_got_stuck(
 
 
 def test_outcome_rule_follows_the_config() -> None:
-    assert isinstance(outcome_rule(CBRConfig(stuck_window=0)), TowardsGoal)
-    assert isinstance(outcome_rule(CBRConfig(motion="speed", stuck_window=0)), Speed)
-    assert isinstance(outcome_rule(CBRConfig(motion="best", stuck_window=0)), BestProgress)
-    for rule in (outcome_rule(CBRConfig()), outcome_rule(CBRConfig(stuck_window=10))):
+    assert isinstance(outcome_rule(SinsSettings(stuck_window=0)), TowardsGoal)
+    for rule in (outcome_rule(SinsSettings()), outcome_rule(SinsSettings(stuck_window=10))):
         # the default: judged towards the goal, by the speed away while stuck for 10 intervals
         assert isinstance(rule, Stuck) and isinstance(rule.inner, TowardsGoal)
         assert not rule.stuck

@@ -449,7 +449,7 @@ def test_one_compiled_signature_whatever_the_input_layout():
         assert retrieve(c, lens, e, 10, w) == expected
     library = np.zeros((50, 9, 4))
     library[:30] = cases
-    sub = library[:30]  # how the tuner passes its library: a leading slice, no copy
+    sub = library[:30]  # how the learner passes its library: a leading slice, no copy
     assert retrieve(sub, lengths, env, 10, weights) == expected
     single = cases.astype(np.float32)
     assert retrieve(single, lengths, env, 10, weights) == retrieve_literal(

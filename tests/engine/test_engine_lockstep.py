@@ -10,9 +10,9 @@ import pytest
 
 from sins.agent.trials import iter_trials
 from sins.config import SinsConfig, load_config
-from sins.engine import Learner, run_lockstep
+from sins.engine import LearnerJob, run_lockstep
+from sins.learners import make_learner, with_learner
 from sins.sim.world import load_world
-from sins.tuners import make_tuner
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -35,26 +35,26 @@ def jobs():
     clutter = load_world(ROOT / "worlds" / "clutter15.yaml")
     canyon = load_world(ROOT / "worlds" / "box-canyon.yaml")
     default = short(SinsConfig())
-    static = default.model_copy(update={"cbr": default.cbr.model_copy(update={"enabled": False})})
-    momentum = default.model_copy(update={"tuner": "momentum"})
+    fixed = with_learner(default, "fixed")
+    momentum = with_learner(default, "momentum")
     paper = short(load_config("paper"))
     past = default.navigator.avoid_past.model_copy(update={"keep": "dead-ends"})
     keep = default.model_copy(
         update={"navigator": default.navigator.model_copy(update={"avoid_past": past})}
     )
-    static_keep = keep.model_copy(update={"cbr": static.cbr})
+    fixed_keep = with_learner(keep, "fixed")
     out = []
     for k, (world, config) in enumerate(
         [
             (clutter, default),
-            (clutter, static),
+            (clutter, fixed),
             (canyon, default),
             (clutter, momentum),
             (clutter, paper),
-            (canyon, static),
+            (canyon, fixed),
             (clutter, default),
             (canyon, keep),  # the dead ends kept from trial to trial (keep: dead-ends)
-            (canyon, static_keep),
+            (canyon, fixed_keep),
         ]
     ):
         out.append((world, config, 3 + k % 3, 11 + k))
@@ -63,13 +63,13 @@ def jobs():
 
 def test_every_learner_gets_the_rows_it_gets_alone():
     specs = jobs()
-    learners = [
-        Learner(world, config, make_tuner(config), trials, seed)
+    lanes = [
+        LearnerJob(world, config, make_learner(config), trials, seed)
         for world, config, trials, seed in specs
     ]
-    batched = run_lockstep(learners)
+    batched = run_lockstep(lanes)
     for (world, config, trials, seed), records in zip(specs, batched, strict=True):
-        alone = list(iter_trials(world, config, make_tuner(config), trials=trials, seed=seed))
+        alone = list(iter_trials(world, config, make_learner(config), trials=trials, seed=seed))
         assert len(records) == len(alone) == trials
         for got, want in zip(records, alone, strict=True):
             g, gr, gp = fields(got)
@@ -78,10 +78,10 @@ def test_every_learner_gets_the_rows_it_gets_alone():
             assert gr == wr
             np.testing.assert_array_equal(gp, wp)
     # the libraries the learners end with are the same too
-    for learner, (world, config, trials, seed) in zip(learners, specs, strict=True):
-        tuner = make_tuner(config)
-        list(iter_trials(world, config, tuner, trials=trials, seed=seed))
-        lib_a, lib_b = getattr(learner.tuner, "library", None), getattr(tuner, "library", None)
+    for job, (world, config, trials, seed) in zip(lanes, specs, strict=True):
+        learner = make_learner(config)
+        list(iter_trials(world, config, learner, trials=trials, seed=seed))
+        lib_a, lib_b = getattr(job.learner, "library", None), getattr(learner, "library", None)
         if lib_a is not None:
             np.testing.assert_array_equal(lib_a.cases, lib_b.cases)
             np.testing.assert_array_equal(lib_a.rewards, lib_b.rewards)
@@ -90,8 +90,8 @@ def test_every_learner_gets_the_rows_it_gets_alone():
 def test_a_learner_without_trials_yields_nothing():
     world = load_world(ROOT / "worlds" / "clutter15.yaml")
     config = short(SinsConfig(), 5.0)
-    out = run_lockstep([Learner(world, config, make_tuner(config), 0, 1),
-                        Learner(world, config, make_tuner(config), 1, 2)])
+    out = run_lockstep([LearnerJob(world, config, make_learner(config), 0, 1),
+                        LearnerJob(world, config, make_learner(config), 1, 2)])
     assert [len(r) for r in out] == [0, 1]
 
 
@@ -100,4 +100,4 @@ def test_negative_trials_are_refused(trials):
     world = load_world(ROOT / "worlds" / "clutter15.yaml")
     config = SinsConfig()
     with pytest.raises(ValueError, match="trials"):
-        run_lockstep([Learner(world, config, make_tuner(config), trials, 1)])
+        run_lockstep([LearnerJob(world, config, make_learner(config), trials, 1)])

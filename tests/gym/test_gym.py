@@ -96,7 +96,7 @@ def test_an_action_maps_to_the_configured_gain_ranges() -> None:
 
 
 def test_one_step_is_one_control_interval() -> None:
-    env = make(config=sins.Config(cbr={"control_interval": 0.5}, trial={"time_limit": 20.0}))
+    env = make(config=sins.Config(learner={"control_interval": 0.5}, trial={"time_limit": 20.0}))
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.full(4, 0.5))
     assert info["time"] == pytest.approx(0.5) and len(env.interval_percepts) == 5
@@ -129,29 +129,29 @@ def test_render_modes_other_than_none_are_refused() -> None:
 
 
 @pytest.mark.parametrize(
-    "cbr",
-    [{}, {"motion": "best"}, {"stuck_window": 5}],
-    ids=["default", "motion-best", "stuck-window"],
+    "settings",
+    [{}, {"stuck_window": 5}],
+    ids=["default", "stuck-window"],
 )
 def test_a_sins_learner_through_the_env_runs_the_trials_of_run_trials(
-    cbr: dict[str, object],
+    settings: dict[str, object],
 ) -> None:
-    """Same body, navigator and tuner streams ⇒ the very trials the agent loop runs, and
+    """Same body, navigator and learner streams ⇒ the very trials the agent loop runs, and
     the env's rewards are 1 − ρ of the learner's own cycles, whichever outcome rule the
     configuration chooses (rules that remember the trial included)."""
     world = sins.load_world(WORLD)
-    config = sins.Config(trial={"time_limit": 150.0}, cbr=cbr)
-    direct, through_env = sins.Learner(config), sins.Learner(config)
+    config = sins.Config(trial={"time_limit": 150.0}, learner=settings)
+    direct, through_env = sins.SinsLearner(config), sins.SinsLearner(config)
     cycles: list[CycleRecord] = []
-    through_env.tuner.on_cycle = cycles.append
+    through_env.on_cycle = cycles.append
     env, policy = make(world, config), SinsPolicy(through_env)
     for seed in (10, 11):
-        expected = run_one_trial(world, config, direct.tuner, np.random.default_rng(seed))
+        expected = run_one_trial(world, config, direct, np.random.default_rng(seed))
         _, agent_rng = np.random.default_rng(seed).spawn(2)
-        _, tuner_rng = agent_rng.spawn(2)
+        _, learner_rng = agent_rng.spawn(2)
         cycles.clear()
         env.reset(seed=seed)
-        action, rewards = policy.begin(env, tuner_rng), []
+        action, rewards = policy.begin(env, learner_rng), []
         while True:
             _, reward, terminated, truncated, _ = env.step(action)
             rewards.append(reward)

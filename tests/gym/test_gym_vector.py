@@ -45,7 +45,7 @@ def corridor() -> World:
 
 
 def config(limit: float, margin: float | None = None, **sections: Any) -> sins.Config:
-    """Trials of ``limit`` s, more ``sections`` (``cbr={...}``); a safety ``margin`` of 0
+    """Trials of ``limit`` s, more ``sections`` (``learner={...}``); a safety ``margin`` of 0
     lets a robot bump into what it does not avoid."""
     navigator = {} if margin is None else {"safety_margin": margin}
     return sins.Config(trial={"time_limit": limit}, navigator=navigator, **sections)
@@ -109,10 +109,8 @@ def same_info(vector: dict[str, Any], i: int, single: dict[str, Any]) -> None:
 
 CASES: dict[str, dict[str, Any]] = {
     "default": {},
-    "motion-speed": {"cbr": {"motion": "speed"}},
-    "motion-best": {"cbr": {"motion": "best"}},
-    "stuck-window": {"cbr": {"stuck_window": 3}},
-    "low-level": {"cbr": {"representation": "low"}},
+    "stuck-window": {"learner": {"stuck_window": 3}},
+    "low-level": {"learner": {"representation": "low"}},
     "noisy-robot": {"robot": {"sonar": {"noise_sd": 0.05}, "odometry_noise": 0.02}},
 }
 

@@ -66,8 +66,8 @@ def test_import_show_and_run_the_turtlebot3_map(tmp_path):
     assert "could not be read: drawn without it" in result.stdout
     run = tmp_path / "run"
     config = tmp_path / "short.yaml"
-    config.write_text("version: 1\ntrial: {time_limit: 10.0}\n")
-    for extra in ((), ("--static",)):
+    config.write_text("version: 4\ntrial: {time_limit: 10.0}\n")
+    for extra in ((), ("--learner", "fixed")):
         result = invoke("run", out, "--trials", 2, "--seed", 1, "--config", config,
                         "--out", run, "--fresh", *extra)
         assert_ok(result)
@@ -169,7 +169,7 @@ def test_unknown_option_values(tmp_path):
 def test_a_sweep_grid_can_name_an_imported_world(tmp_path, serial_sweeps):
     grid = tmp_path / "grid.yaml"
     grid.write_text(yaml.safe_dump({
-        "version": 1, "worlds": [str(TB3_WORLD)], "factors": {"cbr.max_cases": [5, 10]},
+        "version": 2, "worlds": [str(TB3_WORLD)], "factors": {"learner.max_cases": [5, 10]},
         "learners": 1, "trials": 1, "seed": 1, "time_limit": 5,
     }))
     result = invoke("sweep", grid, "--out", tmp_path / "sweep")

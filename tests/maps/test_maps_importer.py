@@ -129,10 +129,10 @@ def test_the_robot_fits_where_the_import_says(write_map: MapWriter):
 def test_both_navigators_run_in_the_turtlebot3_world():
     config = sins.Config(trial={"time_limit": 20.0})
     world = sins.import_map(TB3_MAP, TB3_START, TB3_GOAL)
-    for agent in (sins.Learner(config), sins.FixedGains(config)):
-        rows = sins.run_trials(world, agent, trials=2, seed=1, config=config)
+    for agent in (sins.SinsLearner(config), sins.FixedGains(config)):
+        rows = sins.run_trials(world, agent, trials=2, seed=1)
         assert [r.world for r in rows] == [world.name] * 2
         for r in rows:
             assert 0 < r.steps and r.path_length > 0.0
-    again = sins.run_trials(world, sins.FixedGains(config), trials=2, seed=1, config=config)
+    again = sins.run_trials(world, sins.FixedGains(config), trials=2, seed=1)
     assert [r.path_length for r in again] == [r.path_length for r in rows]

@@ -6,12 +6,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sins.config import MomentumConfig, SinsConfig, load_config
+from sins.config import SinsConfig, load_config
 from sins.errors import InputError
-from sins.momentum.rules import BALLOONING, SQUEEZING, adjust, delta_table
+from sins.learners import with_learner
+from sins.momentum.learner import MomentumLearner
+from sins.momentum.rules import BALLOONING, SQUEEZING, STRATEGIES, adjust, delta_table
+from sins.momentum.settings import MomentumSettings
 from sins.momentum.situation import Situation, identify
 
-CFG = MomentumConfig()  # movement 0.1, progress 0.1, obstacles > 0
+CFG = MomentumSettings()  # movement 0.1, progress 0.1, obstacles > 0
 
 
 @pytest.mark.parametrize(
@@ -33,7 +36,9 @@ def test_situations(
 
 
 def test_thresholds_come_from_the_config() -> None:
-    strict = MomentumConfig(movement_threshold=0.5, progress_threshold=0.4, obstacle_threshold=0.2)
+    strict = MomentumSettings(
+        movement_threshold=0.5, progress_threshold=0.4, obstacle_threshold=0.2
+    )
     assert identify(0.3, 0.0, 0.0, strict) is Situation.NO_MOVEMENT
     assert identify(0.6, 0.3, 0.0, strict) is Situation.OPEN
     assert identify(0.6, 0.3, 0.1, strict) is Situation.OPEN  # 10 % of echoes: not "near"
@@ -75,45 +80,29 @@ def test_the_pattern_of_the_tables() -> None:
     assert SQUEEZING[Situation.BLOCKED][obstacle, 1] < 0
 
 
-def test_the_config_chooses_the_strategy_and_replaces_rows() -> None:
-    assert np.array_equal(
-        delta_table(MomentumConfig(strategy="squeezing"))[Situation.BLOCKED],
-        SQUEEZING[Situation.BLOCKED],
-    )
-    row = {
-        "obstacle_gain": [0.0, 0.0],
-        "goal_gain": [-0.1, -0.1],
-        "noise_gain": [0.2, 0.2],
-        "noise_persistence": [0.1, 0.1],
-    }
-    table = delta_table(MomentumConfig.model_validate({"deltas": {"no_movement": row}}))
-    assert table[Situation.NO_MOVEMENT].tolist() == [[0, 0], [-0.1, -0.1], [0.2, 0.2], [0.1, 0.1]]
-    assert np.array_equal(table[Situation.PROGRESS], BALLOONING[Situation.PROGRESS])
+def test_the_config_chooses_the_strategy() -> None:
+    assert set(STRATEGIES) == {"ballooning", "squeezing"}
+    blocked = Situation.BLOCKED
+    squeezing = delta_table("squeezing")
+    assert np.array_equal(squeezing[blocked], SQUEEZING[blocked])
+    assert np.array_equal(delta_table("ballooning")[blocked], BALLOONING[blocked])
+    squeezing[blocked] = BALLOONING[blocked]  # a copy: the caller's own
+    assert np.array_equal(delta_table("squeezing")[blocked], SQUEEZING[blocked])
+    config = SinsConfig.model_validate({"learner": {"kind": "momentum", "strategy": "squeezing"}})
+    table = MomentumLearner(config).table
+    assert all(np.array_equal(table[s], SQUEEZING[s]) for s in Situation)
 
 
 @pytest.mark.parametrize(
     ("data", "message"),
     [
-        ({"tuner": "lm"}, "tuner"),
-        ({"momentum": {"strategy": "inflate"}}, "momentum.strategy"),
-        ({"momentum": {"movement_threshold": 2}}, "momentum.movement_threshold"),
-        ({"momentum": {"control_interval": float("nan")}}, "momentum.control_interval"),
+        ({"learner": {"kind": "lm"}}, "learner.kind"),
+        ({"learner": {"kind": "momentum", "strategy": "inflate"}}, "learner.strategy"),
+        ({"learner": {"kind": "momentum", "movement_threshold": 2}}, "learner.movement_threshold"),
         (
-            {
-                "momentum": {
-                    "deltas": {
-                        "progress": {
-                            "obstacle_gain": [0.2, 0.1],
-                            "goal_gain": [0, 0],
-                            "noise_gain": [0, 0],
-                            "noise_persistence": [0, 0],
-                        }
-                    }
-                }
-            },
-            "-1 <= low <= high <= 1",
+            {"learner": {"kind": "momentum", "control_interval": float("nan")}},
+            "learner.control_interval",
         ),
-        ({"momentum": {"deltas": {"stuck": None}}}, "unknown key 'momentum.deltas.stuck'"),
     ],
 )
 def test_bad_momentum_config_is_one_line(tmp_path, data, message) -> None:  # type: ignore[no-untyped-def]
@@ -127,8 +116,9 @@ def test_bad_momentum_config_is_one_line(tmp_path, data, message) -> None:  # ty
 
 
 def test_the_default_config_tunes_with_sins() -> None:
-    assert SinsConfig().tuner == "sins"
-    assert SinsConfig().momentum.strategy == "ballooning"
+    assert SinsConfig().learner.kind == "sins"
+    momentum = with_learner(SinsConfig(), "momentum").learner
+    assert isinstance(momentum, MomentumSettings) and momentum.strategy == "ballooning"
 
 
 def test_adjust_is_bit_for_bit_the_numpy_expression() -> None:

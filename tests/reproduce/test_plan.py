@@ -53,8 +53,8 @@ def test_every_sweep_stage_is_a_valid_grid_of_the_stated_size(size: PlanSize,
 def test_study1_is_the_papers_design() -> None:
     plan = build_plan(PlanSize.full())
     grid = plan.stage("study1").build(CONTEXT)  # type: ignore[misc]
-    assert grid["factors"] == {"cbr.max_cases": [10, 20, 40, 80],
-                               "cbr.max_case_size": [5, 10, 15, 20]}
+    assert grid["factors"] == {"learner.max_cases": [10, 20, 40, 80],
+                               "learner.max_case_size": [5, 10, 15, 20]}
     assert grid["learners"] == paper()["study1"]["learners"] and grid["trials"] == 30
     assert grid["base"] == {"preset": "paper"}
 
@@ -62,15 +62,15 @@ def test_study1_is_the_papers_design() -> None:
 def test_the_robustness_stage_runs_what_study1_chose() -> None:
     plan = build_plan(PlanSize.full())
     grid = plan.stage("robustness").build(CONTEXT)  # type: ignore[misc]
-    assert grid["base"]["cbr"] == {"max_cases": 43, "max_case_size": 11}
+    assert grid["base"]["learner"] == {"max_cases": 43, "max_case_size": 11}
     assert [w["clutter"] for w in grid["worlds"]] == [[0.15], [0.2]]
 
 
-def test_fixed_navigators_switch_the_cbr_off() -> None:
+def test_fixed_navigators_are_the_fixed_learner() -> None:
     plan = build_plan(PlanSize.full())
     for name in ("tuning", "fixed_default", "fixed_tuned"):
         grid = plan.stage(name).build(CONTEXT)  # type: ignore[misc]
-        assert grid["base"]["cbr"]["enabled"] is False
+        assert grid["base"]["learner"] == {"kind": "fixed"}
     assert plan.stage("fixed_tuned").build(CONTEXT)["base"]["params"] == CONTEXT["tuned_params"]  # type: ignore[misc]
 
 
@@ -83,9 +83,9 @@ def test_configurations() -> None:
 
 def test_a_config_file_is_written_out_in_full(tmp_path: Path) -> None:
     path = tmp_path / "mine.yaml"
-    path.write_text("version: 1\ncbr: {max_cases: 7}\n")
+    path.write_text("version: 4\nlearner: {max_cases: 7}\n")
     base = config_base(str(path))
-    assert base["cbr"]["max_cases"] == 7 and "navigator" in base
+    assert base["learner"]["max_cases"] == 7 and "navigator" in base
 
 
 def test_the_reference_file_holds_table2() -> None:

@@ -169,14 +169,14 @@ def test_the_stage_table_and_the_text_name_the_same_experience(size: PlanSize) -
 
 def _unseen(emax: int, memory: str) -> pd.DataFrame:
     return pd.DataFrame([{"cell": 0, "learner": lr, "experience": e, "world": "unseen15-s601",
-                          "cbr.memory": memory, "time": 100.0 + lr - e,
+                          "learner.memory": memory, "time": 100.0 + lr - e,
                           "reached": True} for e in range(1, emax + 1) for lr in range(3)])
 
 
 @pytest.mark.parametrize(("emax", "late"), [(3, "the last trial of"), (12, "the last 2 trials")])
 def test_late_trials_are_counted_in_words(tmp_path: Path, emax: int, late: str) -> None:
     sins_t = pd.concat([_unseen(emax, "learn"), _unseen(emax, "reset")], ignore_index=True)
-    fixed = _unseen(1, "learn").drop(columns="cbr.memory")
+    fixed = _unseen(1, "learn").drop(columns="learner.memory")
     results = {"unseen_sins": SimpleNamespace(trials=sins_t),
                "fixed_default": SimpleNamespace(trials=fixed.assign(time=200.0)),
                "fixed_tuned": SimpleNamespace(trials=fixed.assign(time=90.0)),

@@ -9,9 +9,11 @@ from pathlib import Path
 import pytest
 from robot_helpers import EmulatorFactory
 
-from sins.agent.trials import TRIAL_COLUMNS, config_digest
+from sins.agent.trials import TRIAL_COLUMNS
 from sins.cbr.library import load_library
+from sins.config import config_digest
 from sins.errors import InputError, RunFailure
+from sins.learners import with_learner
 from sins.robot.calibration import default_calibration
 from sins.robot.configure import robot_config
 from sins.robot.emuworld import lab_world
@@ -116,7 +118,7 @@ def test_rows_are_the_simulators_schema_and_steps_are_reported_live(
     )
     (row,) = summary.rows
     assert tuple(row) == TRIAL_COLUMNS
-    assert row["seed"] == 7 and row["world"] == "create2" and row["mode"] == "learning"
+    assert row["seed"] == 7 and row["world"] == "create2" and row["mode"] == "sins"
     assert row["goal_gain"] == CONFIG.params.goal_gain
     assert row["config_digest"] == config_digest(CONFIG)
     assert _rows(tmp_path / "trials.csv")[0]["config_digest"] == config_digest(CONFIG)
@@ -131,7 +133,7 @@ def test_rows_are_the_simulators_schema_and_steps_are_reported_live(
 def test_the_fixed_navigator_drives_the_robot_without_a_library(
     make_emulator: EmulatorFactory, tmp_path: Path
 ) -> None:
-    fixed = CONFIG.model_copy(update={"cbr": CONFIG.cbr.model_copy(update={"enabled": False})})
+    fixed = with_learner(CONFIG, "fixed")
     emu = make_emulator(world=lab_world(), speedup=SPEEDUP)
     with pytest.raises(InputError, match="neither loads nor saves"):
         run_robot_trials(
@@ -146,7 +148,7 @@ def test_the_fixed_navigator_drives_the_robot_without_a_library(
         fixed, CAL,
     )
     rows = _rows(tmp_path / "trials.csv")
-    assert [r["mode"] for r in rows] == ["static", "static"]
+    assert [r["mode"] for r in rows] == ["fixed", "fixed"]
     assert [r["n_cases"] for r in rows] == ["0", "0"]
     assert [r["experience"] for r in rows] == ["1", "2"]
     assert all(r["goal_gain"] == str(CONFIG.params.goal_gain) for r in rows)

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from sins.agent.params import SchemaParams
-from sins.agent.trial import StaticTuner
 from sins.agent.trials import iter_trials
 from sins.config import SinsConfig, parse_yaml
 from sins.errors import InputError
+from sins.learners.fixed import FixedGains
 from sins.sim.generate import is_solvable
 from sins.sim.traps import (
     CLEARANCE,
@@ -89,8 +89,9 @@ def test_a_straight_to_goal_navigator_is_caught() -> None:
     )
     for seed in (0, 3, 8):
         world = generate_traps(seed)
-        tuner = StaticTuner(SchemaParams(0.5, 1.25, 0.0, 10.5))
-        (record,) = iter_trials(world, config, tuner, trials=1, seed=1)
+        fixed = FixedGains(config)
+        assert fixed.params == SchemaParams(0.5, 1.25, 0.0, 10.5)
+        (record,) = iter_trials(world, config, fixed, trials=1, seed=1)
         assert not record.result.reached
 
 

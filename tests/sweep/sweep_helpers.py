@@ -12,9 +12,9 @@ from sins.sim.generate import generate_clutter
 from sins.sim.world import save_world
 
 TINY_GRID: dict[str, Any] = {
-    "version": 1,
+    "version": 2,
     "worlds": ["tiny10.yaml"],
-    "factors": {"cbr.max_cases": [5, 10]},
+    "factors": {"learner.max_cases": [5, 10]},
     "learners": 3,
     "trials": 3,
     "seed": 7,

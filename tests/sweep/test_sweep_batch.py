@@ -40,9 +40,9 @@ def test_a_study1_subset_is_the_same_in_any_batch(grid_dir: Path, tmp_path: Path
     grid = write_grid(
         grid_dir,
         {
-            "version": 1,
+            "version": 2,
             "worlds": ["tiny10.yaml"],
-            "factors": {"cbr.max_cases": [5, 20], "cbr.max_case_size": [5, 15]},
+            "factors": {"learner.max_cases": [5, 20], "learner.max_case_size": [5, 15]},
             "learners": 3,
             "trials": 3,
             "seed": 3,
@@ -54,7 +54,7 @@ def test_a_study1_subset_is_the_same_in_any_batch(grid_dir: Path, tmp_path: Path
 
 def test_a_static_sweep_is_the_same_in_any_batch(make_grid: Callable[..., Path],
                                                  tmp_path: Path) -> None:
-    grid = make_grid(factors={"cbr.enabled": [False], "params.goal_gain": [0.5, 1.0]})
+    grid = make_grid(factors={"learner.kind": ["fixed"], "params.goal_gain": [0.5, 1.0]})
     run_three_ways(grid, tmp_path, libraries=False)
 
 
@@ -65,9 +65,9 @@ def test_a_mixed_world_sweep_is_the_same_in_any_batch(grid_dir: Path, tmp_path: 
     grid = write_grid(
         grid_dir,
         {
-            "version": 1,
+            "version": 2,
             "worlds": ["tiny10.yaml", "other.yaml"],
-            "factors": {"tuner": ["sins", "momentum"], "cbr.motion": ["towards-goal", "best"]},
+            "factors": {"learner.kind": ["sins", "momentum", "fixed"]},
             "learners": 2,
             "trials": 3,
             "seed": 11,

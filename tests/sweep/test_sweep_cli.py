@@ -51,9 +51,9 @@ def test_sweep_runs_and_prints_the_table(make_grid: Callable[..., Path], tmp_pat
 
 def test_bad_grid_is_one_line_exit_2(make_grid: Callable[..., Path], tmp_path: Path) -> None:
     line = _one_line_exit_2(
-        invoke(make_grid(factors={"cbr.max_cses": [1]}), "--out", tmp_path / "o")
+        invoke(make_grid(factors={"learner.max_cses": [1]}), "--out", tmp_path / "o")
     )
-    assert "did you mean 'cbr.max_cases'" in line
+    assert "did you mean 'learner.max_cases'" in line
     line = _one_line_exit_2(invoke(tmp_path / "absent.yaml", "--out", tmp_path / "o"))
     assert "no such file" in line
     assert not (tmp_path / "o").exists()

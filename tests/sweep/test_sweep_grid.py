@@ -24,11 +24,11 @@ def _error(path: Path) -> str:
 
 def test_cells_cross_worlds_and_factors(make_grid: Callable[..., Path]) -> None:
     grid = load_grid(
-        make_grid(factors={"cbr.max_cases": [5, 10], "cbr.representation": ["high", "low"]})
+        make_grid(factors={"learner.max_cases": [5, 10], "learner.representation": ["high", "low"]})
     )
     assert len(grid.cells) == 4
-    assert [c.config.cbr.max_cases for c in grid.cells] == [5, 5, 10, 10]
-    assert [c.config.cbr.representation for c in grid.cells] == ["high", "low", "high", "low"]
+    assert [c.config.learner.max_cases for c in grid.cells] == [5, 5, 10, 10]
+    assert [c.config.learner.representation for c in grid.cells] == ["high", "low", "high", "low"]
     assert grid.n_learners == 12 and grid.n_trials == 36
     assert all(c.config.trial.time_limit == 40.0 for c in grid.cells)
     assert grid.extra_columns == ()
@@ -36,30 +36,31 @@ def test_cells_cross_worlds_and_factors(make_grid: Callable[..., Path]) -> None:
 
 
 def test_unknown_factor_suggests_the_field(make_grid: Callable[..., Path]) -> None:
-    message = _error(make_grid(factors={"cbr.max_case": [5, 10]}))
-    assert "unknown config field 'cbr.max_case'" in message
-    assert "did you mean 'cbr.max_cases'" in message
+    message = _error(make_grid(factors={"learner.max_case": [5, 10]}))
+    assert "unknown config field 'learner.max_case'" in message
+    assert "did you mean 'learner.max_cases'" in message
 
 
 def test_section_is_not_a_factor(make_grid: Callable[..., Path]) -> None:
-    message = _error(make_grid(factors={"cbr": [1]}))
-    assert "is a section" in message and "cbr.max_cases" in message
+    message = _error(make_grid(factors={"learner": [1]}))
+    assert "is a section" in message and "learner.max_cases" in message
 
 
 def test_empty_factor_list(make_grid: Callable[..., Path]) -> None:
-    message = _error(make_grid(factors={"cbr.max_cases": []}))
-    assert "factors.cbr.max_cases: empty list" in message
+    message = _error(make_grid(factors={"learner.max_cases": []}))
+    assert "factors.learner.max_cases: empty list" in message
 
 
 def test_factor_must_be_a_list(make_grid: Callable[..., Path]) -> None:
-    assert "expected a list of levels" in _error(make_grid(factors={"cbr.max_cases": 10}))
+    assert "expected a list of levels" in _error(make_grid(factors={"learner.max_cases": 10}))
 
 
 def test_invalid_and_duplicate_levels(make_grid: Callable[..., Path]) -> None:
-    message = _error(make_grid(factors={"cbr.max_cases": [10, 0]}))
-    assert "factors.cbr.max_cases: level 0" in message and "greater than or equal to 1" in message
-    assert "listed twice" in _error(make_grid(factors={"cbr.max_cases": [10, 10]}))
-    message = _error(make_grid(factors={"cbr.representation": ["high", "medium"]}))
+    message = _error(make_grid(factors={"learner.max_cases": [10, 0]}))
+    assert "factors.learner.max_cases: level 0" in message
+    assert "greater than or equal to 1" in message
+    assert "listed twice" in _error(make_grid(factors={"learner.max_cases": [10, 10]}))
+    message = _error(make_grid(factors={"learner.representation": ["high", "medium"]}))
     assert "level 'medium'" in message
 
 
@@ -88,8 +89,8 @@ def test_learners_below_one(make_grid: Callable[..., Path], learners: int) -> No
 
 def test_unknown_top_level_and_base_keys(make_grid: Callable[..., Path]) -> None:
     assert "unknown key 'learner' (did you mean 'learners'?)" in _error(make_grid(learner=5))
-    message = _error(make_grid(base={"cbr": {"max_case": 3}}))
-    assert "unknown key 'base.cbr.max_case' (did you mean 'max_cases'?)" in message
+    message = _error(make_grid(base={"learner": {"max_case": 3}}))
+    assert "unknown key 'base.learner.max_case' (did you mean 'max_cases'?)" in message
 
 
 def test_time_limit_given_twice(make_grid: Callable[..., Path]) -> None:
@@ -113,19 +114,21 @@ def test_generator_spec_worlds(make_grid: Callable[..., Path]) -> None:
 
 def test_extra_factor_columns_are_dotted_paths(make_grid: Callable[..., Path]) -> None:
     grid = load_grid(
-        make_grid(factors={"cbr.temperature": [0.1, 0.5], "ranges.goal_gain": [[0.5, 2.0]]})
+        make_grid(factors={"learner.temperature": [0.1, 0.5], "ranges.goal_gain": [[0.5, 2.0]]})
     )
-    assert grid.extra_columns == ("cbr.temperature", "ranges.goal_gain")
+    assert grid.extra_columns == ("learner.temperature", "ranges.goal_gain")
     assert grid.cell_labels(grid.cells[1])["ranges.goal_gain"] == "[0.5,2.0]"
-    assert column_name("cbr.max_case_size") == "max_case_size"
+    assert column_name("learner.max_case_size") == "max_case_size"
     assert "version" not in set(leaf_paths()) and "robot.sonar.count" in set(leaf_paths())
 
 
 def test_seeds_follow_identity_not_position(make_grid: Callable[..., Path]) -> None:
-    small = load_grid(make_grid("a.yaml", factors={"cbr.max_cases": [5, 10]}))
-    large = load_grid(make_grid("b.yaml", factors={"cbr.max_cases": [3, 5, 10]}))
-    seeds_small = {c.config.cbr.max_cases: [c.seed(7, k) for k in range(3)] for c in small.cells}
-    seeds_large = {c.config.cbr.max_cases: [c.seed(7, k) for k in range(3)] for c in large.cells}
+    small = load_grid(make_grid("a.yaml", factors={"learner.max_cases": [5, 10]}))
+    large = load_grid(make_grid("b.yaml", factors={"learner.max_cases": [3, 5, 10]}))
+    seeds_small = {c.config.learner.max_cases: [c.seed(7, k) for k in range(3)]
+                   for c in small.cells}
+    seeds_large = {c.config.learner.max_cases: [c.seed(7, k) for k in range(3)]
+                   for c in large.cells}
     assert seeds_small[5] == seeds_large[5] and seeds_small[10] == seeds_large[10]
     all_seeds = [s for seeds in seeds_large.values() for s in seeds]
     assert len(set(all_seeds)) == len(all_seeds)
@@ -139,9 +142,9 @@ def test_seeds_follow_identity_not_position(make_grid: Callable[..., Path]) -> N
 def test_identity_and_diff(make_grid: Callable[..., Path]) -> None:
     a = load_grid(make_grid("a.yaml"))
     assert load_grid(make_grid("a2.yaml")).sha256 == a.sha256
-    b = load_grid(make_grid("b.yaml", learners=4, factors={"cbr.max_cases": [5, 20]}))
+    b = load_grid(make_grid("b.yaml", learners=4, factors={"learner.max_cases": [5, 20]}))
     assert b.sha256 != a.sha256
-    assert identity_diff(a.identity(), b.identity()) == ["factors.cbr.max_cases", "learners"]
+    assert identity_diff(a.identity(), b.identity()) == ["factors.learner.max_cases", "learners"]
     c = load_grid(make_grid("c.yaml", time_limit=41))
     assert identity_diff(a.identity(), c.identity()) == ["base.trial.time_limit"]
 

@@ -69,10 +69,10 @@ def test_bad_world_specs_are_refused(
 @pytest.mark.parametrize(
     ("factors", "fragment"),
     [
-        ({"cbr.max_cases": [True, 2]}, "level True: cbr.max_cases: expected a number"),
-        ({"cbr.temperature": [2, False]}, "expected a number, got a boolean"),
-        ({"cbr.temperature": [float("inf")]}, "level inf: cbr.temperature"),
-        ({"cbr.alpha": [float("nan")]}, "cbr.alpha: Input should be a finite number"),
+        ({"learner.max_cases": [True, 2]}, "level True: learner.max_cases: expected a number"),
+        ({"learner.temperature": [2, False]}, "expected a number, got a boolean"),
+        ({"learner.temperature": [float("inf")]}, "level inf: learner.temperature"),
+        ({"learner.alpha": [float("nan")]}, "learner.alpha: Input should be a finite number"),
         ({"ranges.goal_gain": [[True, 2]]}, "expected a number"),
         ({"trial.goal_tolerance": [1e9]}, "trial.goal_tolerance"),
     ],
@@ -105,7 +105,7 @@ def test_a_grid_of_a_million_cells_is_refused_before_anything_is_built(
 ) -> None:
     levels = [round(0.01 * (i + 1), 3) for i in range(1000)]
     grid = generated()
-    grid["factors"] = {"cbr.temperature": levels, "cbr.alpha": levels}
+    grid["factors"] = {"learner.temperature": levels, "learner.alpha": levels}
     line = one_line_error(
         invoke(grid_file(grid), "--out", tmp_path / "o"),
         "1,000,000 cells (worlds × factor levels), more than the limit of 10,000",

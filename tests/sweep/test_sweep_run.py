@@ -12,8 +12,8 @@ import pytest
 from sweep_helpers import TINY_GRID, ProgressLog, assert_same_results, numeric_rows
 
 from sins.agent.trials import TRIAL_COLUMNS, iter_trials
+from sins.cbr.learner import SinsLearner
 from sins.cbr.library import load_library
-from sins.cbr.tuner import SinsTuner
 from sins.errors import InputError
 from sins.sweep import SweepProgress, SweepSummary, load_grid, run_sweep
 
@@ -33,7 +33,7 @@ def test_outputs(reference: Reference) -> None:
     keys = list(zip(trials["cell"], trials["learner"], trials["experience"], strict=True))
     assert keys == sorted(keys)
     assert (trials["trial"] == trials["experience"]).all()
-    assert set(trials["max_cases"]) == {5, 10} and (trials["mode"] == "learning").all()
+    assert set(trials["max_cases"]) == {5, 10} and (trials["mode"] == "sins").all()
     # Each learner has its own seed; its trials share it.
     assert trials.groupby(["cell", "learner"])["seed"].nunique().eq(1).all()
     assert trials["seed"].nunique() == 6
@@ -74,9 +74,9 @@ def test_a_learner_is_its_seed_replayed(reference: Reference) -> None:
     grid = load_grid(grid_path)
     cell = grid.cells[1]
     rows = [r for r in numeric_rows(out / "trials.csv") if r["cell"] == "1" and r["learner"] == "2"]
-    tuner = SinsTuner(cell.config)
+    learner = SinsLearner(cell.config)
     seed = int(rows[0]["seed"])
-    replay = iter_trials(cell.world.world, cell.config, tuner, trials=3, seed=seed)
+    replay = iter_trials(cell.world.world, cell.config, learner, trials=3, seed=seed)
     assert [str(round(r.result.time, 6)) for r in replay] == [r["time"] for r in rows]
 
 
@@ -137,8 +137,9 @@ def test_different_grid_into_same_out_is_refused(
 ) -> None:
     _, ref_out, _ = reference
     before = (ref_out / "trials.csv").read_bytes()
-    other = make_grid(factors={"cbr.max_cases": [5, 20]})
-    with pytest.raises(InputError, match=r"different grid \(differs in: factors.cbr.max_cases\)"):
+    other = make_grid(factors={"learner.max_cases": [5, 20]})
+    differs = r"different grid \(differs in: factors.learner.max_cases\)"
+    with pytest.raises(InputError, match=differs):
         run_sweep(other, ref_out, workers=1, scheduler=None, save_libraries=False, progress=None)
     assert (ref_out / "trials.csv").read_bytes() == before
 
@@ -192,15 +193,15 @@ def test_extra_factor_columns_and_analysis_reads_them(
 ) -> None:
     from sins.analysis.data import describe_study, load_trials
 
-    grid = make_grid(factors={"cbr.temperature": [0.1, 1.0]}, learners=2, trials=3)
+    grid = make_grid(factors={"learner.temperature": [0.1, 1.0]}, learners=2, trials=3)
     out = tmp_path / "temp"
     run_sweep(grid, out, workers=1, scheduler=None, save_libraries=False, progress=None)
     trials = pd.read_csv(out / "trials.csv")
-    assert trials.columns[-2:].tolist() == ["cbr.temperature", "wall_time"]
+    assert trials.columns[-2:].tolist() == ["learner.temperature", "wall_time"]
     cells = pd.read_csv(out / "cells.csv")
-    assert "cbr.temperature" in cells.columns
+    assert "learner.temperature" in cells.columns
     study = describe_study(load_trials(out), out / "trials.csv")
-    assert study.factor_names == ["cbr.temperature"]
+    assert study.factor_names == ["learner.temperature"]
     assert study.n_learners == 4
 
 

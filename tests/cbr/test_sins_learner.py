@@ -1,9 +1,12 @@
-"""``SinsTuner``: paper Algorithm 1 over a scripted fake ``Body``, checked cycle by cycle
+"""``SinsLearner``: paper Algorithm 1 over a scripted fake ``Body``, checked cycle by cycle
 against hand-worked numbers, then determinism and experience on a tiny simulated world.
 
 The fake body replays scripted poses (it ignores the commanded velocity), ``dt = 0.1``,
 ``v_max = 0.5``; with the default ``control_interval = 1`` a CBR cycle runs every ten
 steps. The goal is far along +x, so a step of 0.05 m in +x is full speed towards it.
+The learner is driven as the trial loop drives it (:class:`Loop`: the bookkeeping of
+``sins.agent.trial.TrialRun``, with the learner's random stream given directly), and
+once by ``TrialRun`` itself.
 """
 
 from __future__ import annotations
@@ -16,11 +19,16 @@ import numpy as np
 import pytest
 
 from sins.agent.body import Body, Percept
+from sins.agent.intervals import IntervalBook
+from sins.agent.navigator import Navigator
 from sins.agent.params import SchemaParams
+from sins.agent.perception import Perceiver
+from sins.agent.trial import TrialRun
 from sins.agent.trials import iter_trials
+from sins.cbr.learner import SinsLearner
 from sins.cbr.library import CaseLibrary, LibraryShape, library_bytes
+from sins.cbr.settings import SinsSettings
 from sins.cbr.trace import CycleRecord
-from sins.cbr.tuner import SinsTuner
 from sins.config import SinsConfig, TrialConfig, resolve_preset
 from sins.sim.world import World
 
@@ -100,20 +108,49 @@ def script(percept: PerceptFactory, intervals: Sequence[Interval]) -> list[Perce
     return out
 
 
-def start(tuner: SinsTuner, body: ScriptedBody, seed: int = SEED) -> SchemaParams:
-    return tuner.begin_trial(GOAL, body, np.random.default_rng(seed))
+class Loop:
+    """The trial loop's bookkeeping of control intervals (``TrialRun``'s, with
+    :class:`~sins.agent.intervals.IntervalBook`) over a scripted body: the first percept
+    begins the trial and is counted, not added; every later one is added, and the one
+    that closes an interval hands it to the learner (``end_interval``)."""
 
+    def __init__(self, learner: SinsLearner, percepts: Sequence[Percept]) -> None:
+        self.learner = learner
+        self.body = ScriptedBody(percepts)
+        self.book = IntervalBook(1)
+        self.interval: Perceiver | None = None
+        self.params = SchemaParams()
 
-def drive(tuner: SinsTuner, body: ScriptedBody, cycles: int) -> SchemaParams:
-    """Run the agent loop's sense → observe → act until ``cycles`` more CBR cycles ran;
-    return the parameters installed by the last one."""
-    target = tuner.stats.cycles + cycles
-    params = None
-    while tuner.stats.cycles < target:
-        params = tuner.observe(body.sense())
-        body.act(np.zeros(2))
-    assert params is not None
-    return params
+    def start(self, seed: int | np.random.Generator = SEED) -> SchemaParams:
+        """Begin the trial with the learner's stream ``default_rng(seed)`` (or ``seed``,
+        a stream); the gains of its first steps."""
+        first, body, learner = self.body.sense(), self.body, self.learner
+        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        self.params = learner.begin_trial(GOAL, first, body.v_max, rng)
+        assert learner.intervals is not None
+        self.interval = self.book.begin(0, learner.intervals, body.v_max, body.dt, first, GOAL)
+        return self.params
+
+    def observe(self) -> SchemaParams:
+        """One step of the loop: sense, count the percept into the interval (and let the
+        learner decide when it closes one), act; the gains of the step."""
+        percept = self.body.sense()
+        assert self.interval is not None, "start() first"
+        if self.book.step_one(percept):
+            self.params = self.learner.end_interval(self.interval, percept)
+            self.book.close(0, percept)
+        self.body.act(np.zeros(2))
+        return self.params
+
+    def drive(self, cycles: int) -> SchemaParams:
+        """Run the loop until ``cycles`` more CBR cycles ran; return the parameters
+        installed by the last one."""
+        target = self.learner.stats.cycles + cycles
+        params = None
+        while self.learner.stats.cycles < target:
+            params = self.observe()
+        assert params is not None
+        return params
 
 
 def physical(unit: Sequence[float]) -> tuple[float, float, float, float]:
@@ -147,10 +184,11 @@ def sm(env: Sequence[np.ndarray], case: Sequence[np.ndarray], p: int) -> float:
     return total
 
 
-def make_config(**cbr: Any) -> SinsConfig:
-    """The ``paper`` configuration (the rules these hand-worked cycles pin), with ``cbr``
-    overrides."""
-    return SinsConfig.model_validate(resolve_preset({"preset": "paper", "cbr": cbr}, "test"))
+def make_config(**settings: Any) -> SinsConfig:
+    """The ``paper`` configuration (the rules these hand-worked cycles pin), with overrides
+    of its learner's ``settings``."""
+    config = resolve_preset({"preset": "paper", "learner": settings}, "test")
+    return SinsConfig.model_validate(config)
 
 
 def assoc(inputs: Sequence[float], outputs: Sequence[float]) -> np.ndarray:
@@ -178,17 +216,49 @@ def test_scripted_body_implements_the_protocol(percept: PerceptFactory) -> None:
     assert isinstance(ScriptedBody(script(percept, [FIRST])), Body)
 
 
+def test_the_trial_loop_drives_the_learner_as_the_loop_here_does(
+    percept: PerceptFactory,
+) -> None:
+    """``TrialRun`` over the scripted body hands the learner the intervals :class:`Loop`
+    hands it (the learner's stream is the second child of the trial's)."""
+    steps = script(percept, [FIRST, GOOD, BAD, GOOD, BAD, Interval(dx=0.0)])
+    config = make_config(adaptation="select-best", exploration="trial")
+    cycles = 6
+    learners = [SinsLearner(config), SinsLearner(config)]
+    traces: list[list[CycleRecord]] = [[], []]
+    for learner, trace in zip(learners, traces, strict=True):
+        learner.on_cycle = trace.append
+    loop = Loop(learners[0], steps)
+    loop.start(np.random.default_rng(SEED).spawn(2)[1])
+    by_loop = [loop.observe() for _ in range(10 * cycles + 1)]
+    body = ScriptedBody(steps)
+    navigator = Navigator(config.navigator, V_MAX, np.random.default_rng(0), dt=DT)
+    trial = TrialRun(
+        body, GOAL, navigator, learners[1], time_limit=100.0, goal_tolerance=0.5,
+        safety_margin=0.15,
+    )
+    trial.begin(np.random.default_rng(SEED))
+    by_trial = []
+    for _ in range(10 * cycles + 1):
+        trial.step()
+        by_trial.append(trial.params)
+    assert learners[0].stats == learners[1].stats and learners[0].stats.cycles == cycles
+    assert learners[0].stats.explored >= 1 and learners[0].stats.created >= 1
+    assert by_loop == by_trial
+    assert traces[0] == traces[1]
+    assert library_bytes(learners[0].library) == library_bytes(learners[1].library)
+
+
 def test_first_cycle_creates_a_case_of_two_associations(percept: PerceptFactory) -> None:
-    tuner = SinsTuner(make_config())
-    body = ScriptedBody(script(percept, [FIRST]))
-    assert_params(start(tuner, body), INITIAL)
+    learner = SinsLearner(make_config())
+    loop = Loop(learner, script(percept, [FIRST]))
+    assert_params(loop.start(), INITIAL)
     # the nine steps before the interval ends keep the initial parameters
     for _ in range(10):
-        assert_params(tuner.observe(body.sense()), INITIAL)
-        body.act(np.zeros(2))
-    assert tuner.stats.cycles == 0
-    params = tuner.observe(body.sense())  # step 10: the interval's end
-    lib = tuner.library
+        assert_params(loop.observe(), INITIAL)
+    assert learner.stats.cycles == 0
+    params = loop.observe()  # step 10: the interval's end
+    lib = learner.library
     r = random_outputs()
     assert lib.n_cases == 1
     assert lib.lengths[0] == 2
@@ -197,17 +267,17 @@ def test_first_cycle_creates_a_case_of_two_associations(percept: PerceptFactory)
     assert_params(params, r)  # C(1)'s outputs are installed
     assert (lib.match_used[0], lib.match_mean[0], lib.match_var[0]) == (1, 0.0, 0.0)
     assert lib.pred_used[0] == 0
-    assert tuner.stats.created == 1
-    assert tuner.stats.reinforced == tuner.stats.explored == 0
+    assert learner.stats.created == 1
+    assert learner.stats.reinforced == learner.stats.explored == 0
 
 
 def test_good_outcome_reinforces_and_extends_before_retrieval(percept: PerceptFactory) -> None:
-    tuner = SinsTuner(make_config())
-    body = ScriptedBody(script(percept, [FIRST, GOOD]))
-    start(tuner, body)
-    drive(tuner, body, 1)
-    params = drive(tuner, body, 1)
-    lib = tuner.library
+    learner = SinsLearner(make_config())
+    loop = Loop(learner, script(percept, [FIRST, GOOD]))
+    loop.start()
+    loop.drive(1)
+    params = loop.drive(1)
+    lib = learner.library
     r = random_outputs()
     e0 = assoc([0.5, 0.8, 0.8, 0.9], r)  # interval 2 under C(1)'s outputs
     # reinforce with q = 1, λ = 0.9:
@@ -240,16 +310,16 @@ def test_good_outcome_reinforces_and_extends_before_retrieval(percept: PerceptFa
     assert lib.match_mean[0] == pytest.approx(sm1 / 2, abs=1e-12)
     assert lib.match_var[0] == pytest.approx(sm1**2 / 2, abs=1e-12)
     assert_params(params, r)  # C(2)'s outputs (= r) installed
-    assert tuner.stats.good == 1 and tuner.stats.reinforced == 1 and tuner.stats.extended == 1
+    assert learner.stats.good == 1 and learner.stats.reinforced == 1 and learner.stats.extended == 1
 
 
 def test_bad_outcome_explores_the_installed_outputs(percept: PerceptFactory) -> None:
-    tuner = SinsTuner(make_config(adaptation="select-best"))
-    body = ScriptedBody(script(percept, [FIRST, GOOD, BAD]))
-    start(tuner, body)
-    drive(tuner, body, 2)
-    params = drive(tuner, body, 1)
-    lib = tuner.library
+    learner = SinsLearner(make_config(adaptation="select-best"))
+    loop = Loop(learner, script(percept, [FIRST, GOOD, BAD]))
+    loop.start()
+    loop.drive(2)
+    params = loop.drive(1)
+    lib = learner.library
     r = random_outputs()
     c1 = assoc([0.3625, 0.91, 0.91, 0.955], r)
     # ρ = 0.7. The used bins' reward: 0.59 + 0.3 · (0.3 − 0.59) = 0.503, still the best,
@@ -265,7 +335,7 @@ def test_bad_outcome_explores_the_installed_outputs(percept: PerceptFactory) -> 
     bins = np.floor(r * 8).astype(int)
     np.testing.assert_allclose(lib.rewards[0, 0, np.arange(4), bins], 0.503, rtol=0, atol=1e-12)
     assert lib.pred_used[0] == 1  # a bad outcome judges no prediction
-    assert tuner.stats.bad == 1 and tuner.stats.explored == 1
+    assert learner.stats.bad == 1 and learner.stats.explored == 1
     # Then retrieval: E = [e, e, A] with e = [0.5, 0.8, 0.8, 0.9 | r]; the best position
     # p = 2 scores (2 · 0.04613125 + |r − C_out(2)|²)/3 ≥ 0.03075, worse than
     # mean + sd = sm1/2 + sm1/√2 ≈ 0.02784 of the case's two matches → a new case.
@@ -274,7 +344,7 @@ def test_bad_outcome_explores_the_installed_outputs(percept: PerceptFactory) -> 
     sm1 = 0.023065625
     best = min(sm([e, e, A], case, p) for p in range(3))
     assert best > sm1 / 2 + sm1 / np.sqrt(2)
-    assert lib.n_cases == 2 and tuner.stats.created == 2
+    assert lib.n_cases == 2 and learner.stats.created == 2
     np.testing.assert_allclose(lib.cases[1, 0], e, rtol=0, atol=1e-12)
     np.testing.assert_allclose(lib.cases[1, 1, :J], e[:J], rtol=0, atol=1e-12)
     assert_params(params, lib.cases[1, 1, J:])
@@ -290,32 +360,17 @@ def test_explore_starts_from_the_installed_position_not_the_matched_one(
     #   C_out(2) = 0.3 · [0.5, 0.5, 0.5, 0.1] + 0.7 · 0.8125
     lib = seeded(max_cases=1, used=1, mean=0.0, var=0.0)
     lib.rewards[0, 0, :, 6] = 0.9
-    tuner = SinsTuner(make_config(max_cases=1, adaptation="select-best"), lib)
-    body = ScriptedBody(script(percept, [FIRST, BAD]))
-    start(tuner, body)
-    assert_params(drive(tuner, body, 1), [0.5, 0.5, 0.5, 0.1])
-    drive(tuner, body, 1)
-    assert tuner.stats.explored == 1
+    learner = SinsLearner(make_config(max_cases=1, adaptation="select-best"), lib)
+    loop = Loop(learner, script(percept, [FIRST, BAD]))
+    loop.start()
+    assert_params(loop.drive(1), [0.5, 0.5, 0.5, 0.1])
+    loop.drive(1)
+    assert learner.stats.explored == 1
     np.testing.assert_allclose(
         lib.cases[0, 2, J:], [0.71875, 0.71875, 0.71875, 0.59875], rtol=0, atol=1e-12
     )
     np.testing.assert_array_equal(lib.cases[0, 1, J:], INITIAL)
     np.testing.assert_allclose(lib.rewards[0, 0, np.arange(4), [4, 4, 4, 0]], 0.44, atol=1e-12)
-
-
-def test_reward_scope_position_keeps_one_table_per_position(percept: PerceptFactory) -> None:
-    tuner = SinsTuner(make_config(reward_scope="position"))
-    body = ScriptedBody(script(percept, [FIRST, GOOD]))
-    start(tuner, body)
-    drive(tuner, body, 2)
-    rewards = tuner.library.rewards[0]  # (S, K, bins)
-    bins = np.floor(random_outputs() * 8).astype(int)
-    expected = np.full((4, 8), 0.5)
-    expected[np.arange(4), bins] = 0.59
-    np.testing.assert_allclose(rewards[1], expected, rtol=0, atol=1e-12)  # the slot of q = 1
-    np.testing.assert_allclose(rewards[2], expected, rtol=0, atol=1e-12)  # copied on extension
-    np.testing.assert_array_equal(rewards[0], 0.5)
-    np.testing.assert_array_equal(rewards[3:], 0.5)
 
 
 # ------------------------------------------------------------------ create, or not
@@ -325,7 +380,8 @@ def seeded(max_cases: int, used: int, mean: float, var: float) -> CaseLibrary:
     """One case whose best position against E = [A] is p = 1 with SM = 0.2²/2 = 0.02:
     SM(p) = |A − C(p)|²/(p + 1) = 3.0625, 0.02, 0.16/3."""
     config = make_config(max_cases=max_cases)
-    lib = CaseLibrary(LibraryShape.from_config(config.cbr, config.ranges))
+    assert isinstance(config.learner, SinsSettings)
+    lib = CaseLibrary(LibraryShape.from_config(config.learner, config.ranges))
     lib.add_case(
         np.array(
             [
@@ -339,17 +395,17 @@ def seeded(max_cases: int, used: int, mean: float, var: float) -> CaseLibrary:
     return lib
 
 
-def one_cycle(percept: PerceptFactory, lib: CaseLibrary) -> tuple[SinsTuner, SchemaParams]:
-    tuner = SinsTuner(make_config(max_cases=lib.shape.max_cases), lib)
-    body = ScriptedBody(script(percept, [FIRST]))
-    start(tuner, body)
-    return tuner, drive(tuner, body, 1)
+def one_cycle(percept: PerceptFactory, lib: CaseLibrary) -> tuple[SinsLearner, SchemaParams]:
+    learner = SinsLearner(make_config(max_cases=lib.shape.max_cases), lib)
+    loop = Loop(learner, script(percept, [FIRST]))
+    loop.start()
+    return learner, loop.drive(1)
 
 
 def test_match_worse_than_mean_plus_sd_creates_a_case(percept: PerceptFactory) -> None:
     # mean 0.01, sd 0.005: threshold 0.015 < SM 0.02
-    tuner, params = one_cycle(percept, seeded(max_cases=5, used=2, mean=0.01, var=0.000025))
-    lib = tuner.library
+    learner, params = one_cycle(percept, seeded(max_cases=5, used=2, mean=0.01, var=0.000025))
+    lib = learner.library
     assert lib.n_cases == 2
     assert lib.lengths[1] == 2
     np.testing.assert_allclose(lib.cases[1, 0], A, rtol=0, atol=1e-12)
@@ -360,8 +416,8 @@ def test_match_worse_than_mean_plus_sd_creates_a_case(percept: PerceptFactory) -
 
 def test_match_within_mean_plus_sd_reuses_the_case(percept: PerceptFactory) -> None:
     # mean 0.015, sd 0.01: threshold 0.025 > SM 0.02
-    tuner, params = one_cycle(percept, seeded(max_cases=5, used=2, mean=0.015, var=0.0001))
-    lib = tuner.library
+    learner, params = one_cycle(percept, seeded(max_cases=5, used=2, mean=0.015, var=0.0001))
+    lib = learner.library
     assert lib.n_cases == 1
     # mean' = (2·0.015 + 0.02)/3 = 1/60
     # var'  = ½·0.0001 + (1/60 − 0.015)² + (0.02 − 1/60)²/2 = 0.00005 + 1/360000 + 1/180000
@@ -374,82 +430,71 @@ def test_match_within_mean_plus_sd_reuses_the_case(percept: PerceptFactory) -> N
 
 
 def test_one_past_match_is_never_poor(percept: PerceptFactory) -> None:
-    tuner, params = one_cycle(percept, seeded(max_cases=5, used=1, mean=0.0, var=0.0))
-    assert tuner.library.n_cases == 1
+    learner, params = one_cycle(percept, seeded(max_cases=5, used=1, mean=0.0, var=0.0))
+    assert learner.library.n_cases == 1
     assert_params(params, [0.5, 0.5, 0.5, 0.1])
 
 
 def test_full_library_never_creates(percept: PerceptFactory) -> None:
-    tuner, params = one_cycle(percept, seeded(max_cases=1, used=2, mean=0.01, var=0.000025))
-    lib = tuner.library
+    learner, params = one_cycle(percept, seeded(max_cases=1, used=2, mean=0.01, var=0.000025))
+    lib = learner.library
     assert lib.full and lib.n_cases == 1
-    assert tuner.stats.created == 0
+    assert learner.stats.created == 0
     assert lib.match_used[0] == 3  # the poor match is used, and counted
     assert_params(params, [0.5, 0.5, 0.5, 0.1])
 
 
-# ------------------------------------------------------------------ reward modes, motion
+# ------------------------------------------------------------------ reward modes, outcome
 
 
-def bad_run(percept: PerceptFactory, intervals: Sequence[Interval], **cbr: Any) -> SinsTuner:
-    tuner = SinsTuner(make_config(**cbr))
-    body = ScriptedBody(script(percept, intervals))
-    start(tuner, body)
-    drive(tuner, body, len(intervals))
-    return tuner
+def bad_run(percept: PerceptFactory, intervals: Sequence[Interval], **settings: Any) -> SinsLearner:
+    learner = SinsLearner(make_config(**settings))
+    loop = Loop(learner, script(percept, intervals))
+    loop.start()
+    loop.drive(len(intervals))
+    return learner
 
 
 def test_without_external_reward_nothing_is_ever_explored(percept: PerceptFactory) -> None:
     script_ = [FIRST, BAD, BAD, Interval(dx=0.0, bumps=2), Interval(dx=-0.05, bumps=1)]
     external = bad_run(percept, script_)
     assert external.stats.explored >= 1  # the same script does explore with reward
-    tuner = bad_run(percept, script_, reward="none")
-    assert tuner.stats.explored == 0 and tuner.stats.bad == 0
-    assert tuner.stats.reinforced == 4  # every interval after the first counts as good
-    n = tuner.library.n_cases
-    np.testing.assert_array_equal(tuner.library.rewards[:n], 0.5)  # no reward, no table
+    learner = bad_run(percept, script_, reward="none")
+    assert learner.stats.explored == 0 and learner.stats.bad == 0
+    assert learner.stats.reinforced == 4  # every interval after the first counts as good
+    n = learner.library.n_cases
+    np.testing.assert_array_equal(learner.library.rewards[:n], 0.5)  # no reward, no table
 
 
-def test_motion_towards_goal_judges_dithering_bad_and_speed_judges_it_good(
-    percept: PerceptFactory,
-) -> None:
+def test_motion_towards_goal_judges_dithering_bad(percept: PerceptFactory) -> None:
     dither = Interval(dx=0.0, dy=0.05, dither=True)  # full speed, no progress
     towards = bad_run(percept, [FIRST, dither])
     assert (towards.stats.good, towards.stats.bad) == (0, 1)
-    speed = bad_run(percept, [FIRST, dither], motion="speed")
-    assert (speed.stats.good, speed.stats.bad) == (1, 0)
 
 
-@pytest.mark.parametrize(
-    ("earned", "mode", "good"),
-    [
-        (0.9, "threshold", True),  # ρ = 0.2 ≤ 0.5
-        (0.9, "expected", False),  # reward 0.8 < 0.9 earned by those values here
-        (0.7, "expected", True),  # reward 0.8 ≥ 0.7
-    ],
-)
-def test_good_outcome_modes(percept: PerceptFactory, earned: float, mode: str, good: bool) -> None:
+def test_a_good_outcome_is_the_threshold_whatever_the_table_expects(
+    percept: PerceptFactory,
+) -> None:
     # the seeded case installs [0.5, 0.5, 0.5, 0.1]: bins 4, 4, 4, 0 of 8
     lib = seeded(max_cases=1, used=1, mean=0.0, var=0.0)
-    lib.rewards[0, 0, np.arange(4), [4, 4, 4, 0]] = earned
-    tuner = SinsTuner(make_config(max_cases=1, good_outcome=mode), lib)
-    body = ScriptedBody(script(percept, [FIRST, GOOD]))  # interval 2: ρ = 0.2, no bump
-    start(tuner, body)
-    drive(tuner, body, 2)
-    assert (tuner.stats.good, tuner.stats.bad) == ((1, 0) if good else (0, 1))
+    lib.rewards[0, 0, np.arange(4), [4, 4, 4, 0]] = 0.9  # more than the reward 0.8 earned
+    learner = SinsLearner(make_config(max_cases=1), lib)
+    loop = Loop(learner, script(percept, [FIRST, GOOD]))  # interval 2: ρ = 0.2, no bump
+    loop.start()
+    loop.drive(2)
+    assert (learner.stats.good, learner.stats.bad) == (1, 0)  # ρ = 0.2 ≤ 0.5
 
 
 def test_begin_trial_restarts_from_the_initial_parameters(percept: PerceptFactory) -> None:
-    tuner = SinsTuner(make_config())
-    body = ScriptedBody(script(percept, [FIRST, GOOD]))
-    start(tuner, body)
-    drive(tuner, body, 2)
-    tuner.end_trial(reached=False)
-    assert tuner.library.experience == 1
-    body = ScriptedBody(script(percept, [FIRST]))
-    assert_params(start(tuner, body), INITIAL)
-    assert tuner.history.length == 0
-    assert tuner.library.n_cases == 1  # the library is carried over
+    learner = SinsLearner(make_config())
+    loop = Loop(learner, script(percept, [FIRST, GOOD]))
+    loop.start()
+    loop.drive(2)
+    learner.end_trial(reached=False)
+    assert learner.library.experience == 1
+    assert_params(Loop(learner, script(percept, [FIRST])).start(), INITIAL)
+    assert learner.history.length == 0
+    assert learner.library.n_cases == 1  # the library is carried over
 
 
 # ------------------------------------------------------------------ simulated learning runs
@@ -457,9 +502,9 @@ def test_begin_trial_restarts_from_the_initial_parameters(percept: PerceptFactor
 
 def learn(world: World, seed: int, trials: int = 3) -> tuple[bytes, list[float]]:
     config = SinsConfig(trial=TrialConfig(time_limit=20.0))  # the default configuration
-    tuner = SinsTuner(config)
-    times = [r.result.time for r in iter_trials(world, config, tuner, trials=trials, seed=seed)]
-    return library_bytes(tuner.library), times
+    learner = SinsLearner(config)
+    times = [r.result.time for r in iter_trials(world, config, learner, trials=trials, seed=seed)]
+    return library_bytes(learner.library), times
 
 
 def test_same_seed_gives_the_same_library_bytes(tiny_world: World) -> None:
@@ -473,11 +518,11 @@ def test_same_seed_gives_the_same_library_bytes(tiny_world: World) -> None:
 
 def test_experience_increments_per_trial(tiny_world: World) -> None:
     config = SinsConfig(trial=TrialConfig(time_limit=5.0))
-    tuner = SinsTuner(config)
-    tuner.library.experience = 7  # as if loaded from a library with 7 trials
-    records = list(iter_trials(tiny_world, config, tuner, trials=3, seed=1, experience_start=7))
+    learner = SinsLearner(config)
+    learner.library.experience = 7  # as if loaded from a library with 7 trials
+    records = list(iter_trials(tiny_world, config, learner, trials=3, seed=1, experience_start=7))
     assert [r.experience for r in records] == [8, 9, 10]
-    assert tuner.library.experience == 10
+    assert learner.library.experience == 10
     assert all(r.n_cases >= 1 for r in records)
     assert [r.n_cases for r in records] == sorted(r.n_cases for r in records)
 
@@ -491,36 +536,36 @@ def test_trial_exploration_installs_the_explored_outputs_and_keeps_the_case(
     # As test_bad_outcome_explores_the_installed_outputs, with exploration: trial. The
     # explored outputs 0.3·r + 0.7·centre(r) are installed for the next interval, but
     # the case's C(2) keeps r until they have proved good.
-    tuner = SinsTuner(make_config(adaptation="select-best", exploration="trial"))
-    body = ScriptedBody(script(percept, [FIRST, GOOD, BAD, GOOD]))
-    start(tuner, body)
-    drive(tuner, body, 2)
-    params = drive(tuner, body, 1)
-    lib = tuner.library
+    learner = SinsLearner(make_config(adaptation="select-best", exploration="trial"))
+    loop = Loop(learner, script(percept, [FIRST, GOOD, BAD, GOOD]))
+    loop.start()
+    loop.drive(2)
+    params = loop.drive(1)
+    lib = learner.library
     r = random_outputs()
     explored = 0.3 * r + 0.7 * (np.floor(r * 8) + 0.5) / 8
     assert_params(params, explored)
     np.testing.assert_allclose(lib.cases[0, 2, J:], r, rtol=0, atol=1e-12)  # unchanged
-    assert tuner.stats.explored == 1
+    assert learner.stats.explored == 1
     # Interval 4 under the explored outputs is good (ρ = 0.2): they replace C(2)'s, and
     # reinforcement (E(0) carries them) leaves them there.
-    drive(tuner, body, 1)
+    loop.drive(1)
     np.testing.assert_allclose(lib.cases[0, 2, J:], explored, rtol=0, atol=1e-12)
-    assert tuner.stats.good == 2 and tuner.stats.reinforced == 2
+    assert learner.stats.good == 2 and learner.stats.reinforced == 2
 
 
 def test_failed_trial_leaves_the_case_and_explores_again_from_it(
     percept: PerceptFactory,
 ) -> None:
-    tuner = SinsTuner(make_config(adaptation="select-best", exploration="trial"))
-    body = ScriptedBody(script(percept, [FIRST, GOOD, BAD, BAD]))
-    start(tuner, body)
-    drive(tuner, body, 3)
-    params = drive(tuner, body, 1)  # the trial's interval was bad too
-    lib = tuner.library
+    learner = SinsLearner(make_config(adaptation="select-best", exploration="trial"))
+    loop = Loop(learner, script(percept, [FIRST, GOOD, BAD, BAD]))
+    loop.start()
+    loop.drive(3)
+    params = loop.drive(1)  # the trial's interval was bad too
+    lib = learner.library
     r = random_outputs()
     np.testing.assert_allclose(lib.cases[0, 2, J:], r, rtol=0, atol=1e-12)  # still r
-    assert tuner.stats.explored == 2
+    assert learner.stats.explored == 2
     # the new trial starts from C(2) = r again: 0.3·r + 0.7·(some bin centre), ρ = 0.7
     tried = unit(params)
     bins = ((tried - 0.3 * r) / 0.7) * 8 - 0.5
@@ -529,32 +574,33 @@ def test_failed_trial_leaves_the_case_and_explores_again_from_it(
 
 def test_default_reward_prior_is_optimistic(percept: PerceptFactory) -> None:
     config = SinsConfig()
-    assert config.cbr.reward_prior == 1.0 and config.cbr.exploration == "trial"
-    tuner = SinsTuner(config)
-    body = ScriptedBody(script(percept, [FIRST, GOOD]))
-    start(tuner, body)
-    drive(tuner, body, 1)
-    np.testing.assert_array_equal(tuner.library.rewards[0, 0], 1.0)  # a new case's table
-    drive(tuner, body, 1)
+    assert isinstance(config.learner, SinsSettings)
+    assert config.learner.reward_prior == 1.0 and config.learner.exploration == "trial"
+    learner = SinsLearner(config)
+    loop = Loop(learner, script(percept, [FIRST, GOOD]))
+    loop.start()
+    loop.drive(1)
+    np.testing.assert_array_equal(learner.library.rewards[0, 0], 1.0)  # a new case's table
+    loop.drive(1)
     # the bins that held r: 1.0 + 0.3 · ((1 − 0.2) − 1.0) = 0.94
     bins = np.floor(random_outputs() * 8).astype(int)
     expected = np.ones((4, 8))
     expected[np.arange(4), bins] = 0.94
-    np.testing.assert_allclose(tuner.library.rewards[0, 0], expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(learner.library.rewards[0, 0], expected, rtol=0, atol=1e-12)
 
 
 def test_explore_after_waits_for_consecutive_bad_intervals(percept: PerceptFactory) -> None:
     lib = seeded(max_cases=1, used=1, mean=0.0, var=0.0)
-    tuner = SinsTuner(make_config(max_cases=1, adaptation="select-best", explore_after=2), lib)
-    body = ScriptedBody(script(percept, [FIRST, BAD, BAD, GOOD, BAD]))
-    start(tuner, body)
-    drive(tuner, body, 2)  # one bad interval: not yet
-    assert (tuner.stats.bad, tuner.stats.explored) == (1, 0)
+    learner = SinsLearner(make_config(max_cases=1, adaptation="select-best", explore_after=2), lib)
+    loop = Loop(learner, script(percept, [FIRST, BAD, BAD, GOOD, BAD]))
+    loop.start()
+    loop.drive(2)  # one bad interval: not yet
+    assert (learner.stats.bad, learner.stats.explored) == (1, 0)
     np.testing.assert_array_equal(lib.cases[0, 2, J:], [0.5, 0.5, 0.5, 0.1])
-    drive(tuner, body, 1)  # the second in a row: explore
-    assert (tuner.stats.bad, tuner.stats.explored) == (2, 1)
-    drive(tuner, body, 2)  # a good interval resets the count
-    assert (tuner.stats.bad, tuner.stats.explored) == (3, 1)
+    loop.drive(1)  # the second in a row: explore
+    assert (learner.stats.bad, learner.stats.explored) == (2, 1)
+    loop.drive(2)  # a good interval resets the count
+    assert (learner.stats.bad, learner.stats.explored) == (3, 1)
 
 
 def test_commit_better_keeps_a_good_trial_that_earns_less_than_expected(
@@ -569,69 +615,39 @@ def test_commit_better_keeps_a_good_trial_that_earns_less_than_expected(
     for commit, kept in (("better", True), ("good", False)):
         lib = seeded(max_cases=1, used=1, mean=0.0, var=0.0)
         lib.rewards[0, 0] = 1.0
-        tuner = SinsTuner(
+        learner = SinsLearner(
             make_config(max_cases=1, adaptation="select-best", exploration="trial", commit=commit),
             lib,
         )
-        body = ScriptedBody(script(percept, [FIRST, BAD, slow]))
-        start(tuner, body)
-        p = drive(tuner, body, 2)
-        assert tuner.stats.explored == 1
+        loop = Loop(learner, script(percept, [FIRST, BAD, slow]))
+        loop.start()
+        p = loop.drive(2)
+        assert learner.stats.explored == 1
         tried = unit(p)
         own = np.array([0.5, 0.5, 0.5, 0.1])
         assert not np.allclose(tried, own)
-        drive(tuner, body, 1)
-        assert tuner.stats.good == 1
+        loop.drive(1)
+        assert learner.stats.good == 1
         want = own + 0.3 * (tried - own) if kept else tried
         np.testing.assert_allclose(lib.cases[0, 2, J:], want, rtol=0, atol=1e-12)
 
 
-# ------------------------------------------------------------------ escapes (stuck_hold)
+# ------------------------------------------------------------------ stuck
 
 
-def test_outputs_explored_while_stuck_stay_on_trial_for_stuck_hold_intervals(
-    percept: PerceptFactory,
-) -> None:
-    """Stuck after two intervals without progress (``stuck_window: 2``): the outputs
-    explored then stay installed for three intervals and are judged once, by the mean ρ;
-    without a hold every bad interval explores."""
-
-    held = stuck_run(percept, 3)[1]
-    # Cycle 3 (index 2): two intervals without progress, stuck; the case explores.
-    assert [r.action for r in held[2:7]] == ["explore", "none", "none", "explore", "none"]
-    explored = held[2].gains_next
-    assert held[3].gains_used == held[4].gains_used == explored
-    assert held[4].gains_next == explored  # still on trial: nothing retrieved or learned
-    assert held[5].rho == pytest.approx(1.0)  # not one step away from the anchor
-    assert held[5].gains_next != explored
-    plain = stuck_run(percept, 1)[1]
-    assert [r.action for r in plain[2:7]] == ["explore"] * 5
+def test_while_stuck_every_bad_interval_explores(percept: PerceptFactory) -> None:
+    """Stuck after two intervals without progress (``stuck_window: 2``): from then on
+    every bad interval explores new outputs."""
+    records = stuck_run(percept)[1]
+    assert [r.action for r in records[2:7]] == ["explore"] * 5
 
 
-def stuck_run(
-    percept: PerceptFactory, hold: int, table: str = "case", cycles: int = 8
-) -> tuple[SinsTuner, list[CycleRecord]]:
+def stuck_run(percept: PerceptFactory, cycles: int = 8) -> tuple[SinsLearner, list[CycleRecord]]:
     """A full-speed interval, then intervals without moving, ``stuck_window: 2``."""
-    cbr = {"stuck_window": 2, "stuck_hold": hold, "stuck_table": table}
-    body = ScriptedBody(script(percept, [FIRST] + [Interval(dx=0.0)] * cycles))
-    tuner = SinsTuner(SinsConfig.model_validate({"cbr": cbr}))
-    start(tuner, body)
+    learner = SinsLearner(SinsConfig.model_validate({"learner": {"stuck_window": 2}}))
+    loop = Loop(learner, script(percept, [FIRST] + [Interval(dx=0.0)] * cycles))
+    loop.start()
     records: list[CycleRecord] = []
-    tuner.on_cycle = records.append
-    drive(tuner, body, cycles)
-    return tuner, records
-
-
-def test_a_shared_escape_table_takes_the_held_outcomes(percept: PerceptFactory) -> None:
-    """With ``stuck_table: shared`` the hold judged at cycle 6 (mean ρ = 1: no step away)
-    lowers the escape table's bins of the held outputs, and leaves the case's table."""
-    before, _ = stuck_run(percept, 3, "shared", cycles=5)
-    tuner, records = stuck_run(percept, 3, "shared", cycles=6)
-    np.testing.assert_array_equal(before._escape, np.ones((4, 8)))  # nothing judged yet
-    assert records[5].action == "explore" and records[5].rho == pytest.approx(1.0)
-    bins = np.minimum((unit(SchemaParams(*records[5].gains_used)) * 8).astype(int), 7)
-    expected = np.ones((4, 8))
-    expected[np.arange(4), bins] = 1.0 + 0.3 * (0.0 - 1.0)  # R ← R + rate·(r − R), r = 0
-    np.testing.assert_allclose(tuner._escape, expected, atol=1e-9)
-    n = records[5].case
-    np.testing.assert_array_equal(tuner.library.rewards[n], before.library.rewards[n])
+    learner.on_cycle = records.append
+    loop.drive(cycles)
+    return learner, records
