@@ -56,7 +56,8 @@ class ClutterGain:
         return None  # it learns nothing: no memory of places either
 
 
-register(LearnerEntry("clutter", ClutterSettings, f"{__name__}:ClutterGain", "clutter gain"))
+register(LearnerEntry("clutter", ClutterSettings, f"{__name__}:ClutterGain", "clutter gain",
+                      learns=False))
 
 if __name__ == "__main__":
     world = sys.argv[1] if len(sys.argv) > 1 else "worlds/clutter15.yaml"

@@ -114,6 +114,7 @@ def __getattr__(name: str) -> Any:
         )
         from sins import api
 
+        globals()[name] = api.SinsLearner  # warned once
         return api.SinsLearner
     raise AttributeError(f"module 'sins' has no attribute {name!r}")
 

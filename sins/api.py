@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from sins import learners as _learners
-from sins.agent.contract import Learner
+from sins.agent.contract import Learner as AnyLearner
 from sins.agent.trials import BodyFactory, TrialRow, iter_trials
 from sins.cbr import learner as _sins_learner
 from sins.cbr import library as _library
@@ -166,7 +166,9 @@ FixedGains = _fixed.FixedGains
 ``FixedGains(config=None)``."""
 
 
-def make_learner(config: SinsConfig | None = None, library: CaseLibrary | None = None) -> Learner:
+def make_learner(
+    config: SinsConfig | None = None, library: CaseLibrary | None = None
+) -> AnyLearner:
     """The learner ``config.learner`` names (``kind: sins``, ``momentum``, ``fixed``, or
     any registered learner; :mod:`sins.learners`), new, or from ``library`` (SINS).
 
@@ -184,11 +186,16 @@ def make_learner(config: SinsConfig | None = None, library: CaseLibrary | None =
     return _learners.make_learner(config, library)
 
 
-Agent = Learner
-"""Whatever :func:`run_trials` and ``sins.gym.SinsPolicy`` drive: any learner."""
+Agent = AnyLearner
+"""Whatever :func:`run_trials` and ``sins.gym.SinsPolicy`` drive: any learner
+(:class:`sins.learners.Learner`)."""
+
+Learner = SinsLearner
+"""SINS' learner under its name before the learner contract (``sins.Learner``: deprecated,
+use :data:`SinsLearner`)."""
 
 
-def _learner_config_agrees(agent: Learner, config: SinsConfig) -> None:
+def _learner_config_agrees(agent: AnyLearner, config: SinsConfig) -> None:
     """The run's ``config`` may differ from the learner's own in its trial, robot and
     navigator, not in what shaped the learner (its gains, their ranges, and its settings
     when ``config`` names the same learner)."""

@@ -165,7 +165,11 @@ def _check_out_dir(out: Path) -> None:
 
 
 def _check_previous_results(
-    request: RunRequest, experience: int, same: RunPlan | None, learns: bool
+    request: RunRequest,
+    experience: int,
+    same: RunPlan | None,
+    learns: bool,
+    persists: bool = True,
 ) -> tuple[list[dict[str, Any]], list[str]]:
     """Rows of ``OUT/trials.csv`` this run continues (``[]`` for a new results file), and
     a message for each repair of what a crash left. Call under the run's locks.
@@ -192,11 +196,15 @@ def _check_previous_results(
             return rows, []
     if unfinished is not None and learns and request.library is None:
         n = len(read_trials(csv_path))
+        keep = (
+            f", and {param('library')} FILE.npz keeps a learner that can continue"
+            if persists
+            else ""
+        )
         raise InputError(
             f"{param('out')} {request.out}: holds {n} trial(s) of an interrupted run whose "
-            f"learner lived in memory only (no {param('library')}), so its cases are lost and "
-            f"it cannot continue; {param('fresh')} starts it again, and {param('library')} "
-            "FILE.npz keeps a learner that can continue"
+            f"learner lived in memory only (no {param('library')}), so what it learnt is lost "
+            f"and it cannot continue; {param('fresh')} starts it again{keep}"
         )
     if same is not None and same.finished:
         raise InputError(
@@ -306,6 +314,11 @@ class PreparedRun:
         """Whether the learner carries anything from trial to trial."""
         return entry(self.config.learner.kind).learns
 
+    @property
+    def persists(self) -> bool:
+        """Whether the learner can be saved and continued (``--library``)."""
+        return entry(self.config.learner.kind).persists
+
     def trials_done(self) -> int:
         """Trials of this run in ``OUT/trials.csv`` now (after an interruption: what the
         same command continues from; ``0`` if the file cannot be read)."""
@@ -387,7 +400,9 @@ def prepare_run(
             f"{found.label} neither loads nor saves a case library: drop {library}"
         )
     if request.trace is not None and config.learner.kind != "sins":
-        raise InputError(f"{found.label} has no case-based learning cycles to {trace}")
+        raise InputError(
+            f"{trace} records SINS' learning cycles; the {found.kind} learner has none"
+        )
     if request.trace is not None:
         if request.trace.suffix.lower() != ".csv":
             raise InputError(f"{trace} {request.trace}: the trace is written as a .csv file")
@@ -440,7 +455,9 @@ def prepare_run(
         same = _same_command_plan(request, config)
         unfinished = same if same is not None and not same.finished else None
         learns = found.learns
-        previous, fixed = _check_previous_results(request, experience, same, learns)
+        previous, fixed = _check_previous_results(
+            request, experience, same, learns, found.persists
+        )
         repairs += fixed
         now = experience if learns else len(previous)
         start, done = _trials_left(request, now, unfinished)

@@ -70,7 +70,7 @@ def test_trace_is_refused_for_fixed_gains_and_odd_names(
             "--trace",
             tmp_path / "t.csv",
         ),
-        "fixed gains has no case-based learning cycles to --trace",
+        "--trace records SINS' learning cycles; the fixed learner has none",
     )
     one_line_error(
         invoke("run", tiny_world_file, "--out", tmp_path / "o", "--trace", tmp_path / "t.txt"),

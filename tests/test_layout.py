@@ -13,10 +13,11 @@ import sins
 
 ROOT = Path(sins.__file__).parent
 
-ROLES = frozenset({"learner", "settings", "plots", "report", "verdicts", "summary"})
+ROLES = frozenset({"learner", "settings", "plots", "report", "verdicts", "summary", "upgrade"})
 """Names that mean the same role in every package holding one (a learner package's
 ``learner`` and ``settings``; a package's ``plots``, ``report``, ``verdicts``,
-``summary``); ``sins/cli/NAME.py`` is the command ``sins NAME``, over the library."""
+``summary``, and the ``upgrade`` of its older files); ``sins/cli/NAME.py`` is the command
+``sins NAME``, over the library."""
 
 TOP_LEVEL = {"__init__", "api", "errors", "fileio", "filekind", "paper", "resume", "runner"}
 """The loose modules at the top of ``sins/`` (16 before issue 27)."""

@@ -33,10 +33,19 @@ def test_a_signal_lost_in_a_finalizer_is_raised_at_the_next_check() -> None:
 
 
 def test_sigterm_raises_the_commands_own_error() -> None:
-    with StopSignals(lambda: RuntimeError("stopped by SIGTERM")) as signals:
-        with pytest.raises(RuntimeError, match="stopped by SIGTERM"):
+    with pytest.raises(RuntimeError, match="stopped by SIGTERM"):
+        with StopSignals(lambda: RuntimeError("stopped by SIGTERM")):
             os.kill(os.getpid(), signal.SIGTERM)
-        assert isinstance(signals.pending, RuntimeError)
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+
+
+def test_a_signal_lost_after_the_last_check_still_ends_the_command() -> None:
+    with pytest.raises(RuntimeError, match="stopped by SIGTERM"):
+        with StopSignals(lambda: RuntimeError("stopped by SIGTERM")):
+            try:
+                os.kill(os.getpid(), signal.SIGTERM)
+            except RuntimeError:
+                pass  # dropped, as a finalizer drops it
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
 
 

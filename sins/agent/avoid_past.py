@@ -103,7 +103,7 @@ class DeadEnds:
     """``(m,)`` seconds held in each."""
     learning: bool = True
     """Whether the end of a trial updates them (``False`` while the case library that
-    holds them is frozen, ``cbr.memory: frozen``; not stored)."""
+    holds them is frozen, SINS' ``learner.memory: frozen``; not stored)."""
 
 
 @numba.njit(cache=True)

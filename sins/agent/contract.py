@@ -116,7 +116,8 @@ class Learner(Protocol):
 class PersistentLearner(Learner, Protocol):
     """A learner whose state lives in a file between invocations (``sins run
     --library``, ``sins robot --library``): built from it with ``Cls(config, state)``
-    where ``state`` is what :meth:`load` returned."""
+    where ``state`` is what its registry entry's ``state`` function read
+    (:meth:`sins.learners.LearnerEntry.load_state`)."""
 
     def save(self, path: Path) -> None:
         """Write the state to ``path`` atomically."""

@@ -100,9 +100,14 @@ class IntervalBook:
         dt: float,
         start: Percept,
         goal: NDArray[np.float64],
+        *,
+        counted: bool = False,
     ) -> Perceiver:
         """A trial begins in ``row`` with the first percept ``start``, towards ``goal``,
-        for a learner that perceives as ``spec`` asks; returns its perceiver."""
+        for a learner that perceives as ``spec`` asks; returns its perceiver. The loop's
+        first :meth:`step` counts ``start`` (not added: it begins the interval), as a
+        trial's first step sees it; ``counted``: it is counted now instead (an
+        environment whose steps see each percept after the body moved)."""
         perceiver = Perceiver(spec.representation, v_max, dt, spec.obstacle_radius)
         perceiver.reset(start.pose[:2], goal)
         high = spec.representation == "high"
@@ -111,7 +116,7 @@ class IntervalBook:
         self.perceivers[row] = perceiver
         self.high[row] = high
         self.interval[row] = spec.steps(dt)
-        self.observed[row] = 0
+        self.observed[row] = 1 if counted else 0
         self.seen_contacts[row] = start.contacts
         self.active[row] = True
         return perceiver

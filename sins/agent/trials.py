@@ -59,7 +59,7 @@ class TrialRow:
     run --seed SEED`` writes SEED on every row; a sweep writes each learner's own seed).
 
     ``obstacle_gain`` … ``noise_persistence`` are the configuration's ``params``: the
-    fixed gains of a static run, the starting gains of a learner. ``config_digest`` is
+    gains of fixed gains, the starting gains of every other learner. ``config_digest`` is
     :func:`config_digest` of the whole configuration: rows with equal digests ran under
     the same configuration (bookkeeping, never a factor). ``wall_time`` is seconds of
     real time the trial took, the only non-deterministic column.

@@ -53,6 +53,14 @@ FIXED_MODES = frozenset({"fixed", "static"})
 """``mode`` values of trials with fixed gains: the learner's kind, and its name in
 ``trials.csv`` files written before the learner contract."""
 
+LEGACY_MODES = {"learning": "sins", "static": "fixed"}
+"""``mode`` values of files written before the learner contract, and the learner each
+names now (a library continued across the change keeps one learner)."""
+
+LEARNER_COLUMNS = frozenset({"max_cases", "max_case_size", "representation", "adaptation",
+                             "reward"})
+"""Columns of SINS' own settings: empty in the rows of other learners."""
+
 
 @dataclass(frozen=True)
 class Factor:
@@ -157,7 +165,35 @@ def load_trials(results_dir: Path) -> pd.DataFrame:
         ) from None
     if frame.empty:
         raise InputError(f"{path} has a header but no trials; run some trials first")
+    _refuse_truncated(data, path)
     return frame
+
+
+def _refuse_truncated(data: bytes, path: Path) -> None:
+    """A file whose last line is cut short (a copy or a disk that stopped mid-write; sins
+    writes its files whole) is refused as truncated, not read as empty values."""
+    text = data.decode("utf-8", errors="replace")
+    lines = text.splitlines()
+    if len(lines) < 2:
+        return
+    import csv
+
+    fields = len(next(csv.reader([lines[0]])))
+    last = next(csv.reader([lines[-1]]), [])
+    if not text.endswith("\n") or len(last) < fields:
+        raise InputError(
+            f"{path} is truncated: its last row (line {len(lines)}) is incomplete "
+            f"({len(last)} of {fields} columns); restore the file, or rerun what writes it"
+        )
+
+
+def _setting_of_others(trials: pd.DataFrame, name: str) -> bool:
+    """Whether ``name`` is one of SINS' setting columns, empty exactly in the rows of
+    other learners (``mode`` not ``sins``)."""
+    if name not in LEARNER_COLUMNS or "mode" not in trials.columns:
+        return False
+    empty = trials[name].isna().to_numpy()
+    return bool(np.array_equal(empty, (trials["mode"] != "sins").to_numpy()))
 
 
 def _integer_column(frame: pd.DataFrame, name: str, path: Path, minimum: int) -> pd.Series:
@@ -220,6 +256,12 @@ def describe_study(
             f"'experience' and the response '{response}'"
         )
     trials = frame.copy()
+    if "mode" in trials.columns:
+        legacy = trials["mode"].isin(list(LEGACY_MODES))
+        if legacy.any():
+            trials["mode"] = trials["mode"].replace(LEGACY_MODES)
+            notes.add("data", f"{int(legacy.sum())} trial(s) of an older sins name their "
+                      "learner 'learning' or 'static': read as 'sins' and 'fixed'.")
     trials[EXPERIENCE] = _integer_column(trials, EXPERIENCE, path, 1)
     values = pd.to_numeric(trials[response], errors="coerce")
     bad = values.isna() | ~np.isfinite(values) | (values < 0)
@@ -265,6 +307,16 @@ def describe_study(
         if series.isna().all():
             constant[name] = ""
             continue
+        if series.isna().any() and _setting_of_others(trials, name):
+            if series.dropna().nunique() > 1:
+                raise InputError(
+                    f"{path}: '{name}' varies among SINS' trials and is empty in the other "
+                    "learners' (a setting of SINS alone): analyse SINS' rows on their own"
+                )
+            notes.add("data", f"'{name}' is a setting of SINS alone (empty in the trials of "
+                      "the other learners); it is not used as a factor.")
+            constant[name] = series.dropna().iloc[0]
+            continue
         if series.isna().any():
             if name in DOMAIN_FACTORS | RECORDED_GAINS and options.factors is None:
                 # e.g. clutter is blank for hand-made worlds (the world column still says
@@ -272,9 +324,11 @@ def describe_study(
                 notes.add("data", f"'{name}' is empty for {int(series.isna().sum())} trial(s); "
                           "it is not used as a factor.")
                 continue
+            rows = ", ".join(str(int(i) + 2) for i in np.flatnonzero(series.isna())[:5])
             raise InputError(
-                f"{path}: factor column '{name}' has {int(series.isna().sum())} empty value(s); "
-                f"fill them or pass it in ignore"
+                f"{path}: factor column '{name}' has {int(series.isna().sum())} empty value(s) "
+                f"(line(s) {rows}); fill them, or leave the column out of the analysis "
+                "(AnalysisOptions.ignore)"
             )
         kind = _classify(name, series)
         if kind == "numeric":

@@ -195,7 +195,7 @@ class CaseLibrary:
         (one line naming the setting). Pickled objects are refused; nothing in the file
         is executed."""
         if config is None:
-            return load_library(Path(path))
+            return load_library(Path(path), reward_prior=SinsSettings().reward_prior)
         return load_for(Path(path), config)
 
     def save(self, path: str | Path) -> None:
@@ -205,6 +205,8 @@ class CaseLibrary:
 
     def check_shape(self, wanted: LibraryShape) -> None:
         """Refuse to be used where ``wanted`` is the shape (one line naming what differs)."""
+        if self.shape.reward_scope == "position" != wanted.reward_scope:
+            raise InputError(f"the case library {POSITION_TABLES}; start a new one")
         for name in ("representation", "max_cases", "max_case_size", "reward_bins",
                      "reward_scope", "ranges"):
             have, want = getattr(self.shape, name), getattr(wanted, name)
@@ -406,14 +408,20 @@ def _array_limits(shape: LibraryShape) -> dict[str, int]:
 
 
 def _read_library(
-    path: Path, read_shape: Callable[[dict[str, NDArray[Any]]], LibraryShape]
+    path: Path,
+    read_shape: Callable[[dict[str, NDArray[Any]]], LibraryShape],
+    data: bytes | None = None,
 ) -> tuple[dict[str, NDArray[Any]], LibraryShape]:
-    """The scalars, then (bounded by the shape ``read_shape`` finds in them) the arrays."""
-    if not path.exists():
-        raise InputError(f"{path}: no such case library")
-    check_regular_file(path, "a case library (.npz)", MAX_LIBRARY_FILE_BYTES)
+    """The scalars, then (bounded by the shape ``read_shape`` finds in them) the arrays,
+    of the file ``path`` (or of its bytes ``data``, ``path`` naming them in messages)."""
+    if data is None:
+        if not path.exists():
+            raise InputError(f"{path}: no such case library")
+        check_regular_file(path, "a case library (.npz)", MAX_LIBRARY_FILE_BYTES)
+    elif len(data) > MAX_LIBRARY_FILE_BYTES:
+        raise InputError(f"{path}: a case library of more than {MAX_LIBRARY_FILE_BYTES} bytes")
     try:
-        with zipfile.ZipFile(path) as zf:
+        with zipfile.ZipFile(path if data is None else io.BytesIO(data)) as zf:
             arrays = _read_scalars(zf, path)
             shape = read_shape(arrays)
             present = {i.filename.removesuffix(".npy") for i in zf.infolist()}
@@ -453,14 +461,18 @@ INTEGER_ARRAYS = frozenset({"lengths", "match_used", "pred_used"})
 
 
 def load_library(
-    path: Path, shape: LibraryShape | None = None, reward_prior: float = 0.5
+    path: Path,
+    shape: LibraryShape | None = None,
+    reward_prior: float = 0.5,
+    data: bytes | None = None,
 ) -> CaseLibrary:
-    """Load and validate a case library.
+    """Load and validate a case library: the file ``path``, or the ``.npz`` bytes ``data``
+    (``path`` then names them in messages).
 
     With ``shape`` (the run's configuration), a library shaped differently is refused with
     a line saying which setting differs. Every problem is a one-line ``InputError``.
     """
-    arrays, stored = _read_library(path, lambda scalars: _stored_shape(scalars, path))
+    arrays, stored = _read_library(path, lambda scalars: _stored_shape(scalars, path), data)
     version = _integer(arrays, "version", path)
     if version < 2 and any(name.startswith("dead_ends") for name in arrays):
         raise InputError(f"{path}: a version-{version} case library cannot hold dead ends")
@@ -622,7 +634,18 @@ def _meta_int(meta: Any, key: str) -> int:
     return value
 
 
+POSITION_TABLES = (
+    "holds a reward table per case position (reward_scope: position), which configuration "
+    "version 4 removed"
+)
+
+
 def _check_compatible(path: Path, stored: LibraryShape, wanted: LibraryShape) -> None:
+    if stored.reward_scope == "position" != wanted.reward_scope:
+        raise InputError(
+            f"{path}: {POSITION_TABLES}; start a new library ({param('fresh')}), or keep "
+            "running it with sins 0.1"
+        )
     fields = (
         "representation",
         "max_cases",
@@ -654,3 +677,10 @@ def load_for(path: Path, config: SinsConfig) -> CaseLibrary:
     settings = _sins_settings(config)
     shape = LibraryShape.from_config(settings, config.ranges)
     return load_library(path, shape, settings.reward_prior)
+
+
+def library_from_bytes(data: bytes, config: SinsConfig, name: str = "library") -> CaseLibrary:
+    """:func:`load_for` of a library held as ``.npz`` bytes (a sweep's checkpoint)."""
+    settings = _sins_settings(config)
+    shape = LibraryShape.from_config(settings, config.ranges)
+    return load_library(Path(name), shape, settings.reward_prior, data)

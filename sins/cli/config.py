@@ -32,13 +32,27 @@ def config_upgrade(
     every value it meant spelled out, the learner named once (learner: {kind: ...}).
     A switch version 4 removed, set to anything but the behaviour that stayed, is refused
     (nothing is written)."""
+    from sins.config import read_yaml
     from sins.config.upgrade import upgrade_file
     from sins.errors import InputError
+    from sins.sweep.grid import GRID_KEYS
+    from sins.sweep.upgrade import upgrade_grid_file
 
     if not file.is_file():
         raise InputError(f"{file}: no such file" if not file.exists() else f"{file}: not a file")
-    target, version, kind = upgrade_file(file, out)
-    what = "grid version 1" if kind == "grid" else f"configuration version {version}"
+    data = read_yaml(file)
+    if isinstance(data, dict) and GRID_KEYS & set(data):
+        target, done = upgrade_grid_file(file, out)
+        what = "grid version 1" if done else None
+        version = 1
+    else:
+        target, found = upgrade_file(file, out)
+        what = None if found is None else f"configuration version {found}"
+        version = found or 0
+    if what is None:
+        console.print(safe(f"{file}: already of this version: nothing to upgrade"),
+                      highlight=False)
+        return
     kept = "" if out is not None else f" (the original: {target.stem}.v{version}{target.suffix})"
     console.print(safe(f"upgraded {file} from {what}: wrote {target}{kept}"), highlight=False)
 

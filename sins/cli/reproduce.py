@@ -16,7 +16,7 @@ from sins.cli.support import (
     console,
     err_console,
     handle_errors,
-    sigterm_as_interrupt,
+    stop_signals,
     time_elapsed,
 )
 from sins.config import preset_list
@@ -64,7 +64,7 @@ def reproduce_command(
     # --config, --alpha, --out) is one line with no empty bar before it.
     bar = Progress(*columns, console=err_console, transient=False)
     task: TaskID | None = None
-    signals = sigterm_as_interrupt()
+    signals = stop_signals()
 
     def on_progress(p: ReproduceProgress) -> None:
         nonlocal task

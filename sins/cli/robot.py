@@ -21,9 +21,8 @@ from sins.cli.support import (
     err_console,
     handle_errors,
     safe,
-    sigterm_as_interrupt,
-    sigterm_raises,
     sins_typer,
+    stop_signals,
 )
 from sins.config import check_number, preset_list
 from sins.errors import InputError, RunFailure
@@ -223,7 +222,7 @@ def robot(
             status.start()
 
     stopped = "stopped by SIGTERM; robot stopped and returned to Passive"
-    signals = sigterm_raises(lambda: RunFailure(stopped))
+    signals = stop_signals(lambda: RunFailure(stopped))
 
     def on_step(k: int, t: float, distance: float, virtual: int) -> None:
         signals.check()  # a signal whose first raise was lost stops the trial here
@@ -323,7 +322,7 @@ def emulate(
         console.print(f"fault: {f.kind.value} at {f.at:g} s for {f.duration:g} s", highlight=False)
 
     try:
-        with sigterm_as_interrupt() as signals:
+        with stop_signals() as signals:
             while not emu.wait(0.25):
                 signals.check()
         if emu.disconnected:

@@ -270,7 +270,9 @@ def _interrupted_line(prepared: Any) -> str:
     line = f"interrupted after {done} of {asked} trials"
     if not prepared.learns or prepared.request.library is not None:
         return line + ": the same command finishes the run"
-    return line + ": this learner had no --library, so it cannot continue"
+    if prepared.persists:
+        return line + ": this learner had no --library, so it cannot continue"
+    return line + ": this learner kept what it learnt in memory only, so it cannot continue"
 
 
 def summary_lines(summary: Any) -> list[str]:

@@ -211,10 +211,13 @@ class StopSignals:
                 self._previous[signum] = signal.signal(signum, self._received)
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, kind: object, value: object, tb: object) -> None:
         for signum, previous in self._previous.items():
-            signal.signal(signum, previous)
+            # None: a handler installed by C code, which Python cannot put back
+            signal.signal(signum, signal.SIG_DFL if previous is None else previous)
         self._previous.clear()
+        if kind is None:
+            self.check()  # a signal lost after the last check still ends the command
 
     def _received(self, signum: int, frame: FrameType | None) -> None:
         error = KeyboardInterrupt() if signum == signal.SIGINT else self._sigterm()
@@ -229,15 +232,11 @@ class StopSignals:
             raise error
 
 
-def sigterm_raises(error: Callable[[], BaseException]) -> StopSignals:
-    """:class:`StopSignals` with SIGTERM raising ``error()``."""
-    return StopSignals(error)
-
-
-def sigterm_as_interrupt() -> StopSignals:
-    """SIGTERM ends the block like Ctrl-C (``KeyboardInterrupt``): a sweep stops its
-    workers, records that it was interrupted and leaves a directory to resume."""
-    return StopSignals()
+def stop_signals(sigterm: Callable[[], BaseException] | None = None) -> StopSignals:
+    """:class:`StopSignals`: Ctrl-C raises ``KeyboardInterrupt``, SIGTERM ``sigterm()``
+    (default: ``KeyboardInterrupt`` too, so a sweep stops its workers, records that it was
+    interrupted and leaves a directory to resume)."""
+    return StopSignals(sigterm) if sigterm is not None else StopSignals()
 
 
 # ---------------------------------------------------------------- help and usage

@@ -24,7 +24,7 @@ from sins.cli.support import (
     is_debug,
     progress,
     safe,
-    sigterm_as_interrupt,
+    stop_signals,
 )
 from sins.sweep.execute import SweepProgress, SweepSummary
 
@@ -118,7 +118,7 @@ def sweep_command(
     ] = None,
 ) -> None:
     """Run a grid of independent learners (per cell, 5 by default → median); resumable."""
-    with sigterm_as_interrupt() as signals:
+    with stop_signals() as signals:
         _sweep(ctx, grid, out, workers, scheduler, save_libraries, batch, signals.check)
 
 
@@ -163,7 +163,7 @@ def _sweep(
 
     check_kind(grid, FileKind.GRID)
     target = out if out is not None else default_out(grid)
-    state: dict[str, Any] = {"done": 0}
+    state: dict[str, Any] = {"done": 0, "trials": 0}
     with contextlib.ExitStack() as stack:
         if scheduler is not None and not is_debug(ctx):
             stack.enter_context(quiet_dask())
@@ -172,7 +172,7 @@ def _sweep(
 
         def on_progress(p: SweepProgress) -> None:
             check_signals()  # a signal whose first raise was lost stops the sweep here
-            state["done"] = p.done
+            state["done"], state["trials"] = p.done, p.trials_done
             trials = p.trials_per_learner
             if not bars:
                 bar = stack.enter_context(progress())
@@ -210,8 +210,8 @@ def _sweep(
         except KeyboardInterrupt:
             stack.close()
             err_console.print(
-                f"{state['done']} finished learners are kept in {safe(target)}; "
-                "rerun the same command to resume"
+                f"{state['trials']} finished trials ({state['done']} whole learners) are kept "
+                f"in {safe(target)}; rerun the same command to continue from there"
             )
             raise
     console.print(summary_table(summary))

@@ -126,6 +126,11 @@ def format_validation_error(
     loc = tuple(first["loc"])
     path = ".".join(str(p) for p in (*prefix, *loc)) or "(top level)"
     if first["type"] == "extra_forbidden":
+        from sins.config.versions import removed_hint
+
+        removed = removed_hint(".".join(str(p) for p in loc))
+        if removed is not None:
+            return f"{source}: unknown key '{path}': {removed}"
         owner = _model_at(model, loc)
         hint = ""
         if owner is not None:

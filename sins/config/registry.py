@@ -13,6 +13,7 @@ import difflib
 import functools
 import importlib
 import logging
+import threading
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -187,11 +188,16 @@ def _settings_error(err: ValidationError, found: LearnerEntry) -> str:
         if owners:
             return (
                 f"learner.{key}: a setting of {', '.join(owners)}, not of {found.kind}: drop "
-                f"it, or set learner.kind: {owners[0]} ({found.kind}'s settings: "
+                f"it, or set learner.kind: {owners[0]} (the {found.kind} learner's settings: "
                 f"{', '.join(own) or 'none'})"
             )
+        from sins.config.versions import removed_hint
+
+        removed = removed_hint(f"learner.{key}")
+        if removed is not None:
+            return f"unknown key 'learner.{key}': {removed}"
         close = difflib.get_close_matches(key, own, n=1)
-        hint = f"did you mean '{close[0]}'?" if close else f"{found.kind}'s settings: "
+        hint = f"did you mean '{close[0]}'?" if close else f"the {found.kind} learner's settings: "
         hint += "" if close else (", ".join(own) or "none")
         return f"unknown key 'learner.{key}' ({hint})"
     msg = str(first["msg"]).removeprefix("Value error, ")
@@ -239,13 +245,17 @@ PLUGIN_GROUP = "sins.learners"
 
 
 _plugins_loaded = False
+_plugins_lock = threading.RLock()
 
 
 def _load_plugins() -> None:
     """Register the plugins' learners once, at the first look-up (not at import: a plugin
-    imports sins)."""
+    imports sins). Other threads looking up meanwhile wait for it; a plugin that looks up
+    while it is being imported sees the learners registered so far."""
     global _plugins_loaded
-    if not _plugins_loaded:
+    with _plugins_lock:
+        if _plugins_loaded:
+            return
         _plugins_loaded = True
         _register_plugins()
 

@@ -153,7 +153,7 @@ _DEFAULT_GAINS = SchemaParams()
 
 
 class ParamsConfig(Frozen):
-    """Fixed schema parameters (the static navigator, and the CBR's starting point).
+    """The four schema parameters: the gains of fixed gains, where every learner starts.
 
     The defaults are the midpoints of the default ranges: a deliberately untuned
     starting point, not the best gains for any world."""

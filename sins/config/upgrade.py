@@ -23,9 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from sins.config.versions import (
-    GRID_VERSION_BEFORE,
     LAST_OLD_VERSION,
-    is_old_grid,
     old_version,
     whole,
 )
@@ -181,10 +179,25 @@ def old_meaning(data: dict[str, Any], source: str) -> dict[str, Any]:
     return _merge(full, copy.deepcopy(data))
 
 
-def _kind(old: dict[str, Any]) -> str:
-    if old["cbr"]["enabled"] is False:
+def _coerced(value: Any, like: Any, where: str, source: str) -> Any:
+    """``value`` as version 3's schema read it: the type of its default ``like``, with
+    pydantic's lax coercions (``"false"``, ``0`` for a boolean; ``"1"`` for an integer)."""
+    from pydantic import TypeAdapter, ValidationError
+
+    try:
+        return TypeAdapter(type(like)).validate_python(value)
+    except ValidationError as err:
+        message = err.errors()[0]["msg"]
+        raise InputError(f"{source}: {where}: {message} (a version-3 document)") from None
+
+
+def _kind(old: dict[str, Any], source: str) -> str:
+    if _coerced(old["cbr"]["enabled"], True, "cbr.enabled", source) is False:
         return "fixed"
-    return "momentum" if old["tuner"] == "momentum" else "sins"
+    tuner = old["tuner"]
+    if tuner not in ("sins", "momentum"):
+        raise InputError(f"{source}: tuner: {tuner!r} is neither sins nor momentum")
+    return str(tuner)
 
 
 def _removed_values(old: dict[str, Any], kind: str, source: str) -> None:
@@ -192,7 +205,7 @@ def _removed_values(old: dict[str, Any], kind: str, source: str) -> None:
     for path, (kept, what) in REMOVED.items():
         if path[0] == "cbr" and kind != "sins":
             continue  # another learner's setting: it never ran
-        value = _get(old, path)
+        value = _coerced(_get(old, path), kept, ".".join(path), source)
         if value != kept:
             raise InputError(
                 f"{source}: {'.'.join(path)}: {value!r} cannot be upgraded: version 4 removed "
@@ -200,6 +213,8 @@ def _removed_values(old: dict[str, Any], kind: str, source: str) -> None:
                 f"version 4*); set it to {kept!r} to upgrade, or keep running it with sins 0.1"
             )
     deltas = old["momentum"].get("deltas") or {}
+    if not isinstance(deltas, dict):
+        raise InputError(f"{source}: momentum.deltas: expected a mapping of situations")
     if kind == "momentum" and any(v is not None for v in deltas.values()):
         raise InputError(
             f"{source}: momentum.deltas cannot be upgraded: version 4 has one delta table per "
@@ -214,7 +229,7 @@ def upgrade_document(data: Any, source: str) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise InputError(f"{source}: expected a mapping of keys")
     old = old_meaning(data, source)
-    kind = _kind(old)
+    kind = _kind(old, source)
     _removed_values(old, kind, source)
     learner: dict[str, Any] = {"kind": kind}
     if kind == "sins":
@@ -234,139 +249,36 @@ def upgrade_document(data: Any, source: str) -> dict[str, Any]:
     }
 
 
-FACTOR_PATHS: dict[str, str] = {"cbr": "learner", "momentum": "learner"}
-"""Version-3 sections whose keys are the learner's in version 4."""
-
-
-def _upgrade_factors(
-    factors: dict[str, Any], base_kind: str, source: str
-) -> tuple[dict[str, Any], str]:
-    """Version-1 grid factors as version-2 ones, and the base learner they imply."""
-    out: dict[str, Any] = {}
-    choosing = [p for p in factors if p in ("tuner", "cbr.enabled")]
-    if len(choosing) > 1:
-        raise InputError(
-            f"{source}: factors: tuner and cbr.enabled both choose the learner; version 4 "
-            "has one factor, learner.kind: list the learners in it (e.g. [sins, momentum, "
-            "fixed]) and upgrade again"
-        )
-    for path, levels in factors.items():
-        if not isinstance(levels, list):
-            raise InputError(f"{source}: factors.{path}: expected a list of levels")
-        if path == "tuner":
-            out["learner.kind"] = list(levels)
-            continue
-        if path == "cbr.enabled":
-            out["learner.kind"] = [base_kind if on else "fixed" for on in levels]
-            continue
-        parts = tuple(path.split("."))
-        if parts in REMOVED:
-            kept = REMOVED[parts][0]
-            if any(level != kept for level in levels):
-                raise InputError(
-                    f"{source}: factors.{path}: version 4 removed {REMOVED[parts][1]}; "
-                    "drop the factor to upgrade"
-                )
-            continue
-        if parts in IGNORED_WITH or path.startswith("momentum.deltas"):
-            continue
-        if parts[0] in FACTOR_PATHS:
-            out[".".join((FACTOR_PATHS[parts[0]], *parts[1:]))] = levels
-        else:
-            out[path] = levels
-    kinds = out.get("learner.kind", [base_kind])
-    if any(p.startswith("learner.") and p != "learner.kind" for p in out) and len(set(kinds)) > 1:
-        raise InputError(
-            f"{source}: factors: a learner's setting is crossed with several learners; "
-            "version 4 refuses the cells of learners without that setting: split the grid"
-        )
-    return out, base_kind
-
-
-def upgrade_grid(data: Any, source: str) -> dict[str, Any]:
-    """A version-1 grid file (version-3 configuration paths) as a version-2 one: its
-    ``base`` written as the differences from the version-4 defaults (so the cells mean
-    what they meant), its factor paths renamed (``cbr.X`` → ``learner.X``; ``tuner`` and
-    ``cbr.enabled`` → ``learner.kind``)."""
-    from sins.config.schema import SinsConfig
-
-    if not isinstance(data, dict):
-        raise InputError(f"{source}: expected a mapping of keys")
-    base_doc = data.get("base") or {}
-    if not isinstance(base_doc, dict):
-        raise InputError(f"{source}: base: expected a mapping of keys")
-    full = upgrade_document(base_doc, f"{source}: base")
-    factors, kind = _upgrade_factors(dict(data.get("factors") or {}), full["learner"]["kind"],
-                                     source)
-    from sins.config.registry import entry
-
-    defaults = SinsConfig(learner=entry(kind).defaults()).model_dump(mode="json")
-    base = _difference(full, defaults)
-    base.pop("version", None)
-    if kind != "sins":
-        base["learner"] = {"kind": kind, **base.get("learner", {})}
-    out = {k: v for k, v in data.items() if k not in ("version", "base", "factors")}
-    doc: dict[str, Any] = {"version": 2}
-    if base:
-        doc["base"] = base
-    if factors:
-        doc["factors"] = factors
-    doc.update(out)
-    return doc
-
-
-def _difference(full: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in full.items():
-        base = defaults.get(key)
-        if isinstance(value, dict) and isinstance(base, dict):
-            below = _difference(value, base)
-            if below:
-                out[key] = below
-        elif value != base:
-            out[key] = value
-    return out
-
-
-def upgrade_file(path: Path, out: Path | None = None) -> tuple[Path, int, str]:
-    """Upgrade the configuration or grid file ``path`` (written to ``out``, default: in
-    place, atomically; the original kept beside it as ``NAME.vN.yaml``). Returns where
-    it went, the old version and what it is (``"configuration"`` or ``"grid"``).
-    Nothing is written when anything cannot be carried over."""
-    import yaml
-
+def upgrade_file(path: Path, out: Path | None = None) -> tuple[Path, int | None]:
+    """Upgrade the configuration file ``path`` of version 1–3 (written to ``out``,
+    default: in place, atomically; the original kept beside it as ``NAME.vN.yaml``).
+    Returns where it went and the old version (``None``: it is of version 4 already,
+    nothing is written). Nothing is written when anything cannot be carried over."""
     from sins.config.identity import config_yaml
     from sins.config.reading import parse_model, read_yaml
     from sins.config.schema import SinsConfig
-    from sins.fileio import atomic_write_text
 
     source = str(path)
     data = read_yaml(path)
-    target = out if out is not None else path
-    if isinstance(data, dict) and ({"factors", "worlds", "learners"} & set(data)):
-        if not is_old_grid(data):
-            version = data.get("version")
-            raise InputError(f"{source}: a grid of version {version}: nothing to upgrade")
-        doc = upgrade_grid(data, source)
-        text = (
-            f"# upgraded by `sins config upgrade` from grid version 1 ({path.name}); the "
-            "cells mean what they meant\n"
-            + yaml.safe_dump(doc, sort_keys=False, width=100)
-        )
-        kind, version = "grid", GRID_VERSION_BEFORE
-    else:
-        version_found = old_version(data)
-        if version_found is None:
-            raise InputError(f"{source}: a configuration of version 4: nothing to upgrade")
-        config = parse_model(SinsConfig, upgrade_document(data, source), source)
-        text = config_yaml(
-            config,
-            f"upgraded by `sins config upgrade` from configuration version {version_found} "
-            f"({path.name}): every value written out",
-        )
-        kind, version = "configuration", version_found
+    version = old_version(data)
+    if version is None:
+        return path, None
+    config = parse_model(SinsConfig, upgrade_document(data, source), source)
+    text = config_yaml(
+        config,
+        f"upgraded by `sins config upgrade` from configuration version {version} "
+        f"({path.name}): every value written out",
+    )
+    write_upgraded(path, out, text, version)
+    return (out if out is not None else path), version
+
+
+def write_upgraded(path: Path, out: Path | None, text: str, version: int) -> None:
+    """Write an upgraded document: to ``out``, or over ``path`` with the original kept
+    beside it as ``NAME.vN.yaml`` (both atomically)."""
+    from sins.fileio import atomic_write_text
+
     if out is None:
         backup = path.with_name(f"{path.stem}.v{version}{path.suffix or '.yaml'}")
         atomic_write_text(backup, path.read_text(encoding="utf-8"))
-    atomic_write_text(target, text)
-    return target, version, kind
+    atomic_write_text(out if out is not None else path, text)

@@ -39,7 +39,7 @@ def old_version(data: Any) -> int | None:
         return None
     version = whole(data.get("version"))
     if version is not None:
-        return version if version <= LAST_OLD_VERSION else None
+        return version if 1 <= version <= LAST_OLD_VERSION else None
     if "version" not in data and OLD_SECTIONS & set(data):
         return LAST_OLD_VERSION
     return None
@@ -78,3 +78,38 @@ def is_old_grid(data: Any) -> bool:
     paths = [str(p) for p in factors] if isinstance(factors, dict) else []
     old_path = any(p.split(".")[0] in OLD_SECTIONS for p in paths)
     return old_path or old_version(data.get("base")) is not None
+
+
+REMOVED_KEYS: dict[str, str] = {
+    "navigator.aggregation": "the echoes' repulsions are summed",
+    "learner.probe_rate": "no probes after good intervals",
+    "learner.probe_step": "no probes after good intervals",
+    "learner.reward_pooling": "each case's own reward table",
+    "learner.explore_step": "an exploration step of ρ",
+    "learner.confidence_count": "an exploration step of ρ",
+    "learner.good_outcome": "good when ρ ≤ good_threshold",
+    "learner.stuck_hold": "a trial judged after one interval",
+    "learner.stuck_table": "a trial judged after one interval",
+    "learner.motion": "speed towards the goal",
+    "learner.reward_scope": "one reward table per case",
+    "learner.enabled": "learner: {kind: fixed} for fixed gains",
+    "learner.deltas": "each strategy's own delta table",
+}
+"""Keys configuration version 4 removed (by their version-4 path), and what stayed."""
+
+SECTIONS_BEFORE: dict[str, str] = {
+    "cbr": "learner: {kind: sins, ...}",
+    "momentum": "learner: {kind: momentum, ...}",
+    "tuner": "learner: {kind: ...}",
+}
+"""Version-3 top-level keys, and their version-4 spelling."""
+
+
+def removed_hint(path: str) -> str | None:
+    """Why the version-4 key ``path`` is unknown, when version 4 removed or renamed it."""
+    if path in SECTIONS_BEFORE:
+        return f"configuration version 3's key; version 4 writes {SECTIONS_BEFORE[path]}"
+    if path in REMOVED_KEYS:
+        return (f"removed in configuration version 4 ({REMOVED_KEYS[path]}: docs/config.md, "
+                "*Removed in version 4*)")
+    return None

@@ -12,8 +12,9 @@
 
 The task is the one :func:`sins.run_trials` runs, through the same trial loop
 (:class:`sins.agent.trial.TrialRun`) on the same simulated robot; only who sets the gains
-changes. One step is one control interval (``cbr.control_interval``, 1 s: the interval
-at which SINS adapts them):
+changes. One step is one control interval (SINS' ``learner.control_interval``, 1 s: the
+interval at which SINS adapts them; the task takes SINS' settings from the configuration,
+or SINS' defaults when it names another learner, :func:`sins.gym.env.task_settings`):
 
 * **action** — the four schema gains ``obstacle_gain, goal_gain, noise_gain,
   noise_persistence`` normalised to ``Box(0, 1, (4,))`` by ``config.ranges`` (values
@@ -24,13 +25,14 @@ at which SINS adapts them):
   bearing (rad, [-π, π], odometry frame, counter-clockwise from +x) and distance (m,
   [0, arena diagonal]) from the robot's odometry at the interval's end;
 * **reward** — 1 − ρ in [0, 1], with ρ the outcome the learner judges every interval by
-  (``cbr.alpha``·collisions + ``cbr.beta``·shortfall of speed towards the goal, paper 4.3);
+  (``learner.alpha``·collisions + ``learner.beta``·shortfall of speed towards the goal,
+  paper 4.3);
 * **terminated** when the robot is within ``trial.goal_tolerance`` of the goal;
   **truncated** at ``trial.time_limit`` seconds of simulated time.
 
-:class:`SinsPolicy` runs a :class:`sins.Learner` (or :class:`sins.FixedGains`, or
-:class:`sins.Momentum`) as the policy, so a learned policy can be compared with SINS on
-the same episodes (``examples/gym_fixed_vs_learned.py``).
+:class:`SinsPolicy` runs any learner (:class:`sins.SinsLearner`, :class:`sins.Momentum`,
+:class:`sins.FixedGains`, :func:`sins.make_learner`) as the policy, so a learned policy can
+be compared with SINS on the same episodes (``examples/gym_fixed_vs_learned.py``).
 """
 
 from __future__ import annotations

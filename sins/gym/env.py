@@ -149,8 +149,9 @@ class NavigationEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
         )
         percept = self._trial.begin(agent_rng)
         self._params = self._fixed.params
-        perceiver = self._book.begin(0, self._spec, body.v_max, body.dt, percept, self.goal)
-        self._book.step_one(percept)  # the first percept begins the interval
+        perceiver = self._book.begin(
+            0, self._spec, body.v_max, body.dt, percept, self.goal, counted=True
+        )
         self._perceiver = perceiver
         perceiver.add(percept, 0)
         observation = self._observation(perceiver, percept)

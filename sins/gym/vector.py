@@ -215,8 +215,9 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
             safety_margin=cfg.navigator.safety_margin,
         )
         book = self._book
-        perceiver = book.begin(i, self._spec, cfg.robot.v_max, cfg.robot.dt, percept, self.goal)
-        book.observed[i] = 1  # the first percept begins the interval
+        perceiver = book.begin(
+            i, self._spec, cfg.robot.v_max, cfg.robot.dt, percept, self.goal, counted=True
+        )
         perceiver.add(percept, 0)
         self._obs[i, :4] = perceiver.inputs()
         self._obs[i, 4:] = goal_bearing_distance(

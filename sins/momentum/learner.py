@@ -24,7 +24,7 @@ class MomentumLearner:
     (:func:`~sins.momentum.situation.interval_situation`) moves the gains by a draw from
     its row of the strategy's delta table (:func:`~sins.momentum.rules.adjust`), within
     ``config.ranges``. Every trial starts from ``config.params``; nothing is kept between
-    trials but the dead ends of the avoid-past memory, for the trials of one learner.
+    trials but the dead ends of the avoid-past memory, for the trials of one run.
     ``on_adjust`` hears of every adjustment: the time (s), the situation and the new
     gains. Built from a configuration whose ``learner`` is Learning Momentum's settings
     (another learner's configuration gives its defaults)."""
@@ -48,8 +48,6 @@ class MomentumLearner:
         self._unit = self._initial.copy()
         self._params = SchemaParams.from_array(denormalise(self._unit, self.ranges))
         self._rng = np.random.default_rng(0)
-        self._dead_ends = DeadEnds()
-        self._place = ""
         self.counts: dict[Situation, int] = dict.fromkeys(Situation, 0)
         """How many intervals of each situation this learner has seen (all trials)."""
         self.on_adjust: Callable[[float, Situation, SchemaParams], None] | None = None
@@ -82,11 +80,10 @@ class MomentumLearner:
         return None
 
     def dead_ends(self, place: str) -> DeadEnds | None:
-        """The dead ends this learner's trials at ``place`` share: kept for its lifetime
-        (never saved), and begun afresh in another place."""
-        if place != self._place:
-            self._dead_ends, self._place = DeadEnds(), place
-        return self._dead_ends
+        """New dead ends, for the trials of one run (``sins.agent.trials.iter_trials``
+        asks once): Learning Momentum holds no experience, so a run's trials replay
+        from their seed alone, whatever ran before."""
+        return DeadEnds()
 
     def _set(self, unit: NDArray[np.float64]) -> None:
         # On floats: the same operations as np.clip and denormalise, bit for bit, for a

@@ -18,7 +18,8 @@ from pathlib import Path
 from typing import Any, Literal
 
 import sins
-from sins.config import check_number
+from sins.agent.trials import rows_to_csv
+from sins.config import SinsConfig, check_number
 from sins.engine import MAX_BATCH, LearnerError
 from sins.errors import InputError, RunFailure, param
 from sins.fileio import check_writable_directory
@@ -28,6 +29,7 @@ from sins.sweep.grid import Grid, identity_diff, load_grid
 from sins.sweep.manifest import end_run, new_manifest, start_run
 from sins.sweep.results import ResultsDir, learner_name, write_csv
 from sins.sweep.tasks import (
+    Checkpoint,
     LearnerResult,
     LearnerTask,
     TrialDone,
@@ -235,15 +237,17 @@ def _run_learners(
     report: ProgressCallback,
     tally: _Tally,
     batch: int,
-    per_trial: bool = False,
+    partial: dict[tuple[int, int], tuple[list[str], Checkpoint]],
 ) -> None:
-    """Run the learners ``keys`` in batches of ``batch``, writing each learner to disk as
-    its batch arrives; ``per_trial``: also report every trial as the workers finish it."""
+    """Run the learners ``keys`` in batches of ``batch``, each from its checkpoint in
+    ``partial`` if it has one: every trial a worker finishes replaces its learner's
+    checkpoint (and is reported), every learner is written to disk as it finishes."""
     columns = sweep_columns(grid.extra_columns)
     resumed = grid.n_learners - len(keys)
     description = executor.description
-    trials: dict[tuple[int, int], int] = {}
-    """Trials finished per running learner (a task run again reports its trials again)."""
+    lines = {key: list(held[0]) for key, held in partial.items()}
+    """Each running learner's finished rows (CSV data lines), its checkpoint's first."""
+    trials_done = resumed * grid.trials + sum(len(v) for v in lines.values())
 
     def progress(event: Literal["trial", "learner"], key: tuple[int, int], time: float) -> None:
         report(
@@ -257,23 +261,74 @@ def _run_learners(
                 last_label=grid.cells[key[0]].label(),
                 last_time=time,
                 event=event,
-                trials_done=resumed * grid.trials + sum(trials.values()),
+                trials_done=trials_done,
             )
         )
 
     def on_trial(done: TrialDone) -> None:
-        trials[done.key] = max(trials.get(done.key, 0), done.experience)
+        nonlocal trials_done
+        held = lines.setdefault(done.key, [])
+        if done.row is None or done.checkpoint is None or len(held) != done.experience - 1:
+            return  # not the next trial of this learner (a task run again): already kept
+        held.append(rows_to_csv([done.row], columns).split("\n", 1)[1])
+        trials_done += 1
+        results.write_checkpoint(done.key, held, columns, done.checkpoint)
         progress("trial", done.key, done.time)
 
-    batches = learner_batches(learner_tasks(grid, keys, save_libraries), batch)
-    events = on_trial if per_trial else None
-    for finished in executor.imap_unordered(run_learners, batches, on_event=events):
+    starts = {key: held[1] for key, held in partial.items()}
+    batches = learner_batches(learner_tasks(grid, keys, save_libraries, starts), batch)
+    for finished in executor.imap_unordered(run_learners, batches, on_event=on_trial):
         for result in finished:
-            results.write_learner(result, columns)
+            before = partial.get(result.key, ([], None))[0]
+            rows = rows_to_csv(result.rows, columns).split("\n", 1)[1]
+            results.write_finished(
+                result.key, [*before, rows], columns, result.library
+            )
             tally.learners_run += 1
             tally.workers.setdefault(result.worker, WorkerStats()).add(result)
-            trials[result.key] = grid.trials
+            trials_done += grid.trials - len(lines.pop(result.key, []))
             progress("learner", result.key, float(result.rows[-1]["time"]))
+
+
+def _resumable(
+    results: ResultsDir, grid: Grid, keys: list[tuple[int, int]], save_libraries: bool
+) -> dict[tuple[int, int], tuple[list[str], Checkpoint]]:
+    """The checkpoints of the learners ``keys`` still to run, checked against the grid
+    (a learner whose checkpoint holds every trial is written out here, finished)."""
+    columns = sweep_columns(grid.extra_columns)
+    wanted = set(keys)
+    partial = {}
+    for key, (lines, state) in results.checkpoints(columns, grid.trials).items():
+        if key not in wanted:
+            results.drop_checkpoint(key)  # finished meanwhile, or not of this grid
+            continue
+        cell = grid.cells[key[0]]
+        _check_state(results.partial / f"{learner_name(*key)}.npz", state, cell.config)
+        if state.experience == grid.trials:  # it finished, its learner file not yet written
+            results.write_finished(key, lines, columns, state.library if save_libraries else None)
+            continue
+        partial[key] = (lines, state)
+    return partial
+
+
+def _check_state(path: Path, state: Checkpoint, config: SinsConfig) -> None:
+    """Refuse a checkpoint whose state this cell's learner cannot continue from."""
+    advice = "; move it away and rerun to redo that learner"
+    if state.library is not None:
+        from sins.cbr.library import library_from_bytes
+
+        try:
+            library = library_from_bytes(state.library, config, str(path))
+        except InputError as err:
+            raise InputError(f"{err}{advice}") from None
+        if library.experience != state.experience:
+            raise InputError(f"{path}: its library's experience is not its rows'{advice}")
+    kept = state.kept
+    if kept is not None:
+        side = config.navigator.avoid_past.side
+        cells = kept.cells
+        if cells.size and (cells.min() < 0 or cells.max() >= side):
+            raise InputError(f"{path}: its dead ends lie outside the memory's grid{advice}")
 
 
 def _open_manifest(results: ResultsDir, grid: Grid) -> dict[str, Any]:
@@ -344,13 +399,16 @@ def run_sweep(
             version = manifest.get("sins_version")
             started_by = None if version == sins.__version__ else str(version)
             results.remove_stale_temps()
+            keys = [k for k in grid.learner_keys() if k not in results.finished()]
+            partial = _resumable(results, grid, keys, save_libraries)
             finished = results.finished()
-            keys = [k for k in grid.learner_keys() if k not in finished]
+            keys = [k for k in keys if k not in finished]
             if keys and executor is None:
                 executor = make_executor(workers, scheduler)
             description = executor.description if executor is not None else "nothing to run"
             resumed = grid.n_learners - len(keys)
             run = start_run(manifest, description, workers, scheduler, len(keys), resumed)
+            kept_trials = sum(len(lines) for lines, _ in partial.values())
             size = batch_size(batch, len(keys), executor.slots if executor is not None else 1)
             run["batch"] = size
             results.write_manifest(manifest)
@@ -362,22 +420,15 @@ def run_sweep(
                     resumed,
                     grid.trials,
                     description,
-                    trials_done=resumed * grid.trials,
+                    trials_done=resumed * grid.trials + kept_trials,
                 )
             )
             status = "failed"
             try:
                 if executor is not None and keys:
                     _run_learners(
-                        executor,
-                        grid,
-                        results,
-                        keys,
-                        save_libraries,
-                        report,
-                        tally,
-                        size,
-                        per_trial=progress is not None,
+                        executor, grid, results, keys, save_libraries, report, tally, size,
+                        partial,
                     )
                 cells = _assemble(results, grid)
                 status = "complete"

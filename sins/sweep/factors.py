@@ -91,9 +91,14 @@ def check_path(path: str, source: str) -> None:
     if parts[0] in OLD_SECTIONS:
         new = OLD_SECTIONS[parts[0]] + "".join(f".{p}" for p in parts[1:])
         raise InputError(
-            f"{source}: factors: '{path}' is configuration version 3's name ('{new}' in "
-            f"version 4); `sins config upgrade {source}` rewrites the grid"
+            f"{source}: factors: '{path}' is configuration version 3's name; write '{new}' "
+            "(configuration version 4)"
         )
+    from sins.config.versions import removed_hint
+
+    removed = removed_hint(path)
+    if removed is not None:
+        raise InputError(f"{source}: factors: '{path}' was {removed.removeprefix('removed ')}")
     for depth, part in enumerate(parts):
         if part not in model.model_fields or (depth == 0 and part in NOT_FACTORS):
             close = difflib.get_close_matches(path, list(leaf_paths()), n=1, cutoff=0.6)

@@ -1,4 +1,5 @@
-"""The unit of work: one learner, from an empty library through its trials in order.
+"""The unit of work: one learner, from an empty library (or where an interrupted run
+left it, :class:`Checkpoint`) through its trials in order.
 
 :func:`run_learners` is the one task function every executor runs (a local process or a
 Dask worker): a batch of learners in lockstep (:mod:`sins.engine`). It takes everything
@@ -20,7 +21,9 @@ from typing import Any
 
 import psutil
 
-from sins.agent.trials import TRIAL_COLUMNS
+from sins.agent.avoid_past import DeadEnds
+from sins.agent.contract import Learner
+from sins.agent.trials import TRIAL_COLUMNS, kept_memory
 from sins.cbr.library import library_bytes
 from sins.config import SinsConfig
 from sins.engine import MAX_BATCH, LearnerJob, iter_lockstep
@@ -49,10 +52,26 @@ class LearnerTask:
     extra: tuple[tuple[str, Any], ...]
     """Extra factor columns and their (CSV) values."""
     save_library: bool = False
+    start: Checkpoint | None = None
+    """Where an interrupted run of this learner stopped: it continues from there."""
 
     @property
     def key(self) -> tuple[int, int]:
         return self.cell, self.learner
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    """A learner as of its last finished trial: enough to continue it exactly (its trials
+    depend on the seed, the experience and what it carries — its case library, or the
+    dead ends it keeps without one)."""
+
+    experience: int
+    """Trials finished."""
+    library: bytes | None = None
+    """Its case library (``.npz`` bytes), for a learner that has one."""
+    kept: DeadEnds | None = None
+    """The dead ends it keeps, for a learner without a library (Learning Momentum)."""
 
 
 @dataclass(frozen=True)
@@ -80,13 +99,18 @@ class LearnerResult:
 
 @dataclass(frozen=True)
 class TrialDone:
-    """What a running learner reports after each trial (progress only, not a result)."""
+    """What a running learner reports after each trial: its row and where it stands
+    (the parent keeps them, so an interrupted sweep loses no finished trial)."""
 
     cell: int
     learner: int
     experience: int
     time: float
     """The trial's time (simulated s)."""
+    row: dict[str, Any] | None = None
+    """The trial's ``trials.csv`` row."""
+    checkpoint: Checkpoint | None = None
+    """The learner after this trial."""
 
     @property
     def key(self) -> tuple[int, int]:
@@ -121,10 +145,21 @@ def run_learners(
     if not 1 <= len(batch) <= MAX_BATCH:
         raise ValueError(f"a batch holds 1..{MAX_BATCH} learners, not {len(batch)}")
     t0, cpu0 = wallclock.perf_counter(), wallclock.process_time()
-    made = [make_learner(task.config) for task in batch]
-    learners = [
-        LearnerJob(task.world, task.config, learner, task.trials, task.seed)
+    made = [_learner(task) for task in batch]
+    kept = [
+        kept_memory(task.config, learner, task.world)
         for task, learner in zip(batch, made, strict=True)
+    ]
+    for task, held in zip(batch, kept, strict=True):
+        if task.start is not None and task.start.kept is not None and held is not None:
+            _restore(held, task.start.kept)
+    starts = [0 if task.start is None else task.start.experience for task in batch]
+    learners = [
+        LearnerJob(
+            task.world, task.config, learner, task.trials - start, task.seed,
+            experience_start=start, kept=held,
+        )
+        for task, learner, start, held in zip(batch, made, starts, kept, strict=True)
     ]
     modes = [task.config.learner.kind for task in batch]
     rows: list[list[dict[str, Any]]] = [[] for _ in batch]
@@ -136,9 +171,12 @@ def run_learners(
             **record.row(task.config, task.world, modes[i]),
             **dict(task.extra),
         }
+        row["trial"] = record.experience  # a sweep's learner starts empty: trial = experience
         rows[i].append(row)
         if report is not None:
-            report(TrialDone(task.cell, task.learner, int(row["experience"]), float(row["time"])))
+            state = _checkpoint(record.experience, made[i], kept[i])
+            report(TrialDone(task.cell, task.learner, record.experience, float(row["time"]),
+                             row, state))
     share = 1.0 / len(batch)
     wall = (wallclock.perf_counter() - t0) * share
     cpu = (wallclock.process_time() - cpu0) * share
@@ -164,6 +202,35 @@ def run_learners(
     )
 
 
+def _learner(task: LearnerTask) -> Learner:
+    """A new learner for ``task``, or the one its checkpoint holds."""
+    start = task.start
+    if start is None or start.library is None:
+        return make_learner(task.config)
+    from sins.cbr.library import library_from_bytes
+
+    return make_learner(task.config, library_from_bytes(start.library, task.config))
+
+
+def _checkpoint(experience: int, learner: Learner, kept: DeadEnds | None) -> Checkpoint:
+    """``learner`` after its trial at ``experience``, as a :class:`Checkpoint`."""
+    library = getattr(learner, "library", None)
+    if library is not None:
+        return Checkpoint(experience, library_bytes(library))
+    if kept is None or kept.origin is None:
+        return Checkpoint(experience)
+    copy = DeadEnds(kept.origin.copy(), kept.cells.copy(), kept.time.copy())
+    return Checkpoint(experience, kept=copy)
+
+
+def _restore(held: DeadEnds, saved: DeadEnds) -> None:
+    """Put the dead ends ``saved`` into the learner's own ``held`` (the object its trials
+    update)."""
+    held.origin = None if saved.origin is None else saved.origin.copy()
+    held.cells = saved.cells.copy()
+    held.time = saved.time.copy()
+
+
 def learner_batches(tasks: Iterable[LearnerTask], size: int) -> Iterator[tuple[LearnerTask, ...]]:
     """``tasks`` in consecutive batches of ``size`` (the last may be smaller)."""
     if not 1 <= size <= MAX_BATCH:
@@ -179,9 +246,13 @@ def learner_batches(tasks: Iterable[LearnerTask], size: int) -> Iterator[tuple[L
 
 
 def learner_tasks(
-    grid: Grid, keys: list[tuple[int, int]], save_library: bool = False
+    grid: Grid,
+    keys: list[tuple[int, int]],
+    save_library: bool = False,
+    starts: dict[tuple[int, int], Checkpoint] | None = None,
 ) -> Iterator[LearnerTask]:
-    """The tasks of the learners ``keys`` of ``grid``, in the order given."""
+    """The tasks of the learners ``keys`` of ``grid``, in the order given, each from its
+    checkpoint in ``starts`` if it has one."""
     for cell_index, learner in keys:
         cell = grid.cells[cell_index]
         labels = grid.cell_labels(cell)
@@ -194,4 +265,5 @@ def learner_tasks(
             world=cell.world.world,
             extra=tuple((c, labels[c]) for c in grid.extra_columns),
             save_library=save_library,
+            start=(starts or {}).get((cell_index, learner)),
         )

@@ -414,8 +414,8 @@ def test_a_library_of_position_reward_tables_loads_but_no_run_uses_it(
     path = tmp_path / "position.npz"
     save_library(make_library(shape_of(reward_scope="position"), 2, 11), path)
     assert load_library(path).shape.reward_scope == "position"
-    message = assert_refused(path, "reward_scope=", shape=run_shape())
-    assert "'position'" in message and "'case'" in message, message
+    message = assert_refused(path, "reward_scope: position", shape=run_shape())
+    assert "version 4 removed" in message and "fresh" in message, message
 
 
 def test_refusal_leaves_the_file_untouched(good: Path) -> None:

@@ -204,7 +204,7 @@ def test_a_library_of_position_reward_tables_is_shown_but_not_run(
     assert_ok(invoke("library", "show", library))
     before = library.read_bytes()
     result = learn(tiny_world_file, library, tmp_path / "d")
-    assert_one_line_error(result, "reward_scope='position'", "reward_scope='case'")
+    assert_one_line_error(result, "reward_scope: position", "version 4 removed", "--fresh")
     assert library.read_bytes() == before
     assert not (tmp_path / "d" / "trials.csv").exists()
 

@@ -6,6 +6,7 @@ what the old ones meant — checked against the trials the old code ran
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -16,11 +17,12 @@ from typer.testing import CliRunner
 from sins.agent.trials import iter_trials
 from sins.cli import app
 from sins.config import SinsConfig, load_config
-from sins.config.upgrade import OLD_DEFAULTS, upgrade_document, upgrade_grid
+from sins.config.upgrade import OLD_DEFAULTS, upgrade_document
 from sins.errors import InputError
 from sins.learners import make_learner, with_learner
 from sins.sim.world import load_world
 from sins.sweep.grid import load_grid
+from sins.sweep.upgrade import upgrade_grid_checked as upgrade_grid
 from tests.test_golden_trials import GOLDEN, ROOT, trials_digest
 
 runner = CliRunner()
@@ -99,7 +101,7 @@ def test_a_version_3_factor_path_names_its_new_name(tmp_path: Path) -> None:
         "version": 2, "worlds": [str(ROOT / "worlds/clutter15.yaml")],
         "factors": {"cbr.max_cases": [10, 20]}, "learners": 1, "trials": 1,
     })
-    with pytest.raises(InputError, match=r"'cbr.max_cases' .*'learner.max_cases' in version 4"):
+    with pytest.raises(InputError, match=r"'cbr.max_cases' is .* write 'learner.max_cases'"):
         load_grid(grid)
 
 
@@ -199,7 +201,7 @@ def test_a_version_1_grid_upgrades_to_cells_that_mean_the_same(tmp_path: Path) -
     old = {"version": 1, "base": {"preset": "paper"}, "worlds": [world],
            "factors": {"cbr.max_cases": [10, 20], "tuner": ["sins", "momentum"]},
            "learners": 1, "trials": 1, "seed": 3}
-    with pytest.raises(InputError, match="crossed with several learners"):
+    with pytest.raises(InputError, match=r"crossed with several learners|cell for cell"):
         upgrade_grid(old, "g")
     old["factors"] = {"cbr.max_cases": [10, 20]}
     new = upgrade_grid(old, "g")
@@ -228,7 +230,7 @@ def test_sins_config_upgrade_writes_it_out_and_keeps_the_original(tmp_path: Path
     assert config.learner.max_cases == 7  # type: ignore[attr-defined]
     assert config.navigator.avoid_past.keep == "trial"
     again = runner.invoke(app, ["config", "upgrade", str(path)])
-    assert again.exit_code == 2 and "nothing to upgrade" in again.stderr
+    assert again.exit_code == 0 and "nothing to upgrade" in again.stdout
 
 
 def test_sins_config_upgrade_to_another_file_and_of_a_grid(tmp_path: Path) -> None:
@@ -252,3 +254,52 @@ def test_an_upgrade_that_cannot_be_done_writes_nothing(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml"]
     missing = runner.invoke(app, ["config", "upgrade", str(tmp_path / "none.yaml")])
     assert missing.exit_code == 2 and "no such file" in missing.stderr
+
+
+@pytest.mark.parametrize(
+    ("base", "factors"),
+    [
+        # a setting of one learner in a grid of several
+        ({"momentum": {"strategy": "squeezing"}, "cbr": {"max_cases": 40}},
+         {"tuner": ["sins", "momentum"]}),
+        # cbr.enabled false made every cell fixed gains, whatever the tuner
+        ({"cbr": {"enabled": False}}, {"tuner": ["sins", "momentum"]}),
+        ({"cbr": {"enabled": False}}, {"cbr.max_cases": [10, 20]}),
+        # a removed switch of a learner the factor brings in
+        ({"tuner": "momentum", "cbr": {"motion": "speed"}}, {"tuner": ["momentum", "sins"]}),
+    ],
+)
+def test_a_grid_whose_cells_would_change_is_not_upgraded(
+    tmp_path: Path, base: dict[str, Any], factors: dict[str, Any]
+) -> None:
+    grid = _write(tmp_path / "grid.yaml", {
+        "version": 1, "base": base, "worlds": [str(ROOT / "worlds/clutter15.yaml")],
+        "factors": factors, "learners": 1, "trials": 1,
+    })
+    before = grid.read_text()
+    result = runner.invoke(app, ["config", "upgrade", str(grid)])
+    assert result.exit_code == 2, result.output
+    assert result.stderr.count("\n") == 1
+    assert grid.read_text() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["grid.yaml"]
+
+
+def test_old_values_are_read_as_version_3_coerced_them() -> None:
+    for off in (0, "false", "no", "off"):
+        assert upgrade_document({"version": 3, "cbr": {"enabled": off}}, "x")["learner"] == {
+            "kind": "fixed"}
+    assert upgrade_document({"version": 3, "cbr": {"stuck_hold": "1"}}, "x")["learner"]["kind"]
+    with pytest.raises(InputError, match=r"momentum\.deltas: expected a mapping"):
+        upgrade_document({"version": 3, "tuner": "momentum", "momentum": {"deltas": [1]}}, "x")
+
+
+def test_a_removed_or_renamed_key_in_a_version_4_document_says_so(tmp_path: Path) -> None:
+    for doc, fragment in [
+        ({"navigator": {"aggregation": "sum"}}, "'navigator.aggregation': removed in"),
+        ({"learner": {"reward_scope": "case"}}, "'learner.reward_scope': removed in"),
+        ({"version": 4, "cbr": {"max_cases": 3}}, "version 4 writes learner: {kind: sins"),
+    ]:
+        with pytest.raises(InputError, match=re.escape(fragment)):
+            load_config(_write(tmp_path / "c.yaml", doc))
+    with pytest.raises(InputError, match="greater than or equal to 1"):
+        load_config(_write(tmp_path / "c.yaml", {"version": 0}))

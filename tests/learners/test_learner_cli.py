@@ -37,7 +37,7 @@ def _rows(out: Path) -> list[dict[str, str]]:
         (["--learner", "momentum", "--library", "x.npz"],
          "Learning Momentum neither loads nor saves a case library: drop --library"),
         (["--learner", "fixed", "--trace", "t.csv"],
-         "fixed gains has no case-based learning cycles to --trace"),
+         "--trace records SINS' learning cycles; the fixed learner has none"),
         (["--learner", "momentum", "--static"],
          "choose the learner once: --learner momentum, --static fixed"),
     ],

@@ -169,7 +169,10 @@ def test_sins_run_learner_momentum(
             ["--learner", "momentum", "--library", "LIB"],
             "neither loads nor saves a case library: drop --library",
         ),
-        (["--learner", "momentum", "--trace", "TRACE"], "no case-based learning cycles to --trace"),
+        (
+            ["--learner", "momentum", "--trace", "TRACE"],
+            "--trace records SINS' learning cycles; the momentum learner has none",
+        ),
         (["--learner", "lm"], "--learner: unknown learner 'lm'; the learners are sins, momentum"),
     ],
 )

@@ -94,14 +94,29 @@ def _learner_files(out: Path) -> dict[str, tuple[int, int]]:
     }
 
 
+def _checkpointed_trials(out: Path) -> int:
+    """Trials held by the checkpoints of learners under way."""
+    import numpy as np
+
+    total = 0
+    for path in (out / "partial").glob("*.npz"):
+        with np.load(path) as npz:
+            total += int(npz["experience"])
+    return total
+
+
 def _resume_and_check(grid: Path, out: Path, ref_out: Path, total: int) -> None:
     before = _learner_files(out)
     assert 0 < len(before) < total, f"the kill should land midway, {len(before)} of {total} done"
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["runs"][-1]["status"] == "running"  # it never got to say otherwise
+    kept = _checkpointed_trials(out)
     summary = run_sweep(grid, out, workers=1, scheduler=None, save_libraries=False, progress=None)
-    assert summary.learners_resumed == len(before)
-    assert summary.learners_run == total - len(before)
+    # every finished trial was kept: learners whose checkpoint held all their trials are
+    # written out as they stand, the others continue from their last finished trial
+    assert summary.learners_resumed >= len(before)
+    assert summary.learners_run == total - summary.learners_resumed
+    assert kept >= 0 and not any((out / "partial").glob("*.npz"))
     after = _learner_files(out)
     assert len(after) == total
     for name, stamp in before.items():
@@ -148,7 +163,7 @@ def _stop_the_cli_midway(
     finally:
         _kill_group(process)
     assert process.returncode == 130, stderr
-    assert b"rerun the same command to resume" in stderr
+    assert b"rerun the same command to continue from there" in stderr
     _, alive = psutil.wait_procs(children, timeout=10)
     assert not alive, "worker processes outlived the interrupted sweep"
     status = json.loads((out / "manifest.json").read_text())["runs"][-1]["status"]

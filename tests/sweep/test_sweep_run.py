@@ -119,8 +119,10 @@ def test_interrupt_then_resume(
     summary = run_sweep(
         grid_path, out, workers=1, scheduler=None, save_libraries=False, progress=resumed.append
     )
-    assert summary.learners_run == 4 and summary.learners_resumed == 2
-    assert resumed[0].done == 2 and resumed[-1].done == 6
+    # learners whose checkpoint held every trial are written out, not run again
+    assert summary.learners_resumed >= 2
+    assert summary.learners_run + summary.learners_resumed == 6
+    assert resumed[0].done == summary.learners_resumed and resumed[-1].done == 6
     for name, mtime in kept.items():  # finished learners are never redone
         assert (out / "learners" / name).stat().st_mtime_ns == mtime
     assert_same_results(ref_out, out)

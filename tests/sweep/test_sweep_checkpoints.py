@@ -1,0 +1,136 @@
+"""An interrupted sweep keeps every finished trial (issue 31): each learner's rows and
+what it carries (its case library; the dead ends of a learner without one) are
+checkpointed after every trial, and the same command continues each learner from there
+with the rows an uninterrupted run gives — whatever the batch size before and after."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from sweep_helpers import assert_same_results, numeric_rows, write_grid
+
+from sins.errors import InputError
+from sins.sweep import SweepProgress, run_sweep
+
+GRID: dict[str, Any] = {
+    "version": 2,
+    "worlds": ["tiny10.yaml"],
+    "factors": {"learner.kind": ["sins", "momentum", "fixed"]},
+    "learners": 2,
+    "trials": 4,
+    "seed": 11,
+    "time_limit": 40,
+}
+"""3 cells (every learner) × 2 learners × 4 trials."""
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    root = tmp_path_factory.mktemp("checkpoint-reference")
+    grid = write_grid(root, GRID)
+    run_sweep(grid, root / "out", workers=1, batch=6)
+    return grid, root / "out"
+
+
+class StopAfter:
+    """A progress callback that interrupts the sweep after ``n`` trials (Ctrl-C)."""
+
+    def __init__(self, n: int) -> None:
+        self.n, self.trials = n, 0
+
+    def __call__(self, p: SweepProgress) -> None:
+        if p.event == "trial":
+            self.trials += 1
+            if self.trials == self.n:
+                raise KeyboardInterrupt
+
+
+def _checkpoints(out: Path) -> dict[str, tuple[int, bool]]:
+    found = {}
+    for path in sorted((out / "partial").glob("*.npz")):
+        with np.load(path) as npz:
+            found[path.stem] = (int(npz["experience"]), bool(npz["has_kept"]))
+    return found
+
+
+@pytest.mark.parametrize(
+    ("stop_after", "batch_before", "batch_after"),
+    [
+        (6, 6, 6),  # mid-batch: one batch of every learner, stopped inside it
+        (9, 6, 1),  # a continuation in batches of one
+        (4, 1, 3),  # at a trial boundary between learners run one at a time
+        (7, 2, 6),
+    ],
+)
+def test_an_interrupted_sweep_continues_from_each_learners_last_trial(
+    reference: tuple[Path, Path], tmp_path: Path, serial_sweeps: None,
+    stop_after: int, batch_before: int, batch_after: int,
+) -> None:
+    grid, ref_out = reference
+    out = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(grid, out, batch=batch_before, progress=StopAfter(stop_after))
+    held = _checkpoints(out)
+    finished = len(list((out / "learners").glob("*.csv")))
+    assert sum(e for e, _ in held.values()) + 4 * finished == stop_after
+    seen: list[SweepProgress] = []
+    summary = run_sweep(grid, out, batch=batch_after, progress=seen.append)
+    assert seen[0].trials_done == stop_after  # nothing finished is run again
+    trial_events = [p for p in seen if p.event == "trial"]
+    assert len(trial_events) == 24 - stop_after
+    assert summary.learners_resumed + summary.learners_run == 6
+    assert not list((out / "partial").glob("*.npz"))
+    assert_same_results(ref_out, out)
+
+
+def test_a_learner_without_a_library_keeps_its_dead_ends(
+    reference: tuple[Path, Path], tmp_path: Path, serial_sweeps: None
+) -> None:
+    """Learning Momentum carries only the avoid-past memory's dead ends from trial to
+    trial: its checkpoint holds them, so its continued trials are pushed as before."""
+    grid, ref_out = reference
+    out = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(grid, out, batch=6, progress=StopAfter(12))
+    held = _checkpoints(out)
+    momentum = {k: v for k, v in held.items() if k.startswith("0001-")}  # cell 1: momentum
+    assert momentum and all(e >= 1 for e, _ in momentum.values())
+    assert any(kept for _, kept in momentum.values()), "expected dead ends to keep"
+    assert not any(kept for k, (_, kept) in held.items() if k.startswith("0002-"))  # fixed
+    run_sweep(grid, out, batch=3)
+    assert_same_results(ref_out, out)
+
+
+def test_a_checkpoint_of_every_trial_is_written_out_as_finished(
+    reference: tuple[Path, Path], tmp_path: Path, serial_sweeps: None
+) -> None:
+    """Killed after a learner's last trial but before its learner file: it is not run
+    again."""
+    grid, ref_out = reference
+    out = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(grid, out, batch=1, progress=StopAfter(4))  # learner 0's fourth trial
+    assert _checkpoints(out) == {"0000-000": (4, False)}
+    seen: list[SweepProgress] = []
+    summary = run_sweep(grid, out, batch=1, progress=seen.append)
+    assert summary.learners_resumed == 1 and summary.learners_run == 5
+    assert_same_results(ref_out, out)
+
+
+def test_a_foreign_checkpoint_is_one_line(
+    reference: tuple[Path, Path], tmp_path: Path, serial_sweeps: None
+) -> None:
+    grid, _ = reference
+    out = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(grid, out, batch=6, progress=StopAfter(3))
+    victim = next((out / "partial").glob("*.npz"))
+    victim.write_bytes(b"PK\x03\x04 not a checkpoint")
+    with pytest.raises(InputError, match=r"not a sweep checkpoint .*move it away and rerun"):
+        run_sweep(grid, out, batch=6)
+    victim.unlink()
+    run_sweep(grid, out, batch=6)
+    assert len(numeric_rows(out / "trials.csv")) == 24
