@@ -214,6 +214,8 @@ def _sweep(
                 f"in {safe(target)}; rerun the same command to continue from there"
             )
             raise
+    for line in summary.notes:
+        err_console.print(f"note: {safe(line)}", highlight=False, soft_wrap=True)
     console.print(summary_table(summary))
     for line in summary_lines(summary):
         console.print(safe(line), highlight=False)

@@ -127,6 +127,9 @@ class SweepSummary:
     """The sins version that started this directory, when it is not this one."""
     libraries_missing: int = 0
     """With ``save_libraries``: learners finished earlier without a saved library."""
+    notes: tuple[str, ...] = ()
+    """What was repaired on the way: a learner whose checkpoint could not be continued
+    from (cut short by a power cut, edited) started again."""
 
     @property
     def trials_run(self) -> int:
@@ -291,19 +294,31 @@ def _run_learners(
 
 
 def _resumable(
-    results: ResultsDir, grid: Grid, keys: list[tuple[int, int]], save_libraries: bool
+    results: ResultsDir,
+    grid: Grid,
+    keys: list[tuple[int, int]],
+    save_libraries: bool,
+    notes: list[str],
 ) -> dict[tuple[int, int], tuple[list[str], Checkpoint]]:
     """The checkpoints of the learners ``keys`` still to run, checked against the grid
-    (a learner whose checkpoint holds every trial is written out here, finished)."""
+    (a learner whose checkpoint holds every trial is written out here, finished; one
+    that cannot be continued from starts again, with a line in ``notes``)."""
     columns = sweep_columns(grid.extra_columns)
     wanted = set(keys)
     partial = {}
-    for key, (lines, state) in results.checkpoints(columns, grid.trials).items():
+    held, torn = results.checkpoints(columns, grid.trials)
+    notes.extend(torn)
+    for key, (lines, state) in held.items():
         if key not in wanted:
             results.drop_checkpoint(key)  # finished meanwhile, or not of this grid
             continue
         cell = grid.cells[key[0]]
-        _check_state(results.partial / f"{learner_name(*key)}.npz", state, cell.config)
+        try:
+            _check_state(results.partial / learner_name(*key), state, cell.config)
+        except InputError as err:
+            notes.append(f"{err}: learner {learner_name(*key)} starts again")
+            results.drop_checkpoint(key)
+            continue
         if state.experience == grid.trials:  # it finished, its learner file not yet written
             results.write_finished(key, lines, columns, state.library if save_libraries else None)
             continue
@@ -313,7 +328,7 @@ def _resumable(
 
 def _check_state(path: Path, state: Checkpoint, config: SinsConfig) -> None:
     """Refuse a checkpoint whose state this cell's learner cannot continue from."""
-    advice = "; move it away and rerun to redo that learner"
+    advice = ""
     if state.library is not None:
         from sins.cbr.library import library_from_bytes
 
@@ -393,6 +408,7 @@ def run_sweep(
     if executor is None:
         executor = make_executor(workers, scheduler) if missing else None
     tally = _Tally()
+    notes: list[str] = []
     try:
         with results.lock():
             manifest = _open_manifest(results, grid)
@@ -400,7 +416,7 @@ def run_sweep(
             started_by = None if version == sins.__version__ else str(version)
             results.remove_stale_temps()
             keys = [k for k in grid.learner_keys() if k not in results.finished()]
-            partial = _resumable(results, grid, keys, save_libraries)
+            partial = _resumable(results, grid, keys, save_libraries, notes)
             finished = results.finished()
             keys = [k for k in keys if k not in finished]
             if keys and executor is None:
@@ -465,5 +481,6 @@ def run_sweep(
         trials_total=grid.n_trials,
         started_by=started_by,
         libraries_missing=lacking,
+        notes=tuple(notes),
     )
 

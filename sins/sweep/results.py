@@ -6,7 +6,7 @@ Layout of ``--out DIR``::
     DIR/grid.yaml                the grid as run (canonical); worlds/ holds its worlds
     DIR/learners/CCCC-LLL.csv    one finished learner (cell CCCC, learner LLL)
     DIR/libraries/CCCC-LLL.npz   its final case library (with --save-libraries)
-    DIR/partial/CCCC-LLL.npz     a learner under way: its rows and state as of its last
+    DIR/partial/CCCC-LLL.ckpt    a learner under way: its rows and state as of its last
                                  finished trial (a checkpoint; gone once it finishes)
     DIR/trials.csv, cells.csv    assembled when every learner has finished
 
@@ -26,8 +26,10 @@ import contextlib
 import csv
 import io
 import json
+import math
 import os
 import re
+import zlib
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -57,6 +59,7 @@ _TEMP = re.compile(r"^\..+\.tmp$")
 _SCAFFOLD = frozenset({LOCK, GRID, "worlds", "learners", "libraries", "partial"})
 CHECKPOINT_FORMAT = "sins-sweep-checkpoint"
 CHECKPOINT_VERSION = 1
+CHECKPOINT_SUFFIX = ".ckpt"
 MAX_CHECKPOINT_BYTES = MAX_LIBRARY_FILE_BYTES + 64 * 2**20
 """Largest checkpoint file: a library at its largest and 64 MiB of rows."""
 """What a directory may hold before its manifest exists (an interrupted first start)."""
@@ -192,43 +195,76 @@ class ResultsDir:
         self, key: tuple[int, int], lines: Sequence[str], columns: Sequence[str],
         state: Checkpoint,
     ) -> None:
-        """Replace ``key``'s checkpoint: the CSV data ``lines`` of its finished trials and
-        ``state`` (the learner after the last of them)."""
-        kept = state.kept
-        arrays = {
-            "format": np.array(CHECKPOINT_FORMAT),
-            "version": np.array(CHECKPOINT_VERSION, dtype=np.int64),
-            "experience": np.array(state.experience, dtype=np.int64),
-            "header": np.array(",".join(columns)),
-            "rows": np.array("".join(lines)),
-            "library": np.frombuffer(state.library or b"", dtype=np.uint8),
-            "has_kept": np.array(kept is not None and kept.origin is not None),
-            "kept_origin": np.zeros(2) if kept is None or kept.origin is None else kept.origin,
-            "kept_cells": np.zeros((0, 2), np.int16) if kept is None else kept.cells,
-            "kept_time": np.zeros(0, np.float32) if kept is None else kept.time,
+        """Keep ``key``'s checkpoint: the CSV data ``lines`` of its finished trials and
+        ``state`` (the learner after the last of them).
+
+        Two slots per learner (``NAME.a.ckpt``, ``NAME.b.ckpt``), written in turn in
+        place: a JSON header line (format, experience, columns, the sizes of what
+        follows, their CRC-32, the dead ends' corner), then the rows (UTF-8), the library
+        (``.npz`` bytes) and the dead ends' cells (int16) and times (float32). A write cut
+        short leaves its slot failing its CRC and the other slot, one trial older, whole.
+        (In place, without the rename and flush of :func:`~sins.fileio.atomic_open`: a
+        sweep replaces a checkpoint after every trial of every learner.)"""
+        rows = "".join(lines).encode("utf-8")
+        library = state.library or b""
+        kept = state.kept if state.kept is not None and state.kept.origin is not None else None
+        cells = b"" if kept is None else np.ascontiguousarray(kept.cells, np.int16).tobytes()
+        times = b"" if kept is None else np.ascontiguousarray(kept.time, np.float32).tobytes()
+        payload = rows + library + cells + times
+        header = {
+            "format": CHECKPOINT_FORMAT,
+            "version": CHECKPOINT_VERSION,
+            "experience": state.experience,
+            "columns": ",".join(columns),
+            "sizes": [len(rows), len(library), len(cells), len(times)],
+            "crc32": zlib.crc32(payload),
+            "origin": None if kept is None or kept.origin is None else kept.origin.tolist(),
         }
-        buffer = io.BytesIO()
-        np.savez(buffer, **arrays)  # type: ignore[arg-type]
-        atomic_write_bytes(self.partial / f"{learner_name(*key)}.npz", buffer.getvalue())
+        head = (json.dumps(header, separators=(",", ":")) + "\n").encode("utf-8")
+        name = f"{learner_name(*key)}.{'ab'[state.experience % 2]}{CHECKPOINT_SUFFIX}"
+        slot = self.partial / name
+        self.partial.mkdir(parents=True, exist_ok=True)
+        data = head + payload
+        fd = os.open(slot, os.O_WRONLY | os.O_CREAT, 0o644)
+        try:
+            os.pwrite(fd, data, 0)
+            os.ftruncate(fd, len(data))
+        finally:
+            os.close(fd)
 
     def drop_checkpoint(self, key: tuple[int, int]) -> None:
-        with contextlib.suppress(FileNotFoundError):
-            (self.partial / f"{learner_name(*key)}.npz").unlink()
+        for slot in "ab":
+            with contextlib.suppress(FileNotFoundError):
+                (self.partial / f"{learner_name(*key)}.{slot}{CHECKPOINT_SUFFIX}").unlink()
 
     def checkpoints(
         self, columns: Sequence[str], trials: int
-    ) -> dict[tuple[int, int], tuple[list[str], Checkpoint]]:
-        """Every learner's checkpoint (its rows' CSV data lines, its state), checked:
-        a file that is not one of this grid is refused with one line."""
+    ) -> tuple[dict[tuple[int, int], tuple[list[str], Checkpoint]], list[str]]:
+        """Every learner's newest whole checkpoint (its rows' CSV data lines, its state),
+        and a note for each learner none of whose slots is whole (torn, foreign, another
+        grid's): that learner starts again."""
         out: dict[tuple[int, int], tuple[list[str], Checkpoint]] = {}
+        notes: list[str] = []
         if not self.partial.is_dir():
-            return out
-        for path in sorted(self.partial.glob("*.npz")):
-            match = re.match(r"^(\d{4,})-(\d{3,})\.npz$", path.name)
+            return out, notes
+        slots: dict[tuple[int, int], list[Path]] = {}
+        for path in sorted(self.partial.glob(f"*{CHECKPOINT_SUFFIX}")):
+            match = re.match(r"^(\d{4,})-(\d{3,})\.[ab]\.ckpt$", path.name)
             if match:
-                key = (int(match.group(1)), int(match.group(2)))
-                out[key] = _read_checkpoint(path, columns, trials)
-        return out
+                slots.setdefault((int(match.group(1)), int(match.group(2))), []).append(path)
+        for key, paths in slots.items():
+            found, why = [], []
+            for path in paths:
+                try:
+                    found.append(_read_checkpoint(path, columns, trials))
+                except InputError as err:
+                    why.append(str(err))
+            if found:
+                out[key] = max(found, key=lambda held: held[1].experience)
+            else:
+                notes.append(f"{why[0]}: learner {learner_name(*key)} starts again")
+                self.drop_checkpoint(key)
+        return out, notes
 
     def learner_lines(self, key: tuple[int, int], columns: Sequence[str]) -> list[str]:
         """The data lines of a learner file, checked against the expected header."""
@@ -291,37 +327,52 @@ def _read_checkpoint(
     from sins.config import MAX_PAST_CELLS
 
     def bad(why: str) -> InputError:
-        return InputError(f"{path}: {why}; move it away and rerun to redo that learner")
+        return InputError(f"{path}: {why}")
 
-    check_regular_file(path, "a sweep checkpoint (.npz)", MAX_CHECKPOINT_BYTES)
+    check_regular_file(path, "a sweep checkpoint", MAX_CHECKPOINT_BYTES)
+    data = path.read_bytes()
+    end = data.find(b"\n", 0, 4096)
     try:
-        with np.load(path, allow_pickle=False) as npz:
-            arrays = {name: npz[name] for name in npz.files}
-    except Exception as err:  # a torn or foreign file
-        raise bad(f"not a sweep checkpoint ({type(err).__name__})") from None
+        header = json.loads(data[:end]) if end > 0 else None
+    except ValueError:
+        header = None
+    if not isinstance(header, dict) or header.get("format") != CHECKPOINT_FORMAT:
+        raise bad("not a sweep checkpoint")
+    if header.get("version") != CHECKPOINT_VERSION:
+        raise bad(f"a checkpoint of version {header.get('version')!r}, not of this sins")
+    if header.get("columns") != ",".join(columns):
+        raise bad("a checkpoint of another grid (its columns differ)")
+    sizes, experience, origin = header.get("sizes"), header.get("experience"), header.get("origin")
+    if (not isinstance(sizes, list) or len(sizes) != 4
+            or not all(isinstance(s, int) and s >= 0 for s in sizes)
+            or end + 1 + sum(sizes) > len(data)
+            or zlib.crc32(data[end + 1 : end + 1 + sum(sizes)]) != header.get("crc32")):
+        raise bad("a checkpoint cut short, or edited (its parts fail their check)")
+    if not isinstance(experience, int) or not 1 <= experience <= trials:
+        raise bad(f"experience {experience!r} outside 1..{trials}")
+    at = end + 1
+    parts = []
+    for size in sizes:
+        parts.append(data[at : at + size])
+        at += size
     try:
-        if str(arrays["format"]) != CHECKPOINT_FORMAT or int(arrays["version"]) != 1:
-            raise bad("not a sweep checkpoint of this sins")
-        if str(arrays["header"]) != ",".join(columns):
-            raise bad("a checkpoint of another grid (its columns differ)")
-        experience = int(arrays["experience"])
-        lines = str(arrays["rows"]).splitlines(keepends=True)
-        if not 1 <= experience <= trials or len(lines) != experience:
-            raise bad(f"{len(lines)} rows for {experience} trials of experience")
-        library = arrays["library"]
-        if library.dtype != np.uint8 or library.ndim != 1:
-            raise bad("its library is not bytes")
-        kept = None
-        if bool(arrays["has_kept"]):
-            cells, time = arrays["kept_cells"], arrays["kept_time"]
-            if (cells.dtype != np.int16 or cells.ndim != 2 or cells.shape[1:] != (2,)
-                    or time.dtype != np.float32 or time.shape != (cells.shape[0],)
-                    or cells.shape[0] > MAX_PAST_CELLS or arrays["kept_origin"].shape != (2,)
-                    or not np.all(np.isfinite(arrays["kept_origin"]))
-                    or not np.all(np.isfinite(time))):
-                raise bad("its dead ends are malformed")
-            kept = DeadEnds(arrays["kept_origin"].astype(np.float64), cells, time)
-    except KeyError as err:
-        raise bad(f"not a sweep checkpoint (no {err})") from None
-    state = Checkpoint(experience, bytes(library.tobytes()) or None, kept)
+        lines = parts[0].decode("utf-8").splitlines(keepends=True)
+    except UnicodeDecodeError:
+        raise bad("its rows are not UTF-8 text") from None
+    if len(lines) != experience:
+        raise bad(f"{len(lines)} rows for {experience} trials of experience")
+    kept = None
+    if origin is not None:
+        cells_bytes, time_bytes = parts[2], parts[3]
+        if (not isinstance(origin, list) or len(origin) != 2
+                or not all(isinstance(v, float) and math.isfinite(v) for v in origin)
+                or len(cells_bytes) % 4 or len(time_bytes) != len(cells_bytes)
+                or len(cells_bytes) // 4 > MAX_PAST_CELLS):
+            raise bad("its dead ends are malformed")
+        cells = np.frombuffer(cells_bytes, dtype=np.int16).reshape(-1, 2).copy()
+        time = np.frombuffer(time_bytes, dtype=np.float32).copy()
+        if time.shape[0] != cells.shape[0] or not np.all(np.isfinite(time)):
+            raise bad("its dead ends are malformed")
+        kept = DeadEnds(np.array(origin, dtype=np.float64), cells, time)
+    state = Checkpoint(experience, parts[1] or None, kept)
     return lines, state

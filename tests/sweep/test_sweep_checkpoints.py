@@ -5,14 +5,13 @@ with the rows an uninterrupted run gives — whatever the batch size before and 
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pytest
 from sweep_helpers import assert_same_results, numeric_rows, write_grid
 
-from sins.errors import InputError
 from sins.sweep import SweepProgress, run_sweep
 
 GRID: dict[str, Any] = {
@@ -49,10 +48,14 @@ class StopAfter:
 
 
 def _checkpoints(out: Path) -> dict[str, tuple[int, bool]]:
-    found = {}
-    for path in sorted((out / "partial").glob("*.npz")):
-        with np.load(path) as npz:
-            found[path.stem] = (int(npz["experience"]), bool(npz["has_kept"]))
+    """Each learner's newest checkpoint slot: its experience and whether it holds dead
+    ends (its header line)."""
+    found: dict[str, tuple[int, bool]] = {}
+    for path in sorted((out / "partial").glob("*.ckpt")):
+        header = json.loads(path.read_bytes().split(b"\n", 1)[0])
+        name = path.name.split(".")[0]
+        held = (header["experience"], header["origin"] is not None)
+        found[name] = max(found.get(name, held), held)
     return found
 
 
@@ -82,7 +85,7 @@ def test_an_interrupted_sweep_continues_from_each_learners_last_trial(
     trial_events = [p for p in seen if p.event == "trial"]
     assert len(trial_events) == 24 - stop_after
     assert summary.learners_resumed + summary.learners_run == 6
-    assert not list((out / "partial").glob("*.npz"))
+    assert not list((out / "partial").glob("*.ckpt"))
     assert_same_results(ref_out, out)
 
 
@@ -120,17 +123,33 @@ def test_a_checkpoint_of_every_trial_is_written_out_as_finished(
     assert_same_results(ref_out, out)
 
 
-def test_a_foreign_checkpoint_is_one_line(
+def test_a_torn_slot_falls_back_to_the_other_and_a_foreign_one_restarts_its_learner(
     reference: tuple[Path, Path], tmp_path: Path, serial_sweeps: None
 ) -> None:
-    grid, _ = reference
+    """Each learner's checkpoint has two slots written in turn: a write cut short (kill
+    -9 mid-write, a power cut) leaves the other, one trial older; with no whole slot the
+    learner starts again, with a note. Either way the rows are those of an
+    uninterrupted run."""
+    grid, ref_out = reference
     out = tmp_path / "out"
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(grid, out, batch=6, progress=StopAfter(3))
-    victim = next((out / "partial").glob("*.npz"))
-    victim.write_bytes(b"PK\x03\x04 not a checkpoint")
-    with pytest.raises(InputError, match=r"not a sweep checkpoint .*move it away and rerun"):
-        run_sweep(grid, out, batch=6)
-    victim.unlink()
-    run_sweep(grid, out, batch=6)
-    assert len(numeric_rows(out / "trials.csv")) == 24
+        run_sweep(grid, out, batch=1, progress=StopAfter(3))  # learner 0000-000, trial 3
+    slots = sorted((out / "partial").glob("0000-000.*.ckpt"))
+    assert [p.name for p in slots] == ["0000-000.a.ckpt", "0000-000.b.ckpt"]
+    newest = out / "partial" / "0000-000.b.ckpt"  # trial 3: the odd slot
+    newest.write_bytes(newest.read_bytes()[:-7])  # cut short
+    assert _checkpoints(out)["0000-000"][0] == 3
+    seen: list[SweepProgress] = []
+    summary = run_sweep(grid, out, batch=6, progress=seen.append)
+    assert seen[0].trials_done == 2 and not summary.notes  # the even slot: trial 2
+    assert_same_results(ref_out, out)
+    fresh = tmp_path / "fresh"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(grid, fresh, batch=1, progress=StopAfter(3))
+    for slot in (fresh / "partial").glob("0000-000.*.ckpt"):
+        slot.write_bytes(b"PK\x03\x04 not a checkpoint")
+    summary = run_sweep(grid, fresh, batch=6)
+    assert len(summary.notes) == 1 and "not a sweep checkpoint" in summary.notes[0]
+    assert "learner 0000-000 starts again" in summary.notes[0]
+    assert_same_results(ref_out, fresh)
+    assert len(numeric_rows(fresh / "trials.csv")) == 24

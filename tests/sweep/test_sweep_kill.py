@@ -96,12 +96,9 @@ def _learner_files(out: Path) -> dict[str, tuple[int, int]]:
 
 def _checkpointed_trials(out: Path) -> int:
     """Trials held by the checkpoints of learners under way."""
-    import numpy as np
-
     total = 0
-    for path in (out / "partial").glob("*.npz"):
-        with np.load(path) as npz:
-            total += int(npz["experience"])
+    for path in (out / "partial").glob("*.ckpt"):
+        total += json.loads(path.read_bytes().split(b"\n", 1)[0])["experience"]
     return total
 
 
@@ -116,7 +113,7 @@ def _resume_and_check(grid: Path, out: Path, ref_out: Path, total: int) -> None:
     # written out as they stand, the others continue from their last finished trial
     assert summary.learners_resumed >= len(before)
     assert summary.learners_run == total - summary.learners_resumed
-    assert kept >= 0 and not any((out / "partial").glob("*.npz"))
+    assert kept >= 0 and not any((out / "partial").glob("*.ckpt"))
     after = _learner_files(out)
     assert len(after) == total
     for name, stamp in before.items():
