@@ -110,7 +110,8 @@ def test_version():
 @pytest.mark.parametrize("kind", ["clutter", "box-canyon", "lab"])
 def test_world_generate_each_kind(tmp_path, kind):
     out = tmp_path / f"{kind}.yaml"
-    result = invoke("world", "generate", "--kind", kind, "--seed", 2, "-o", out)
+    seed = ("--seed", 2) if kind == "clutter" else ()
+    result = invoke("world", "generate", "--kind", kind, *seed, "-o", out)
     assert_ok(result)
     assert f"wrote {out}" in result.stdout.replace("\n", "")
     world = load_world(out)

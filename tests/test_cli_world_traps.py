@@ -68,3 +68,36 @@ def test_trap_options_for_another_kind_of_world_are_refused(tmp_path: Path) -> N
     assert result.exit_code == 2
     assert "--traps: only for --kind traps, not clutter worlds" in result.stderr
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("kind", "args", "named"),
+    [
+        ("lab", ["--seed", "5", "--clutter", "0.3"], "--clutter, --seed: not used by lab"),
+        ("lab", ["--width", "20"], "--width: not used by lab worlds (lab uses no options)"),
+        ("box-canyon", ["--seed", "3"], "--seed: not used by box-canyon worlds"),
+        ("box-canyon", ["--r-min", "0.2"], "box-canyon uses only --width and --height"),
+    ],
+)
+def test_options_a_kind_does_not_use_are_refused(
+    tmp_path: Path, kind: str, args: list[str], named: str
+) -> None:
+    out = tmp_path / "w.yaml"
+    result = invoke("world", "generate", "--kind", kind, *args, "-o", out)
+    assert result.exit_code == 2 and named in result.output, result.output
+    assert not out.exists()
+
+
+def test_a_box_canyon_takes_the_arena_size(tmp_path: Path) -> None:
+    out = tmp_path / "w.yaml"
+    result = invoke("world", "generate", "--kind", "box-canyon", "--width", 20, "-o", out)
+    assert result.exit_code == 0, result.output
+    assert load_world(out).width == 20
+
+
+def test_an_empty_world_file_names_every_missing_key(tmp_path: Path) -> None:
+    empty = tmp_path / "empty.yaml"
+    empty.write_text("")
+    result = invoke("world", "show", empty, "-o", tmp_path / "w.png")
+    assert result.exit_code == 2
+    assert "missing required keys 'arena', 'start', 'goal'" in result.output, result.output

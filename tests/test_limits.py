@@ -206,9 +206,9 @@ def test_world_generate_refuses_a_request_needing_too_many_obstacles(tmp_path: P
 
 
 @pytest.mark.parametrize("kind", ["lab", "box-canyon"])
-def test_options_a_kind_does_not_use_are_still_checked(tmp_path: Path, kind: str) -> None:
+def test_options_a_kind_does_not_use_are_refused(tmp_path: Path, kind: str) -> None:
     result = invoke("world", "generate", "-o", tmp_path / "w.yaml", "--kind", kind, "--min-gap=nan")
-    one_line_error(result, "min_gap")
+    one_line_error(result, "--min-gap: not used by")
 
 
 def test_a_world_file_beyond_the_arena_limit_is_refused(

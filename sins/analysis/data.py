@@ -278,8 +278,6 @@ def describe_study(
     else:
         trials["learner"] = 0
         notes.add("data", "trials.csv has no 'learner' column: treated as a single learner 0.")
-    if "cell" in frame.columns:
-        notes.add("data", "the input column 'cell' was replaced by the analysis' own cell ids.")
 
     for name in options.ignore:
         if name not in trials.columns:
@@ -365,12 +363,27 @@ def describe_study(
     experience = Factor(EXPERIENCE, "numeric", "experience", exp_levels)
 
     names = [f.name for f in ordered]
-    trials["cell"] = (
-        trials.groupby(names, sort=True).ngroup().astype(np.int64) if names else np.int64(0)
-    )
+    own = trials.groupby(names, sort=True).ngroup().astype(np.int64) if names else None
+    given = pd.to_numeric(frame["cell"], errors="coerce") if "cell" in frame.columns else None
+    if given is not None and given.notna().all() and _same_cells(given, own):
+        trials["cell"] = given.astype(np.int64)  # the sweep's own numbering (cells.csv)
+    else:
+        if given is not None:
+            notes.add("data", "the input column 'cell' does not match the factors' cells; "
+                      "the analysis numbers its own.")
+        trials["cell"] = own if own is not None else np.int64(0)
     _check_learner_sequences(trials, ordered, path, notes)
     log.debug("factors %s, %d cells", names, trials["cell"].nunique())
     return Study(trials, ordered, experience, constant, path, response)
+
+
+def _same_cells(given: pd.Series, own: pd.Series | None) -> bool:
+    """Whether the input's cell numbers group the trials as the factors do (one number
+    per combination of factor levels, and back)."""
+    if own is None:
+        return bool(given.nunique() == 1)
+    pairs = pd.DataFrame({"given": given.to_numpy(), "own": own.to_numpy()}).drop_duplicates()
+    return bool(pairs["given"].is_unique and pairs["own"].is_unique)
 
 
 def _same_partition(trials: pd.DataFrame, a: str, b: str) -> bool:
@@ -413,7 +426,8 @@ def _check_learner_sequences(
         raise InputError(
             f"{path}: most learners have a single experience level once cells are formed, so a "
             f"'factor' varies from trial to trial — likely '{suspects[0].name}' "
-            f"({len(suspects[0].levels)} values); pass it in ignore (or list factors explicitly)"
+            f"({len(suspects[0].levels)} values); leave it out of the analysis "
+            "(AnalysisOptions.ignore), or list the factors (AnalysisOptions.factors)"
         )
     dup = trials.duplicated(["cell", "learner", EXPERIENCE]).sum()
     if dup:

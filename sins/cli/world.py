@@ -67,6 +67,23 @@ def world_generate(
     given += ["--trap-kind"] if trap_kind != "mixed" else []
     if given and kind != "traps":
         raise InputError(f"{', '.join(given)}: only for --kind traps, not {kind} worlds")
+    # The lab room is fixed and a box canyon drawn to the arena: options they do not use
+    # are refused, not silently ignored.
+    unused = {
+        "lab": ("clutter", "seed", "width", "height", "r_min", "r_max", "min_gap",
+                "robot_radius"),
+        "box-canyon": ("clutter", "seed", "r_min", "r_max", "min_gap", "robot_radius"),
+    }.get(kind, ())
+    ignored = [
+        "--" + name.replace("_", "-")
+        for name in unused
+        if getattr(ctx.get_parameter_source(name), "name", None) == "COMMANDLINE"
+    ]
+    if ignored:
+        uses = "no options" if kind == "lab" else "only --width and --height"
+        raise InputError(
+            f"{', '.join(ignored)}: not used by {kind} worlds ({kind} uses {uses})"
+        )
     if clutter is None:
         clutter = 0.05 if kind == "traps" else 0.15
     # Every option is checked, whichever kind uses it: none is silently ignored as nan.

@@ -140,6 +140,15 @@ def format_validation_error(
             else:
                 hint = f" (allowed: {', '.join(owner.model_fields)})"
         return f"{source}: unknown key '{path}'{hint}"
+    missing = [e for e in errors if e["type"] == "missing"]
+    if first["type"] == "missing" and len(missing) > 1:
+        # An empty or half-written file: name every key it lacks, not the first of them.
+        names = ", ".join(
+            "'" + ".".join(str(p) for p in (*prefix, *e["loc"])) + "'" for e in missing
+        )
+        more = len(errors) - len(missing)
+        tail = f" (and {more} more problem{'s' if more > 1 else ''})" if more else ""
+        return f"{source}: missing required keys {names}{tail}"
     msg = first["msg"]
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, ") :]

@@ -245,6 +245,33 @@ def occupancy_values(
     return out
 
 
+MAX_TRINARY_LEVELS = 64
+"""Most shades an image read in ``trinary`` mode may hold: ``map_saver`` writes three
+(free, unknown, occupied), a hand-drawn map a few; an image of dozens is a picture (a
+chart, a photograph), whatever ``map_server`` would make of it."""
+
+
+def not_an_occupancy_grid(pixels: NDArray[np.uint8], mode: str, map_mode: str) -> str | None:
+    """Why the pixels of an image in ``mode`` are no occupancy grid (``None``: they may be
+    one): read as ``trinary``, more shades (the mean of R, G, B, as ``map_server`` reads a
+    pixel) than :data:`MAX_TRINARY_LEVELS`."""
+    if map_mode != "trinary":
+        return None
+    if pixels.ndim == 3 and pixels.shape[2] >= 3:
+        shades = pixels[..., :3].astype(np.uint16).sum(axis=2)
+        kind = "a colour image of"
+    else:
+        shades = pixels if pixels.ndim == 2 else pixels[..., 0]
+        kind = "an image of"
+    levels = int(np.unique(shades).size)
+    if levels <= MAX_TRINARY_LEVELS:
+        return None
+    return (
+        f"{kind} {levels} shades, not an occupancy grid of three (free, unknown, occupied) "
+        "as map_saver writes one; a graded map is read with mode: scale in its YAML"
+    )
+
+
 def _read_yaml(source: Path) -> tuple[_MapYaml, Path]:
     meta = parse_model(_MapYaml, read_yaml(source), str(source))
     image_path = Path(meta.image)
@@ -274,6 +301,9 @@ def read_map(path: str | os.PathLike[str]) -> OccupancyMap:
         mode, pixels = image.mode, _channels(image)
     finally:
         image.close()
+    why = not_an_occupancy_grid(pixels, mode, meta.mode)
+    if why is not None:
+        raise InputError(f"{image_path}: {why}")
     values = np.empty(pixels.shape[:2], dtype=np.int8)
     for r0 in range(0, pixels.shape[0], ROWS_PER_CHUNK):
         rgb_sum, alpha = _pixels(pixels[r0 : r0 + ROWS_PER_CHUNK], mode)
