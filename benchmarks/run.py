@@ -24,6 +24,7 @@ SECTIONS = (
     "bench_library",
     "bench_analysis",
     "bench_sweep",
+    "bench_sweep_batch",
 )
 
 

@@ -257,7 +257,8 @@ def run_trials(
     Raises
     ------
     InputError
-        The world file is bad, or the robot does not fit at the start.
+        The world file is bad, or the simulated robot (no ``body``) does not fit at the
+        start or cannot pass from the start to the goal.
     ValueError
         ``trials`` or ``seed`` out of range, or ``config`` disagrees with the agent's.
     """
@@ -270,6 +271,10 @@ def run_trials(
         config = getattr(agent, "config", None) or SinsConfig()
     else:
         _learner_config_agrees(agent, config)
+    if body is None:
+        from sins.sim.generate import check_passable
+
+        check_passable(world, config.robot.radius, config.trial.goal_tolerance)
     return [
         record.trial_row(config, world, agent.kind)
         for record in iter_trials(

@@ -416,9 +416,11 @@ def prepare_run(
         if path is not None:
             check_writable_directory(path.parent, label)
     # The body checks that the robot fits at the start; build one now to fail early.
+    from sins.sim.generate import check_passable
     from sins.sim.simbody import SimBody
 
     SimBody(world, config.robot, np.random.default_rng(0))
+    check_passable(world, config.robot.radius, config.trial.goal_tolerance)
     locks = contextlib.ExitStack()
     try:
         repairs: list[str] = []

@@ -372,3 +372,65 @@ def write_trials_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
 
 
 ProgressCallback = Callable[[TrialRecord], None]
+
+
+EARLY_LATE_WINDOW = 5
+"""Trials at each end of a run that :func:`early_late` compares (the README's and
+``benchmarks/learning.md``'s trials 1–5 against 26–30 of a 30-trial run)."""
+
+
+@dataclass(frozen=True)
+class EarlyLate:
+    """The median time of a run's first trials against that of its last ones: the
+    plainest reading of whether experience paid (paper 5.2's response, at both ends)."""
+
+    first: tuple[int, int]
+    """The early trials' experience levels, first and last (``(1, 5)``)."""
+    last: tuple[int, int]
+    """The late trials' experience levels (``(26, 30)``)."""
+    early: float
+    """Median time over the early trials (simulated s)."""
+    late: float
+    n: int
+    """Times in each median (trials × learners)."""
+
+    @property
+    def ratio(self) -> float:
+        """``late / early``: below 1, later trials were faster."""
+        return self.late / self.early if self.early > 0 else float("nan")
+
+    def describe(self) -> str:
+        """``trials 1–5 87.1 s → trials 26–30 83.9 s (0.96×; medians of 40 trials each)``."""
+
+        def span(levels: tuple[int, int]) -> str:
+            a, b = levels
+            return f"trial {a}" if a == b else f"trials {a}–{b}"
+
+        each = "" if self.n == 1 else f"; medians of {self.n} trials each"
+        return (
+            f"{span(self.first)} {self.early:.1f} s → {span(self.last)} {self.late:.1f} s "
+            f"({self.ratio:.2f}×{each})"
+        )
+
+
+def early_late(
+    trials: Sequence[tuple[int, float]], window: int = EARLY_LATE_WINDOW
+) -> EarlyLate | None:
+    """Median time over the first ``window`` experience levels of ``trials``
+    (``(experience, time)`` pairs, any number of learners) against that over the last
+    ``window``; fewer than ``2 · window`` levels: each end is half of them. ``None``
+    for fewer than two levels (nothing to compare)."""
+    levels = sorted({int(e) for e, _ in trials})
+    if len(levels) < 2:
+        return None
+    k = min(window, len(levels) // 2)
+    early_levels, late_levels = set(levels[:k]), set(levels[-k:])
+    early = [t for e, t in trials if int(e) in early_levels]
+    late = [t for e, t in trials if int(e) in late_levels]
+    return EarlyLate(
+        first=(levels[0], levels[k - 1]),
+        last=(levels[-k], levels[-1]),
+        early=float(np.median(early)),
+        late=float(np.median(late)),
+        n=min(len(early), len(late)),
+    )

@@ -123,6 +123,27 @@ def name(value: object) -> str:
     return text(out)
 
 
+_MARKUP = re.compile(r"\\([\\`*\[\]|#~!$_])|`([^`]*)`|&(amp|lt|gt);|\*\*")
+_ENTITIES = {"amp": "&", "lt": "<", "gt": ">"}
+
+
+def unmark(markdown: str) -> str:
+    """A sentence of this module's Markdown as the text it reads as, for a terminal: the
+    escapes of :func:`text` undone (``\\|`` is ``|``, ``&lt;`` is ``<``), the backticks of
+    :func:`name`'s code spans and the ``**`` of bold dropped. Not a Markdown parser: it
+    reads back what :func:`text` and :func:`name` write, and a code span holds no escape."""
+
+    def shown(m: re.Match[str]) -> str:
+        escaped, code, entity = m.groups()
+        if escaped is not None:
+            return escaped
+        if code is not None:
+            return code
+        return _ENTITIES[entity] if entity is not None else ""
+
+    return plain(_MARKUP.sub(shown, markdown))
+
+
 _FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
 
 

@@ -34,8 +34,9 @@ def rich_table(frame: pd.DataFrame, title: str, columns: list[str] | None = None
 
 
 def _plain(markdown: str) -> str:
-    """A report sentence for the terminal: no bold markers, no control characters."""
-    return md.plain(markdown.replace("**", ""))
+    """A report sentence for the terminal: the text its Markdown shows (no escapes, code
+    spans or bold markers), no control characters."""
+    return md.unmark(markdown)
 
 
 def show_headline(o: Outcome, console: Console, report: Path) -> None:

@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -287,9 +288,69 @@ def _dead_end_arrays(place: str, kept: DeadEnds) -> dict[str, NDArray[Any]]:
 
 def library_bytes(library: CaseLibrary) -> bytes:
     """The ``.npz`` bytes of ``library``: deterministic (fixed timestamps and order)."""
+    return _npz_bytes(library.to_arrays())
+
+
+_SNAPSHOT_KINDS = frozenset("fiU")
+"""Array kinds a snapshot may hold (floats, integers, text): never objects."""
+
+
+def library_snapshot(library: CaseLibrary) -> bytes:
+    """``library``'s arrays packed for a sweep's checkpoint: a JSON line of each member's
+    name, dtype and shape, then their bytes in C order. It holds what the ``.npz`` file
+    holds, at a tenth of the cost of :func:`library_bytes` (a sweep takes one after every
+    trial of every learner); :func:`library_from_snapshot` reads it back through the
+    ``.npz`` file's own checks."""
+    arrays = {name: np.asarray(a, order="C") for name, a in library.to_arrays().items()}
+    head = [[name, a.dtype.str, list(a.shape)] for name, a in arrays.items()]
+    line = (json.dumps(head, separators=(",", ":")) + "\n").encode("utf-8")
+    return line + b"".join(a.tobytes() for a in arrays.values())
+
+
+def library_from_snapshot(
+    data: bytes, config: SinsConfig, name: str = "library"
+) -> CaseLibrary:
+    """The library a :func:`library_snapshot` holds, checked as :func:`load_for` checks a
+    file (its shape must be ``config``'s); :class:`InputError` naming ``name`` for
+    anything that is not a snapshot of a library."""
+    bad = InputError(f"{name}: not a case library snapshot")
+    line, sep, body = data.partition(b"\n")
+    if not sep or len(line) > _NPY_HEADER * len(MEMBERS):
+        raise bad
+    try:
+        head = json.loads(line)
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        raise bad from None
+    if not isinstance(head, list) or len(head) > len(MEMBERS):
+        raise bad
+    arrays: dict[str, NDArray[Any]] = {}
+    at = 0
+    for entry in head:
+        try:
+            member, dtype_str, shape = entry
+            dtype = np.dtype(dtype_str)
+            shape = tuple(int(n) for n in shape)
+        except (TypeError, ValueError):
+            raise bad from None
+        if f"{member}.npy" not in MEMBERS or member in arrays or dtype.kind not in _SNAPSHOT_KINDS:
+            raise bad
+        if len(shape) > 4 or any(n < 0 for n in shape):
+            raise bad
+        count = math.prod(shape)  # Python integers: no overflow, whatever the shape claims
+        size = count * dtype.itemsize
+        if at + size > len(body):
+            raise bad
+        arrays[member] = np.frombuffer(body, dtype, count, at).reshape(shape)
+        at += size
+    if at != len(body):
+        raise bad
+    return library_from_bytes(_npz_bytes(arrays), config, name)
+
+
+def _npz_bytes(arrays: dict[str, NDArray[Any]]) -> bytes:
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_STORED) as zf:
-        for name, array in library.to_arrays().items():
+        for name, array in arrays.items():
             info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
             info.external_attr = 0o644 << 16
             with zf.open(info, "w", force_zip64=True) as fh:

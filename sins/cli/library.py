@@ -8,7 +8,15 @@ from typing import Annotated, Any
 import typer
 from rich.table import Table
 
-from sins.cli.support import check_kind, command, console, handle_errors, safe, sins_typer
+from sins.cli.support import (
+    check_kind,
+    command,
+    console,
+    err_console,
+    handle_errors,
+    safe,
+    sins_typer,
+)
 from sins.filekind import FileKind
 
 library_app = sins_typer(help="Inspect case libraries (.npz).", no_args_is_help=True)
@@ -74,15 +82,22 @@ def trace_plot(
     output: Annotated[Path, typer.Option("-o", "--output", help="PNG to write.")],
     experience: Annotated[
         int | None,
-        typer.Option(min=1, help="The trial to draw, by experience (default: the last)."),
+        typer.Option(min=1, help="Draw only the trial of this experience (default: every "
+                     "trial the trace holds)."),
     ] = None,
 ) -> None:
-    """Draw one trial of a trace: gains in use, reward and learning decisions, case used."""
+    """Draw the trials of a trace one after the other: gains in use, reward and learning
+    decisions, case used (of a long trace, the last 10)."""
     from sins.cbr.trace import read_trace
     from sins.viz.plots import plot_trace
 
     check_kind(trace, FileKind.TRACE)
 
     frame = read_trace(trace)
-    plot_trace(frame, output, experience)
-    console.print(f"wrote {safe(output)}")
+    drawn = plot_trace(frame, output, experience)
+    held = frame["experience"].nunique()
+    which = f"experience {drawn[0]}" + (f"–{drawn[-1]}" if len(drawn) > 1 else "")
+    console.print(f"wrote {safe(output)} ({which})")
+    if experience is None and len(drawn) < held:
+        err_console.print(f"note: the trace holds {held} trials; drew the last {len(drawn)} "
+                          "(--experience N draws any one)", highlight=False)

@@ -1,16 +1,21 @@
 """``sins reproduce --out DIR``: parse options, call :func:`sins.reproduce.reproduce`,
 show one progress bar over the whole plan, print where the report is.
 
+A bar is redrawn in place, which only a terminal can show: written to a pipe or a log,
+rich prints it once, when it stops, so the minutes of a full plan would pass in silence.
+There the command prints one line per stage as the stage finishes instead.
+
 Registered on the ``sins`` app by :mod:`sins.cli.app`.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from sins.cli.console import clean
 from sins.cli.support import (
     check_kind,
     console,
@@ -21,6 +26,9 @@ from sins.cli.support import (
 )
 from sins.config import preset_list
 from sins.filekind import FileKind
+
+if TYPE_CHECKING:
+    from sins.reproduce import ReproduceProgress
 
 
 @handle_errors
@@ -53,7 +61,7 @@ def reproduce_command(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TaskID, TextColumn
 
     from sins.errors import InputError
-    from sins.reproduce import ReproduceProgress, reproduce
+    from sins.reproduce import reproduce
 
     if workers is not None and scheduler is not None:
         raise InputError("give --workers or --scheduler, not both (a cluster has its own workers)")
@@ -65,10 +73,16 @@ def reproduce_command(
     bar = Progress(*columns, console=err_console, transient=False)
     task: TaskID | None = None
     signals = stop_signals()
+    lines = not err_console.is_terminal  # a bar only where it can be redrawn
 
     def on_progress(p: ReproduceProgress) -> None:
         nonlocal task
         signals.check()  # a signal whose first raise was lost stops here
+        if lines:
+            if p.finished:
+                err_console.print(stage_line(p), highlight=False, markup=False,
+                                  soft_wrap=True)
+            return
         if task is None:
             bar.start()
             task = bar.add_task("reproduce", total=None)
@@ -79,9 +93,23 @@ def reproduce_command(
             result = reproduce(out, quick=quick, config=config, workers=workers,
                                scheduler=scheduler, alpha=alpha, progress=on_progress)
     finally:
-        bar.stop()
+        if task is not None:  # a bar never started would still print an empty line
+            bar.stop()
     counts = result.findings["verdict"].value_counts().to_dict()
     shown = ", ".join(f"{n} {k}" for k, n in counts.items())
     console.print(f"{len(result.findings)} findings: {shown}", soft_wrap=True, highlight=False)
     console.print(f"wrote {result.report} ({result.wall_time / 60:.1f} min)", soft_wrap=True,
                   highlight=False, markup=False)
+
+
+def stage_line(p: ReproduceProgress) -> str:
+    """The line a finished stage prints where no bar can be drawn: its name, the trials it
+    ran (and kept from an earlier run), its time and, last, what it is."""
+    if p.ran and p.kept:
+        did = f"ran {p.ran} trials ({p.kept} kept from an earlier run)"
+    elif p.ran:
+        did = f"ran {p.ran} trials"
+    else:
+        did = f"kept its {p.kept} trials from an earlier run"
+    return (f"{clean(p.stage)}: {did} in {p.seconds:.1f} s ({p.done}/{p.total} trials of "
+            f"the plan) — {clean(p.title)}")

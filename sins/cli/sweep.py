@@ -34,6 +34,10 @@ def default_out(grid: Path) -> Path:
     return Path("out") / grid.stem
 
 
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
 def summary_table(summary: SweepSummary) -> Any:
     """A rich table: median time per cell at the first and the last experience level."""
     from rich.table import Table
@@ -44,20 +48,33 @@ def summary_table(summary: SweepSummary) -> Any:
     per_cell = summary.learners_total // cells
     table = Table(
         title=f"median time (s) per cell over its {per_cell} learners "
-        f"({len(summary.cells)} cells, {summary.learners_total} learners)"
+        f"({_count(len(summary.cells), 'cell')}, {_count(summary.learners_total, 'learner')})"
     )
     table.add_column("cell", justify="right")
     for name in summary.label_columns:
         table.add_column(name, justify="right")
     table.add_column(f"E={first}", justify="right")
     table.add_column(f"E={last}", justify="right")
+    ends = summary.cells[0].early_late if summary.cells else None
+    windows = ends is not None and ends.first[0] != ends.first[1]
+    if windows:  # over more than one trial at each end: not the E= columns again
+        assert ends is not None
+        table.add_column(f"E={ends.first[0]}–{ends.first[1]}", justify="right")
+        table.add_column(f"E={ends.last[0]}–{ends.last[1]}", justify="right")
+        table.add_column("late/early", justify="right")
     table.add_column(f"reached E={last}", justify="right")
     for cell in summary.cells:
+        el = cell.early_late
         table.add_row(
             str(cell.cell),
             *(safe(cell.labels[name]) for name in summary.label_columns),
             f"{cell.first.median:.1f}",
             f"{cell.last.median:.1f}",
+            *(
+                (f"{el.early:.1f}", f"{el.late:.1f}", f"{el.ratio:.2f}×")
+                if windows and el is not None
+                else ()
+            ),
             f"{cell.last.n_reached}/{cell.last.n}",
         )
     return table
@@ -81,10 +98,13 @@ def summary_lines(summary: SweepSummary) -> list[str]:
             f"note: {summary.libraries_missing} learner(s) finished in an earlier run without "
             "--save-libraries have no library"
         )
+    if len(summary.cells) == 1 and summary.cells[0].early_late is not None:
+        lines.append(f"median time: {summary.cells[0].early_late.describe()}")
     trials_csv, cells_csv = summary.files[0], summary.files[1]
     lines.append(
         f"wrote {trials_csv} ({summary.trials_total} trials) and {cells_csv} "
-        f"({len(summary.cells)} cells × {summary.trials_per_learner} experience levels)"
+        f"({_count(len(summary.cells), 'cell')} × "
+        f"{_count(summary.trials_per_learner, 'experience level')})"
     )
     return lines
 

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from sins.errors import InputError
 from sins.maps.ros import map_image_path, open_map_image
 from sins.sim.world import World
-from sins.viz.plots import GOAL_MARKER_RADIUS, save_figure
+from sins.viz.plots import GOAL_MARKER_RADIUS, axis_labels, save_figure
 
 
 def map_image(world: World, world_file: Path) -> NDArray[np.uint8] | None:
@@ -75,9 +75,9 @@ def plot_imported_world(world: World, world_file: Path, path: Path) -> bool:
     ax.set_xlim(-margin, world.width + margin)
     ax.set_ylim(-margin, world.height + margin)
     ax.set_aspect("equal")
-    ox, oy = meta.offset
-    ax.set_xlabel(f"x (m) = map x {'+' if ox <= 0 else '−'} {abs(ox):g}")
-    ax.set_ylabel(f"y (m) = map y {'+' if oy <= 0 else '−'} {abs(oy):g}")
+    xlabel, ylabel = axis_labels(world)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     label = f"{world.name} (map {Path(meta.source).name}, {meta.resolution:g} m/cell)"
     title = " ".join(label.split())
     ax.set_title(title.replace("$", r"\$"))

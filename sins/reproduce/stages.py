@@ -47,12 +47,22 @@ REPORT_FILE = "reproduction.md"
 
 @dataclass(frozen=True)
 class ReproduceProgress:
-    """What the progress callback is told: trials done over the whole plan."""
+    """What the progress callback is told: trials done over the whole plan, and, once per
+    stage, that the stage finished — what it ran and how long it took — so a display that
+    cannot redraw a bar (a pipe, a log) can still show the plan advancing."""
 
     stage: str
     title: str
     done: int
     total: int
+    finished: bool = False
+    """This report closes its stage (its analysis and what later stages take from it done)."""
+    ran: int = 0
+    """When ``finished``: trials the stage ran in this call."""
+    kept: int = 0
+    """When ``finished``: trials kept from an earlier, interrupted call (not run again)."""
+    seconds: float = 0.0
+    """When ``finished``: wall seconds the stage took in this call."""
 
 
 ProgressCallback = Callable[[ReproduceProgress], None]
@@ -133,10 +143,10 @@ def reproduce(
     ``quick`` runs the same plan at a reduced size; ``config`` is the configuration
     reproduced (a shipped name such as ``paper`` or ``default``, or a YAML file);
     ``workers`` / ``scheduler`` go to every sweep. ``progress`` is told the trials done
-    over the whole plan; ``size`` replaces the full or quick plan's size (tests use tiny
-    plans). Raises :class:`sins.errors.InputError` before anything runs for
-    a bad configuration or output directory; rerun the same call to continue after an
-    interruption.
+    over the whole plan and, as each stage finishes, what it ran; ``size`` replaces the
+    full or quick plan's size (tests use tiny plans). Raises
+    :class:`sins.errors.InputError` before anything runs for a bad configuration or
+    output directory; rerun the same call to continue after an interruption.
     """
     from sins.reproduce.report import write_report
 
@@ -170,6 +180,8 @@ class _Runner:
         self.offset = 0
         self.ran = False
         """Whether the current stage ran anything (not only resumed)."""
+        self.trials_run = 0
+        """Trials the current stage ran in this call (what its finished report says)."""
         self.pool: LocalPool | None = None
         """The worker processes every sweep stage runs on (local runs)."""
 
@@ -178,6 +190,13 @@ class _Runner:
             self.progress(ReproduceProgress(stage.name, stage.title,
                                             self.offset + min(done_in_stage, stage.trials),
                                             self.plan.total_trials))
+
+    def tell_finished(self, stage: Stage, seconds: float) -> None:
+        if self.progress is not None:
+            ran = min(self.trials_run, stage.trials)
+            self.progress(ReproduceProgress(stage.name, stage.title, self.offset + stage.trials,
+                                            self.plan.total_trials, finished=True, ran=ran,
+                                            kept=stage.trials - ran, seconds=seconds))
 
     def run(self) -> None:
         # One pool of worker processes for every sweep stage (started once, not per stage).
@@ -200,28 +219,35 @@ class _Runner:
             # commit made while it runs did not run it
             revision = git_revision()
             self.ran = False
+            self.trials_run = 0
             self.tell(stage, 0)
             if stage.kind == "sweep":
                 result = self.sweep(stage)
             elif stage.kind == "emulated":
                 from sins.reproduce.emulated import run_emulated
 
-                def tell(k: int, s: Stage = stage) -> None:
+                told: list[int] = []  # the first report is what an earlier call finished
+
+                def tell(k: int, s: Stage = stage, told: list[int] = told) -> None:
+                    told.append(k)
                     self.tell(s, k)
 
                 result = run_emulated(self.plan, stage, self.out / stage.name, tell)
                 self.ran = bool(result.extra.get("ran"))
+                self.trials_run = stage.trials - told[0] if told else 0
             else:
                 from sins.reproduce.paths import run_paths
 
                 result = run_paths(self.plan, stage, self.out / stage.name,
                                    self.results["study1"])
+                self.trials_run = stage.trials  # its few trials are run again every time
             self.results[stage.name] = result
             self.decide(stage.name, result)
-            self.tell(stage, stage.trials)
+            elapsed = wallclock.perf_counter() - t0
+            self.tell_finished(stage, elapsed)
             self.offset += stage.trials
             if self.ran or stage.name not in seconds:
-                seconds[stage.name] = wallclock.perf_counter() - t0
+                seconds[stage.name] = elapsed
                 atomic_write_text(timings, json.dumps(seconds, indent=2) + "\n")
                 revisions[stage.name] = revision
                 atomic_write_text(self.out / REVISIONS_FILE,
@@ -247,6 +273,7 @@ class _Runner:
                             scheduler=self.scheduler, save_libraries=stage.save_libraries,
                             progress=on_progress, executor=pool)
         self.ran = summary.learners_run > 0
+        self.trials_run = summary.trials_run
         trials = pd.read_csv(directory / "trials.csv")
         analysis = None
         if stage.analyse:

@@ -99,6 +99,12 @@ def _draw_frame(ax: Axes, goal: NDArray[np.float64], tolerance: float) -> None:
     ax.grid(alpha=0.3)
 
 
+def _legend_beside(ax: Axes) -> None:
+    """The legend right of the path panel, outside it: inside, wherever ``loc="best"`` put
+    it, it hid a wall or an obstacle of the room (the figure grows to hold it)."""
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+
+
 def _extent(
     points: Sequence[NDArray[np.float64]], margin: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -150,7 +156,7 @@ def plot_trial_path(
     if len(path_xy):
         ax.plot(path_xy[:, 0], path_xy[:, 1], color="tab:blue", lw=1.2, label="path")
     _fit(ax, lo, hi)
-    ax.legend(fontsize=7, loc="best")
+    _legend_beside(ax)
     ax.set_title(f"{title}\n({_map_note(room)})", fontsize=10)
     save_figure(fig, out)
 
@@ -196,12 +202,14 @@ def plot_study(
         label = f"trial {n}" if len(shown) <= LEGEND_TRIALS else None
         ax.plot(p[:, 0], p[:, 1], color=cmap(norm(n)), lw=1.1, alpha=0.85, label=label)
     if len(shown) > LEGEND_TRIALS:
-        bar = fig.colorbar(ScalarMappable(norm, cmap), ax=ax, shrink=0.8)
+        # below the panel: its right side holds the legend
+        bar = fig.colorbar(ScalarMappable(norm, cmap), ax=ax, shrink=0.8, aspect=40,
+                           location="bottom")
         bar.set_label("trial (experience)")
         bar.locator = MaxNLocator(integer=True)
         bar.update_ticks()
     _fit(ax, lo, hi)
-    ax.legend(fontsize=7, loc="best")
+    _legend_beside(ax)
     what = _trials_text(shown, experiences) if shown else "no paths"
     ax.set_title(f"paths of {what}\n({_map_note(room)})", fontsize=10)
     x = np.asarray(experiences)

@@ -9,6 +9,7 @@ occupancy grid inflated by the robot's radius. Every random draw comes from
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -68,7 +69,12 @@ def occupancy_grid(
         dy2 = (ys[j0:j1] - y) ** 2
         blocked[j0:j1, i0:i1] |= dy2[:, None] + dx2[None, :] < reach**2
     for seg in world.segments()[4:]:
-        blocked |= _segment_distance(gx, gy, seg) < inflate
+        # Only the cells of the segment's bounding box can be near it (a map has thousands).
+        x0, y0, x1, y1 = seg
+        i0, i1 = np.searchsorted(xs, [min(x0, x1) - inflate, max(x0, x1) + inflate])
+        j0, j1 = np.searchsorted(ys, [min(y0, y1) - inflate, max(y0, y1) + inflate])
+        near = _segment_distance(gx[j0:j1, i0:i1], gy[j0:j1, i0:i1], seg) < inflate
+        blocked[j0:j1, i0:i1] |= near
     return blocked, resolution
 
 
@@ -96,6 +102,57 @@ def is_solvable(world: World, robot_radius: float, resolution: float = 0.1) -> b
     sj, gj = min(sj, ny - 1), min(gj, ny - 1)
     a, b = labels[sj, si], labels[gj, gi]
     return bool(a != 0 and a == b)
+
+
+PASSAGE_CHECK_CELLS = 1_000_000
+"""Most cells of the grid of :func:`may_pass` (0.05 m cells up to a 50 × 50 m arena,
+coarser beyond): tens of milliseconds, once per run."""
+
+
+def may_pass(world: World, robot_radius: float, goal_tolerance: float) -> bool:
+    """Whether a disc of ``robot_radius`` might get from the start to within
+    ``goal_tolerance`` of the goal: ``False`` only when it certainly cannot.
+
+    The optimistic counterpart of :func:`is_solvable` (whose conservative "no" can be
+    wrong for a passage that is just wide enough, as in an imported map): a cell is
+    blocked only when its centre is nearer than the radius less half the cell's diagonal
+    to anything solid, so every position a disc can take lies in a free cell, and the
+    cells along any path it can follow are 8-connected."""
+    resolution = max(0.05, math.sqrt(world.area / PASSAGE_CHECK_CELLS))
+    slack = resolution * math.sqrt(0.5)
+    blocked, res = occupancy_grid(world, max(0.0, robot_radius - slack), resolution)
+    labels, _ = ndimage.label(~blocked, structure=np.ones((3, 3), dtype=bool))
+    ny, nx = blocked.shape
+    si = min(int(world.start[0] / res), nx - 1)
+    sj = min(int(world.start[1] / res), ny - 1)
+    start = labels[sj, si]
+    if start == 0:  # the start cell blocked: the grid cannot tell
+        return True
+    reach = goal_tolerance + slack
+    (i0, i1), (j0, j1) = (
+        (max(0, int((c - reach) / res)), min(n, int((c + reach) / res) + 1))
+        for c, n in zip(world.goal, (nx, ny), strict=True)
+    )
+    xs = (np.arange(i0, i1) + 0.5) * res
+    ys = (np.arange(j0, j1) + 0.5) * res
+    near_goal = np.hypot(xs[None, :] - world.goal[0], ys[:, None] - world.goal[1]) <= reach
+    return bool(np.any(labels[j0:j1, i0:i1][near_goal] == start))
+
+
+def check_passable(world: World, robot_radius: float, goal_tolerance: float) -> None:
+    """Refuse a world the robot cannot cross (:func:`may_pass`): every trial would run
+    to its time limit and say nothing of why. A world imported for at least this radius
+    was checked when it was imported (by the map's own, finer grid)."""
+    meta = world.map
+    if meta is not None and robot_radius <= meta.robot_radius:
+        return
+    if may_pass(world, robot_radius, goal_tolerance):
+        return
+    imported = "" if meta is None else f" (the map was imported for {meta.robot_radius:g} m)"
+    raise InputError(
+        f"{world.name}: a robot of radius {robot_radius:g} m cannot pass from the start to "
+        f"the goal in this world; the configuration's robot.radius sets the radius{imported}"
+    )
 
 
 def _place_clutter(

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import sins
-from sins.agent.trials import rows_to_csv
+from sins.agent.trials import EarlyLate, early_late, rows_to_csv
 from sins.config import SinsConfig, check_number
 from sins.engine import MAX_BATCH, LearnerError
 from sins.errors import InputError, RunFailure, param
@@ -96,12 +96,15 @@ class WorkerStats:
 
 @dataclass(frozen=True)
 class CellSummary:
-    """A cell's median time (s) at its first and last experience level."""
+    """A cell's median time (s) at its first and last experience level, and over its
+    first and last trials (:func:`~sins.agent.trials.early_late`: trials 1–5 against
+    26–30 of a 30-trial sweep, every learner's)."""
 
     cell: int
     labels: dict[str, object]
     first: CellStats
     last: CellStats
+    early_late: EarlyLate | None = None
 
 
 @dataclass(frozen=True)
@@ -218,7 +221,8 @@ def _assemble(results: ResultsDir, grid: Grid) -> tuple[CellSummary, ...]:
         stats = cell_stats(cell.index, observations)
         labels = grid.cell_labels(cell)
         rows.extend(s.row(labels) for s in stats)
-        summaries.append(CellSummary(cell.index, labels, stats[0], stats[-1]))
+        ends = early_late([(e, t) for e, t, _ in observations])
+        summaries.append(CellSummary(cell.index, labels, stats[0], stats[-1], ends))
     write_csv(results.cells, rows, cells_columns(grid.label_columns))
     return tuple(summaries)
 
@@ -320,7 +324,12 @@ def _resumable(
             results.drop_checkpoint(key)
             continue
         if state.experience == grid.trials:  # it finished, its learner file not yet written
-            results.write_finished(key, lines, columns, state.library if save_libraries else None)
+            final = None
+            if save_libraries and state.library is not None:
+                from sins.cbr.library import library_bytes, library_from_snapshot
+
+                final = library_bytes(library_from_snapshot(state.library, cell.config))
+            results.write_finished(key, lines, columns, final)
             continue
         partial[key] = (lines, state)
     return partial
@@ -330,10 +339,10 @@ def _check_state(path: Path, state: Checkpoint, config: SinsConfig) -> None:
     """Refuse a checkpoint whose state this cell's learner cannot continue from."""
     advice = ""
     if state.library is not None:
-        from sins.cbr.library import library_from_bytes
+        from sins.cbr.library import library_from_snapshot
 
         try:
-            library = library_from_bytes(state.library, config, str(path))
+            library = library_from_snapshot(state.library, config, str(path))
         except InputError as err:
             raise InputError(f"{err}{advice}") from None
         if library.experience != state.experience:

@@ -58,7 +58,7 @@ _TEMP = re.compile(r"^\..+\.tmp$")
 """A temp file of ``sins.fileio.atomic_open`` (``.NAME.RANDOM.tmp``), never renamed."""
 _SCAFFOLD = frozenset({LOCK, GRID, "worlds", "learners", "libraries", "partial"})
 CHECKPOINT_FORMAT = "sins-sweep-checkpoint"
-CHECKPOINT_VERSION = 1
+CHECKPOINT_VERSION = 2
 CHECKPOINT_SUFFIX = ".ckpt"
 MAX_CHECKPOINT_BYTES = MAX_LIBRARY_FILE_BYTES + 64 * 2**20
 """Largest checkpoint file: a library at its largest and 64 MiB of rows."""
@@ -201,8 +201,9 @@ class ResultsDir:
         Two slots per learner (``NAME.a.ckpt``, ``NAME.b.ckpt``), written in turn in
         place: a JSON header line (format, experience, columns, the sizes of what
         follows, their CRC-32, the dead ends' corner), then the rows (UTF-8), the library
-        (``.npz`` bytes) and the dead ends' cells (int16) and times (float32). A write cut
-        short leaves its slot failing its CRC and the other slot, one trial older, whole.
+        (a :func:`~sins.cbr.library.library_snapshot`) and the dead ends' cells (int16)
+        and times (float32). A write cut short leaves its slot failing its CRC and the
+        other slot, one trial older, whole.
         (In place, without the rename and flush of :func:`~sins.fileio.atomic_open`: a
         sweep replaces a checkpoint after every trial of every learner.)"""
         rows = "".join(lines).encode("utf-8")

@@ -24,7 +24,7 @@ import psutil
 from sins.agent.avoid_past import DeadEnds
 from sins.agent.contract import Learner
 from sins.agent.trials import TRIAL_COLUMNS, kept_memory
-from sins.cbr.library import library_bytes
+from sins.cbr.library import library_bytes, library_snapshot
 from sins.config import SinsConfig
 from sins.engine import MAX_BATCH, LearnerJob, iter_lockstep
 from sins.learners import make_learner
@@ -69,7 +69,8 @@ class Checkpoint:
     experience: int
     """Trials finished."""
     library: bytes | None = None
-    """Its case library (``.npz`` bytes), for a learner that has one."""
+    """Its case library (:func:`~sins.cbr.library.library_snapshot`), for a learner that
+    has one."""
     kept: DeadEnds | None = None
     """The dead ends it keeps, for a learner without a library (Learning Momentum)."""
 
@@ -207,16 +208,16 @@ def _learner(task: LearnerTask) -> Learner:
     start = task.start
     if start is None or start.library is None:
         return make_learner(task.config)
-    from sins.cbr.library import library_from_bytes
+    from sins.cbr.library import library_from_snapshot
 
-    return make_learner(task.config, library_from_bytes(start.library, task.config))
+    return make_learner(task.config, library_from_snapshot(start.library, task.config))
 
 
 def _checkpoint(experience: int, learner: Learner, kept: DeadEnds | None) -> Checkpoint:
     """``learner`` after its trial at ``experience``, as a :class:`Checkpoint`."""
     library = getattr(learner, "library", None)
     if library is not None:
-        return Checkpoint(experience, library_bytes(library))
+        return Checkpoint(experience, library_snapshot(library))
     if kept is None or kept.origin is None:
         return Checkpoint(experience)
     copy = DeadEnds(kept.origin.copy(), kept.cells.copy(), kept.time.copy())

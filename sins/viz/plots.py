@@ -47,8 +47,20 @@ def save_figure(fig: Figure, path: Path, dpi: int = 120) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
+def axis_labels(world: World) -> tuple[str, str]:
+    """The x and y labels of a figure of ``world``: metres and, for a world imported from a
+    map, how they relate to the map's frame (world = map − offset), so a point of the
+    figure can be found on the map (``sins world show`` labels its axes so too)."""
+    if world.map is None:
+        return "x (m)", "y (m)"
+    ox, oy = world.map.offset
+    return (f"x (m) = map x {'+' if ox <= 0 else '−'} {abs(ox):g}",
+            f"y (m) = map y {'+' if oy <= 0 else '−'} {abs(oy):g}")
+
+
 def draw_world(ax: Axes, world: World, robot_radius: float | None = None) -> None:
-    """Arena, obstacles (black), walls, start (square) and goal (hollow circle).
+    """Arena, obstacles (black), walls, start (square) and goal (hollow circle); the axes
+    labelled by :func:`axis_labels`.
 
     The start and goal carry legend labels (``start``, ``goal``); call ``ax.legend()``.
     """
@@ -65,8 +77,9 @@ def draw_world(ax: Axes, world: World, robot_radius: float | None = None) -> Non
     ax.set_xlim(-0.5, world.width + 0.5)
     ax.set_ylim(-0.5, world.height + 0.5)
     ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
+    xlabel, ylabel = axis_labels(world)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
 
 
 def plot_world(world: World, path: Path, robot_radius: float | None = None) -> None:
@@ -183,55 +196,103 @@ def plot_case(
     save_figure(fig, path)
 
 
-def plot_trace(frame: Any, path: Path, experience: int | None = None) -> None:
-    """A learner's control cycles over one trial (``sins trace plot``): the four gains in
-    use, the reward 1 − ρ with bad intervals shaded and the learning decisions marked,
-    and the case in use. ``frame`` is a trace (:func:`sins.cbr.trace.read_trace`);
-    ``experience`` picks the trial (default: the last in the trace)."""
+MAX_TRACE_TRIALS = 10
+"""Trials one trace figure draws side by side; of a longer trace, the last this many."""
+
+
+def _runs(times: NDArray[np.float64]) -> list[tuple[float, float]]:
+    """The control intervals ending at ``times`` (1 s each) as merged ``(start, end)``
+    spans: a trial of 300 bad intervals is one band, not 300 patches per panel."""
+    spans: list[tuple[float, float]] = []
+    for t in np.sort(times):
+        if spans and t - 1.0 <= spans[-1][1]:
+            spans[-1] = (spans[-1][0], t)
+        else:
+            spans.append((t - 1.0, t))
+    return spans
+
+
+def _flag(column: Any) -> NDArray[np.bool_]:
+    return np.asarray(column.astype(str).isin(["True", "true", "1"]).to_numpy(), dtype=bool)
+
+
+def plot_trace(frame: Any, path: Path, experience: int | None = None) -> list[int]:
+    """A learner's control cycles (``sins trace plot``): the four gains in use, the reward
+    1 − ρ with bad intervals shaded and the learning decisions marked, and the case in
+    use. ``frame`` is a trace (:func:`sins.cbr.trace.read_trace`).
+
+    Every traced trial is drawn, one after the other on one time axis and labelled by its
+    experience, so what a case learned in one trial can be followed into the next (the
+    case numbers are the library's, the same across trials); of more than
+    :data:`MAX_TRACE_TRIALS`, the last that many. ``experience`` draws that trial alone.
+    Returns the experiences drawn."""
     from sins.agent.params import PARAM_LABELS, PARAM_NAMES
 
     n_params = len(PARAM_NAMES)
     trials = sorted(int(e) for e in frame["experience"].unique())
-    chosen = trials[-1] if experience is None else experience
-    if chosen not in trials:
+    if experience is not None and experience not in trials:
         raise InputError(
-            f"the trace holds no trial of experience {chosen} "
+            f"the trace holds no trial of experience {experience} "
             f"(it holds {trials[0]}–{trials[-1]})"
         )
-    t = frame[frame["experience"] == chosen]
-    time = t["time"].to_numpy(dtype=float)
+    drawn = trials[-MAX_TRACE_TRIALS:] if experience is None else [experience]
     fig, axes = plt.subplots(
-        n_params + 2, 1, figsize=(10, 9), sharex=True, layout="constrained"
+        n_params + 2, 1, figsize=(10 + 0.6 * (len(drawn) - 1), 9), sharex=True,
+        layout="constrained",
     )
-    bad = ~t["good"].astype(str).isin(["True", "true", "1"]).to_numpy()
-    for ax in axes:
-        for x in time[bad]:
-            ax.axvspan(x - 1.0, x, color="tab:red", alpha=0.08, lw=0)
+    offset, cycles, marked = 0.0, 0, set()
+    for number, chosen in enumerate(drawn):
+        t = frame[frame["experience"] == chosen]
+        cycles += len(t)
+        time = offset + t["time"].to_numpy(dtype=float)
+        for ax in axes:
+            for a, b in _runs(time[~_flag(t["good"])]):
+                ax.axvspan(a, b, color="tab:red", alpha=0.08, lw=0)
+        for ax, name in zip(axes[:n_params], PARAM_NAMES, strict=True):
+            ax.step(time, t[f"used_{name}"], where="pre", color="tab:blue", lw=1.2)
+        ax = axes[n_params]
+        first = number == 0
+        ax.plot(time, t["reward"], color="black", lw=1, label="reward 1 − ρ" if first else None)
+        ax.plot(time, t["expected"], color="tab:green", lw=1,
+                label="expected reward of the gains" if first else None)
+        marks = (
+            ("explore", (t["action"] == "explore").to_numpy(), "v", "tab:red"),
+            ("reinforce", (t["action"] == "reinforce").to_numpy(), ".", "tab:blue"),
+            ("create", _flag(t["created"]), "*", "tab:orange"),
+            ("extend", _flag(t["extended"]), "^", "tab:purple"),
+        )
+        for label, m, marker, colour in marks:
+            if m.any():
+                ax.scatter(time[m], np.full(m.sum(), 1.05), marker=marker, s=14, c=colour,
+                           label=None if label in marked else label)
+                marked.add(label)
+        axes[n_params + 1].step(time, t["case"], where="pre", color="tab:gray", lw=1)
+        end = float(time.max())
+        if len(drawn) > 1:
+            axes[0].text((offset + end) / 2, 1.02, f"E = {chosen}", ha="center",
+                         va="bottom", fontsize=8, transform=axes[0].get_xaxis_transform())
+            if not first:
+                for a in axes:
+                    a.axvline(offset, color="black", lw=0.8, ls="--")
+        offset = end
     for ax, name in zip(axes[:n_params], PARAM_NAMES, strict=True):
-        ax.step(time, t[f"used_{name}"], where="pre", color="tab:blue", lw=1.2)
         ax.set_ylabel(PARAM_LABELS[name], fontsize=8)
         ax.grid(alpha=0.3)
     ax = axes[n_params]
-    ax.plot(time, t["reward"], color="black", lw=1, label="reward 1 − ρ")
-    ax.plot(time, t["expected"], color="tab:green", lw=1, label="expected reward of the gains")
-    marks = (
-        ("explore", t["action"] == "explore", "v", "tab:red"),
-        ("reinforce", t["action"] == "reinforce", ".", "tab:blue"),
-        ("create", t["created"].astype(str).isin(["True", "true", "1"]), "*", "tab:orange"),
-        ("extend", t["extended"].astype(str).isin(["True", "true", "1"]), "^", "tab:purple"),
-    )
-    for label, mask, marker, colour in marks:
-        m = mask.to_numpy()
-        if m.any():
-            ax.scatter(time[m], np.full(m.sum(), 1.05), marker=marker, s=14, c=colour, label=label)
     ax.set_ylim(-0.05, 1.12)
     ax.set_ylabel("reward", fontsize=8)
     ax.legend(fontsize=7, ncol=6, loc="lower left", framealpha=0.9)
     ax.grid(alpha=0.3)
     ax = axes[n_params + 1]
-    ax.step(time, t["case"], where="pre", color="tab:gray", lw=1, label="case used")
     ax.set_ylabel("case", fontsize=8)
-    ax.set_xlabel("time in trial (s); red bands: bad intervals")
     ax.grid(alpha=0.3)
-    fig.suptitle(f"learner trace, trial of experience {chosen} ({len(t)} control intervals)")
+    if len(drawn) > 1:
+        ax.set_xlabel("time (s), the trials one after the other (dashed: a new trial, "
+                      "E: its experience); red bands: bad intervals")
+        which = f"trials of experience {drawn[0]}–{drawn[-1]}"
+    else:
+        ax.set_xlabel("time in trial (s); red bands: bad intervals")
+        which = f"trial of experience {drawn[0]}"
+    fig.suptitle(f"learner trace, {which} ({cycles} control intervals)")
     save_figure(fig, path)
+    return drawn

@@ -140,3 +140,26 @@ def test_the_animation_reports_each_frame(tiny_world_file: Path, tmp_path: Path)
     assert frames and frames[-1][0] == frames[-1][1]
     assert [d for d, _ in frames] == list(range(1, len(frames) + 1))
     assert (tmp_path / "trial.gif").stat().st_size > 0
+
+
+def test_early_late_compares_the_first_and_last_trials() -> None:
+    from sins.agent.trials import early_late
+
+    trials = [(e, float(10 * e + learner)) for e in range(1, 31) for learner in range(2)]
+    ends = early_late(trials)
+    assert ends is not None
+    assert (ends.first, ends.last, ends.n) == ((1, 5), (26, 30), 10)
+    assert ends.early == 30.5 and ends.late == 280.5  # medians of 10, 11, …, 50, 51
+    assert ends.describe() == (
+        "trials 1–5 30.5 s → trials 26–30 280.5 s (9.20×; medians of 10 trials each)"
+    )
+
+
+def test_early_late_of_a_short_run_splits_it_in_halves() -> None:
+    from sins.agent.trials import early_late
+
+    assert early_late([(1, 80.0)]) is None  # one trial: nothing to compare
+    two = early_late([(1, 80.0), (2, 60.0)])
+    assert two is not None and two.describe() == "trial 1 80.0 s → trial 2 60.0 s (0.75×)"
+    odd = early_late([(e, float(e)) for e in range(1, 8)])  # 7 levels: 3 at each end
+    assert odd is not None and (odd.first, odd.last) == ((1, 3), (5, 7))

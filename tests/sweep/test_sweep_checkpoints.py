@@ -123,6 +123,24 @@ def test_a_checkpoint_of_every_trial_is_written_out_as_finished(
     assert_same_results(ref_out, out)
 
 
+def test_a_finished_checkpoint_writes_the_library_an_uninterrupted_run_writes(
+    reference: tuple[Path, Path], tmp_path: Path, serial_sweeps: None
+) -> None:
+    """With ``save_libraries``, a learner written out from its last checkpoint keeps the
+    very ``.npz`` its uninterrupted run would have written."""
+    grid, _ = reference
+    whole, cut = tmp_path / "whole", tmp_path / "cut"
+    run_sweep(grid, whole, batch=1, save_libraries=True)
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(grid, cut, batch=1, save_libraries=True, progress=StopAfter(4))
+    assert not (cut / "libraries" / "0000-000.npz").exists()
+    run_sweep(grid, cut, batch=1, save_libraries=True)
+    assert (cut / "libraries" / "0000-000.npz").read_bytes() == (
+        whole / "libraries" / "0000-000.npz"
+    ).read_bytes()
+    assert_same_results(whole, cut)
+
+
 def test_a_torn_slot_falls_back_to_the_other_and_a_foreign_one_restarts_its_learner(
     reference: tuple[Path, Path], tmp_path: Path, serial_sweeps: None
 ) -> None:

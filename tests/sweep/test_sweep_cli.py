@@ -76,3 +76,29 @@ def test_unreachable_scheduler_exit_2_within_seconds(
 
 def test_default_out() -> None:
     assert default_out(Path("experiments/study1.yaml")) == Path("out/study1")
+
+
+def test_a_one_cell_sweep_prints_its_early_and_late_medians(
+    make_grid: Callable[..., Path], tmp_path: Path
+) -> None:
+    """The figure the README quotes is the one the command prints: the median over the
+    first trials against the last, every learner's, the same numbers as trials.csv's."""
+    import csv
+
+    import numpy as np
+
+    grid = make_grid(learners=2, trials=4, factors={})
+    out = tmp_path / "one"
+    result = invoke(grid, "--out", out, "--workers", "1")
+    assert result.exit_code == 0, (result.stdout, result.stderr)
+    with open(out / "trials.csv", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    early = np.median([float(r["time"]) for r in rows if int(r["experience"]) <= 2])
+    late = np.median([float(r["time"]) for r in rows if int(r["experience"]) >= 3])
+    line = next(ln for ln in result.stdout.splitlines() if ln.startswith("median time:"))
+    assert line == (
+        f"median time: trials 1–2 {early:.1f} s → trials 3–4 {late:.1f} s "
+        f"({late / early:.2f}×; medians of 4 trials each)"
+    )
+    assert "E=1–2" in result.stdout and "late/early" in result.stdout
+    assert "(1 cell, 2 learners)" in result.stdout

@@ -1,0 +1,135 @@
+"""The batched engine through ``sins sweep``: what a trial costs at ``--batch 1`` against
+the default batch, one worker, the whole command's path (``run_sweep``: the pool's start,
+the per-trial checkpoints, the rows' assembly).
+
+A grid of 4 cells × 16 learners × 8 trials on ``worlds/clutter15.yaml`` runs at each batch
+size, and so does the same grid with 1 trial: the difference, over 7 trials, is what a
+trial costs once the sweep is running, start-up (pool, imports, the first trial's
+compiles) left out. Rounds are interleaved (batch 1, default, batch 1 with 1 trial,
+default with 1 trial) and each round's ratio is its own arms' ratio, so that the
+machine's drift between rounds cancels; the median of the rounds' ratios is reported,
+with their range.
+
+``python -m benchmarks.bench_sweep_batch [--rounds N] [--out FILE]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from sins.fileio import atomic_write_text
+from sins.sweep import load_grid, run_sweep
+from sins.sweep.execute import batch_size
+
+ROOT = Path(__file__).resolve().parent.parent
+WORLD = ROOT / "worlds" / "clutter15.yaml"
+
+GRID: dict[str, Any] = {
+    "version": 2,
+    "worlds": [str(WORLD)],
+    "factors": {"learner.max_cases": [10, 80], "learner.max_case_size": [5, 20]},
+    "learners": 16,
+    "trials": 8,
+    "seed": 1,
+}
+TARGET = 10.0
+"""The issue's target: a trial at the default batch ≥ 10× cheaper than at ``--batch 1``."""
+
+
+def _wall(grid: Path, out: Path, batch: int | None) -> float:
+    t0 = time.perf_counter()
+    run_sweep(grid, out, workers=1, scheduler=None, progress=None, batch=batch)
+    return time.perf_counter() - t0
+
+
+def _numeric(out: Path) -> list[str]:
+    """trials.csv lines without the wall_time column (the last)."""
+    lines = (out / "trials.csv").read_text(encoding="utf-8").splitlines()
+    return [line.rsplit(",", 1)[0] for line in lines]
+
+
+def run(rounds: int = 3) -> str:
+    load_before = os.getloadavg()[0]
+    with tempfile.TemporaryDirectory(prefix="bench-sweep-batch-") as tmp:
+        folder = Path(tmp)
+        full, short = folder / "full.yaml", folder / "short.yaml"
+        full.write_text(yaml.safe_dump(GRID, sort_keys=False), encoding="utf-8")
+        short.write_text(yaml.safe_dump({**GRID, "trials": 1}, sort_keys=False), "utf-8")
+        grid = load_grid(full)
+        default = batch_size(None, grid.n_learners, 1)
+        walls: dict[str, list[float]] = {"b1": [], "bd": [], "b1-1": [], "bd-1": []}
+        for r in range(rounds):
+            for arm, path, batch in (
+                ("b1", full, 1),
+                ("bd", full, None),
+                ("b1-1", short, 1),
+                ("bd-1", short, None),
+            ):
+                walls[arm].append(_wall(path, folder / f"{arm}-{r}", batch))
+        identical = _numeric(folder / "b1-0") == _numeric(folder / "bd-0")
+    per_trial = {
+        b: [(walls[b][r] - walls[f"{b}-1"][r]) / (GRID["trials"] - 1) for r in range(rounds)]
+        for b in ("b1", "bd")
+    }
+    ratios = [per_trial["b1"][r] / per_trial["bd"][r] for r in range(rounds)]
+    newcomer = [
+        (walls["b1"][r] - walls["bd-1"][r]) / (walls["bd"][r] - walls["bd-1"][r])
+        for r in range(rounds)
+    ]
+
+    def med(values: list[float]) -> float:
+        return statistics.median(values)
+
+    learners = grid.n_learners
+    lines = [
+        "## The batched engine through `sins sweep`",
+        "",
+        f"`run_sweep` (what `sins sweep GRID --workers 1 [--batch B]` calls) on a grid of "
+        f"{len(grid.cells)} cells (max cases 10/80 × max case size 5/20) × "
+        f"{GRID['learners']} learners × {GRID['trials']} trials = {grid.n_trials} trials on "
+        f"`worlds/clutter15.yaml` (default SINS configuration), one worker; the default "
+        f"batch here is {default} (all {learners} learners in one task). "
+        f"{rounds} interleaved rounds; load average before {load_before:.2f}, after "
+        f"{os.getloadavg()[0]:.2f}. `python -m benchmarks.bench_sweep_batch`.",
+        "",
+        "| | `--batch 1` | default batch |",
+        "|---|---:|---:|",
+        f"| wall, {GRID['trials']} trials (s, median) | {med(walls['b1']):.1f} | "
+        f"{med(walls['bd']):.1f} |",
+        f"| wall, 1 trial (s, median) | {med(walls['b1-1']):.1f} | {med(walls['bd-1']):.1f} |",
+        f"| per trial round of {learners} learners (s, median) | "
+        f"{med(per_trial['b1']):.2f} | {med(per_trial['bd']):.3f} |",
+        "",
+        f"* A trial at the default batch against `--batch 1`: **{med(ratios):.1f}×** "
+        f"(rounds {min(ratios):.1f}–{max(ratios):.1f}×; target ≥ {TARGET:g}×): the two "
+        "arms' 8-trial sweeps less their 1-trial sweeps.",
+        f"* The same against the default batch's 1-trial sweep as start-up for both "
+        f"(`(T₈(batch 1) − T₁(default)) / (T₈(default) − T₁(default))`): "
+        f"{med(newcomer):.1f}× (rounds {min(newcomer):.1f}–{max(newcomer):.1f}×).",
+        f"* Identical rows at both batch sizes: **{'yes' if identical else 'NO'}**.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--out", type=Path, help="Also write the section to this file.")
+    args = parser.parse_args()
+    section = run(args.rounds)
+    print(section)
+    if args.out is not None:
+        atomic_write_text(args.out, section + "\n")
+
+
+if __name__ == "__main__":
+    main()
