@@ -3,12 +3,17 @@
 Reports simulated seconds per wall second (median of repeated runs) and where the
 time goes (per-step cost of each stage, measured alone on recorded states); then the
 cost of a step in an imported occupancy-grid map (the TurtleBot3 world, hundreds of
-wall segments) against the same step in the 15 % world.
+wall segments) against the same step in the 15 % world; then the cost of a simulated
+second of whole trials in a warehouse map (thousands of short wall segments) against the
+15 % world's.
+
+    python -m benchmarks.bench_sim [--map | --warehouse]
 """
 
 from __future__ import annotations
 
 import statistics
+import tempfile
 import time
 import timeit
 from collections.abc import Callable
@@ -24,13 +29,22 @@ from sins.cbr.settings import SinsSettings
 from sins.config import SinsConfig
 from sins.learners import Learner
 from sins.learners.fixed import FixedGains
+from sins.maps.importer import import_map
+from sins.maps.warehouse import (
+    WAREHOUSE_CORNER,
+    WAREHOUSE_RESOLUTION,
+    save_map,
+    warehouse_grid,
+)
 from sins.sim.simbody import SimBody
-from sins.sim.world import load_world
+from sins.sim.world import World, load_world
 
 WORLD = Path(__file__).resolve().parent.parent / "worlds" / "clutter15.yaml"
 MAP_WORLD = Path(__file__).resolve().parent.parent / "worlds" / "turtlebot3.yaml"
 MAP_TARGET = 2.0
 """A step in an imported map may cost at most this many steps of the 15 % world."""
+WAREHOUSE_TARGET = 1.5
+"""A simulated second in the warehouse map may cost at most this many of the 15 % world's."""
 
 
 def realtime_factor(
@@ -191,6 +205,82 @@ def map_section(config: SinsConfig, rounds: int = 5) -> str:
     return "\n".join(lines) + "\n"
 
 
+def warehouse_world(directory: Path, seed: int = 0) -> Path:
+    """The synthetic warehouse (:func:`sins.maps.warehouse.warehouse_grid`, 286 × 423
+    cells at 0.05 m) saved as a ``map_server`` map in ``directory`` and imported as
+    ``sins world import`` does, from one corner of the map to the other: the world file."""
+    blocked = warehouse_grid(seed=seed)
+    rows, cols = blocked.shape
+    res = WAREHOUSE_RESOLUTION
+    path = save_map(blocked, directory / "warehouse.yaml", res)
+    c = WAREHOUSE_CORNER
+    output = directory / "warehouse-world.yaml"
+    import_map(path, (c, c), (cols * res - c, rows * res - c), output=output)
+    return output
+
+
+def trial_costs(world: World, config: SinsConfig, trials: int) -> list[float]:
+    """CPU ms per simulated second of ``trials`` fixed-gains trials in ``world`` (seed 1),
+    one after the other as ``sins run --learner fixed`` runs them: the first in a world
+    not used before (its sonar tables built as the robot enters their cells, its pymunk
+    space made), the others in what the first left."""
+    costs = []
+    for k in range(trials):
+        cpu = time.thread_time()
+        result = run_one_trial(world, config, FixedGains(config), trial_rng(1, k + 1))
+        costs.append((time.thread_time() - cpu) * 1e3 / result.time)
+    return costs
+
+
+def warehouse_section(config: SinsConfig, rounds: int = 5, trials: int = 4) -> str:
+    """The warehouse map's cost per simulated second next to the 15 % world's."""
+    first: dict[str, list[float]] = {"clutter15": [], "warehouse": []}
+    later: dict[str, list[float]] = {"clutter15": [], "warehouse": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = {"clutter15": WORLD, "warehouse": warehouse_world(Path(tmp))}
+        segments = {name: len(load_world(path).segments()) for name, path in paths.items()}
+        for path in paths.values():  # compiled, and the fleet's Python warmed
+            run_one_trial(load_world(path), config, FixedGains(config), trial_rng(1, 1))
+        for _ in range(rounds):  # interleaved, so both see the same machine noise
+            for name, path in paths.items():
+                costs = trial_costs(load_world(path), config, trials)
+                first[name].append(costs[0])
+                later[name].extend(costs[1:])
+    med_first = {name: statistics.median(v) for name, v in first.items()}
+    med_later = {name: statistics.median(v) for name, v in later.items()}
+    lines = [
+        "## A warehouse map",
+        "",
+        "A synthetic warehouse (`sins.maps.warehouse.warehouse_grid`: 286 × 423 cells at "
+        "0.05 m, rows of dashed shelving, free aisles) saved as a `map_server` map and "
+        "imported (`sins.maps.importer.import_map`, as `sins world import`), next to "
+        "`worlds/clutter15.yaml`: CPU ms per simulated second of fixed-gains trials "
+        f"(`learner: fixed`), {trials} in a row in a world just loaded, {rounds} "
+        "interleaved rounds; medians. *First trial*: it makes the world's pymunk space and "
+        "builds the sonar tables of the cells it enters; *later trials*: what a run's "
+        "other trials cost.",
+        "",
+        "| world | wall segments | first trial | × clutter15 | later trials | × clutter15 "
+        "| target |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name in paths:
+        lines.append(
+            f"| {name} | {segments[name]:,} | {med_first[name]:.2f} | "
+            f"**{med_first[name] / med_first['clutter15']:.2f}×** | {med_later[name]:.2f} | "
+            f"**{med_later[name] / med_later['clutter15']:.2f}×** | "
+            f"{'' if name == 'clutter15' else f'≤ {WAREHOUSE_TARGET:g}×'} |"
+        )
+    lines += [
+        "",
+        "A trial's robot is a fleet of its own, its pymunk space taken from those the "
+        "world's earlier fleets left (`sins.sim.fleet`): only the first trial makes the "
+        "static segments. The sonar finds a wall cell's candidates among those of its 2 m "
+        "tile (`sins.sim.sonar.WALL_TILE_CELLS`), both by compiled loops.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
 def run(rounds: int = 3) -> str:
     config = SinsConfig()
     learn_cfg = config.model_copy(update={"learner": SinsSettings(max_cases=50)})
@@ -264,10 +354,15 @@ def run(rounds: int = 3) -> str:
         "*Retrieval kernel* below; learning). Many robots at once: *The batched engine*.",
         "",
     ]
-    return "\n".join(lines) + "\n" + map_section(config)
+    return "\n".join(lines) + "\n" + map_section(config) + "\n" + warehouse_section(config)
 
 
 if __name__ == "__main__":
     import sys
 
-    print(map_section(SinsConfig()) if "--map" in sys.argv else run())
+    if "--map" in sys.argv:
+        print(map_section(SinsConfig()))
+    elif "--warehouse" in sys.argv:
+        print(warehouse_section(SinsConfig()))
+    else:
+        print(run())

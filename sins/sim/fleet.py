@@ -23,7 +23,9 @@ always points along +x.
 from __future__ import annotations
 
 import math
+import threading
 import weakref
+from collections.abc import Callable
 
 import numba
 import numpy as np
@@ -74,6 +76,80 @@ def shared_caster(world: World, directions: NDArray[np.float64], max_range: floa
     )
     _CASTERS[key] = (weakref.ref(world), caster)
     return caster
+
+
+MAX_IDLE_SPACES = 4
+"""Most idle pymunk spaces kept per world (:func:`_take_space`)."""
+
+_SPACES: dict[int, tuple[weakref.ref[World], list[pymunk.Space]]] = {}
+_SPACES_LOCK = threading.Lock()
+
+
+def _take_space(world: World) -> pymunk.Space:
+    """A pymunk space holding ``world``'s obstacles and no robot: one a fleet gone left
+    (:func:`_give_back`), or a new one. Each trial's robot is a fleet of its own, and the
+    static shapes cost some 12 µs each to make: a warehouse map's 2,500 wall segments
+    30 ms, what 40 simulated seconds of the robot cost. A space emptied of its robots
+    steps a robot put in it as a new space does: pymunk solves each robot against the
+    static body alone, and the static shapes' tree is left as it was built (the batched
+    engine puts trial after trial in one space; ``tests/sim/test_sim_fleet_spaces.py``)."""
+    key = id(world)
+    with _SPACES_LOCK:
+        entry = _SPACES.get(key)
+        if entry is not None and entry[0]() is world and entry[1]:
+            return entry[1].pop()
+    space = pymunk.Space()
+    space.iterations = 10
+    # pymunk's defaults suit pixels at 60 Hz; in metres at 10 Hz they let the robot
+    # sink a fifth of a metre into what it pushes against.
+    space.collision_slop = 0.005
+    space.collision_bias = pow(0.5, 60)
+    # One static body holds every obstacle; pymunk's default bounding-box tree indexes
+    # them (its spatial hash, `use_spatial_hash`, measured slower for an imported map's
+    # hundreds of segments of mixed lengths, as pymunk's docs expect).
+    static = space.static_body
+    shapes: list[pymunk.Shape] = []
+    for x, y, r in world.circles.tolist():
+        shapes.append(pymunk.Circle(static, r, (x, y)))
+    for x0, y0, x1, y1 in world.segments().tolist():
+        shapes.append(pymunk.Segment(static, (x0, y0), (x1, y1), WALL_RADIUS))
+    for s in shapes:
+        s.collision_type = OBSTACLE_TYPE
+        s.friction = 0.0
+        s.elasticity = 0.0
+    space.add(*shapes)
+    return space
+
+
+def _give_back(ref: weakref.ref[World], space: pymunk.Space) -> None:
+    """Empty ``space`` of its robots and keep it for the next fleet in the world (the
+    finalizer of the fleet that had it: the space holds nothing of the fleet)."""
+    world = ref()
+    if world is None:
+        return
+    for body in list(space.bodies):
+        space.remove(body, *body.shapes)
+    with _SPACES_LOCK:
+        for k in [k for k, (r, _) in _SPACES.items() if r() is None]:
+            del _SPACES[k]  # worlds gone: their ids may be reused
+        entry = _SPACES.get(id(world))
+        if entry is None or entry[0]() is not world:
+            entry = _SPACES[id(world)] = (ref, [])
+        if len(entry[1]) < MAX_IDLE_SPACES:
+            entry[1].append(space)
+
+
+def _contact_counter(
+    contacts: NDArray[np.int64], lane_of_shape: dict[pymunk.Shape, int]
+) -> Callable[[pymunk.Arbiter, pymunk.Space, object], None]:
+    """The ``begin`` callback counting a robot's contacts: it holds the fleet's arrays, not
+    the fleet, so that the fleet is freed (and its space given back) as soon as it is
+    dropped."""
+
+    def begin(arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
+        contacts[lane_of_shape[arbiter.shapes[0]]] += 1
+
+    return begin
 
 
 def check_start(world: World, radius: float) -> None:
@@ -219,27 +295,8 @@ class Fleet:
         self.bearings.setflags(write=False)
         self.caster = shared_caster(world, directions, config.sonar.max_range + config.radius)
 
-        # One static body holds every obstacle; pymunk's default bounding-box tree indexes
-        # them (its spatial hash, `use_spatial_hash`, measured slower for an imported map's
-        # hundreds of segments of mixed lengths, as pymunk's docs expect).
-        self.space = pymunk.Space()
-        self.space.iterations = 10
-        # pymunk's defaults suit pixels at 60 Hz; in metres at 10 Hz they let the robot
-        # sink a fifth of a metre into what it pushes against.
-        self.space.collision_slop = 0.005
-        self.space.collision_bias = pow(0.5, 60)
-        static = self.space.static_body
-        shapes: list[pymunk.Shape] = []
-        for x, y, r in np.ascontiguousarray(world.circles):
-            shapes.append(pymunk.Circle(static, float(r), (float(x), float(y))))
-        for x0, y0, x1, y1 in np.ascontiguousarray(world.segments()):
-            shapes.append(pymunk.Segment(static, (x0, y0), (x1, y1), WALL_RADIUS))
-        for s in shapes:
-            s.collision_type = OBSTACLE_TYPE
-            s.friction = 0.0
-            s.elasticity = 0.0
-        self.space.add(*shapes)
-        self.space.on_collision(ROBOT_TYPE, OBSTACLE_TYPE, begin=self._on_contact)
+        self.space = _take_space(world)
+        weakref.finalize(self, _give_back, weakref.ref(world), self.space).atexit = False
 
         self.position = np.zeros((size, 2))
         self.odometry = np.zeros((size, 3))
@@ -252,6 +309,9 @@ class Fleet:
         self._bodies: list[pymunk.Body | None] = [None] * size
         self._rngs: list[np.random.Generator | None] = [None] * size
         self._lane_of_shape: dict[pymunk.Shape, int] = {}
+        self.space.on_collision(
+            ROBOT_TYPE, OBSTACLE_TYPE, begin=_contact_counter(self.contacts, self._lane_of_shape)
+        )
         self._lane_of_body: dict[int, int] = {}
         self._order = np.zeros(0, dtype=np.intp)
         """Lanes in pymunk's native body order (what the batch calls read and write)."""
@@ -323,9 +383,6 @@ class Fleet:
         self._order = np.array([self._lane_of_body.get(i, -1) for i in ids], dtype=np.intp)
         self._rows = np.zeros((self._order.size, 2))
         self._any = bool(self.live.any())
-
-    def _on_contact(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
-        self.contacts[self._lane_of_shape[arbiter.shapes[0]]] += 1
 
     # ---------------------------------------------------------------- sense, act
 

@@ -7,18 +7,20 @@ in one call to a compiled (numba) loop, ``RayCaster.cast_many``. Circles are cul
 those that can be within range of the robot's cell of a uniform grid, the arena's four
 axis-aligned walls are intersected in closed form, and each ray is tested only against
 the wall segments it can reach from the robot's cell of a second grid (an imported map
-has hundreds of them): those meeting the strip the ray sweeps from anywhere in the cell,
-in order of how near they can be. The per-pair arithmetic is the reference kernel's,
-term for term, written as scalar expressions: no matrix product, whose rounding depends
-on the CPU and on the batch, so a robot's ranges are the same numbers whatever the batch
-it is cast in and whatever the machine.
+has thousands of them): those meeting the strip the ray sweeps from anywhere in the cell,
+in order of how near they can be. A cell's candidates are found, by compiled loops too,
+among those of its *tile* of 8 × 8 cells, themselves found once among every segment; they
+are exactly :func:`strip_candidates`' (the numpy reference). The per-pair arithmetic is the
+reference kernel's, term for term, written as scalar expressions: no matrix product, whose
+rounding depends on the CPU and on the batch, so a robot's ranges are the same numbers
+whatever the batch it is cast in and whatever the machine.
 """
 
 from __future__ import annotations
 
 import math
 import threading
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -109,64 +111,6 @@ MAX_WALL_CACHE_BYTES = 256 * 2**20
 dropped and rebuilt as the robot moves on."""
 
 
-class StripIndex:
-    """Which wall segments each ray of a fixed fan can reach, within ``reach``, from
-    anywhere in a square cell: the separating-axis test of :func:`strip_candidates`, with
-    every term that does not depend on the cell computed once.
-
-    Args:
-        directions: ``(S, 2)`` unit rays.
-        segments: ``(K, 4)`` segments ``x0, y0, x1, y1``.
-        reach: the rays' length.
-        margin: the cell is grown by this much (m), so a segment left out is farther than
-            ``margin`` from every point a ray from the cell reaches.
-    """
-
-    def __init__(
-        self,
-        directions: NDArray[np.float64],
-        segments: NDArray[np.float64],
-        reach: float,
-        margin: float = 1e-6,
-    ) -> None:
-        self.margin = margin
-        ux, uy = directions[:, 0:1], directions[:, 1:2]  # (S, 1)
-        x0, y0, x1, y1 = (segments[:, k] for k in range(4))  # (K,)
-        # Axes x and y: the segment's extent, and the ray's added to the cell's.
-        self._x = (np.minimum(x0, x1), np.maximum(x0, x1))
-        self._y = (np.minimum(y0, y1), np.maximum(y0, y1))
-        self._ray_x = (np.minimum(0.0, reach * ux), np.maximum(0.0, reach * ux))
-        self._ray_y = (np.minimum(0.0, reach * uy), np.maximum(0.0, reach * uy))
-        # The ray's normal n = (-uy, ux): the ray adds no extent along it.
-        pa, pb = -uy * x0 + ux * y0, -uy * x1 + ux * y1  # (S, K)
-        self._n = (np.minimum(pa, pb), np.maximum(pa, pb))
-        self._u = (ux, uy)
-        self._n_half = np.abs(ux) + np.abs(uy)  # (S, 1): the unit square's half-extent
-        # The segment's normal w = (-(y1 - y0), x1 - x0): the segment is one point on it.
-        self._w = (-(y1 - y0), x1 - x0)
-        self._pw = self._w[0] * x0 + self._w[1] * y0  # (K,)
-        self._w_half = np.abs(self._w[0]) + np.abs(self._w[1])  # (K,)
-        uw = reach * (ux * self._w[0] + uy * self._w[1])  # (S, K)
-        self._ray_w = (np.minimum(0.0, uw), np.maximum(0.0, uw))
-
-    def candidates(self, lo: NDArray[np.float64], size: float) -> NDArray[np.bool_]:
-        """``(S, K)``: whether segment ``k`` meets the strip ray ``s`` sweeps from the
-        square ``[lo, lo + size]²`` (grown by the margin)."""
-        half = 0.5 * size + self.margin
-        cx, cy = float(lo[0]) + 0.5 * size, float(lo[1]) + 0.5 * size
-        (x_lo, x_hi), (y_lo, y_hi) = self._x, self._y
-        ok = (x_hi >= cx - half + self._ray_x[0]) & (x_lo <= cx + half + self._ray_x[1])
-        ok &= (y_hi >= cy - half + self._ray_y[0]) & (y_lo <= cy + half + self._ray_y[1])
-        ux, uy = self._u
-        cn = -uy * cx + ux * cy  # (S, 1)
-        hn = half * self._n_half
-        ok &= (self._n[1] >= cn - hn) & (self._n[0] <= cn + hn)
-        d = self._pw - (self._w[0] * cx + self._w[1] * cy)  # (K,)
-        hw = half * self._w_half
-        ok &= (d + hw >= self._ray_w[0]) & (d - hw <= self._ray_w[1])
-        return ok
-
-
 def strip_candidates(
     lo: NDArray[np.float64],
     size: float,
@@ -181,14 +125,33 @@ def strip_candidates(
     The strip is convex (the square's Minkowski sum with the ray), so the separating-axis
     test on its edge normals (x, y, the ray's normal) and the segment's normal is exact:
     a segment reported ``False`` is more than ``margin`` from every point a ray from the
-    square can reach within ``reach``.
+    square can reach within ``reach``. The reference (numpy, every pair at once) of the
+    compiled test the ray caster builds its tables with (``_in_strip``), bit for bit.
     """
-    return StripIndex(directions, segments, reach, margin).candidates(lo, size)
+    ux, uy = directions[:, 0:1], directions[:, 1:2]  # (S, 1)
+    x0, y0, x1, y1 = (segments[:, k] for k in range(4))  # (K,)
+    half = 0.5 * size + margin
+    cx, cy = float(lo[0]) + 0.5 * size, float(lo[1]) + 0.5 * size
+    # Axes x and y: the segment's extent, and the ray's added to the cell's.
+    ok = (np.maximum(x0, x1) >= cx - half + np.minimum(0.0, reach * ux)) & (
+        np.minimum(x0, x1) <= cx + half + np.maximum(0.0, reach * ux)
+    )
+    ok &= (np.maximum(y0, y1) >= cy - half + np.minimum(0.0, reach * uy)) & (
+        np.minimum(y0, y1) <= cy + half + np.maximum(0.0, reach * uy)
+    )
+    # The ray's normal n = (-uy, ux): the ray adds no extent along it.
+    pa, pb = -uy * x0 + ux * y0, -uy * x1 + ux * y1  # (S, K)
+    cn = -uy * cx + ux * cy  # (S, 1)
+    hn = half * (np.abs(ux) + np.abs(uy))  # the square's half-extent on n
+    ok &= (np.maximum(pa, pb) >= cn - hn) & (np.minimum(pa, pb) <= cn + hn)
+    # The segment's normal w = (-(y1 - y0), x1 - x0): the segment is one point on it.
+    w0, w1 = -(y1 - y0), x1 - x0
+    d = (w0 * x0 + w1 * y0) - (w0 * cx + w1 * cy)  # (K,)
+    hw = half * (np.abs(w0) + np.abs(w1))
+    uw = reach * (ux * w0 + uy * w1)  # (S, K)
+    ok &= (d + hw >= np.minimum(0.0, uw)) & (d - hw <= np.maximum(0.0, uw))
+    return np.asarray(ok)
 
-
-MAX_STRIP_INDEX_TERMS = 2_000_000
-"""Most ``(ray, segment)`` pairs whose cell-independent strip terms a ``RayCaster`` keeps
-(six float64 arrays of that size: about 100 MB); past it they are recomputed per cell."""
 
 MAX_CIRCLE_CACHE_BYTES = 64 * 2**20
 """Most memory the per-cell disc candidates of one ``RayCaster`` hold before they are
@@ -198,9 +161,20 @@ EAGER_WALL_CELLS = 1_000
 EAGER_WALL_TERMS = 5_000_000
 """A ``RayCaster`` builds every wall cell when it is made if there are at most
 ``EAGER_WALL_CELLS`` of them and cells × rays × segments is at most this (a cell costs
-about 0.07 ms plus 10 ns a term: the TurtleBot3 map's 462 cells about 0.1 s): a robot then
-never waits for a cell it enters, and every trial in the world shares the tables. Other
-worlds build cells as they are entered (a 30 m arena has 14,641 cells: a second)."""
+40–60 µs, its share of its tile's included: the TurtleBot3 map's 462 cells 20 ms): a robot
+then never waits for a cell it enters, and every trial in the world shares the tables.
+Other worlds build cells as they are entered (a warehouse map's 4,788 would take 0.3 s; a
+trial enters a hundred or so)."""
+
+WALL_TILE_CELLS = 8
+"""Wall cells a side of a *tile*. A cell's candidates are looked for only among its tile's:
+the pairs (ray, segment) of the strip test from the whole tile, done once per tile over
+every segment and shared by its 64 cells. A ray's strip from a 0.25 m cell meets under
+1 % of a warehouse map's 2,500 segments, from its 2 m tile some 7 %."""
+
+MAX_WALL_TILE_BYTES = 64 * 2**20
+"""Most memory the tiles' pairs of one ``RayCaster`` hold before they are dropped and
+rebuilt as the robots move on."""
 
 MAX_CASTER_GRID_CELLS = 1_000_000
 """Most cells of either culling grid of one ``RayCaster``: a cell size too fine for the
@@ -209,6 +183,11 @@ arena is coarsened until the grid fits (the answers do not depend on the grid)."
 _STRIP_MARGIN = 1e-6
 """How much the strip test grows a cell (m): the kernel puts an origin in a cell by a
 rounded division, so it may lie a few ulps outside it."""
+
+_TILE_MARGIN = 2 * _STRIP_MARGIN
+"""How much the strip test grows a tile (m): more than a cell, so that every pair a cell's
+test keeps passes its tile's too, whatever the rounding of either (a cell's candidates are
+then exactly those of the test over every segment)."""
 
 _BOUND_MARGIN = 1e-6
 """Slack (m) under each candidate wall's lower bound on its hit distance, so that a wall
@@ -223,15 +202,15 @@ stray from the true one by more than ``_BOUND_MARGIN``, and the kernel must retu
 rounded one, as the reference does."""
 
 
-# ---------------------------------------------------------------- the compiled kernel
+# ---------------------------------------------------------------- the compiled kernels
 #
 # No fastmath (it would let LLVM reassociate, contract a*b + c into an FMA and assume no
 # NaN, changing the numbers by machine) and no parallel (the machine's cores run one
 # worker process each; threads would only compete with them): plain IEEE arithmetic in
 # a fixed order, so every robot's ranges are the same bits on every CPU and in every
 # batch. Compiled on the first call, not at import; cache=True keeps the machine code on
-# disk so later processes load it. Every argument is a C-contiguous writable float64 or
-# intp array, or a float or int scalar, so there is one signature and one compilation.
+# disk so later processes load it. Every argument is a C-contiguous writable float64, intp
+# or bool array, or a float or int scalar, so there is one signature and one compilation.
 
 
 @njit(cache=True)
@@ -345,6 +324,158 @@ def _cast_kernel(
     return pending
 
 
+def segment_terms(segments: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``(K, 12)``: what the strip test (:func:`strip_candidates`) needs of each segment,
+    in one row (the compiled loops read a segment's terms at once): ``x0, y0, x1, y1``,
+    its extent ``x_lo, x_hi, y_lo, y_hi``, its normal ``w0, w1``, its place on the normal
+    ``pw`` and a unit square's half-extent on it ``w_half``."""
+    x0, y0, x1, y1 = (segments[:, k] for k in range(4))
+    w0, w1 = -(y1 - y0), x1 - x0
+    lo_hi = (np.minimum(x0, x1), np.maximum(x0, x1), np.minimum(y0, y1), np.maximum(y0, y1))
+    normal = (w0, w1, w0 * x0 + w1 * y0, np.abs(w0) + np.abs(w1))
+    return np.column_stack([x0, y0, x1, y1, *lo_hi, *normal])
+
+
+@njit(cache=True)
+def _ray_bounds(
+    ux: float, uy: float, reach: float, cx: float, cy: float, half: float
+) -> tuple[float, float, float, float, float, float]:
+    """Ray ``u``'s strip from the square of centre ``(cx, cy)`` and half-side ``half`` on
+    the axes x, y (the square's extent, the ray's added) and the ray's normal n = (-uy, ux)
+    (the square's: the ray adds none): lows and highs."""
+    rx = reach * ux
+    ry = reach * uy
+    cn = -uy * cx + ux * cy
+    hn = half * (np.abs(ux) + np.abs(uy))
+    return (
+        cx - half + min(0.0, rx), cx + half + max(0.0, rx),
+        cy - half + min(0.0, ry), cy + half + max(0.0, ry),
+        cn - hn, cn + hn,
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def _in_strip(
+    t: NDArray[np.float64],
+    ux: float,
+    uy: float,
+    reach: float,
+    cx: float,
+    cy: float,
+    half: float,
+    bounds: tuple[float, float, float, float, float, float],
+) -> bool:
+    """Whether the segment of terms ``t`` (a row of :func:`segment_terms`) meets ray
+    ``u``'s strip from the square (``bounds``: :func:`_ray_bounds`): the arithmetic of
+    :func:`strip_candidates`, term for term, the ray's normal tested first (it rules out
+    the most)."""
+    x_min, x_max, y_min, y_max, n_min, n_max = bounds
+    pa = -uy * t[0] + ux * t[1]
+    pb = -uy * t[2] + ux * t[3]
+    if not (max(pa, pb) >= n_min and min(pa, pb) <= n_max):
+        return False
+    if not (t[5] >= x_min and t[4] <= x_max and t[7] >= y_min and t[6] <= y_max):
+        return False
+    d = t[10] - (t[8] * cx + t[9] * cy)
+    hw = half * t[11]
+    uw = reach * (ux * t[8] + uy * t[9])
+    return d + hw >= min(0.0, uw) and d - hw <= max(0.0, uw)
+
+
+@njit(cache=True)
+def _tile_kernel(
+    directions: NDArray[np.float64],
+    terms: NDArray[np.float64],
+    reach: float,
+    cx: float,
+    cy: float,
+    half: float,
+) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """The pairs ``(ray, seg)`` of every ray and segment that meet the strip from the
+    square of centre ``(cx, cy)`` and half-side ``half``, by ray then segment."""
+    n_seg = terms.shape[0]
+    ray = np.empty(max(1024, n_seg), dtype=np.intp)
+    seg = np.empty_like(ray)
+    n = 0
+    for s in range(directions.shape[0]):
+        ux = directions[s, 0]
+        uy = directions[s, 1]
+        bounds = _ray_bounds(ux, uy, reach, cx, cy, half)
+        if n + n_seg > seg.shape[0]:  # room for all of this ray's
+            grown = max(2 * seg.shape[0], n + n_seg)
+            ray = np.concatenate((ray[:n], np.empty(grown - n, dtype=np.intp)))
+            seg = np.concatenate((seg[:n], np.empty(grown - n, dtype=np.intp)))
+        for k in range(n_seg):
+            if _in_strip(terms[k], ux, uy, reach, cx, cy, half, bounds):
+                ray[n] = s
+                seg[n] = k
+                n += 1
+    return ray[:n].copy(), seg[:n].copy()
+
+
+@njit(cache=True)
+def _cell_kernel(
+    directions: NDArray[np.float64],
+    terms: NDArray[np.float64],
+    reach: float,
+    cx: float,
+    cy: float,
+    half: float,
+    ray: NDArray[np.intp],
+    seg: NDArray[np.intp],
+    near_end: NDArray[np.float64],
+    trusted: NDArray[np.bool_],
+) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+    """A wall cell's table from its tile's pairs ``(ray[i], seg[i])`` (by ray, then
+    segment; ``near_end``, ``trusted``: see ``RayCaster._tile``): the pairs meeting the
+    strip from the cell (centre ``(cx, cy)``, half-side ``half``) as ``(C, 5)`` rows
+    ``px, py, ex, ey, bound`` (the segment's start and extent, and
+    ``RayCaster._wall_cell``'s bound), each ray's by ascending bound (ties in the pairs'
+    order, as a stable sort), and ``(1, S, 2)`` each ray's span of the rows."""
+    n_rays = directions.shape[0]
+    rows = np.empty(ray.shape[0], dtype=np.intp)
+    bound = np.empty(ray.shape[0])
+    span = np.zeros((1, n_rays, 2), dtype=np.intp)
+    n = 0
+    s = -1
+    ux = uy = 0.0
+    bounds = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    for i in range(ray.shape[0]):
+        if ray[i] != s:  # the pairs come by ray
+            s = ray[i]
+            ux = directions[s, 0]
+            uy = directions[s, 1]
+            bounds = _ray_bounds(ux, uy, reach, cx, cy, half)
+            span[0, s, 0] = n
+        k = seg[i]
+        if not _in_strip(terms[k], ux, uy, reach, cx, cy, half, bounds):
+            continue
+        span[0, s, 1] += 1
+        b = near_end[i] - (ux * cx + uy * cy) - half * (np.abs(ux) + np.abs(uy)) - _BOUND_MARGIN
+        b = b if trusted[i] else -np.inf
+        j = n  # insertion among the ray's rows so far (tens of them)
+        while j > span[0, s, 0] and bound[j - 1] > b:
+            bound[j] = bound[j - 1]
+            rows[j] = rows[j - 1]
+            j -= 1
+        bound[j] = b
+        rows[j] = k
+        n += 1
+    items = np.empty((n, 5))
+    for j in range(n):
+        t = terms[rows[j]]
+        items[j, 0] = t[0]
+        items[j, 1] = t[1]
+        items[j, 2] = t[2] - t[0]
+        items[j, 3] = t[3] - t[1]
+        items[j, 4] = bound[j]
+    start = 0
+    for s in range(n_rays):  # a ray without candidates starts where the next one does
+        span[0, s, 0] = start
+        start += span[0, s, 1]
+    return items, span
+
+
 # ---------------------------------------------------------------- the culling tables
 
 
@@ -393,10 +524,26 @@ _Block = tuple[NDArray[Any], ...]
 """A cell's candidate arrays, built before they are stored."""
 
 
-def _first_seen(ids: NDArray[np.intp]) -> NDArray[np.intp]:
-    """The distinct values of ``ids`` in order of first appearance."""
-    values, first = np.unique(ids, return_index=True)
-    return values[np.argsort(first)]
+class _Tile(NamedTuple):
+    """The pairs ``(ray[i], seg[i])`` that meet the strip from a tile, by ray then
+    segment (``np.nonzero``'s order), with the nearer end's projection on the ray and
+    whether the pair is far enough from parallel for its bound to be trusted (see
+    :meth:`RayCaster._tile`)."""
+
+    ray: NDArray[np.intp]
+    seg: NDArray[np.intp]
+    near_end: NDArray[np.float64]
+    trusted: NDArray[np.bool_]
+
+    @property
+    def nbytes(self) -> int:
+        return sum(a.nbytes for a in self)
+
+
+def _first_seen(ids: NDArray[np.intp]) -> list[int]:
+    """The distinct values of ``ids`` in order of first appearance (a dict's keys: a robot
+    entering a new cell builds it, and ``np.unique`` costs 15 µs for one value)."""
+    return list(dict.fromkeys(ids.tolist()))
 
 
 class RayCaster:
@@ -468,11 +615,10 @@ class RayCaster:
         p = self.segments[:, :2]
         self._seg_columns = np.column_stack([p, self.segments[:, 2:] - p])  # px py ex ey
         self._w_items = _Table(np.column_stack([self._seg_columns, np.full(n_segments, -np.inf)]))
-        self._strips = (
-            StripIndex(self.directions, self.segments, self.max_range, _STRIP_MARGIN)
-            if n_rays * n_segments <= MAX_STRIP_INDEX_TERMS
-            else None
-        )
+        self._terms = segment_terms(self.segments)
+        self._tiles: dict[int, _Tile] = {}
+        self._tile_bytes = 0
+        self._tiles_y = -(-int(self._grids[1, 2]) // WALL_TILE_CELLS)
         small = cells <= EAGER_WALL_CELLS and cells * n_rays * n_segments <= EAGER_WALL_TERMS
         if n_segments and small:
             for cell in range(cells):
@@ -564,7 +710,7 @@ class RayCaster:
              self._drop_walls),
         ):  # fmt: skip
             added = 0
-            for n, cell in enumerate(_first_seen(cells[:, column]).tolist()):
+            for n, cell in enumerate(_first_seen(cells[:, column])):
                 if built(cell):
                     added += n == 0  # the first origin's: it must survive this round
                     continue
@@ -608,36 +754,44 @@ class RayCaster:
     def _wall_cell(self, cell: int) -> _Block:
         """For wall cell ``cell``: ``(C, 5)`` candidates ``px, py, ex, ey, bound`` of every
         ray in turn, each ray's by ascending bound, and ``(1, S, 2)`` each ray's span of
-        them (``start`` from 0, ``count``)."""
+        them (``start`` from 0, ``count``). The pairs (ray, segment) meeting the strip from
+        the cell (:func:`strip_candidates`, the same pairs in the same order), among those
+        from its tile; a pair's bound is a lower bound on where the ray from anywhere in the
+        cell can hit the segment: the nearer end's projection on the ray less the cell's
+        farthest, ``-inf`` for a pair too near parallel to trust its rounding."""
         size, _, ny = self._grids[1]
-        lo = np.array(divmod(cell, int(ny)), dtype=np.float64) * size
-        strips = self._strips or StripIndex(
-            self.directions, self.segments, self.max_range, _STRIP_MARGIN
-        )
-        ray, seg = np.nonzero(strips.candidates(lo, size))
-        bound = self._wall_bounds(lo, size, ray, seg)
-        order = np.lexsort((bound, ray))
-        items = np.column_stack([self._seg_columns[seg[order]], bound[order]])
-        span = np.zeros((1, self.directions.shape[0], 2), dtype=np.intp)
-        span[0, :, 1] = np.bincount(ray, minlength=self.directions.shape[0])
-        span[0, 1:, 0] = np.cumsum(span[0, :-1, 1])
-        return items, span
+        ix, iy = divmod(cell, int(ny))
+        tile = self._tile(ix // WALL_TILE_CELLS, iy // WALL_TILE_CELLS)
+        cx, cy = ix * float(size) + 0.5 * size, iy * float(size) + 0.5 * size
+        half = 0.5 * size + _STRIP_MARGIN
+        return _cell_kernel(self.directions, self._terms, self.max_range, cx, cy, half, *tile)
 
-    def _wall_bounds(
-        self, lo: NDArray[np.float64], size: float, ray: NDArray[np.intp], seg: NDArray[np.intp]
-    ) -> NDArray[np.float64]:
-        """A lower bound on where ray ``ray[i]`` from anywhere in the cell ``[lo, lo +
-        size]²`` can hit segment ``seg[i]``: the nearer end's projection on the ray less the
-        cell's farthest; ``-inf`` for a pair too near parallel to trust its rounding."""
+    def _tile(self, tx: int, ty: int) -> _Tile:
+        """Tile ``(tx, ty)``'s pairs, made on first use (every tile is dropped when they
+        pass ``MAX_WALL_TILE_BYTES``). The ray's projection of the nearer end and whether
+        the pair is far from parallel do not depend on the cell, so they are the tile's."""
+        key = tx * self._tiles_y + ty
+        tile = self._tiles.get(key)
+        if tile is not None:
+            return tile
+        size = float(self._grids[1, 0]) * WALL_TILE_CELLS
+        cx, cy, half = (tx + 0.5) * size, (ty + 0.5) * size, 0.5 * size + _TILE_MARGIN
+        ray, seg = _tile_kernel(self.directions, self._terms, self.max_range, cx, cy, half)
         ux, uy = self.directions[ray, 0], self.directions[ray, 1]
         x0, y0, x1, y1 = (self.segments[seg, k] for k in range(4))
-        half = 0.5 * size + _STRIP_MARGIN
-        cx, cy = lo[0] + 0.5 * size, lo[1] + 0.5 * size
-        near_end = np.minimum(ux * x0 + uy * y0, ux * x1 + uy * y1)
-        bound = near_end - (ux * cx + uy * cy) - half * (np.abs(ux) + np.abs(uy)) - _BOUND_MARGIN
         ex, ey = x1 - x0, y1 - y0
-        trusted = np.abs(ux * ey - uy * ex) >= _NEAR_PARALLEL * np.hypot(ex, ey)
-        return np.where(trusted, bound, -np.inf)
+        tile = _Tile(
+            ray,
+            seg,
+            np.minimum(ux * x0 + uy * y0, ux * x1 + uy * y1),
+            np.abs(ux * ey - uy * ex) >= _NEAR_PARALLEL * np.hypot(ex, ey),
+        )
+        if self._tile_bytes + tile.nbytes > MAX_WALL_TILE_BYTES:
+            self._tiles.clear()
+            self._tile_bytes = 0
+        self._tiles[key] = tile
+        self._tile_bytes += tile.nbytes
+        return tile
 
     def _walls_fit(self, block: _Block) -> bool:
         size = sum(a.nbytes for a in block)

@@ -19,7 +19,6 @@ circular obstacles ``{x, y, r}`` and optional wall polylines::
 from __future__ import annotations
 
 import hashlib
-import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -177,11 +176,15 @@ class World:
     def segments(self) -> NDArray[np.float64]:
         """``(K, 4)`` wall segments ``x0, y0, x1, y1``: the arena boundary, then the walls."""
         w, h = self.width, self.height
-        segs = [[0, 0, w, 0], [w, 0, w, h], [w, h, 0, h], [0, h, 0, 0]]
-        for line in self.walls:
-            for a, b in itertools.pairwise(line):
-                segs.append([a[0], a[1], b[0], b[1]])
-        return np.asarray(segs, dtype=np.float64)
+        box = np.array([[0, 0, w, 0], [w, 0, w, h], [w, h, 0, h], [0, h, 0, 0]], dtype=np.float64)
+        if not self.walls:
+            return box
+        # Every pair of consecutive points of all the walls end to end, less the pairs that
+        # join one wall's last point to the next wall's first (a map has thousands of walls).
+        points = np.concatenate(self.walls).reshape(-1, 2)
+        pairs = np.hstack([points[:-1], points[1:]])
+        last = np.cumsum([len(line) for line in self.walls]) - 1  # each wall's last point
+        return np.vstack([box, np.delete(pairs, last[(last >= 0) & (last < len(pairs))], axis=0)])
 
 
 def _check_geometry(world: World, source: str) -> None:
