@@ -32,6 +32,9 @@ from sins.agent.contract import Learner
 from sins.agent.trial import StepObserver
 from sins.agent.trials import (
     TRIAL_COLUMNS,
+    EarlyLate,
+    TrialRow,
+    early_late,
     iter_trials,
     write_trials_csv,
 )
@@ -128,6 +131,12 @@ class RunSummary:
     animation: Path | None = None
     animated_experience: int = 0
     """The experience of the trial the animation shows."""
+    finished_before: bool = False
+    """The same command had finished already: nothing was run or written, and ``rows``
+    are its rows as ``OUT/trials.csv`` holds them."""
+    early_late: EarlyLate | None = None
+    """The median time of the command's first trials against its last
+    (:func:`~sins.agent.trials.early_late`), over every trial it asked for."""
 
 
 def resolve_config(request: RunRequest) -> SinsConfig:
@@ -253,6 +262,29 @@ def _trials_left(request: RunRequest, now: int, unfinished: RunPlan | None) -> t
     return unfinished.start_experience, done
 
 
+def _finished_rows(
+    request: RunRequest, same: RunPlan | None, experience: int, learns: bool
+) -> list[dict[str, Any]] | None:
+    """The rows of ``OUT/trials.csv`` when ``same`` (the plan this same command recorded)
+    is done — marked finished, or every trial written before it could say so — else
+    ``None``. A finished command run again runs nothing, as a finished sweep does; a
+    ``trials.csv`` that no longer holds its trials (moved away, edited) is not finished."""
+    if same is None or request.fresh:
+        return None
+    try:
+        rows = read_trials(request.out / "trials.csv")
+    except InputError:
+        return None
+    if len(rows) < same.trials:
+        return None
+    # what the plan's trials count from: the library's experience (a library deleted or
+    # replaced since is not the one the command finished with), or trials.csv's rows
+    now = experience if learns and request.library is not None else len(rows)
+    if now - same.start_experience < same.trials:
+        return None
+    return rows
+
+
 def make_run_learner(request: RunRequest, config: SinsConfig) -> tuple[Learner, int]:
     """The run's learner (:func:`sins.learners.make_learner`), from ``request.library``
     when it exists and the learner persists (SINS' case library), and the experience it
@@ -303,6 +335,9 @@ class PreparedRun:
     """The experience ``request.trials`` counts from (the plan's, :class:`RunPlan`)."""
     command: dict[str, Any] = field(default_factory=dict)
     """What makes a rerun the same command (:func:`run_command`)."""
+    finished_before: bool = False
+    """The same command finished already (``OUT/run.json``): nothing is left to run, and
+    :attr:`previous_rows` ends with its rows (:attr:`trials` 0)."""
 
     @property
     def mode(self) -> str:
@@ -455,6 +490,13 @@ def prepare_run(
                 locks.enter_context(lock)
         repairs += remove_temps([request.out, request.trace, request.animate])
         same = _same_command_plan(request, config)
+        finished = _finished_rows(request, same, experience, found.learns)
+        if finished is not None:  # asked and done: nothing to run, nothing to replace
+            return PreparedRun(
+                request, world, config, learner, experience, finished, repairs, locks,
+                trials=0, done_before=request.trials, command=run_command(request, config),
+                finished_before=True,
+            )
         unfinished = same if same is not None and not same.finished else None
         learns = found.learns
         previous, fixed = _check_previous_results(
@@ -505,6 +547,12 @@ def _execute(
     learner, experience, mode = prepared.learner, prepared.experience, prepared.mode
     csv_path = request.out / "trials.csv"
     summary = RunSummary(trials_csv=csv_path, config_file=request.out / CONFIG_FILE)
+    if prepared.finished_before:
+        summary.rows = [TrialRow.from_csv(r) for r in prepared.previous_rows[-request.trials :]]
+        summary.rows_in_file = len(prepared.previous_rows)
+        summary.finished_before = True
+        summary.early_late = _early_late(summary.rows)
+        return summary
     atomic_write_text(request.out / CONFIG_FILE, config_yaml(config))
     stale_plot = request.out / "paths.png"
     if not request.plot and stale_plot.exists():
@@ -555,6 +603,8 @@ def _execute(
     write_plan(request.out, dataclasses.replace(plan, finished=True))
     summary.done_before = prepared.done_before
     summary.rows_in_file = len(prepared.previous_rows) + len(summary.rows)
+    before = prepared.previous_rows[len(prepared.previous_rows) - prepared.done_before :]
+    summary.early_late = _early_late([*before, *summary.rows])
     if request.library is not None:
         summary.library = request.library
         summary.library_experience = learner.experience
@@ -583,3 +633,9 @@ def _execute(
         summary.animation = request.animate
         summary.animated_experience = int(summary.rows[-1]["experience"])
     return summary
+
+
+def _early_late(rows: list[dict[str, Any]]) -> EarlyLate | None:
+    """:func:`~sins.agent.trials.early_late` of a command's rows, by their ``trial``
+    number (the table's first column)."""
+    return early_late([(int(r["trial"]), float(r["time"])) for r in rows])

@@ -459,13 +459,14 @@ def test_run_refuses_to_replace_results_without_fresh(tmp_path, run_world):
 
 def test_run_continuing_a_library_appends_to_its_results(tmp_path, run_world):
     out, lib = tmp_path / "out", tmp_path / "lib.npz"
-    for _ in range(2):
+    for trials in (2, 3):  # another --trials: more trials, appended
         assert_ok(
             invoke(
-                "run", run_world, "--trials", 2, "--time-limit", 3, "--library", lib, "--out", out
+                "run", run_world, "--trials", trials, "--time-limit", 3, "--library", lib,
+                "--out", out,
             )
         )
-    assert [r["experience"] for r in read_rows(out / "trials.csv")] == ["1", "2", "3", "4"]
+    assert [r["experience"] for r in read_rows(out / "trials.csv")] == ["1", "2", "3", "4", "5"]
 
 
 def test_run_refuses_a_sweep_directory(tmp_path, run_world):

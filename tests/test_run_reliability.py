@@ -11,6 +11,7 @@ import re
 import resource
 import shutil
 import signal
+import statistics
 import subprocess
 import sys
 import time
@@ -132,6 +133,11 @@ def assert_consistent(out: Path, lib: Path) -> list[int]:
     assert exps == list(range(1, len(exps) + 1)), exps
     assert load_library(lib).experience == exps[-1]
     return exps
+
+
+def flat(text: str) -> str:
+    """``text`` with its line breaks and runs of spaces as one space (a console wraps)."""
+    return " ".join(text.split())
 
 
 def one_line(err: str) -> str:
@@ -298,8 +304,8 @@ def test_trials_csv_behind_the_library_is_refused(tmp_path: Path, world: Path) -
 def test_rerun_after_a_file_size_limit_continues(tmp_path: Path, world: Path) -> None:
     """A write failing (here the library, on RLIMIT_FSIZE) left trials.csv one trial ahead."""
     lib, out = tmp_path / "lib.npz", tmp_path / "out"
-    args = run_args(world, lib, out, 1)
-    assert runner.invoke(app, args).exit_code == 0
+    assert runner.invoke(app, run_args(world, lib, out, 1)).exit_code == 0
+    args = run_args(world, lib, out, 2)  # another command: two trials more
     limit = lib.stat().st_size - 1  # trials.csv fits, the library does not
 
     def small_files() -> None:
@@ -320,7 +326,7 @@ def test_rerun_after_a_file_size_limit_continues(tmp_path: Path, world: Path) ->
     assert "internal error" not in failed.stderr
     again = runner.invoke(app, args)
     assert again.exit_code == 0, (again.stdout, again.stderr)
-    assert assert_consistent(out, lib) == [1, 2]
+    assert assert_consistent(out, lib) == [1, 2, 3]
     assert leftovers(tmp_path, out) == []
 
 
@@ -333,12 +339,12 @@ def test_a_symlinked_library_is_written_through(tmp_path: Path, world: Path) -> 
     real = tmp_path / "store" / "lib.npz"
     link = tmp_path / "lib.npz"
     link.symlink_to(Path("store") / "lib.npz")  # dangling until the first save
-    for _ in range(2):
-        result = runner.invoke(app, run_args(world, link, tmp_path / "out", 2))
+    for trials in (2, 3):
+        result = runner.invoke(app, run_args(world, link, tmp_path / "out", trials))
         assert result.exit_code == 0, (result.stdout, result.stderr)
         assert link.is_symlink() and os.readlink(link) == os.path.join("store", "lib.npz")
-    assert load_library(real).experience == 4
-    assert experiences(tmp_path / "out") == [1, 2, 3, 4]
+    assert load_library(real).experience == 5
+    assert experiences(tmp_path / "out") == [1, 2, 3, 4, 5]
     assert leftovers(tmp_path, tmp_path / "store") == []
 
 
@@ -355,8 +361,8 @@ def test_ctrl_c_then_the_same_command_finishes_the_trials_asked(
     tmp_path: Path, world: Path
 ) -> None:
     """Ctrl-C at 2/4, the same command: it runs trials 3–4 (not 4 more), says so, and the
-    rows read 1–4; once finished, the same command runs 4 more; a new --out continues the
-    library with its own trial numbers."""
+    rows read 1–4; once finished, the same command runs nothing and shows those rows, exit
+    0; a new --out continues the library with its own trial numbers."""
     lib, out = tmp_path / "lib.npz", tmp_path / "out"
     args = run_args(world, lib, out, 4)
     stderr = ctrl_c_after(2, args)
@@ -367,14 +373,21 @@ def test_ctrl_c_then_the_same_command_finishes_the_trials_asked(
     assert "(4 trials: 2 now, 2 before the interruption;" in again.stdout
     assert assert_consistent(out, lib) == [1, 2, 3, 4]
     assert column(out, "trial") == ["1", "2", "3", "4"]
-    more = runner.invoke(app, args)  # finished: the same command learns 4 trials more
-    assert more.exit_code == 0, more.stderr
-    assert "(4 trials; 8 rows in all;" in more.stdout
-    assert column(out, "trial") == [str(k) for k in range(1, 9)]
-    assert assert_consistent(out, lib)[-1] == 8
+    files = {p: p.read_bytes() for p in (lib, out / "trials.csv", out / "run.json")}
+    pasted = runner.invoke(app, args)  # finished: pasted twice, it runs nothing
+    assert pasted.exit_code == 0, pasted.stderr
+    assert "nothing to run: " in flat(pasted.stdout)
+    assert "finished results of this command (4 trials" in flat(pasted.stdout)
+    assert {p: p.read_bytes() for p in files} == files
+    times = column(out, "time")
+    early, late = (statistics.median(float(t) for t in half) for half in (times[:2], times[2:]))
+    assert (
+        f"median time: trials 1–2 {early:.1f} s → trials 3–4 {late:.1f} s "
+        f"({late / early:.2f}×; medians of 2 trials each)"
+    ) in flat(pasted.stdout)
     elsewhere = runner.invoke(app, run_args(world, lib, tmp_path / "more", 2))
     assert elsewhere.exit_code == 0, elsewhere.stderr
-    assert experiences(tmp_path / "more") == [9, 10]
+    assert experiences(tmp_path / "more") == [5, 6]
     assert column(tmp_path / "more", "trial") == ["1", "2"]
 
 
@@ -422,6 +435,8 @@ def test_an_interrupted_fixed_gain_run_continues_as_if_never_stopped(
     assert result.exit_code == 0, result.stderr
     for name in ("trial", "experience", "time", "path_length", "collisions"):
         assert column(out, name) == column(whole, name), name
+    before = (out / "trials.csv").read_bytes()
     again = runner.invoke(app, args)  # finished: nothing to continue, nothing replaced
-    assert again.exit_code == 2
-    assert "already holds the finished results of this command" in one_line(again.stderr)
+    assert again.exit_code == 0, again.stderr
+    assert "already holds the finished results of this command" in flat(again.stdout)
+    assert (out / "trials.csv").read_bytes() == before

@@ -15,7 +15,8 @@ import functools
 import io
 import json
 import time as wallclock
-from collections.abc import Callable, Iterator, Sequence
+import typing
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -95,6 +96,28 @@ class TrialRow:
         """The row as a mapping from column name to value, in column order."""
         return dataclasses.asdict(self)
 
+    @classmethod
+    def from_csv(cls, row: Mapping[str, str]) -> dict[str, Any]:
+        """A row of ``trials.csv`` as :func:`csv.DictReader` reads it (strings) with the
+        values :meth:`as_dict` had: numbers, ``True``/``False``, ``""`` where a column
+        may be blank. A value that does not parse stays a string."""
+        out: dict[str, Any] = dict(row)
+        for name, kind in _CSV_TYPES.items():
+            text = row.get(name)
+            if text is None or text == "":
+                continue
+            try:
+                out[name] = text == "True" if kind is bool else kind(text)
+            except ValueError:
+                pass
+        return out
+
+
+_CSV_TYPES: dict[str, Any] = {
+    name: typing.get_args(hint)[0] if typing.get_args(hint) else hint
+    for name, hint in typing.get_type_hints(TrialRow).items()
+}
+"""Each column's first type (``int | str``: ``int``) for :meth:`TrialRow.from_csv`."""
 
 TRIAL_COLUMNS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(TrialRow))
 """Columns of ``trials.csv``, in order. ``wall_time`` is the only non-deterministic one."""

@@ -168,8 +168,8 @@ def run(
     learning continues across invocations; without it, it lives for this run only. After a
     crash or Ctrl-C, the same command finishes the --trials it was asked (counted from the
     library's experience when it first started; rows keep their numbers); once finished, it
-    runs --trials more. A learner without --library cannot continue (its cases were in
-    memory). See docs/reliability.md.
+    runs nothing and shows what it wrote (another --trials or --out runs more). A learner
+    without --library cannot continue (its cases were in memory). See docs/reliability.md.
     """
     from sins.config import MAX_SEED, MAX_TRIALS, TrialConfig, check_field, check_number
     from sins.errors import LockBusy
@@ -223,6 +223,15 @@ def run(
         "cases",
     ):
         table.add_column(col, justify="right")
+    if prepared.finished_before:  # pasted twice: show what the first time wrote
+        with prepared:
+            summary = execute_run(prepared)
+        for row in summary.rows:
+            table.add_row(*_cells(row))
+        console.print(table)
+        for line in finished_lines(summary, out):
+            console.print(safe(line), highlight=False)
+        return
     signals = StopSignals()
     with prepared, progress() as bar, signals:  # the run's locks are held until it ends
         task = bar.add_task(
@@ -230,16 +239,7 @@ def run(
         )
 
         def on_trial(row: dict[str, Any]) -> None:
-            table.add_row(
-                str(row["trial"]),
-                "–" if row["mode"] == "fixed" else str(row["experience"]),
-                f"{row['time']:.1f}",
-                "yes" if row["reached"] else "[red]no[/]",
-                str(row["collisions"]),
-                str(row["virtual_collisions"]),
-                f"{row['path_length']:.1f}",
-                str(row["n_cases"]),
-            )
+            table.add_row(*_cells(row))
             bar.update(task, advance=1, status=f"last {row['time']:.1f} s")
             signals.check()  # a signal whose first raise was lost stops at this boundary
 
@@ -260,6 +260,34 @@ def run(
     console.print(table)
     for line in summary_lines(summary):
         console.print(safe(line), highlight=False)
+
+
+def _cells(row: dict[str, Any]) -> tuple[str, ...]:
+    """A trial's row of the table."""
+    return (
+        str(row["trial"]),
+        "–" if row["mode"] == "fixed" else str(row["experience"]),
+        f"{row['time']:.1f}",
+        "yes" if row["reached"] else "[red]no[/]",
+        str(row["collisions"]),
+        str(row["virtual_collisions"]),
+        f"{row['path_length']:.1f}",
+        str(row["n_cases"]),
+    )
+
+
+def finished_lines(summary: Any, out: Path) -> list[str]:
+    """What a command already finished says when run again (a
+    :class:`sins.runner.RunSummary` with ``finished_before``)."""
+    n = len(summary.rows)
+    lines = [
+        f"nothing to run: {out} already holds the finished results of this command "
+        f"({n} trial{'' if n == 1 else 's'}, {summary.trials_csv}); another --trials or "
+        "--out runs more, --fresh runs it again"
+    ]
+    if summary.early_late is not None:
+        lines.append(f"median time: {summary.early_late.describe()}")
+    return lines
 
 
 def _interrupted_line(prepared: Any) -> str:
@@ -299,5 +327,7 @@ def summary_lines(summary: Any) -> list[str]:
         lines.append(f"wrote {summary.plot}")
     if summary.animation is not None:
         lines.append(f"wrote {summary.animation} (trial {summary.animated_experience})")
+    if summary.early_late is not None:
+        lines.append(f"median time: {summary.early_late.describe()}")
     return lines
 
