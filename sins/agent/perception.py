@@ -227,6 +227,11 @@ class Perceiver:
         b = self.batch
         return _goal_progress(b.goal, b.start, b.last, self.row)
 
+    def goal_distance(self) -> float:
+        """Distance to the goal where the interval's last step ended (m)."""
+        b = self.batch
+        return _goal_distance(b.goal, b.last, self.row)
+
     def inputs(self, out: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
         """The interval's ``(J,)`` normalised inputs (written into ``out`` when given)."""
         n = max(1, self.steps)
@@ -248,6 +253,15 @@ def _goal_progress(
     before = np.hypot(goal[row, 0] - start[row, 0], goal[row, 1] - start[row, 1])
     after = np.hypot(goal[row, 0] - last[row, 0], goal[row, 1] - last[row, 1])
     return before - after
+
+
+@numba.njit(cache=True, boundscheck=True)
+def _goal_distance(
+    goal: NDArray[np.float64], last: NDArray[np.float64], row: int
+) -> float:  # pragma: no cover - compiled
+    """:meth:`Perceiver.goal_distance` of ``row``: the C library's ``hypot``, as
+    ``np.hypot(*(goal - last))``, so the same bits."""
+    return np.hypot(goal[row, 0] - last[row, 0], goal[row, 1] - last[row, 1])
 
 
 @numba.njit(cache=True, boundscheck=True)

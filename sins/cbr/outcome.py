@@ -113,7 +113,7 @@ class Stuck:
         self.anchor = None
 
     def rho(self, perceiver: Perceiver, v_max: float) -> float:
-        now = float(np.hypot(*(perceiver.goal - perceiver.last)))
+        now = perceiver.goal_distance()
         best_before = self._best[-1]
         self._best.append(min(best_before, now))
         if len(self._best) > self.window + 1:

@@ -11,7 +11,7 @@ import contextlib
 import logging
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
@@ -26,7 +26,9 @@ from sins.cli.support import (
     safe,
     stop_signals,
 )
-from sins.sweep.execute import SweepProgress, SweepSummary
+
+if TYPE_CHECKING:  # the sweep's modules load when a sweep runs, not for every command
+    from sins.sweep.execute import SweepProgress, SweepSummary
 
 
 def default_out(grid: Path) -> Path:
