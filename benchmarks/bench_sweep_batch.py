@@ -25,9 +25,11 @@ from typing import Any
 
 import yaml
 
+from sins.cbr.learner import SinsLearner
 from sins.fileio import atomic_write_text
 from sins.sweep import load_grid, run_sweep
 from sins.sweep.execute import batch_size
+from sins.sweep.tasks import learner_tasks, run_learners
 
 ROOT = Path(__file__).resolve().parent.parent
 WORLD = ROOT / "worlds" / "clutter15.yaml"
@@ -120,12 +122,78 @@ def run(rounds: int = 3) -> str:
     return "\n".join(lines)
 
 
+def cycle_share(batch: int, trials: int = 3) -> dict[str, float]:
+    """CPU µs per learner-step of the grid's learners run in-process
+    (:func:`sins.sweep.tasks.run_learners`, in tasks of ``batch``) for ``trials`` trials:
+    in all, inside SINS' CBR cycles (``SinsLearner._cycle``, once per control interval,
+    timed around each call), and the rest (the simulator, the navigator, the loop)."""
+    with tempfile.TemporaryDirectory(prefix="bench-sweep-cycle-") as tmp:
+        path = Path(tmp) / "grid.yaml"
+        path.write_text(yaml.safe_dump({**GRID, "trials": trials}, sort_keys=False), "utf-8")
+        grid = load_grid(path)
+    tasks = list(learner_tasks(grid, list(grid.learner_keys())))
+    run_learners(tasks[:1])  # compiled, warmed
+    spent = [0.0]
+    original = SinsLearner._cycle
+
+    def timed(self: SinsLearner, perceiver: Any, now: float) -> None:
+        t0 = time.process_time()
+        original(self, perceiver, now)
+        spent[0] += time.process_time() - t0
+
+    SinsLearner._cycle = timed  # type: ignore[method-assign]
+    try:
+        c0 = time.process_time()
+        chunks = [tasks[k : k + batch] for k in range(0, len(tasks), batch)]
+        results = [r for chunk in chunks for r in run_learners(chunk)]
+        total = time.process_time() - c0
+    finally:
+        SinsLearner._cycle = original  # type: ignore[method-assign]
+    steps = sum(int(row["steps"]) for r in results for row in r.rows)
+    return {
+        "total": total / steps * 1e6,
+        "cycle": spent[0] / steps * 1e6,
+        "rest": (total - spent[0]) / steps * 1e6,
+    }
+
+
+def breakdown(default: int) -> str:
+    """Where a learner-step's CPU time goes at ``--batch 1`` and at the default batch."""
+    one, many = cycle_share(1), cycle_share(default)
+    ceiling = (one["total"]) / many["cycle"]
+    return "\n".join([
+        "### Where the difference goes",
+        "",
+        f"CPU µs per learner-step, the grid's {GRID['learners'] * 4} learners run in this "
+        "process (`sins.sweep.tasks.run_learners`) for 3 trials, SINS' CBR cycle "
+        "(`SinsLearner._cycle`, once per control interval) timed around each call:",
+        "",
+        "| | `--batch 1` | default batch | ratio |",
+        "|---|---:|---:|---:|",
+        *(
+            f"| {label} | {one[key]:.1f} | {many[key]:.1f} | {one[key] / many[key]:.1f}× |"
+            for key, label in (
+                ("total", "a learner-step"),
+                ("cycle", "in the CBR cycle"),
+                ("rest", "the rest (simulator, navigator, loop)"),
+            )
+        ),
+        "",
+        f"The CBR cycle is each learner's own Python at any batch: the batch shares the "
+        f"simulator's and the loop's cost, not the cycle's. With the rest free, a trial at "
+        f"the default batch would still cost the cycle, so the ratio is bounded by "
+        f"{ceiling:.1f}× until the cycle itself is batched or compiled.",
+        "",
+    ])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--out", type=Path, help="Also write the section to this file.")
     args = parser.parse_args()
     section = run(args.rounds)
+    section += "\n" + breakdown(batch_size(None, 64, 1))
     print(section)
     if args.out is not None:
         atomic_write_text(args.out, section + "\n")
