@@ -183,7 +183,8 @@ def _report(
         "# Does experience pay?",
         "",
         f"`make bench-learning`: sins {__version__}, {platform.machine()}, "
-        f"{os.cpu_count()} cores, {args.workers} workers, {elapsed:.0f} s wall"
+        f"{os.cpu_count()} cores, {args.workers} workers, "
+        f"{time.strftime('%Y-%m-%d', time.gmtime())}, {elapsed:.0f} s wall"
         + (
             f" ({len(CACHE_HITS)} arms read from `out/bench-cache/`, computed by an earlier "
             "run of the same code and seeds; a run from scratch takes about 14 min)"

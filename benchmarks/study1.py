@@ -52,6 +52,15 @@ def _cell(coef: pd.DataFrame, term: str) -> str:
     return f"{row['coef']:+.2f} ± {1.96 * row['se']:.2f}{star}"
 
 
+def _effect(coef: pd.DataFrame, name: str) -> str:
+    """What more cases did to ``name``'s times, read off its β_C and p-value."""
+    row = coef.loc["max_cases"]
+    if row["p"] >= 0.05:
+        return f"in {name} they make no difference ({row['coef']:+.2f}, n.s.)"
+    way = "slower" if row["coef"] > 0 else "faster"
+    return f"in {name} they make it {way} ({row['coef']:+.2f})"
+
+
 def section(default: Path, paper: Path) -> str:
     cd, sd = _load(default)
     cp, sp = _load(paper)
@@ -78,16 +87,17 @@ def section(default: Path, paper: Path) -> str:
         f"| σ̂ (s) | {PAPER_SIGMA:.3f} | {sd['sigma']:.3f} | {sp['sigma']:.3f} |",
         "",
         "**The sign of β_C.** In the paper more cases made SINS faster (β_C = −5.79); here "
-        f"they make it slower (default {cd.loc['max_cases', 'coef']:+.2f}, paper "
-        f"configuration {cp.loc['max_cases', 'coef']:+.2f}). On these 15 % worlds one "
-        "setting of the gains suits nearly every place (hand rules that switch gains by "
-        "situation did no better than the tuned fixed gains), so more cases buy no better "
-        "situation-specific gains, while they split the same experience over more cases "
-        "(each is explored and corrected less often) and make the gains switch more between "
-        "cases. `benchmarks/variants.md` shows the same from the other side: one case "
-        "(`learner.max_cases: 1`) learns faster and ends faster than 20. The paper's Denning "
-        "robot and worlds evidently offered situations whose best gains differ; ours, by "
-        "their construction (1 m gaps, no traps narrower than the robot), mostly do not.",
+        f"they do not: {_effect(cd, 'the default')}; "
+        f"{_effect(cp, 'the paper configuration')}. On these 15 % worlds one setting of the "
+        "gains suits nearly "
+        "every place (hand rules that switch gains by situation did no better than the tuned "
+        "fixed gains), so more cases buy no better situation-specific gains, while they split"
+        " the same experience over more cases (each is explored and corrected less often) and"
+        " make the gains switch more between cases. `benchmarks/variants.md` shows the same "
+        "from the other side: one case (`learner.max_cases: 1`) learns faster and ends faster"
+        " than 20. The paper's Denning robot and worlds evidently offered situations whose "
+        "best gains differ; ours, by their construction (1 m gaps, no traps narrower than the"
+        " robot), mostly do not.",
         "",
     ]
     return "\n".join(lines)
