@@ -50,6 +50,11 @@ _PGM = re.compile(rb"P[25]\s")
 
 _YAML_SUFFIXES = (".yaml", ".yml")
 
+GRID_KEYS = frozenset({"factors", "worlds", "learners"})
+"""Top-level keys that only a sweep grid file has (a world file has none of them): how
+:func:`sniff` knows a grid. Here rather than in :mod:`sins.sweep.grid`, whose import
+loads the whole sweep machinery (half a second) for every command that sniffs a file."""
+
 
 def sniff(path: Path) -> FileKind | None:
     """The kind of ``path`` (a file or a directory), or ``None`` when it is none of
@@ -103,9 +108,7 @@ def _sniff_csv_header(line: str) -> FileKind | None:
 def _sniff_yaml(path: Path) -> FileKind | None:
     from sins.config import SinsConfig, read_yaml
     from sins.errors import InputError
-    from sins.robot.calibration import Calibration
     from sins.sim.world import WORLD_FORMAT
-    from sins.sweep.grid import GRID_KEYS
 
     try:
         data = read_yaml(path)
@@ -120,6 +123,8 @@ def _sniff_yaml(path: Path) -> FileKind | None:
         return FileKind.GRID
     if {"image", "resolution"} <= keys:
         return FileKind.MAP
+    from sins.robot.calibration import Calibration
+
     calibration_only = set(Calibration.model_fields) - {"version"}
     if keys & calibration_only and keys <= set(Calibration.model_fields):
         return FileKind.CALIBRATION

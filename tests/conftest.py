@@ -1,8 +1,13 @@
-"""Shared fixtures: a tiny world (8 × 8 m, three circles), short-trial configs, file helpers."""
+"""Shared fixtures: a tiny world (8 × 8 m, three circles), short-trial configs, file
+helpers, the kernels compiled before any test, and a run from an empty numba cache."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +18,9 @@ import yaml
 from sins.agent.body import Percept
 from sins.config import SinsConfig, TrialConfig
 from sins.sim.world import World, save_world, world_from_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+"""The repository (its ``worlds/``)."""
 
 TINY_WORLD: dict[str, Any] = {
     "format": "sins-world",
@@ -121,17 +129,61 @@ def serial_sweeps(monkeypatch: pytest.MonkeyPatch) -> None:
 def compiled_kernels() -> None:
     """Compile (or load) the numba kernels once, in this process, before any test: the
     CLI subprocesses and sweep workers the tests start then load them from the cache
-    beside the sources instead of compiling them side by side."""
-    from sins.agent.trials import iter_trials
-    from sins.config import ROBOT_RADIUS
-    from sins.engine import LearnerJob, run_lockstep
-    from sins.learners import make_learner
+    instead of compiling them side by side, and no command's output holds the line that
+    says it compiles them (:func:`sins.cli.support.compile_kernels_once`)."""
+    from sins.engine.kernels import compile_kernels
 
-    world = world_from_dict(TINY_WORLD, "tiny.yaml", name="tiny")
-    config = SinsConfig(trial=TrialConfig(time_limit=3.0))
-    assert config.robot.radius == ROBOT_RADIUS
-    run_lockstep([LearnerJob(world, config, make_learner(config), 1, 0)])
-    list(iter_trials(world, config, make_learner(config), trials=1, seed=0))
+    compile_kernels()
+
+
+@dataclass(frozen=True)
+class NumbaCache:
+    """A numba cache directory of its own (``NUMBA_CACHE_DIR``) for the processes a test
+    starts, so that what they find there does not depend on the developer's cache."""
+
+    path: Path
+
+    def python(self, *args: str) -> subprocess.CompletedProcess[str]:
+        """``python ARGS…`` in a new process using this cache."""
+        return subprocess.run(
+            [sys.executable, *args],
+            capture_output=True,
+            text=True,
+            env={**os.environ, "NUMBA_CACHE_DIR": str(self.path)},
+            timeout=300,
+        )
+
+    def sins(self, *args: str) -> subprocess.CompletedProcess[str]:
+        """``sins ARGS…`` in a new process using this cache."""
+        return self.python("-m", "sins.cli", *args)
+
+
+@pytest.fixture
+def empty_numba_cache(tmp_path: Path) -> NumbaCache:
+    path = tmp_path / "numba-cache"
+    path.mkdir()
+    return NumbaCache(path)
+
+
+@dataclass(frozen=True)
+class ColdRun:
+    """A ``sins run`` that started from an empty numba cache (:func:`cold_run`)."""
+
+    cache: NumbaCache
+    """The cache it filled."""
+    result: subprocess.CompletedProcess[str]
+
+
+@pytest.fixture(scope="session")
+def cold_run(tmp_path_factory: pytest.TempPathFactory) -> ColdRun:
+    """One short ``sins run`` from an empty numba cache, as the first run after installing
+    sins: it compiles every kernel (some 12 s, once for the whole test session)."""
+    cache = NumbaCache(tmp_path_factory.mktemp("numba-cache"))
+    out = tmp_path_factory.mktemp("cold-run")
+    world = ROOT / "worlds" / "clutter15.yaml"
+    result = cache.sins("run", str(world), "--time-limit", "5", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    return ColdRun(cache, result)
 
 
 N_SENSORS = 24

@@ -206,8 +206,8 @@ def move_to_goal(
 
 def combine(vectors: tuple[NDArray[np.float64], ...], v_max: float) -> NDArray[np.float64]:
     """Sum schema vectors (each ``(2,)``), clip the length to 1, scale to m/s."""
-    x = sum(float(v[0]) for v in vectors)
-    y = sum(float(v[1]) for v in vectors)
+    x = sum((float(v[0]) for v in vectors), 0.0)  # float when empty: one kernel signature
+    y = sum((float(v[1]) for v in vectors), 0.0)
     vx, vy = _combine(x, y, float(v_max))
     return np.array([vx, vy])
 

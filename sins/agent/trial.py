@@ -150,8 +150,9 @@ class TrialRun:
         self._book = IntervalBook(1)
         self._virtual = VirtualCollisions(safety_margin)
         self._contacts0 = 0
-        # A batch of one for the engine's bookkeeping kernel (sins.engine).
-        self._goal = np.asarray(goal, dtype=np.float64).reshape(1, 2)
+        # A batch of one for the engine's bookkeeping kernel (sins.engine); a copy, as a
+        # world's read-only goal would compile the kernel a second time
+        self._goal = np.array(goal, dtype=np.float64).reshape(1, 2)
         self._tolerance = np.array([goal_tolerance])
         self._limit = np.array([time_limit])
         self._live = np.ones(1, dtype=np.bool_)

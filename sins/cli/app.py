@@ -3,7 +3,10 @@
 Each command parses, validates, calls one library function and renders
 (:mod:`sins.cli.support` holds what they share). Errors the user can fix
 (``InputError``) print one line and exit 2; runtime failures (``RunFailure``) exit 1;
-``--debug`` adds the traceback.
+``--debug`` adds the traceback. The commands that simulate (``run``, ``sweep``,
+``reproduce``, ``robot``) compile the simulator's kernels, once their input is checked,
+if this machine has not cached them yet, saying so on one line
+(:func:`sins.cli.support.compile_kernels_once`).
 """
 
 from __future__ import annotations
@@ -20,7 +23,14 @@ from sins.cli.library import library_app, trace_app
 from sins.cli.reproduce import reproduce_command
 from sins.cli.robot import robot_app
 from sins.cli.run import run
-from sins.cli.support import command, console, err_console, error_line, safe, sins_typer
+from sins.cli.support import (
+    command,
+    console,
+    err_console,
+    error_line,
+    safe,
+    sins_typer,
+)
 from sins.cli.sweep import sweep_command
 from sins.cli.world import world_app
 from sins.errors import SinsError

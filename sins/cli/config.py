@@ -35,7 +35,7 @@ def config_upgrade(
     from sins.config import read_yaml
     from sins.config.upgrade import upgrade_file
     from sins.errors import InputError
-    from sins.sweep.grid import GRID_KEYS
+    from sins.filekind import GRID_KEYS
     from sins.sweep.upgrade import upgrade_grid_file
 
     if not file.is_file():

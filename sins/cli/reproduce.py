@@ -18,6 +18,7 @@ import typer
 from sins.cli.console import clean
 from sins.cli.support import (
     check_kind,
+    compile_kernels_once,
     console,
     err_console,
     handle_errors,
@@ -74,10 +75,14 @@ def reproduce_command(
     task: TaskID | None = None
     signals = stop_signals()
     lines = not err_console.is_terminal  # a bar only where it can be redrawn
+    started: list[bool] = []
 
     def on_progress(p: ReproduceProgress) -> None:
         nonlocal task
         signals.check()  # a signal whose first raise was lost stops here
+        if not started:
+            started.append(True)
+            compile_kernels_once()  # the options checked, before the first trial
         if lines:
             if p.finished:
                 err_console.print(stage_line(p), highlight=False, markup=False,

@@ -17,6 +17,7 @@ import typer
 from sins.cli.support import (
     check_kind,
     command,
+    compile_kernels_once,
     console,
     err_console,
     handle_errors,
@@ -232,6 +233,7 @@ def robot(
     def on_notice(line: str) -> None:  # repairs of what a crash left
         err_console.print(f"note: {line}", highlight=False, markup=False, soft_wrap=True)
 
+    compile_kernels_once()  # before the port is opened: no trial waits for it
     with status, signals:
         summary = run_robot_trials(
             request, cfg, cal, wait_for_operator=wait, on_trial=on_trial, on_notice=on_notice,

@@ -11,6 +11,7 @@ from rich.table import Table
 from sins.cli.support import (
     StopSignals,
     check_kind,
+    compile_kernels_once,
     console,
     err_console,
     error_line,
@@ -211,6 +212,8 @@ def run(
         raise LockBusy(f"{error_line(err)}; rerun with --wait to wait for it") from None
     for line in prepared.repairs:  # repairs of what a crash left
         err_console.print(f"note: {safe(line)}", highlight=False, soft_wrap=True)
+    if not prepared.finished_before:
+        compile_kernels_once()  # the input checked: the first trial waits for no compile
     table = Table(title=f"sins run {safe(world_file)}", show_lines=False)
     for col in (
         "trial",

@@ -6,6 +6,9 @@
   and its exit code (``InputError`` 2, ``RunFailure`` 1, Ctrl-C 130); with ``sins
   --debug`` it prints the traceback too and keeps the exit code. The parameters a library
   error names (:func:`sins.errors.param`) are shown as the options they came from.
+* :func:`compile_kernels_once`: a command that simulates calls it once its input is
+  checked (a typo costs no compile), before its first trial: it compiles the simulator's
+  kernels if numba's cache lacks them, saying so on one line.
 * :class:`SinsGroup` and :class:`SinsCommand`, the click classes of every command: a flag
   shows no value in the help, an argument reads ``WORLD_FILE`` in the usage line, and a
   usage error (an unknown option, ``--seed -1``) is one line and exit 2.
@@ -237,6 +240,25 @@ def stop_signals(sigterm: Callable[[], BaseException] | None = None) -> StopSign
     (default: ``KeyboardInterrupt`` too, so a sweep stops its workers, records that it was
     interrupted and leaves a directory to resume)."""
     return StopSignals(sigterm) if sigterm is not None else StopSignals()
+
+
+def compile_kernels_once() -> None:
+    """Compile the simulator's kernels when numba's cache lacks them — the first run after
+    installing or upgrading sins, or on another processor — after one line on stderr
+    saying so (:func:`sins.engine.kernels.compile_kernels`); else nothing (milliseconds).
+    ``sins run``, ``sweep``, ``reproduce`` and ``robot`` call it after checking their
+    input and before their first trial, in the parent process, so that no trial waits
+    for a compile and no worker compiles them again."""
+    from sins.engine.kernels import COMPILE_SECONDS, compile_kernels, kernels_cached
+
+    if kernels_cached():
+        return
+    err_console.print(
+        f"compiling the simulator kernels, once, ~{COMPILE_SECONDS} s",
+        highlight=False,
+        soft_wrap=True,
+    )
+    compile_kernels()
 
 
 # ---------------------------------------------------------------- help and usage

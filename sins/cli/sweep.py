@@ -18,6 +18,7 @@ import typer
 import sins
 from sins.cli.support import (
     check_kind,
+    compile_kernels_once,
     console,
     err_console,
     handle_errors,
@@ -196,6 +197,8 @@ def _sweep(
             check_signals()  # a signal whose first raise was lost stops the sweep here
             state["done"], state["trials"] = p.done, p.trials_done
             trials = p.trials_per_learner
+            if not bars and p.done < p.total:
+                compile_kernels_once()  # the grid checked, before the first trial
             if not bars:
                 bar = stack.enter_context(progress())
                 bars["bar"] = bar

@@ -12,9 +12,9 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from sins.config import MAX_ROBOT_RADIUS, MAX_SEED, ROBOT_RADIUS, check_number
 from sins.errors import InputError, param
@@ -94,14 +94,12 @@ def is_solvable(world: World, robot_radius: float, resolution: float = 0.1) -> b
     The grid is inflated by the radius plus half a cell, so a "yes" is conservative.
     """
     blocked, res = occupancy_grid(world, robot_radius + 0.5 * resolution, resolution)
-    labels, _ = ndimage.label(~blocked)
     si, sj = (int(v / res) for v in world.start)
     gi, gj = (int(v / res) for v in world.goal)
     ny, nx = blocked.shape
     si, gi = min(si, nx - 1), min(gi, nx - 1)
     sj, gj = min(sj, ny - 1), min(gj, ny - 1)
-    a, b = labels[sj, si], labels[gj, gi]
-    return bool(a != 0 and a == b)
+    return bool(_reachable(~blocked, sj, si, False)[gj, gi])
 
 
 PASSAGE_CHECK_CELLS = 1_000_000
@@ -121,13 +119,12 @@ def may_pass(world: World, robot_radius: float, goal_tolerance: float) -> bool:
     resolution = max(0.05, math.sqrt(world.area / PASSAGE_CHECK_CELLS))
     slack = resolution * math.sqrt(0.5)
     blocked, res = occupancy_grid(world, max(0.0, robot_radius - slack), resolution)
-    labels, _ = ndimage.label(~blocked, structure=np.ones((3, 3), dtype=bool))
     ny, nx = blocked.shape
     si = min(int(world.start[0] / res), nx - 1)
     sj = min(int(world.start[1] / res), ny - 1)
-    start = labels[sj, si]
-    if start == 0:  # the start cell blocked: the grid cannot tell
+    if blocked[sj, si]:  # the start cell blocked: the grid cannot tell
         return True
+    reached = _reachable(~blocked, sj, si, True)
     reach = goal_tolerance + slack
     (i0, i1), (j0, j1) = (
         (max(0, int((c - reach) / res)), min(n, int((c + reach) / res) + 1))
@@ -136,7 +133,39 @@ def may_pass(world: World, robot_radius: float, goal_tolerance: float) -> bool:
     xs = (np.arange(i0, i1) + 0.5) * res
     ys = (np.arange(j0, j1) + 0.5) * res
     near_goal = np.hypot(xs[None, :] - world.goal[0], ys[:, None] - world.goal[1]) <= reach
-    return bool(np.any(labels[j0:j1, i0:i1][near_goal] == start))
+    return bool(np.any(reached[j0:j1, i0:i1][near_goal]))
+
+
+# Compiled rather than scipy.ndimage.label (the same components): importing scipy.ndimage
+# costs a third of a second, and every `sins run` checks its world (check_passable).
+@numba.njit(cache=True)
+def _reachable(
+    free: NDArray[np.bool_], row: int, column: int, corners: bool
+) -> NDArray[np.bool_]:  # pragma: no cover - compiled
+    """The cells of ``free`` ``(ny, nx)`` connected to cell ``(row, column)`` through free
+    cells, each to its 4 side neighbours (and its 4 corner neighbours with ``corners``);
+    none when that cell is not free."""
+    ny, nx = free.shape
+    seen = np.zeros((ny, nx), dtype=np.bool_)
+    if not free[row, column]:
+        return seen
+    todo = np.empty(ny * nx, dtype=np.int64)  # each cell is pushed once, when first seen
+    todo[0] = row * nx + column
+    seen[row, column] = True
+    top = 1
+    while top > 0:
+        top -= 1
+        j, i = divmod(todo[top], nx)
+        for dj in range(-1, 2):
+            for di in range(-1, 2):
+                if (dj == 0 and di == 0) or (dj != 0 and di != 0 and not corners):
+                    continue
+                jj, ii = j + dj, i + di
+                if 0 <= jj < ny and 0 <= ii < nx and free[jj, ii] and not seen[jj, ii]:
+                    seen[jj, ii] = True
+                    todo[top] = jj * nx + ii
+                    top += 1
+    return seen
 
 
 def check_passable(world: World, robot_radius: float, goal_tolerance: float) -> None:

@@ -21,6 +21,7 @@ import sins
 from sins.agent.trials import EarlyLate, early_late, rows_to_csv
 from sins.config import SinsConfig, check_number
 from sins.engine import MAX_BATCH, LearnerError
+from sins.engine.kernels import compile_kernels, kernels_cached
 from sins.errors import InputError, RunFailure, param
 from sins.fileio import check_writable_directory
 from sins.sweep.cells import CellStats, cell_stats, cells_columns
@@ -382,7 +383,10 @@ def run_sweep(
     (not both); it is left open for the caller, who may run several sweeps on it (a
     :class:`~sins.sweep.executors.LocalPool` with ``persistent=True`` keeps its worker
     processes between them).
-    ``save_libraries`` also writes each learner's final library.
+    ``save_libraries`` also writes each learner's final library. The simulator's kernels
+    are compiled here first if numba's cache lacks them
+    (:func:`sins.engine.kernels.compile_kernels`), so that the workers load them instead of
+    each compiling them at once.
     ``progress`` is called at the start, after each trial a worker finishes and after
     each learner is written (:class:`SweepProgress`).
 
@@ -451,6 +455,8 @@ def run_sweep(
             status = "failed"
             try:
                 if executor is not None and keys:
+                    if not kernels_cached():  # here, once: the workers then load them
+                        compile_kernels()
                     _run_learners(
                         executor, grid, results, keys, save_libraries, report, tally, size,
                         partial,

@@ -399,11 +399,6 @@ def _refuse_older(raw: Any, source: str) -> None:
         )
 
 
-GRID_KEYS = frozenset({"factors", "worlds", "learners"})
-"""Top-level keys that only a grid file has (a world file has none of them): how
-:func:`sins.filekind.sniff` knows a grid."""
-
-
 def load_grid(path: Path) -> Grid:
     """Read and validate a grid file: worlds loaded or generated, every cell's config built.
 

@@ -12,6 +12,7 @@ from sins.errors import InputError
 from sins.sim.generate import (
     CLUTTER_TOLERANCE,
     FT,
+    _reachable,
     generate_box_canyon,
     generate_clutter,
     generate_lab,
@@ -239,3 +240,26 @@ def test_lab_dimensions_are_the_papers_in_feet():
 
 def test_lab_matches_the_shipped_file():
     assert (WORLDS / "lab.yaml").read_text() == world_to_yaml(generate_lab())
+
+
+@pytest.mark.parametrize("corners", [False, True])
+def test_reachable_cells_are_scipys_component_of_the_start(corners: bool) -> None:
+    """The compiled flood fill against ``scipy.ndimage.label``, its slow reference."""
+    from scipy import ndimage
+
+    rng = np.random.default_rng(7)
+    structure = np.ones((3, 3), dtype=bool) if corners else None
+    for _ in range(200):
+        ny, nx = (int(n) for n in rng.integers(1, 30, size=2))
+        free = rng.random((ny, nx)) < rng.uniform(0.3, 0.9)
+        row, column = int(rng.integers(ny)), int(rng.integers(nx))
+        labels, _ = ndimage.label(free, structure=structure)
+        expected = (labels == labels[row, column]) & free[row, column]
+        np.testing.assert_array_equal(_reachable(free, row, column, corners), expected)
+
+
+def test_reachable_goes_round_corners_only_when_asked() -> None:
+    free = np.array([[True, False], [False, True]])
+    assert _reachable(free, 0, 0, False).tolist() == [[True, False], [False, False]]
+    assert _reachable(free, 0, 0, True).tolist() == [[True, False], [False, True]]
+    assert not _reachable(free, 0, 1, True).any()  # a blocked start reaches nothing
