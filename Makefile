@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out/learn
 
-.PHONY: demo test lint typecheck unit bench bench-commands bench-learning bench-variants bench-sweep bench-traps reproduce clean
+.PHONY: demo test lint typecheck unit bench bench-sweep-batch bench-commands bench-learning bench-variants bench-sweep bench-traps reproduce clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -35,6 +35,10 @@ test: lint typecheck unit
 
 bench: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks.run --out benchmarks/results.md
+
+# The batched engine through sins sweep: --batch 1 against the default → benchmarks/sweep-batch.md.
+bench-sweep-batch: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python -m benchmarks.bench_sweep_batch --out benchmarks/sweep-batch.md
 
 # The README's commands as a user runs them (wall times, cold and warm) → benchmarks/commands.md.
 bench-commands: $(STAMP)

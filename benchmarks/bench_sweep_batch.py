@@ -10,13 +10,18 @@ default with 1 trial) and each round's ratio is its own arms' ratio, so that the
 machine's drift between rounds cancels; the median of the rounds' ratios is reported,
 with their range.
 
-``python -m benchmarks.bench_sweep_batch [--rounds N] [--out FILE]``
+Then *where the difference goes*: the CPU of a learner-step at both batch sizes, inside
+SINS' CBR cycle and outside it.
+
+``python -m benchmarks.bench_sweep_batch [--rounds N] [--out FILE]`` (``make
+bench-sweep-batch`` writes ``benchmarks/sweep-batch.md``)
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import platform
 import statistics
 import tempfile
 import time
@@ -25,6 +30,8 @@ from typing import Any
 
 import yaml
 
+import sins
+from benchmarks.run import cpu_name
 from sins.cbr.learner import SinsLearner
 from sins.fileio import atomic_write_text
 from sins.sweep import load_grid, run_sweep
@@ -100,7 +107,10 @@ def run(rounds: int = 3) -> str:
         f"`worlds/clutter15.yaml` (default SINS configuration), one worker; the default "
         f"batch here is {default} (all {learners} learners in one task). "
         f"{rounds} interleaved rounds; load average before {load_before:.2f}, after "
-        f"{os.getloadavg()[0]:.2f}. `python -m benchmarks.bench_sweep_batch`.",
+        f"{os.getloadavg()[0]:.2f}. `python -m benchmarks.bench_sweep_batch`; sins "
+        f"{sins.__version__}, Python {platform.python_version()} on {platform.machine()} "
+        f"({cpu_name()}), {os.cpu_count()} cores, "
+        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.",
         "",
         "| | `--batch 1` | default batch |",
         "|---|---:|---:|",
@@ -118,6 +128,7 @@ def run(rounds: int = 3) -> str:
         f"{med(newcomer):.1f}× (rounds {min(newcomer):.1f}–{max(newcomer):.1f}×).",
         f"* Identical rows at both batch sizes: **{'yes' if identical else 'NO'}**.",
         "",
+        breakdown(default),
     ]
     return "\n".join(lines)
 
@@ -193,7 +204,6 @@ def main() -> None:
     parser.add_argument("--out", type=Path, help="Also write the section to this file.")
     args = parser.parse_args()
     section = run(args.rounds)
-    section += "\n" + breakdown(batch_size(None, 64, 1))
     print(section)
     if args.out is not None:
         atomic_write_text(args.out, section + "\n")
