@@ -1,6 +1,7 @@
 """The first run after installing says, on one line, that it compiles the simulator's
-kernels, and compiles them before its first trial; later runs say nothing; input is checked first, so a typo costs no compile (issue 31).
-Each process here has a numba cache of its own (``NUMBA_CACHE_DIR``)."""
+kernels, and compiles them before its first trial; later runs say nothing; input is
+checked first, so a typo costs no compile (issue 31). Each process here has a numba cache
+of its own (``NUMBA_CACHE_DIR``)."""
 
 from __future__ import annotations
 
