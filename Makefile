@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out/learn
 
-.PHONY: demo test lint typecheck unit bench bench-sweep-batch bench-commands bench-learning bench-variants bench-sweep bench-traps reproduce clean
+.PHONY: demo test lint typecheck unit bench bench-sweep-batch bench-commands bench-learning bench-tuners bench-variants bench-sweep bench-traps reproduce clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -51,6 +51,10 @@ bench-learning: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/sins analyze out/study1-paper
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks.study1
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks.learning --out benchmarks/learning.md
+
+# The black-box tuners from a deliberately bad setting (issue 28) → benchmarks/tuners.md.
+bench-tuners: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python -m benchmarks.tuners --out benchmarks/tuners.md
 
 bench-variants: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks.variants --out benchmarks/variants.md

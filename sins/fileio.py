@@ -289,3 +289,82 @@ def _holder(fd: int) -> str:
     except OSError:
         return "?"
     return text if text.isdigit() else "?"
+
+
+MAX_NPZ_MEMBERS = 64
+"""Members a small ``.npz`` document (:func:`read_npz`) may hold."""
+
+
+def npz_bytes(arrays: dict[str, Any]) -> bytes:
+    """``arrays`` as the bytes of an uncompressed ``.npz`` file, byte-stable: the members
+    in the order given, fixed timestamps, never pickled (``numpy.load(…,
+    allow_pickle=False)`` reads it)."""
+    import io
+    import zipfile
+
+    import numpy as np
+
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_STORED) as zf:
+        for name, array in arrays.items():
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.external_attr = 0o644 << 16
+            with zf.open(info, "w", force_zip64=True) as fh:
+                np.lib.format.write_array(fh, np.asarray(array, order="C"), allow_pickle=False)
+    return buf.getvalue()
+
+
+def read_npz(
+    path: str | os.PathLike[str], what: str, max_bytes: int, data: bytes | None = None
+) -> dict[str, Any]:
+    """The arrays of the small ``.npz`` document at ``path`` (or of its bytes ``data``,
+    ``path`` naming them in messages): at most ``max_bytes`` and :data:`MAX_NPZ_MEMBERS`
+    members, each of booleans, numbers or text whose header accounts for its size —
+    never unpickled. Anything else is a one-line :class:`InputError` calling the file
+    ``what`` (``"a policy file (.npz)"``)."""
+    import io
+    import zipfile
+
+    import numpy as np
+
+    if data is None:
+        if not Path(path).exists():
+            raise InputError(f"{path}: no such file")
+        data = read_regular_file(path, what, max_bytes)
+    elif len(data) > max_bytes:
+        raise InputError(f"{path}: {what} of more than {max_bytes} bytes")
+    arrays: dict[str, Any] = {}
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as zf:
+            infos = zf.infolist()
+            if len(infos) > MAX_NPZ_MEMBERS:
+                raise InputError(f"{path}: not {what} ({len(infos)} members)")
+            for info in infos:
+                if not info.filename.endswith(".npy") or info.file_size > max_bytes:
+                    raise InputError(f"{path}: not {what} (member {info.filename!r})")
+                with zf.open(info) as fh:
+                    version = np.lib.format.read_magic(fh)
+                    header = (
+                        np.lib.format.read_array_header_1_0
+                        if version == (1, 0)
+                        else np.lib.format.read_array_header_2_0
+                    )
+                    shape, fortran, dtype = header(fh)
+                    if dtype.hasobject:
+                        raise InputError(f"{path}: refused: the file holds pickled objects")
+                    if dtype.kind not in "biufU":
+                        raise InputError(f"{path}: not {what} (a member of dtype {dtype})")
+                    size = int(np.prod(shape, dtype=np.float64)) * dtype.itemsize
+                    raw = fh.read(size + 1)
+                if len(raw) != size:
+                    raise InputError(f"{path}: corrupt {what} (a member's size)")
+                array = np.frombuffer(raw, dtype=dtype)
+                array = array.reshape(shape, order="F" if fortran else "C")
+                arrays[info.filename.removesuffix(".npy")] = array.copy()
+    except InputError:
+        raise
+    except zipfile.BadZipFile:
+        raise InputError(f"{path}: not {what}") from None
+    except Exception as err:  # EOFError, zlib.error, .npy header errors …
+        raise InputError(f"{path}: corrupt {what} ({type(err).__name__}: {err})") from None
+    return arrays

@@ -121,9 +121,10 @@ class RunSummary:
     rows_in_file: int = 0
     """Rows of ``trials.csv`` now (earlier runs' in ``--out`` included)."""
     library: Path | None = None
-    """The case library saved after each trial."""
+    """The learner's file (SINS' case library, a tuner's history) saved after each trial."""
     library_experience: int = 0
-    library_cases: int = 0
+    library_cases: int | None = None
+    """Cases in the library (``None``: the learner keeps no cases, a tuner)."""
     trace: Path | None = None
     trace_cycles: int = 0
     """Control intervals in the trace."""
@@ -608,7 +609,8 @@ def _execute(
     if request.library is not None:
         summary.library = request.library
         summary.library_experience = learner.experience
-        summary.library_cases = getattr(getattr(learner, "library", None), "n_cases", 0)
+        library = getattr(learner, "library", None)
+        summary.library_cases = None if library is None else library.n_cases
     if cycles is not None:
         summary.trace = request.trace
         summary.trace_cycles = len(cycles.rows)

@@ -33,7 +33,14 @@ from numpy.typing import NDArray
 
 from sins.config.base import LearnerSettings
 
-__all__ = ["IntervalSpec", "Learner", "LearnerSettings", "PersistentLearner"]
+__all__ = [
+    "IntervalSpec",
+    "Learner",
+    "LearnerSettings",
+    "PersistentLearner",
+    "ScoredLearner",
+    "end_trial",
+]
 
 if TYPE_CHECKING:
     from sins.agent.avoid_past import DeadEnds
@@ -101,7 +108,8 @@ class Learner(Protocol):
         ...
 
     def end_trial(self, reached: bool) -> None:
-        """The trial is over (``reached``: at the goal)."""
+        """The trial is over (``reached``: at the goal). Loops call it through
+        :func:`end_trial`, which tells a :class:`ScoredLearner` the trial's time first."""
         ...
 
     def dead_ends(self, place: str) -> DeadEnds | None:
@@ -122,3 +130,29 @@ class PersistentLearner(Learner, Protocol):
     def save(self, path: Path) -> None:
         """Write the state to ``path`` atomically."""
         ...
+
+    def snapshot(self) -> bytes:
+        """The state as bytes, taken after every trial of a sweep (its checkpoint) and
+        read back by its registry entry's ``restore`` function."""
+        ...
+
+
+@runtime_checkable
+class ScoredLearner(Learner, Protocol):
+    """A learner that learns from each whole trial's time (a black-box tuner,
+    :mod:`sins.tuners`): the loop calls :meth:`score_trial` just before
+    :meth:`~Learner.end_trial`."""
+
+    def score_trial(self, time: float, reached: bool) -> None:
+        """The trial took ``time`` s of body time (the time limit when it did not
+        ``reached`` the goal)."""
+        ...
+
+
+def end_trial(learner: Learner, reached: bool, time: float) -> None:
+    """End ``learner``'s trial as every loop does: its time first to a
+    :class:`ScoredLearner`, then :meth:`Learner.end_trial`."""
+    score = getattr(learner, "score_trial", None)
+    if score is not None:
+        score(time, reached)
+    learner.end_trial(reached)

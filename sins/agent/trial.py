@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sins.agent.body import Body, Percept
-from sins.agent.contract import Learner
+from sins.agent.contract import Learner, end_trial
 from sins.agent.intervals import IntervalBook
 from sins.agent.navigator import Navigator, SchemaOutput
 from sins.agent.params import SchemaParams
@@ -225,13 +225,14 @@ class TrialRun:
         if percept is None:
             raise RuntimeError("finish() needs a begun trial")
         self.body.stop()
-        self.learner.end_trial(self.reached)
+        time = min(percept.time, self.time_limit) if self.reached else self.time_limit
+        end_trial(self.learner, self.reached, time)
         self._book.end(0)
         self.interval = None
         path = self._path[0, : int(self._rows[0])].copy()
         self.navigator.end_trial(path)
         return TrialResult(
-            time=min(percept.time, self.time_limit) if self.reached else self.time_limit,
+            time=time,
             reached=self.reached,
             collisions=percept.contacts - self._contacts0,
             virtual_collisions=self._virtual.count,

@@ -44,7 +44,7 @@ from sins.agent.perception import J, Perceiver
 from sins.cbr import learning
 from sins.cbr.exploration import Match, Trial, accepts, exploration_rules
 from sins.cbr.history import History
-from sins.cbr.library import CaseLibrary, D, K, LibraryShape, save_library
+from sins.cbr.library import CaseLibrary, D, K, LibraryShape, library_snapshot, save_library
 from sins.cbr.outcome import outcome_rule
 from sins.cbr.retrieve import _scan, retrieve
 from sins.cbr.settings import SinsSettings
@@ -183,6 +183,11 @@ class SinsLearner:
     def save(self, path: Path) -> None:
         """Write the library to ``path`` atomically (:func:`~sins.cbr.library.save_library`)."""
         save_library(self.library, path)
+
+    def snapshot(self) -> bytes:
+        """The library packed for a sweep's checkpoint
+        (:func:`~sins.cbr.library.library_snapshot`)."""
+        return library_snapshot(self.library)
 
     # ---------------------------------------------------------------- cycle
 

@@ -73,7 +73,7 @@ from sins.config import (
     format_validation_error,
 )
 from sins.errors import InputError, param
-from sins.fileio import atomic_write_bytes, check_regular_file
+from sins.fileio import atomic_write_bytes, check_regular_file, npz_bytes
 
 LIBRARY_FORMAT = "sins-library"
 LIBRARY_VERSION = 2
@@ -288,7 +288,7 @@ def _dead_end_arrays(place: str, kept: DeadEnds) -> dict[str, NDArray[Any]]:
 
 def library_bytes(library: CaseLibrary) -> bytes:
     """The ``.npz`` bytes of ``library``: deterministic (fixed timestamps and order)."""
-    return _npz_bytes(library.to_arrays())
+    return npz_bytes(library.to_arrays())
 
 
 _SNAPSHOT_KINDS = frozenset("fiU")
@@ -344,18 +344,7 @@ def library_from_snapshot(
         at += size
     if at != len(body):
         raise bad
-    return library_from_bytes(_npz_bytes(arrays), config, name)
-
-
-def _npz_bytes(arrays: dict[str, NDArray[Any]]) -> bytes:
-    buf = io.BytesIO()
-    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_STORED) as zf:
-        for name, array in arrays.items():
-            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
-            info.external_attr = 0o644 << 16
-            with zf.open(info, "w", force_zip64=True) as fh:
-                np.lib.format.write_array(fh, np.asarray(array, order="C"), allow_pickle=False)
-    return buf.getvalue()
+    return library_from_bytes(npz_bytes(arrays), config, name)
 
 
 def save_library(library: CaseLibrary, path: Path) -> None:

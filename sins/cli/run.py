@@ -100,7 +100,8 @@ def run(
         str | None,
         typer.Option(
             help="Who sets the gains: sins (case-based reasoning, the default), momentum "
-            "(Learning Momentum; no --library) or fixed (fixed gains, no learning). "
+            "(Learning Momentum; no --library), tpe or cmaes (a black-box optimiser of the "
+            "four gains, one setting per trial) or fixed (fixed gains, no learning). "
             "Replaces the configuration's learner (with its defaults, unless the file names "
             "it)."
         ),
@@ -111,7 +112,10 @@ def run(
     ] = False,
     library: Annotated[
         Path | None,
-        typer.Option(help="Case library (.npz): loaded if it exists, saved after each trial."),
+        typer.Option(
+            help="The learner's file (.npz; SINS' case library, a tuner's history): loaded "
+            "if it exists, saved after each trial."
+        ),
     ] = None,
     fresh: Annotated[
         bool,
@@ -320,10 +324,8 @@ def summary_lines(summary: Any) -> list[str]:
         f"configuration {summary.config_file}"
     ]
     if summary.library is not None:
-        lines.append(
-            f"saved {summary.library} (experience {summary.library_experience}, "
-            f"{summary.library_cases} cases)"
-        )
+        cases = "" if summary.library_cases is None else f", {summary.library_cases} cases"
+        lines.append(f"saved {summary.library} (experience {summary.library_experience}{cases})")
     if summary.trace is not None:
         lines.append(f"wrote {summary.trace} ({summary.trace_cycles} control intervals)")
     if summary.plot is not None:

@@ -48,6 +48,10 @@ class LearnerEntry:
     """``"module:function"`` reading a saved state, ``function(path, config)`` (a
     :class:`~sins.errors.InputError` for a bad file); ``None``: it keeps none between
     invocations (``--library`` is refused)."""
+    restore: str | None = None
+    """``"module:function"`` reading the state from what the learner's ``snapshot()``
+    returned, ``function(data, config, name)`` (a sweep's checkpoint; ``name`` names it in
+    messages); required with :attr:`state`."""
     learns: bool = True
     """Whether it carries anything from one trial to the next (``False``: each trial
     depends on its seed alone, so an interrupted run continues without a saved state)."""
@@ -70,6 +74,12 @@ class LearnerEntry:
         if self.state is None:
             raise InputError(f"{self.label} keeps no state between runs")
         return _attribute(self.state)(path, config)
+
+    def restore_state(self, data: bytes, config: Any, name: str) -> Any:
+        """The state a ``snapshot()`` of this learner returned, for ``config``."""
+        if self.restore is None:
+            raise InputError(f"{self.label} keeps no state between runs")
+        return _attribute(self.restore)(data, config, name)
 
     @property
     def persists(self) -> bool:
@@ -102,6 +112,8 @@ def register(new: LearnerEntry) -> None:
     learner under a taken name is refused (the same entry again is a no-op)."""
     if not isinstance(new.settings, str):
         _settings_model(new.settings, new.kind)
+    if (new.state is None) != (new.restore is None):
+        raise ValueError(f"learner {new.kind!r}: give both state and restore, or neither")
     held = _REGISTRY.get(new.kind)
     if held is not None and held != new:
         raise ValueError(f"a learner {new.kind!r} is registered already ({held.learner})")
@@ -207,7 +219,7 @@ def _settings_error(err: ValidationError, found: LearnerEntry) -> str:
 DEFAULT_KIND = "sins"
 """The learner of a configuration that names none."""
 
-BUILTIN = frozenset({"sins", "momentum", "fixed"})
+BUILTIN = frozenset({"sins", "momentum", "fixed", "tpe", "cmaes"})
 """The learners sins ships."""
 
 
@@ -219,6 +231,7 @@ def _register_builtins() -> None:
             "sins.cbr.learner:SinsLearner",
             "SINS",
             state="sins.cbr.library:load_for",
+            restore="sins.cbr.library:library_from_snapshot",
         )
     )
     register(
@@ -238,6 +251,17 @@ def _register_builtins() -> None:
             learns=False,
         )
     )
+    for kind, label in (("tpe", "TPE"), ("cmaes", "CMA-ES")):
+        register(
+            LearnerEntry(
+                kind,
+                f"sins.tuners.settings:{kind.capitalize()}Settings",
+                f"sins.tuners.learner:{kind.capitalize()}Tuner",
+                label,
+                state="sins.tuners.learner:load_for",
+                restore="sins.tuners.learner:restore",
+            )
+        )
 
 
 PLUGIN_GROUP = "sins.learners"

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from sins.agent.avoid_past import DeadEnds, PastMemory
 from sins.agent.body import Percept
-from sins.agent.contract import Learner
+from sins.agent.contract import Learner, end_trial
 from sins.agent.intervals import IntervalBook
 from sins.agent.navigator import NoiseDirections, SchemaOutput, away_vectors, schemas
 from sins.agent.params import SchemaParams
@@ -312,10 +312,11 @@ class Lanes:
         assert learner is not None
         fleet.stop(lane)
         reached = bool(self.reached[lane])
-        learner.end_trial(reached)
-        self.book.end(lane)
         limit = float(self.time_limit[lane])
         now = float(fleet.steps[lane]) * self.robot.dt
+        time = min(now, limit) if reached else limit
+        end_trial(learner, reached, time)
+        self.book.end(lane)
         rows = int(self.rows[lane])
         self.live[lane] = False
         kept = self.kept[lane]  # None without the memory (begin)
@@ -323,7 +324,7 @@ class Lanes:
             assert self.past is not None
             self.past.keep(lane, self.path[lane, :rows], kept)
         return TrialResult(
-            time=min(now, limit) if reached else limit,
+            time=time,
             reached=reached,
             collisions=int(fleet.contacts[lane]),
             virtual_collisions=int(self.virtual[lane]),

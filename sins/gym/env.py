@@ -14,7 +14,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from sins.agent.body import Body, Percept
-from sins.agent.contract import IntervalSpec, Learner
+from sins.agent.contract import IntervalSpec, Learner, ScoredLearner, end_trial
 from sins.agent.intervals import IntervalBook
 from sins.agent.navigator import Navigator
 from sins.agent.params import SchemaParams, denormalise, normalise
@@ -254,8 +254,15 @@ class SinsPolicy:
         assert self._ranges is not None, "begin() first"
         return normalise(self._params.as_array(), self._ranges)
 
-    def end(self, reached: bool) -> None:
-        """The episode is over (the learner counts a trial of experience)."""
-        self.agent.end_trial(reached)
+    def end(self, reached: bool, time: float | None = None) -> None:
+        """The episode is over (the learner counts a trial of experience). ``time`` is
+        its length (s: the last step's ``info["time"]``), required by a learner that
+        learns from it (:class:`~sins.agent.contract.ScoredLearner`: a tuner)."""
+        if time is None:
+            if isinstance(self.agent, ScoredLearner):
+                raise ValueError(f"end(): a {self.agent.kind} learner needs the episode's time")
+            self.agent.end_trial(reached)
+        else:
+            end_trial(self.agent, reached, time)
         self._book.end(0)
         self._interval = None

@@ -34,6 +34,8 @@ from sins.sweep.tasks import (
     LearnerResult,
     LearnerTask,
     TrialDone,
+    checkpoint_learner,
+    final_file,
     learner_batches,
     learner_tasks,
     run_learners,
@@ -327,9 +329,8 @@ def _resumable(
         if state.experience == grid.trials:  # it finished, its learner file not yet written
             final = None
             if save_libraries and state.library is not None:
-                from sins.cbr.library import library_bytes, library_from_snapshot
-
-                final = library_bytes(library_from_snapshot(state.library, cell.config))
+                name = str(results.partial / learner_name(*key))
+                final = final_file(checkpoint_learner(state.library, cell.config, name), True)
             results.write_finished(key, lines, columns, final)
             continue
         partial[key] = (lines, state)
@@ -338,22 +339,16 @@ def _resumable(
 
 def _check_state(path: Path, state: Checkpoint, config: SinsConfig) -> None:
     """Refuse a checkpoint whose state this cell's learner cannot continue from."""
-    advice = ""
     if state.library is not None:
-        from sins.cbr.library import library_from_snapshot
-
-        try:
-            library = library_from_snapshot(state.library, config, str(path))
-        except InputError as err:
-            raise InputError(f"{err}{advice}") from None
-        if library.experience != state.experience:
-            raise InputError(f"{path}: its library's experience is not its rows'{advice}")
+        learner = checkpoint_learner(state.library, config, str(path))
+        if learner.experience != state.experience:
+            raise InputError(f"{path}: its learner's experience is not its rows'")
     kept = state.kept
     if kept is not None:
         side = config.navigator.avoid_past.side
         cells = kept.cells
         if cells.size and (cells.min() < 0 or cells.max() >= side):
-            raise InputError(f"{path}: its dead ends lie outside the memory's grid{advice}")
+            raise InputError(f"{path}: its dead ends lie outside the memory's grid")
 
 
 def _open_manifest(results: ResultsDir, grid: Grid) -> dict[str, Any]:

@@ -22,12 +22,12 @@ from typing import Any
 import psutil
 
 from sins.agent.avoid_past import DeadEnds
-from sins.agent.contract import Learner
+from sins.agent.contract import Learner, PersistentLearner
 from sins.agent.trials import TRIAL_COLUMNS, kept_memory
-from sins.cbr.library import library_bytes, library_snapshot
+from sins.cbr.library import library_bytes
 from sins.config import SinsConfig
 from sins.engine import MAX_BATCH, LearnerJob, iter_lockstep
-from sins.learners import make_learner
+from sins.learners import entry, make_learner
 from sins.sim.world import World
 from sins.sweep.grid import Grid
 
@@ -188,11 +188,7 @@ def run_learners(
             cell=task.cell,
             learner=task.learner,
             rows=tuple(rows[i]),
-            library=(
-                library_bytes(learner.library)
-                if task.save_library and hasattr(learner, "library")
-                else None
-            ),
+            library=final_file(learner, task.save_library),
             wall_time=wall,
             cpu_time=cpu,
             worker=worker,
@@ -208,16 +204,26 @@ def _learner(task: LearnerTask) -> Learner:
     start = task.start
     if start is None or start.library is None:
         return make_learner(task.config)
-    from sins.cbr.library import library_from_snapshot
+    return checkpoint_learner(start.library, task.config, "checkpoint")
 
-    return make_learner(task.config, library_from_snapshot(start.library, task.config))
+
+def checkpoint_learner(state: bytes, config: SinsConfig, name: str) -> Learner:
+    """The learner whose ``snapshot()`` a checkpoint holds (``name`` names it in messages)."""
+    return make_learner(config, entry(config.learner.kind).restore_state(state, config, name))
+
+
+def final_file(learner: Learner, save_library: bool) -> bytes | None:
+    """The file a finished learner leaves in ``libraries/`` when asked: SINS' case library."""
+    library = getattr(learner, "library", None)
+    return library_bytes(library) if save_library and library is not None else None
 
 
 def _checkpoint(experience: int, learner: Learner, kept: DeadEnds | None) -> Checkpoint:
-    """``learner`` after its trial at ``experience``, as a :class:`Checkpoint`."""
-    library = getattr(learner, "library", None)
-    if library is not None:
-        return Checkpoint(experience, library_snapshot(library))
+    """``learner`` after its trial at ``experience``, as a :class:`Checkpoint`: its
+    snapshot when it persists (SINS' library holds its dead ends too), else the dead ends
+    it keeps."""
+    if isinstance(learner, PersistentLearner):
+        return Checkpoint(experience, learner.snapshot())
     if kept is None or kept.origin is None:
         return Checkpoint(experience)
     copy = DeadEnds(kept.origin.copy(), kept.cells.copy(), kept.time.copy())
