@@ -18,6 +18,7 @@ import typer
 
 from sins import __version__
 from sins.cli.analyze import analyze
+from sins.cli.compare import compare_command
 from sins.cli.config import config_app
 from sins.cli.library import library_app, trace_app
 from sins.cli.reproduce import reproduce_command
@@ -69,6 +70,7 @@ command(app, "analyze")(analyze)
 app.add_typer(robot_app, name="robot")
 command(app, "sweep")(sweep_command)
 command(app, "reproduce")(reproduce_command)
+command(app, "compare")(compare_command)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -87,7 +87,7 @@ def plot_world(world: World, path: Path, robot_radius: float | None = None) -> N
     fig, ax = plt.subplots(figsize=(6, 6 * world.height / world.width + 0.5))
     draw_world(ax, world, robot_radius)
     kind = "" if world.name == world.kind else f"{world.kind}: "
-    ax.set_title(_text(f"{world.name} ({kind}{world.contents()})"))
+    ax.set_title(text_of(f"{world.name} ({kind}{world.contents()})"))
     handles, names = ax.get_legend_handles_labels()
     if world.circles.shape[0]:
         handles.append(Line2D([], [], marker="o", color="black", ls="none", ms=7))
@@ -100,7 +100,7 @@ def plot_world(world: World, path: Path, robot_radius: float | None = None) -> N
     save_figure(fig, path)
 
 
-def _text(value: object) -> str:
+def text_of(value: object) -> str:
     """Data-derived text (world names) for a figure: one line, ``$`` escaped (no mathtext)."""
     return " ".join(str(value).split()).replace("$", r"\$")
 
@@ -132,7 +132,7 @@ def plot_paths(
     elif paths:
         mappable = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(1, len(paths)))
         fig.colorbar(mappable, ax=ax, fraction=0.046, pad=0.02, label="trial")
-    ax.set_title(_text(title or f"{world.name}: paths"))
+    ax.set_title(text_of(title or f"{world.name}: paths"))
     if times is not None:
         ax2 = axes[0, 1]
         x = np.arange(1, len(times) + 1)
@@ -192,7 +192,7 @@ def plot_case(
                Line2D([], [], color="tab:red", marker="o", ms=3,
                       label="output: schema parameter it sets")]
     fig.legend(handles=handles, loc="outside lower center", ncol=2, fontsize=8, frameon=False)
-    fig.suptitle(_text(title), fontsize=10)
+    fig.suptitle(text_of(title), fontsize=10)
     save_figure(fig, path)
 
 
