@@ -12,6 +12,7 @@ The public API (``sins.__all__``; everything else is private and may change)::
 
 * ``load_world``, ``World`` — world files;
 * ``import_map`` — a ROS ``map_server`` occupancy-grid map as a world;
+* ``import_barn`` — a BARN Challenge world (Gazebo ``.world``) as a world;
 * ``Config``, ``load_config`` — the run configuration (defaults, YAML files, presets);
 * ``make_learner`` — the learner a configuration names (``learner: {kind: …}``);
 * ``SinsLearner``, ``Momentum``, ``FixedGains`` — SINS, Learning Momentum (the lineage's
@@ -37,7 +38,8 @@ Where each part of the paper lives:
 * ``sins.cbr`` — continuous case-based reasoning (paper 4): the SINS learner;
 * ``sins.momentum`` — Learning Momentum, the lineage's learner beside SINS;
 * ``sins.sim`` — worlds, world generation, sonar ray casting and the pymunk body;
-* ``sins.maps`` — occupancy-grid maps (ROS ``map_server``) imported as worlds;
+* ``sins.maps`` — occupancy-grid maps (ROS ``map_server``) and BARN's Gazebo worlds
+  imported as worlds, and the BARN Challenge's metric;
 * ``sins.engine`` — the batched engine: many learners' trials in lockstep;
 * ``sins.gym`` — the Gymnasium environment and its native vector env;
 * ``sins.runner`` — what ``sins run`` does: locks, the case library, resumable outputs;
@@ -67,6 +69,7 @@ if TYPE_CHECKING:
         TrialRow,
         World,
         analyze,
+        import_barn,
         import_map,
         load_config,
         load_world,
@@ -86,6 +89,7 @@ __all__ = [
     "World",
     "__version__",
     "analyze",
+    "import_barn",
     "import_map",
     "load_config",
     "load_world",

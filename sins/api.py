@@ -57,6 +57,7 @@ __all__ = [
     "TrialRow",
     "World",
     "analyze",
+    "import_barn",
     "import_map",
     "load_config",
     "load_world",
@@ -141,6 +142,53 @@ def import_map(
         robot_radius=radius,
         output=output,
     )
+
+
+def import_barn(
+    world_file: str | Path,
+    start: tuple[float, float] | None = None,
+    goal: tuple[float, float] | None = None,
+    *,
+    robot_radius: float | None = None,
+    output: str | Path | None = None,
+) -> World:
+    """Import a BARN Challenge world (a Gazebo ``.world`` file of static cylinders) as a
+    world, as ``sins world import FILE.world`` does (see docs/worlds.md, *BARN worlds*).
+
+    Parameters
+    ----------
+    world_file : str or Path
+        The Gazebo world (SDF), e.g. BARN's ``world_1.world``.
+    start, goal : (float, float), optional
+        In the Gazebo frame (m); default the challenge's, (−2, 3) and (−2, 13).
+    robot_radius : float, optional
+        The robot the start, goal and path are checked for; defaults to ``Config()``'s
+        ``robot.radius``.
+    output : str or Path, optional
+        A world file to write (atomically); ``meta.generator.source`` is then relative to
+        its folder.
+
+    Returns
+    -------
+    World
+        ``kind == "barn"``: one circular obstacle per cylinder; world coordinates are
+        Gazebo coordinates less ``world.generator["offset"]``; ``world.generator`` also
+        holds the protocol's ``goal_tolerance`` (1 m), ``time_limit`` (100 s) and the
+        world's ``optimal_time`` (s; ``None`` off the protocol), for
+        ``sins.maps.barn_metric.barn_score``.
+
+    Raises
+    ------
+    InputError
+        A missing, oversized or malformed file (not XML, truncated, a DTD or entity), a
+        world without cylinders, a model sins cannot represent, a non-finite or absurd
+        pose or radius, too many models, a start or goal without room for the robot, or
+        no path between them (one line each; nothing written).
+    """
+    from sins.maps.barn import import_barn as _import
+
+    radius = SinsConfig().robot.radius if robot_radius is None else robot_radius
+    return _import(world_file, start, goal, robot_radius=radius, output=output)
 
 
 CaseLibrary = _library.CaseLibrary

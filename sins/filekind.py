@@ -31,6 +31,7 @@ class FileKind(enum.Enum):
     RUN_RESULTS = "a run's output directory"
     SWEEP_RESULTS = "a sweep's results directory"
     MAP = "a ROS map_server map (its YAML)"
+    GAZEBO = "a Gazebo world (SDF)"
     IMAGE = "an image"
 
     @property
@@ -49,6 +50,10 @@ _PGM = re.compile(rb"P[25]\s")
 """A PGM image (plain or raw), as map_server maps are saved."""
 
 _YAML_SUFFIXES = (".yaml", ".yml")
+
+_SDF = re.compile(rb"(\xef\xbb\xbf)?\s*(<\?xml[^>]*\?>\s*)?(<!--.*?-->\s*)*<sdf[\s>]", re.DOTALL)
+"""An SDF document: its root element ``<sdf``, after an optional XML declaration and
+comments."""
 
 GRID_KEYS = frozenset({"factors", "worlds", "learners"})
 """Top-level keys that only a sweep grid file has (a world file has none of them): how
@@ -73,6 +78,8 @@ def sniff(path: Path) -> FileKind | None:
             return kind
     if _PGM.match(head) or (head.startswith(b"BM") and b"\0" in head[:14]):
         return FileKind.IMAGE
+    if _SDF.match(head):
+        return FileKind.GAZEBO
     if b"\0" in head:
         return None
     first = head.split(b"\n", 1)[0].decode("utf-8", "replace").strip()

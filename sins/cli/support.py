@@ -80,6 +80,7 @@ def _takers(kind: FileKind, path: str) -> str:
         FileKind.SWEEP_RESULTS: f"analyse it with: sins analyze {path}",
         FileKind.MAP: f"import it as a world with: sins world import {path} --start X,Y "
         "--goal X,Y -o WORLD.yaml",
+        FileKind.GAZEBO: f"import it as a world with: sins world import {path} -o WORLD.yaml",
         FileKind.IMAGE: "open it in an image viewer (a map's image is read through its "
         "YAML: sins world import MAP.yaml)",
     }

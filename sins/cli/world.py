@@ -1,16 +1,20 @@
-"""``sins world generate`` and ``sins world show``: make a world file, draw one."""
+"""``sins world generate``, ``import`` and ``show``: make a world file, import one (a ROS
+map, a BARN Gazebo world), draw one."""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from sins.cli.support import check_kind, command, console, handle_errors, safe, sins_typer
 from sins.config import ROBOT_RADIUS
 from sins.errors import InputError
+
+if TYPE_CHECKING:
+    from sins.sim.world import World
 
 world_app = sins_typer(help="Generate, import and draw worlds.", no_args_is_help=True)
 
@@ -168,33 +172,73 @@ def parse_point(text: str, option: str) -> tuple[float, float]:
     return x, y
 
 
+GAZEBO_SUFFIXES = (".world", ".sdf")
+"""A file ``sins world import`` reads as a Gazebo world (BARN); any other is a ROS map."""
+
+
+def barn_note(world: World) -> str:
+    """What an imported BARN world's protocol is, as a clause of the import's line."""
+    ot = world.generator.get("optimal_time")
+    return (
+        f"; BARN protocol: goal within {world.generator['goal_tolerance']:g} m in "
+        f"{world.generator['time_limit']:g} s, optimal time "
+        + ("none (BARN's grid, start and goal only)" if ot is None else f"{ot:.2f} s")
+    )
+
+
 @command(world_app, "import")
 @handle_errors
 def world_import(
     ctx: typer.Context,
-    map_file: Annotated[Path, typer.Argument(help="ROS map_server map (.yaml, naming its image).")],
-    start: Annotated[
-        str, typer.Option(help="Start X,Y in the map's frame (m).")
+    source: Annotated[
+        Path,
+        typer.Argument(
+            help="ROS map_server map (.yaml, naming its image) or BARN Gazebo world (.world)."
+        ),
     ],
-    goal: Annotated[str, typer.Option(help="Goal X,Y in the map's frame (m).")],
     output: Annotated[Path, typer.Option("-o", "--output", help="World file to write (.yaml).")],
+    start: Annotated[
+        str | None,
+        typer.Option(
+            help="Start X,Y in the map's (or Gazebo world's) frame (m) [BARN default: -2,3]."
+        ),
+    ] = None,
+    goal: Annotated[
+        str | None,
+        typer.Option(help="Goal X,Y in the same frame (m) [BARN default: -2,13]."),
+    ] = None,
     unknown: Annotated[
-        str, typer.Option(help="Unknown cells are 'occupied' (obstacles) or 'free'.")
+        str, typer.Option(help="Unknown cells are 'occupied' (obstacles) or 'free' (maps).")
     ] = "occupied",
     robot_radius: Annotated[
         float, typer.Option(help="Robot radius for the start, goal and path checks (m).")
     ] = ROBOT_RADIUS,
 ) -> None:
-    """Import an occupancy-grid map (ROS map_server: YAML + PGM/PNG) as a world."""
-    from sins.api import import_map
-    from sins.filekind import FileKind
+    """Import an occupancy-grid map (ROS map_server: YAML + PGM/PNG) or a BARN Challenge
+    world (Gazebo .world of static cylinders) as a world."""
+    from sins.api import import_barn, import_map
+    from sins.filekind import FileKind, sniff
 
-    check_kind(map_file, FileKind.MAP)
-    start_xy, goal_xy = parse_point(start, "--start"), parse_point(goal, "--goal")
-    world = import_map(
-        map_file, start_xy, goal_xy, unknown=unknown, robot_radius=robot_radius, output=output
-    )
+    start_xy = None if start is None else parse_point(start, "--start")
+    goal_xy = None if goal is None else parse_point(goal, "--goal")
+    if source.suffix.lower() in GAZEBO_SUFFIXES or sniff(source) is FileKind.GAZEBO:
+        check_kind(source, FileKind.GAZEBO)
+        if getattr(ctx.get_parameter_source("unknown"), "name", None) == "COMMANDLINE":
+            raise InputError("--unknown: only for ROS maps (a Gazebo world has no unknown cells)")
+        world = import_barn(source, start_xy, goal_xy, robot_radius=robot_radius, output=output)
+        note = barn_note(world)
+    else:
+        check_kind(source, FileKind.MAP)
+        if start_xy is None or goal_xy is None:
+            raise InputError(
+                f"{source}: a ROS map needs --start X,Y and --goal X,Y (in the map's frame)"
+            )
+        world = import_map(
+            source, start_xy, goal_xy, unknown=unknown, robot_radius=robot_radius,
+            output=output,
+        )
+        note = ""
     console.print(
         f"wrote {safe(output)} ({world.width:g} x {world.height:g} m, "
-        f"{world.kind}: {world.contents()})"
+        f"{world.kind}: {world.contents()}{note})"
     )

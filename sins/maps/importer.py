@@ -181,7 +181,9 @@ def _path_exists(
     return bool(la != 0 and la == lb)
 
 
-def _relative_source(map_yaml: Path, output: Path | None) -> str:
+def relative_source(map_yaml: Path, output: Path | None) -> str:
+    """How a world written to ``output`` names the file it was imported from: relative to
+    ``output``'s folder (so the pair can move together), or as given without ``output``."""
     if output is None:
         return str(map_yaml)
     try:
@@ -242,7 +244,7 @@ def import_map(
     ox, oy = occupancy.origin
     out = None if output is None else Path(output)
     meta = MapMeta(
-        source=_relative_source(path, out),
+        source=relative_source(path, out),
         resolution=res,
         origin=(ox, oy, 0.0),
         offset=(round(ox + c0 * res, 9), round(oy + r0 * res, 9)),
