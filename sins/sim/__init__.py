@@ -2,5 +2,6 @@
 
 Public names: ``World``, ``load_world``, ``save_world``, ``world_to_yaml`` (``world``);
 ``generate_clutter``, ``generate_box_canyon``, ``generate_lab``, ``is_solvable``
-(``generate``); ``cast_rays`` (``sonar``); ``SimBody`` (``body``).
+(``generate``); ``generate_mixed`` (``mixed``); ``cast_rays`` (``sonar``); ``SimBody``
+(``body``).
 """
