@@ -1,8 +1,9 @@
 """Every numeric option, fed anything: the CLI exits 0 or 2, never 1, never a traceback.
 
 Hypothesis throws floats (nan, ±inf, huge, negative, subnormal), integers of any size and
-odd strings at each numeric option of ``sins world generate``, ``sins run``, ``sins
-sweep`` (through the values of a small grid), ``sins robot`` and ``sins robot emulate``.
+odd strings at each numeric option of ``sins world generate`` (clutter and mixed worlds),
+``sins run``, ``sins sweep`` (through the values of a small grid), ``sins robot`` and
+``sins robot emulate``.
 A value is either refused with one line and exit 2, or accepted and the command
 succeeds (or fails on a later, deliberate bad input: a missing port or world, exit 2).
 
@@ -115,6 +116,29 @@ def test_world_generate_options(workdir: Path, option: str) -> None:
         args = ["world", "generate", "-o", str(workdir / "w.yaml")]
         args += [f"{k}={v}" for k, v in base.items()]
         invoke(args)
+
+    check()
+
+
+MIXED_OPTIONS = {
+    # option: values kept out of the draws (a band or strip the generator must try hard
+    # to reach, jamming attempt after attempt)
+    "--sparse-clutter": outside(0.08, 0.6),
+    "--band-clutter": outside(0.27, 0.6),
+    "--band-depth": lambda v: True,
+    "--canyon-width": lambda v: True,
+    "--canyon-depth": lambda v: True,
+    "--height": lambda v: True,
+}
+
+
+@pytest.mark.parametrize("option", sorted(MIXED_OPTIONS))
+def test_world_generate_mixed_options(workdir: Path, option: str) -> None:
+    @FUZZ
+    @given(value=ANY_NUMBER.filter(MIXED_OPTIONS[option]))
+    def check(value: Any) -> None:
+        args = ["world", "generate", "--kind", "mixed", "-o", str(workdir / "w.yaml")]
+        invoke([*args, f"{option}={as_arg(value)}"])
 
     check()
 

@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from sins.cli.support import check_kind, command, console, handle_errors, safe, sins_typer
 from sins.config import ROBOT_RADIUS
 from sins.errors import InputError
+
+if TYPE_CHECKING:
+    from sins.sim.world import World
 
 world_app = sins_typer(help="Generate, import and draw worlds.", no_args_is_help=True)
 
@@ -20,16 +23,28 @@ world_app = sins_typer(help="Generate, import and draw worlds.", no_args_is_help
 def world_generate(
     ctx: typer.Context,
     output: Annotated[Path, typer.Option("-o", "--output", help="World file to write (.yaml).")],
-    kind: Annotated[str, typer.Option(help="clutter, traps, box-canyon or lab.")] = "clutter",
+    kind: Annotated[
+        str, typer.Option(help="clutter, traps, mixed, box-canyon or lab.")
+    ] = "clutter",
     clutter: Annotated[
         float | None,
         typer.Option(help="Covered fraction, in (0, 0.6) [default: 0.15; traps: 0.05]."),
     ] = None,
-    seed: Annotated[int, typer.Option(min=0, help="Random seed (clutter and traps).")] = 0,
-    width: Annotated[float, typer.Option(help="Arena width (m).")] = 30.0,
-    height: Annotated[float, typer.Option(help="Arena height (m).")] = 30.0,
-    r_min: Annotated[float, typer.Option(help="Smallest obstacle radius (m).")] = 0.4,
-    r_max: Annotated[float, typer.Option(help="Largest obstacle radius (m).")] = 1.2,
+    seed: Annotated[
+        int, typer.Option(min=0, help="Random seed (clutter, traps and mixed).")
+    ] = 0,
+    width: Annotated[float | None, typer.Option(help="Arena width (m) [default: 30].")] = None,
+    height: Annotated[
+        float | None, typer.Option(help="Arena height (m) [default: 30; mixed: 40].")
+    ] = None,
+    r_min: Annotated[
+        float | None,
+        typer.Option(help="Smallest obstacle radius (m) [default: 0.4; mixed: 0.8]."),
+    ] = None,
+    r_max: Annotated[
+        float | None,
+        typer.Option(help="Largest obstacle radius (m) [default: 1.2; mixed: 1.6]."),
+    ] = None,
     min_gap: Annotated[
         float, typer.Option(help="Smallest edge-to-edge gap between obstacles (m).")
     ] = 1.0,
@@ -48,9 +63,26 @@ def world_generate(
     trap_depth: Annotated[
         float | None, typer.Option(help="Every trap's depth, m [default: drawn].")
     ] = None,
+    sparse_clutter: Annotated[
+        float | None,
+        typer.Option(help="Cover of the sparse start, in [0, 0.6) (mixed) [default: 0.05]."),
+    ] = None,
+    band_clutter: Annotated[
+        float | None,
+        typer.Option(help="Cover of the dense band, in (0, 0.6) (mixed) [default: 0.25]."),
+    ] = None,
+    band_depth: Annotated[
+        float | None, typer.Option(help="Depth of the dense band, m (mixed) [default: 6].")
+    ] = None,
+    canyon_width: Annotated[
+        float | None, typer.Option(help="Width of the canyon, m (mixed) [default: 8].")
+    ] = None,
+    canyon_depth: Annotated[
+        float | None, typer.Option(help="Depth of the canyon, m (mixed) [default: 6].")
+    ] = None,
 ) -> None:
-    """Generate a world: random clutter, traps in sparse clutter, a box canyon, or the
-    paper's lab room."""
+    """Generate a world: random clutter, traps in sparse clutter, a mixed world (sparse
+    start, dense band, open field, canyon), a box canyon, or the paper's lab room."""
     from sins.sim.generate import (
         check_clutter_request,
         generate_box_canyon,
@@ -60,71 +92,139 @@ def world_generate(
     from sins.sim.traps import check_trap_request, generate_traps
     from sins.sim.world import save_world
 
-    if kind not in ("clutter", "traps", "box-canyon", "lab"):
-        raise InputError(f"unknown world kind '{kind}' (choose clutter, traps, box-canyon or lab)")
-    given = [name for name, value in (("--traps", traps), ("--trap-width", trap_width),
-                                      ("--trap-depth", trap_depth)) if value is not None]
-    given += ["--trap-kind"] if trap_kind != "mixed" else []
-    if given and kind != "traps":
-        raise InputError(f"{', '.join(given)}: only for --kind traps, not {kind} worlds")
-    # The lab room is fixed and a box canyon drawn to the arena: options they do not use
-    # are refused, not silently ignored.
-    unused = {
-        "lab": ("clutter", "seed", "width", "height", "r_min", "r_max", "min_gap",
-                "robot_radius"),
-        "box-canyon": ("clutter", "seed", "r_min", "r_max", "min_gap", "robot_radius"),
-    }.get(kind, ())
+    if kind not in KINDS:
+        raise InputError(f"unknown world kind '{kind}' (choose {', '.join(KINDS[:-1])} or lab)")
+    refuse_other_kinds_options(
+        ctx, kind, {"--traps": traps, "--trap-width": trap_width, "--trap-depth": trap_depth,
+                    "--trap-kind": None if trap_kind == "mixed" else trap_kind},
+        {"--sparse-clutter": sparse_clutter, "--band-clutter": band_clutter,
+         "--band-depth": band_depth, "--canyon-width": canyon_width,
+         "--canyon-depth": canyon_depth},
+    )
+    if kind == "mixed":
+        world = _generate_mixed(
+            seed, sparse_clutter, band_clutter, band_depth, canyon_width, canyon_depth,
+            width, height, r_min, r_max, min_gap, robot_radius,
+        )
+    else:
+        width = 30.0 if width is None else width
+        height = 30.0 if height is None else height
+        r_min = 0.4 if r_min is None else r_min
+        r_max = 1.2 if r_max is None else r_max
+        if clutter is None:
+            clutter = 0.05 if kind == "traps" else 0.15
+        # Every option is checked, whichever kind uses it: none is silently ignored as nan.
+        # (A traps world may have no clutter: generate_traps checks its own request.)
+        if kind != "traps":
+            check_clutter_request(clutter, seed, width, height, r_min, r_max, min_gap, robot_radius)
+        check_trap_request(traps, trap_kind, trap_width, trap_depth, width, height, robot_radius)
+        if kind == "traps":
+            world = generate_traps(
+                seed,
+                traps=traps,
+                trap_kind=trap_kind,
+                trap_width=trap_width,
+                trap_depth=trap_depth,
+                clutter=clutter,
+                width=width,
+                height=height,
+                r_min=r_min,
+                r_max=r_max,
+                min_gap=min_gap,
+                robot_radius=robot_radius,
+            )
+        elif kind == "clutter":
+            world = generate_clutter(
+                clutter,
+                seed,
+                width=width,
+                height=height,
+                start=(min(3.0, width / 10), min(3.0, height / 10)),
+                goal=(width - min(3.0, width / 10), height - min(3.0, height / 10)),
+                r_min=r_min,
+                r_max=r_max,
+                min_gap=min_gap,
+                robot_radius=robot_radius,
+            )
+        elif kind == "box-canyon":
+            world = generate_box_canyon(width=width, height=height)
+        else:
+            world = generate_lab()
+    save_world(world, output)
+    console.print(f"wrote {safe(output)} ({world.kind}: {world.contents()})")
+
+
+KINDS = ("clutter", "traps", "mixed", "box-canyon", "lab")
+"""The kinds of world ``sins world generate`` makes."""
+
+_UNUSED = {
+    # kind: the shared options it does not use, and what it uses instead
+    "lab": (("clutter", "seed", "width", "height", "r_min", "r_max", "min_gap",
+             "robot_radius"), "no options"),
+    "box-canyon": (("clutter", "seed", "r_min", "r_max", "min_gap", "robot_radius"),
+                   "only --width and --height"),
+    "mixed": (("clutter",), "--sparse-clutter and --band-clutter"),
+}
+
+
+def refuse_other_kinds_options(
+    ctx: typer.Context,
+    kind: str,
+    trap_options: dict[str, object],
+    mixed_options: dict[str, object],
+) -> None:
+    """Refuse, with one line, an option given for a kind of world that does not use it:
+    the trap options but for traps worlds, the mixed options but for mixed worlds, and
+    the shared options the lab room, a box canyon and a mixed world do not use. None is
+    silently ignored."""
+    for owner, options in (("traps", trap_options), ("mixed", mixed_options)):
+        given = [name for name, value in options.items() if value is not None]
+        if given and kind != owner:
+            raise InputError(f"{', '.join(given)}: only for --kind {owner}, not {kind} worlds")
+    unused, uses = _UNUSED.get(kind, ((), ""))
     ignored = [
         "--" + name.replace("_", "-")
         for name in unused
         if getattr(ctx.get_parameter_source(name), "name", None) == "COMMANDLINE"
     ]
     if ignored:
-        uses = "no options" if kind == "lab" else "only --width and --height"
-        raise InputError(
-            f"{', '.join(ignored)}: not used by {kind} worlds ({kind} uses {uses})"
-        )
-    if clutter is None:
-        clutter = 0.05 if kind == "traps" else 0.15
-    # Every option is checked, whichever kind uses it: none is silently ignored as nan.
-    # (A traps world may have no clutter: generate_traps checks its own request.)
-    if kind != "traps":
-        check_clutter_request(clutter, seed, width, height, r_min, r_max, min_gap, robot_radius)
-    check_trap_request(traps, trap_kind, trap_width, trap_depth, width, height, robot_radius)
-    if kind == "traps":
-        world = generate_traps(
-            seed,
-            traps=traps,
-            trap_kind=trap_kind,
-            trap_width=trap_width,
-            trap_depth=trap_depth,
-            clutter=clutter,
-            width=width,
-            height=height,
-            r_min=r_min,
-            r_max=r_max,
-            min_gap=min_gap,
-            robot_radius=robot_radius,
-        )
-    elif kind == "clutter":
-        world = generate_clutter(
-            clutter,
-            seed,
-            width=width,
-            height=height,
-            start=(min(3.0, width / 10), min(3.0, height / 10)),
-            goal=(width - min(3.0, width / 10), height - min(3.0, height / 10)),
-            r_min=r_min,
-            r_max=r_max,
-            min_gap=min_gap,
-            robot_radius=robot_radius,
-        )
-    elif kind == "box-canyon":
-        world = generate_box_canyon(width=width, height=height)
-    else:
-        world = generate_lab()
-    save_world(world, output)
-    console.print(f"wrote {safe(output)} ({world.kind}: {world.contents()})")
+        raise InputError(f"{', '.join(ignored)}: not used by {kind} worlds ({kind} uses {uses})")
+
+
+def _generate_mixed(
+    seed: int,
+    sparse_clutter: float | None,
+    band_clutter: float | None,
+    band_depth: float | None,
+    canyon_width: float | None,
+    canyon_depth: float | None,
+    width: float | None,
+    height: float | None,
+    r_min: float | None,
+    r_max: float | None,
+    min_gap: float,
+    robot_radius: float,
+) -> World:
+    """A mixed world, each option not given taken from :mod:`sins.sim.mixed`'s defaults."""
+    from sins.sim import mixed
+
+    def given(value: float | None, default: float) -> float:
+        return default if value is None else value
+
+    return mixed.generate_mixed(
+        seed,
+        sparse_clutter=given(sparse_clutter, mixed.SPARSE_CLUTTER),
+        band_clutter=given(band_clutter, mixed.BAND_CLUTTER),
+        band_depth=given(band_depth, mixed.BAND_DEPTH),
+        canyon_width=given(canyon_width, mixed.CANYON_WIDTH),
+        canyon_depth=given(canyon_depth, mixed.CANYON_DEPTH),
+        width=given(width, mixed.WIDTH),
+        height=given(height, mixed.HEIGHT),
+        r_min=given(r_min, mixed.R_MIN),
+        r_max=given(r_max, mixed.R_MAX),
+        min_gap=min_gap,
+        robot_radius=robot_radius,
+    )
 
 
 @command(world_app, "show")
