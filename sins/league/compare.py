@@ -36,18 +36,22 @@ from sins.league.suite import Family, Suite, load_suite, slug
 
 LOCK_FILE = ".compare.lock"
 IDENTITY_FILE = "suite.json"
+GENERATED = ".generated"
+"""``DIR/worlds/.generated/``: every generated world by what made it (a rerun reads them
+instead of generating them again)."""
 LEAGUE_COLUMNS = (
     "family", "arm", "learner", "worlds", "learners", "trials",
     "early_median", "early_lo", "early_hi", "early_success",
     "late_median", "late_lo", "late_hi", "late_success", "late_success_lo", "late_success_hi",
     "ratio", "ratio_lo", "ratio_hi", "p", "p_holm", "verdict",
-    "vs_fixed", "headroom_share",
+    "vs_fixed", "headroom_share", "barn_success", "barn_score",
 )
 """``league.csv``'s columns: per family and arm, the early and late medians (s) with
 their 95 % intervals over worlds, success rates, the Hodges–Lehmann ratio of late times
 against the reference with its interval, Mann–Whitney p (raw and Holm-corrected), the
-verdict, the late median relative to the family's fixed-gains arm, and the share of the
-headroom captured."""
+verdict, the late median relative to the fixed gains, the share of the headroom
+captured, and in a family of BARN worlds the challenge's success (at the goal, no
+collision) and mean score of the late trials."""
 
 
 @dataclass(frozen=True)
@@ -131,7 +135,8 @@ def run_compare(
     from sins.sweep import run_sweep
     from sins.sweep.executors import LocalPool
 
-    suite = load_suite(suite_path, quick)
+    cache = out / "worlds" / GENERATED
+    suite = load_suite(suite_path, quick, cache if cache.is_dir() else None)
     text = suite_path.read_bytes()
     identity = _identity(suite, text)
     _check_identity(out, identity)
@@ -143,11 +148,14 @@ def run_compare(
         atomic_write_text(out / IDENTITY_FILE, json.dumps(identity, indent=2) + "\n")
         atomic_write_bytes(out / "suite.yaml", text)
         for family in suite.families:
-            for w in family.judging:
+            for w, recipe in zip(family.judging, family.recipes, strict=True):
                 path = out / "worlds" / slug(family.name) / f"{w.name}.yaml"
                 if not path.exists() or path.read_text(encoding="utf-8") != w.text:
                     ensure_directory(path.parent)
                     atomic_write_text(path, w.text)
+                if recipe.generator is not None and not (cache / f"{recipe.key}.yaml").exists():
+                    ensure_directory(cache)
+                    atomic_write_text(cache / f"{recipe.key}.yaml", w.text)
         pool = LocalPool(workers, persistent=True) if scheduler is None else None
         offset, ran = 0, 0
         try:
@@ -247,6 +255,7 @@ def league_table(suite: Suite, trials: pd.DataFrame) -> pd.DataFrame:
                 "p": math.nan, "p_holm": math.nan, "verdict": "reference",
                 "vs_fixed": late.median / fixed_late,
                 "headroom_share": math.nan,
+                **_barn(family, mine[mine["trial"] >= first]),
             }
             if arm.label != suite.reference:
                 pairs.append((ref_late, mine[mine["trial"] >= first]["time"].to_numpy()))
@@ -256,6 +265,23 @@ def league_table(suite: Suite, trials: pd.DataFrame) -> pd.DataFrame:
         rows[i].update(_pair_columns(result))
     table = pd.DataFrame(rows, columns=list(LEAGUE_COLUMNS))
     return _with_headroom(suite, table)
+
+
+def _barn(family: Family, late: pd.DataFrame) -> dict[str, float]:
+    """The BARN challenge's success rate and mean score of ``late`` trials, in a family
+    whose every world carries its optimal time (an imported BARN world); NaN otherwise."""
+    from sins.maps.barn_metric import barn_score
+
+    held = {w.name: (w.world.generator or {}).get("optimal_time") for w in family.judging}
+    optimal = {name: v for name, v in held.items() if isinstance(v, float)}
+    if not held or len(optimal) < len(held):
+        return {"barn_success": math.nan, "barn_score": math.nan}
+    success = late["reached"].astype(bool) & (late["collisions"] == 0)
+    scores = [
+        barn_score(bool(ok), float(t), optimal[str(w)])
+        for ok, t, w in zip(success, late["time"], late["world"], strict=True)
+    ]
+    return {"barn_success": float(success.mean()), "barn_score": float(np.mean(scores))}
 
 
 def fixed_baseline(suite: Suite) -> str | None:

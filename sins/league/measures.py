@@ -60,11 +60,12 @@ def summarise(
         return Summary(median, (median, median), success, (success, success), pooled.size, 1)
     rng = np.random.default_rng(seed)
     picks = rng.integers(0, len(t), size=(BOOTSTRAP, len(t)))
-    medians = np.empty(BOOTSTRAP)
-    rates = np.empty(BOOTSTRAP)
-    for b, chosen in enumerate(picks):
-        medians[b] = np.median(np.concatenate([t[w] for w in chosen]))
-        rates[b] = np.mean(np.concatenate([r[w] for w in chosen]))
+    if len({x.size for x in t}) == 1:  # as many trials in every world: one array operation
+        medians = np.median(np.stack(t)[picks].reshape(BOOTSTRAP, -1), axis=1)
+        rates = np.mean(np.stack(r)[picks].reshape(BOOTSTRAP, -1), axis=1)
+    else:
+        medians = np.array([np.median(np.concatenate([t[w] for w in c])) for c in picks])
+        rates = np.array([np.mean(np.concatenate([r[w] for w in c])) for c in picks])
     q = [100 * ALPHA / 2, 100 * (1 - ALPHA / 2)]
     m_lo, m_hi = (float(v) for v in np.percentile(medians, q))
     s_lo, s_hi = (float(v) for v in np.percentile(rates, q))

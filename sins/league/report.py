@@ -39,6 +39,29 @@ def _share(v: float) -> str:
     return "" if not math.isfinite(v) else f"{v:.0%}"
 
 
+BARN_BASELINE = "success 0.85–0.88, score 0.158–0.169"
+"""The BARN challenge's move_base + DWA baseline (max_vel_x 0.5 m/s) over its 50 test
+worlds × 10 runs (the challenge's published figures)."""
+
+
+def _barn_lines(rows: pd.DataFrame) -> list[str]:
+    lines = [
+        "The BARN challenge's protocol on these worlds: a success reaches the goal (within "
+        "the world's goal tolerance) in time *with no collision*; one run's score is "
+        "success × OT / clip(AT, 2·OT, 8·OT), OT the optimal time of the world's grid path "
+        "at 2 m/s (computed from its cylinders: a lower bound of the challenge's, so a score "
+        "here is at most the challenge's). The challenge's move_base + DWA baseline, on its "
+        f"own 50 test worlds: {BARN_BASELINE}.",
+        "",
+        "| arm | success (late, BARN) | mean score (late) |",
+        "|---|---:|---:|",
+    ]
+    for _, row in rows.iterrows():
+        lines.append(f"| {text(row['arm'])} | {row['barn_success']:.2f} | "
+                     f"{row['barn_score']:.3f} |")
+    return [*lines, ""]
+
+
 def report_markdown(suite: Suite, table: pd.DataFrame, figures: list[Path]) -> str:
     """The report of ``table`` (:func:`sins.league.compare.league_table`)."""
     late_first = suite.trials - suite.late + 1
@@ -84,6 +107,8 @@ def report_markdown(suite: Suite, table: pd.DataFrame, figures: list[Path]) -> s
                 f"| {verdict} | {vs_fixed} | {_share(row['headroom_share'])} |"
             )
         lines.append("")
+        if rows["barn_score"].notna().any():
+            lines += _barn_lines(rows)
     lines += [
         "*vs fixed*: the late median relative to the fixed gains' (the best fixed gains "
         "found offline, a `tuned` arm, else the `fixed` arm). *headroom*: the share of "

@@ -18,7 +18,8 @@ A suite is YAML::
       development: [1, 2, 3]                       # … seeds for the offline searches
       judging: [101, 102, 103, 104]                # … seeds the league is judged on
     - name: turtlebot3
-      worlds: [../worlds/turtlebot3.yaml]          # or world files (judging worlds)
+      worlds: [../worlds/turtlebot3.yaml]          # or world files (judging worlds;
+                                                   # BARN's Gazebo .world files too)
     arms:
     - {label: SINS, learner: sins}
     - {label: LM, learner: {kind: momentum, strategy: ballooning}}
@@ -32,6 +33,8 @@ the file and the key.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -111,9 +114,28 @@ class TrapsGenerator(Frozen):
         )
 
 
-GENERATORS: dict[str, type[ClutterGenerator] | type[TrapsGenerator]] = {
+class MixedGenerator(Frozen):
+    """Mixed worlds (``sins world generate --kind mixed``): sparse clutter at the start,
+    a dense band, an open field and a canyon before the goal."""
+
+    kind: Literal["mixed"]
+    sparse_clutter: float | None = Field(None, ge=0.0, lt=0.6)
+    band_clutter: float | None = Field(None, gt=0.0, lt=0.6)
+    band_depth: float | None = Field(None, gt=0.0, le=1000.0)
+    canyon_width: float | None = Field(None, gt=0.0, le=1000.0)
+    canyon_depth: float | None = Field(None, gt=0.0, le=1000.0)
+
+    def make(self, seed: int) -> World:
+        from sins.sim.mixed import generate_mixed
+
+        given = self.model_dump(exclude={"kind"}, exclude_none=True)
+        return generate_mixed(seed, **given)
+
+
+GENERATORS: dict[str, type[ClutterGenerator] | type[TrapsGenerator] | type[MixedGenerator]] = {
     "clutter": ClutterGenerator,
     "traps": TrapsGenerator,
+    "mixed": MixedGenerator,
 }
 """The generators a family may name (``generate: {kind: …}``), by kind."""
 
@@ -233,12 +255,53 @@ class LeagueWorld:
 
 
 @dataclass(frozen=True)
-class Family:
-    """A family, its worlds built."""
+class Recipe:
+    """How one world of a family is made: a generator and a seed, or a file."""
 
     name: str
-    development: tuple[LeagueWorld, ...]
+    generator: Any = None
+    seed: int = 0
+    path: Path | None = None
+
+    @property
+    def key(self) -> str:
+        """What the world depends on, hashed (the name of its cached copy)."""
+        held = {"generator": self.generator.model_dump(mode="json"), "seed": self.seed}
+        digest = hashlib.sha256(json.dumps(held, sort_keys=True).encode()).hexdigest()[:20]
+        return f"{self.name}-{digest}"
+
+    def build(self, cache: Path | None = None) -> LeagueWorld:
+        """The world: generated (or its copy in ``cache``, a folder of generated worlds),
+        or read; a one-line :class:`InputError` for a bad file or an impossible request."""
+        if self.path is not None:
+            return _world_file(self.path)
+        cached = None if cache is None else cache / f"{self.key}.yaml"
+        if cached is not None and cached.is_file():
+            try:
+                text = cached.read_text(encoding="utf-8")
+                return LeagueWorld(self.name, world_from_dict(yaml.safe_load(text), str(cached),
+                                                              name=self.name), text)
+            except (OSError, ValueError, InputError, yaml.YAMLError):
+                pass  # a damaged copy: made again
+        try:
+            made = self.generator.make(self.seed)
+        except InputError as err:
+            raise InputError(f"seed {self.seed}: {err}") from None
+        text = world_to_yaml(made)
+        return LeagueWorld(self.name, world_from_dict(yaml.safe_load(text), self.name,
+                                                      name=self.name), text)
+
+
+@dataclass(frozen=True)
+class Family:
+    """A family: its judging worlds built, its development worlds as recipes (made when
+    an offline search needs them)."""
+
+    name: str
+    development: tuple[Recipe, ...]
     judging: tuple[LeagueWorld, ...]
+    recipes: tuple[Recipe, ...]
+    """How the judging worlds were made (their cache keys)."""
     time_limit: float
     config: dict[str, Any]
 
@@ -274,8 +337,12 @@ class Suite:
     quick: bool
 
     def config(self, family: Family, arm: Arm) -> dict[str, Any]:
-        """The partial configuration of ``arm`` in ``family`` (a grid's ``base``)."""
-        merged = deep_merge(deep_merge(self.base, family.config), arm.data)
+        """The partial configuration of ``arm`` in ``family`` (a grid's ``base``): the
+        suite's ``base``, the family's ``config`` and the arm's, each with its own
+        ``preset`` applied first (a family's robot, ``turtlebot3``, and an arm's learner,
+        ``paper``, combine)."""
+        parts = [resolve_preset(p, str(self.source)) for p in (self.base, family.config, arm.data)]
+        merged = deep_merge(deep_merge(parts[0], parts[1]), parts[2])
         merged.setdefault("trial", {})
         merged["trial"] = {**merged["trial"], "time_limit": family.time_limit}
         return merged
@@ -295,27 +362,21 @@ def slug(text: str) -> str:
     return _slug(text)
 
 
-def _world_file(entry: str, base: Path, source: str, where: str) -> LeagueWorld:
-    path = Path(entry) if Path(entry).is_absolute() else base / entry
-    try:
-        world = load_world(path)
-        text = path.read_text(encoding="utf-8")
-    except InputError as err:
-        raise InputError(f"{source}: {where}: {err}") from None
-    return LeagueWorld(world.name, world, text)
+def _world_file(path: Path) -> LeagueWorld:
+    """A world file, or a BARN Gazebo world (``.world``) imported with the challenge's
+    start and goal (:func:`sins.maps.barn.import_barn`)."""
+    if path.suffix.lower() in (".world", ".sdf"):
+        from sins.maps.barn import import_barn
 
-
-def _generated(spec: Any, seed: int, name: str, source: str, where: str) -> LeagueWorld:
-    try:
-        made = spec.make(seed)
-    except InputError as err:
-        raise InputError(f"{source}: {where} (seed {seed}): {err}") from None
-    text = world_to_yaml(made)
-    return LeagueWorld(name, world_from_dict(yaml.safe_load(text), source, name=name), text)
+        text = world_to_yaml(import_barn(path))
+        return LeagueWorld(path.stem, world_from_dict(yaml.safe_load(text), str(path),
+                                                      name=path.stem), text)
+    world = load_world(path)
+    return LeagueWorld(world.name, world, path.read_text(encoding="utf-8"))
 
 
 def _family(spec: FamilyFile, base: Path, source: str, i: int, suite: SuiteFile,
-            judging: int | None) -> Family:
+            judging: int | None, cache: Path | None) -> Family:
     where = f"families[{i}] ({spec.name})"
     if spec.generate is not None:
         kind = spec.generate.get("kind")
@@ -326,27 +387,39 @@ def _family(spec: FamilyFile, base: Path, source: str, i: int, suite: SuiteFile,
                 f"(the generators: {', '.join(GENERATORS)})"
             )
         generator = parse_model(model, spec.generate, source, ("families", i, "generate"))
-        dev = tuple(_generated(generator, s, f"{spec.name}-s{s}", source, where)
-                    for s in spec.development)
+        dev = tuple(Recipe(f"{spec.name}-s{s}", generator, s) for s in spec.development)
         seeds = spec.judging[:judging] if judging else spec.judging
-        judge = tuple(_generated(generator, s, f"{spec.name}-s{s}", source, where)
-                      for s in seeds)
+        recipes = tuple(Recipe(f"{spec.name}-s{s}", generator, s) for s in seeds)
     else:
-        dev = tuple(_world_file(e, base, source, f"{where}: development_worlds")
-                    for e in spec.development_worlds)
+        def file(entry: str) -> Path:
+            return Path(entry) if Path(entry).is_absolute() else base / entry
+
+        dev = tuple(Recipe(Path(e).stem, path=file(e)) for e in spec.development_worlds)
         files = spec.worlds[:judging] if judging else spec.worlds
-        judge = tuple(_world_file(e, base, source, f"{where}: worlds") for e in files)
-    names = [w.name for w in (*dev, *judge)]
+        recipes = tuple(Recipe(Path(e).stem, path=file(e)) for e in files)
+        for e in spec.development_worlds:
+            if not file(e).exists():
+                raise InputError(f"{source}: {where}: development_worlds: {file(e)}: no such "
+                                 "world file")
+    worlds = []
+    for recipe in recipes:
+        try:
+            worlds.append(recipe.build(cache))
+        except InputError as err:
+            raise InputError(f"{source}: {where}: {err}") from None
+    names = [w.name for w in worlds] + [r.name for r in dev]
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:
         raise InputError(f"{source}: {where}: two worlds are named {twice[0]!r}")
-    return Family(spec.name, dev, judge, spec.time_limit or suite.time_limit, spec.config)
+    return Family(spec.name, dev, tuple(worlds), recipes, spec.time_limit or suite.time_limit,
+                  spec.config)
 
 
-def load_suite(path: Path, quick: bool = False) -> Suite:
-    """Read and validate a suite file, and build its worlds (``quick``: what its
-    ``quick`` section says instead). Every arm's configuration is checked in every
-    family. Raises a one-line :class:`InputError` for anything wrong; nothing is written."""
+def load_suite(path: Path, quick: bool = False, cache: Path | None = None) -> Suite:
+    """Read and validate a suite file, and build its judging worlds (``quick``: what its
+    ``quick`` section says instead; ``cache``: a folder of worlds generated before, by
+    :attr:`Recipe.key`). Every arm's configuration is checked in every family. Raises a
+    one-line :class:`InputError` for anything wrong; nothing is written."""
     source = str(path)
     raw = read_yaml(path)
     spec = parse_model(SuiteFile, raw, source)
@@ -356,7 +429,7 @@ def load_suite(path: Path, quick: bool = False) -> Suite:
     q = spec.quick if quick else QuickFile()
     trials = q.trials or spec.trials
     families = [
-        _family(f, path.parent, source, i, spec, q.judging)
+        _family(f, path.parent, source, i, spec, q.judging, cache)
         for i, f in enumerate(spec.families)
         if q.families is None or f.name in q.families
     ]
@@ -374,8 +447,7 @@ def load_suite(path: Path, quick: bool = False) -> Suite:
     for family in suite.families:
         for i, arm in enumerate(suite.arms):
             where = f"{source}: arms[{i}] ({arm.label}) in {family.name}"
-            data = resolve_preset(suite.config(family, arm), where)
-            parse_model(SinsConfig, data, where)
+            parse_model(SinsConfig, suite.config(family, arm), where)
     if suite.n_trials > MAX_LEAGUE_TRIALS:
         raise InputError(f"{source}: {suite.n_trials} trials, more than a league runs "
                          f"({MAX_LEAGUE_TRIALS})")

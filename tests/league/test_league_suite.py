@@ -43,7 +43,8 @@ def test_a_suite_loads_with_its_worlds_and_the_quick_section(tmp_path: Path) -> 
     ("change", "message"),
     [
         ({"families.0.generate": {"kind": "forest"}},
-         "families[0].generate.kind: unknown generator 'forest' (the generators: clutter, traps)"),
+         "families[0].generate.kind: unknown generator 'forest' "
+         "(the generators: clutter, traps, mixed)"),
         ({"families.0.generate": {"kind": "clutter", "clutter": 0.1, "widht": 10}},
          "widht"),
         ({"arms.1.learner": "momentom"}, "unknown learner 'momentom' (did you mean 'momentum'?)"),
