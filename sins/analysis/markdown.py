@@ -17,7 +17,7 @@ import pandas as pd
 
 #: Columns holding p-values (formatted ``1.23e-05`` when small).
 P_COLUMNS = frozenset({"p", "p_seq", "p_partial", "p_ols", "p_cluster_cell",
-                       "p_cluster_learner", "p_mixed"})
+                       "p_cluster_learner", "p_mixed", "p_holm"})
 #: Columns holding names (shown in code font).
 NAME_COLUMNS = frozenset({"term", "terms", "factor", "source"})
 

@@ -206,7 +206,20 @@ def run_analysis(study: Study, options: AnalysisOptions, notes: Notes | None = N
     _single(outcome)
     _categorical(outcome)
     _profiles(outcome)
+    _learners(outcome)
     return outcome
+
+
+def _learners(o: Outcome) -> None:
+    """Several learners in the folder: each against the reference (the league's test)."""
+    from sins.analysis.learners import learners_table
+
+    table = learners_table(o.study.trials, o.study.response)
+    if table is not None:
+        o.tables["learners"] = table
+        o.info["learners_late_from"] = table.attrs["late_from"]
+        o.info["learners_reference"] = table.attrs["reference"]
+        o.ran.append("learners")
 
 
 def _best_subsets(o: Outcome) -> None:

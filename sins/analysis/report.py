@@ -38,7 +38,7 @@ TABLES = (
     "anova_terms",
     "best_subsets", "best_subsets_hierarchical", "subsets_all", "diagnostics", "surface",
     "surface_law", "dependence", "single_factor", "curve_comparison", "categorical",
-    "categorical_tests", "learning_curve", "case_profile",
+    "categorical_tests", "learning_curve", "case_profile", "learners",
 )
 PLOTS = ("residuals_vs_fitted", "residuals_vs_factors", "normal_probability", "contour",
          "learning_curve", "case_profile")
@@ -322,6 +322,17 @@ def render_markdown(o: Outcome, figures: dict[str, str]) -> str:
     if "case_profile" in o.tables:
         out += ["", _img(figures, "case_profile", "case profile"), "",
                 md.table(o.tables["case_profile"], max_rows=40)]
+
+    if "learners" in o.tables:
+        table = o.tables["learners"]
+        out += ["", "## Learners compared", "",
+                f"Each learner's late trials (experience ≥ {o.info['learners_late_from']}, the "
+                "last third of the levels, every cell pooled) against "
+                f"{md.name(o.info['learners_reference'])}'s: the Hodges–Lehmann ratio of "
+                "times with its 95 % interval (below 1: faster), the Mann–Whitney p and p "
+                "Holm-corrected across the table; the verdict is *faster* or *slower* when "
+                "the corrected p is below 0.05, else *no difference* (as `sins compare`).",
+                "", md.table(table)]
 
     notes = o.notes.lines()
     if notes:
