@@ -23,6 +23,7 @@ class FileKind(enum.Enum):
 
     WORLD = "a world file"
     GRID = "a sweep grid (factors, worlds, learners)"
+    SUITE = "a league suite (families, arms)"
     CONFIG = "a configuration file"
     CALIBRATION = "a robot calibration file"
     LIBRARY = "a case library (.npz archive)"
@@ -59,6 +60,10 @@ GRID_KEYS = frozenset({"factors", "worlds", "learners"})
 """Top-level keys that only a sweep grid file has (a world file has none of them): how
 :func:`sniff` knows a grid. Here rather than in :mod:`sins.sweep.grid`, whose import
 loads the whole sweep machinery (half a second) for every command that sniffs a file."""
+
+
+SUITE_KEYS = frozenset({"families", "arms"})
+"""Top-level keys a league suite (``sins compare``) has together, and no other file."""
 
 
 def sniff(path: Path) -> FileKind | None:
@@ -126,6 +131,8 @@ def _sniff_yaml(path: Path) -> FileKind | None:
     keys = {str(k) for k in data}
     if data.get("format") == WORLD_FORMAT or {"arena", "start", "goal"} <= keys:
         return FileKind.WORLD
+    if SUITE_KEYS <= keys:
+        return FileKind.SUITE
     if keys & GRID_KEYS:
         return FileKind.GRID
     if {"image", "resolution"} <= keys:

@@ -18,6 +18,7 @@ from sins.filekind import FileKind, sniff
 ROOT = Path(__file__).resolve().parents[1]
 WORLD = ROOT / "worlds" / "clutter15.yaml"
 GRID = ROOT / "experiments" / "smoke.yaml"
+SUITE = ROOT / "experiments" / "league.yaml"
 CONFIG = ROOT / "sins" / "presets" / "paper.yaml"
 
 
@@ -42,6 +43,7 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> dict[FileKind, Path]:
     return {
         FileKind.WORLD: WORLD,
         FileKind.GRID: GRID,
+        FileKind.SUITE: SUITE,
         FileKind.CONFIG: CONFIG,
         FileKind.CALIBRATION: calibration,
         FileKind.LIBRARY: library,
@@ -87,6 +89,7 @@ COMMANDS: dict[str, tuple[FileKind, list[str]]] = {
     "run --library": (FileKind.LIBRARY, ["run", str(WORLD), "--library", "{}"]),
     "world show": (FileKind.WORLD, ["world", "show", "{}", "-o", "x.png"]),
     "sweep": (FileKind.GRID, ["sweep", "{}"]),
+    "compare": (FileKind.SUITE, ["compare", "{}"]),
     "library show": (FileKind.LIBRARY, ["library", "show", "{}"]),
     "library plot": (FileKind.LIBRARY, ["library", "plot", "{}", "-o", "x.png"]),
     "trace plot": (FileKind.TRACE, ["trace", "plot", "{}", "-o", "x.png"]),
@@ -105,10 +108,12 @@ COMMANDS: dict[str, tuple[FileKind, list[str]]] = {
         ["robot", "--port", "/dev/null", "--goal", "1,0", "--library", "{}"],
     ),
 }
-WRONG = [FileKind.WORLD, FileKind.GRID, FileKind.LIBRARY, FileKind.TRIALS, FileKind.IMAGE]
+WRONG = [FileKind.WORLD, FileKind.GRID, FileKind.SUITE, FileKind.LIBRARY, FileKind.TRIALS,
+         FileKind.IMAGE]
 TAKER = {
     FileKind.WORLD: "sins run ",
     FileKind.GRID: "sins sweep ",
+    FileKind.SUITE: "sins compare ",
     FileKind.LIBRARY: "sins library show ",
     FileKind.TRIALS: "sins analyze ",
     FileKind.IMAGE: "image viewer",

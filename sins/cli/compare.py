@@ -45,8 +45,11 @@ def compare_command(
 ) -> None:
     """Run a league: every arm on every family's judging worlds, each against the
     reference, with the share of the headroom it captures; resumable."""
+    from sins.cli.support import check_kind
+    from sins.filekind import FileKind
     from sins.league import CompareProgress, run_compare
 
+    check_kind(suite, FileKind.SUITE)
     target = out if out is not None else Path("out") / (suite.stem + ("-quick" if quick else ""))
     state = {"done": 0}
     with stop_signals() as signals, contextlib.ExitStack() as stack:

@@ -70,6 +70,7 @@ def _takers(kind: FileKind, path: str) -> str:
     takers = {
         FileKind.WORLD: f"run it with: sins run {path}, or draw it with: sins world show {path}",
         FileKind.GRID: f"run it with: sins sweep {path}",
+        FileKind.SUITE: f"run it with: sins compare {path}",
         FileKind.CONFIG: f"use it with: sins run WORLD --config {path}",
         FileKind.CALIBRATION: f"use it with: sins robot --calibration {path}",
         FileKind.LIBRARY: f"show it with: sins library show {path}, or continue it with: "

@@ -1,9 +1,10 @@
 """``sins compare``: every arm of a suite on every family's judging worlds, as sweeps,
 then the league table, its report and figures.
 
-Each (family, arm) is one sweep (:func:`sins.sweep.run_sweep`) of the family's judging
-worlds × ``learners`` learners × ``trials`` trials, in ``DIR/runs/FAMILY/ARM``; one pool
-of worker processes serves them all. A sweep keeps every finished trial, so the same
+Each family is one sweep (:func:`sins.sweep.run_sweep`) of its judging worlds × the
+suite's arms (a grid's ``arms``) × ``learners`` learners × ``trials`` trials, in
+``DIR/runs/FAMILY``, so the learners of every arm share the batched engine's lockstep;
+one pool of worker processes serves every family. A sweep keeps every finished trial, so the same
 command continues an interrupted league where it stopped, and the numbers do not depend
 on the batch or the workers (the sweep engine's guarantees). The table is computed from
 the sweeps' ``trials.csv`` files every time, so it is the same whether they ran now or
@@ -104,13 +105,14 @@ def _check_identity(out: Path, identity: dict[str, Any]) -> None:
                          "directory")
 
 
-def grid_document(suite: Suite, family: Family, arm_index: int) -> dict[str, Any]:
-    """The sweep grid of one arm in one family (its worlds named relative to the grid)."""
-    arm = suite.arms[arm_index]
+def grid_document(suite: Suite, family: Family) -> dict[str, Any]:
+    """The sweep grid of one family: its judging worlds (named relative to the grid) × the
+    suite's arms (:meth:`Suite.arm_config`) × ``learners`` learners."""
     return {
         "version": 2,
-        "base": suite.config(family, arm),
-        "worlds": [f"../../worlds/{slug(family.name)}/{w.name}.yaml" for w in family.judging],
+        "base": suite.family_config(family),
+        "arms": {arm.label: suite.arm_config(arm) for arm in suite.arms},
+        "worlds": [f"../worlds/{slug(family.name)}/{w.name}.yaml" for w in family.judging],
         "learners": suite.learners,
         "trials": suite.trials,
         "seed": suite.seed,
@@ -160,32 +162,30 @@ def run_compare(
         offset, ran = 0, 0
         try:
             for family in suite.families:
-                for i, arm in enumerate(suite.arms):
-                    grid = out / "grids" / slug(family.name) / f"{slug(arm.label)}.yaml"
-                    ensure_directory(grid.parent)
-                    header = f"# sins compare: arm {arm.label!r} in family {family.name!r}\n"
-                    doc = yaml.safe_dump(grid_document(suite, family, i), sort_keys=False)
-                    atomic_write_text(grid, header + doc)
-                    base = offset
-                    size = len(family.judging) * per_sweep
-                    span: list[int] = []  # the sweep's trials done at its start, and now
+                grid = out / "grids" / f"{slug(family.name)}.yaml"
+                ensure_directory(grid.parent)
+                header = f"# sins compare: family {family.name!r}, every arm\n"
+                doc = yaml.safe_dump(grid_document(suite, family), sort_keys=False)
+                atomic_write_text(grid, header + doc)
+                span: list[int] = []  # the sweep's trials done at its start, and now
 
-                    def tell(p: Any, base: int = base, f: str = family.name,
-                             a: str = arm.label, span: list[int] = span) -> None:
-                        if not span:
-                            span.append(p.trials_done)
-                        span[1:] = [p.trials_done]
-                        if progress is not None:
-                            progress(CompareProgress(base + p.trials_done, total, f, a,
-                                                     "start" if p.event == "start" else "trial"))
+                def tell(p: Any, base: int = offset, f: str = family.name,
+                         span: list[int] = span) -> None:
+                    if not span:
+                        span.append(p.trials_done)
+                    span[1:] = [p.trials_done]
+                    if progress is not None:
+                        progress(CompareProgress(base + p.trials_done, total, f,
+                                                 p.last_label or "",
+                                                 "start" if p.event == "start" else "trial"))
 
-                    run_sweep(
-                        grid, out / "runs" / slug(family.name) / slug(arm.label),
-                        workers=None if pool is not None else workers, scheduler=scheduler,
-                        batch=batch, progress=tell, executor=pool,
-                    )
-                    ran += span[-1] - span[0] if span else 0
-                    offset += size
+                run_sweep(
+                    grid, out / "runs" / slug(family.name),
+                    workers=None if pool is not None else workers, scheduler=scheduler,
+                    batch=batch, progress=tell, executor=pool,
+                )
+                ran += span[-1] - span[0] if span else 0
+                offset += len(family.judging) * len(suite.arms) * per_sweep
         finally:
             if pool is not None:
                 pool.close()
@@ -196,16 +196,14 @@ def run_compare(
 
 
 def collect_trials(suite: Suite, out: Path) -> pd.DataFrame:
-    """Every trial of the league: the sweeps' ``trials.csv`` rows with ``family`` and
-    ``arm`` columns, in suite order."""
+    """Every trial of the league: the families' sweeps' ``trials.csv`` rows (with their
+    ``arm`` column) and a ``family`` column, in suite order."""
     frames = []
     for family in suite.families:
-        for arm in suite.arms:
-            path = out / "runs" / slug(family.name) / slug(arm.label) / "trials.csv"
-            frame = pd.read_csv(path)
-            frame.insert(0, "arm", arm.label)
-            frame.insert(0, "family", family.name)
-            frames.append(frame)
+        frame = pd.read_csv(out / "runs" / slug(family.name) / "trials.csv",
+                            dtype={"arm": str, "world": str})
+        frame.insert(0, "family", family.name)
+        frames.append(frame)
     return pd.concat(frames, ignore_index=True)
 
 

@@ -336,16 +336,24 @@ class Suite:
     arms: tuple[Arm, ...]
     quick: bool
 
-    def config(self, family: Family, arm: Arm) -> dict[str, Any]:
-        """The partial configuration of ``arm`` in ``family`` (a grid's ``base``): the
-        suite's ``base``, the family's ``config`` and the arm's, each with its own
-        ``preset`` applied first (a family's robot, ``turtlebot3``, and an arm's learner,
-        ``paper``, combine)."""
-        parts = [resolve_preset(p, str(self.source)) for p in (self.base, family.config, arm.data)]
-        merged = deep_merge(deep_merge(parts[0], parts[1]), parts[2])
-        merged.setdefault("trial", {})
-        merged["trial"] = {**merged["trial"], "time_limit": family.time_limit}
+    def family_config(self, family: Family) -> dict[str, Any]:
+        """The partial configuration under every arm in ``family`` (its grid's ``base``):
+        the suite's ``base`` and the family's ``config``, each with its ``preset`` applied
+        first, and the family's time limit."""
+        parts = [resolve_preset(p, str(self.source)) for p in (self.base, family.config)]
+        merged = deep_merge(parts[0], parts[1])
+        merged["trial"] = {**merged.get("trial", {}), "time_limit": family.time_limit}
         return merged
+
+    def arm_config(self, arm: Arm) -> dict[str, Any]:
+        """An arm's partial configuration over a family's (its ``preset`` applied first):
+        a family's robot (``preset: turtlebot3``) and an arm's learner (``preset: paper``)
+        combine."""
+        return resolve_preset(arm.data, str(self.source))
+
+    def config(self, family: Family, arm: Arm) -> dict[str, Any]:
+        """The partial configuration of ``arm`` in ``family``."""
+        return deep_merge(self.family_config(family), self.arm_config(arm))
 
     @property
     def n_trials(self) -> int:

@@ -9,13 +9,17 @@ A grid file is YAML::
       learner.max_cases: [10, 20, 40, 80]   # (learner.kind: [sins, momentum, fixed]
       learner.max_case_size: [5, 10, 15, 20] #  varies the learner itself)
     worlds: [../worlds/clutter15.yaml]      # files (relative to this file) and/or specs
+    arms:                                   # optional: named configurations over the
+      SINS: {learner: sins}                 #  base (each may name a preset), crossed
+      paper: {preset: paper}                #  with the worlds and factors
     learners: 5                             # independent learners per cell
     trials: 30                              # experience levels per learner
     seed: 1                                 # root seed
     time_limit: 300                         # seconds per trial (sets trial.time_limit)
 
-A *cell* is one world × one level of every factor; cells are numbered from 0 with the
-worlds outermost and the last factor varying fastest. A learner's setting crossed with a
+A *cell* is one world × one arm (when the grid names arms) × one level of every factor;
+cells are numbered from 0 with the worlds outermost, then the arms, and the last factor
+varying fastest; a grid with arms has an ``arm`` column. A learner's setting crossed with a
 learner that lacks it, or two cells of one configuration, are refused (they would be the
 same learners under two labels). A grid of version 1 (configuration version 3's paths,
 ``cbr.max_cases``) is refused with the line that upgrades it. Every problem is a one-line
@@ -78,6 +82,8 @@ class GridFile(Frozen):
     base: SinsConfig = SinsConfig()
     factors: dict[str, Any] = Field(default_factory=dict)
     worlds: list[Any] = Field(min_length=1)
+    arms: dict[str, dict[str, Any]] = Field(default_factory=dict)
+    """Named partial configurations over ``base`` (each may start from ``preset: NAME``)."""
     learners: int = Field(5, ge=1, le=MAX_SWEEP_LEARNERS)
     trials: int = Field(30, ge=1, le=MAX_TRIALS)
     seed: int = Field(0, ge=0, le=MAX_SEED)
@@ -111,6 +117,8 @@ class Cell:
     levels: tuple[tuple[str, Any], ...]
     config: SinsConfig
     identity: str
+    arm: str = ""
+    """Its arm's name (``""`` in a grid without arms)."""
 
     def seed(self, root: int, learner: int) -> int:
         """The seed of learner ``learner`` of this cell (see :mod:`sins.sweep.seeding`)."""
@@ -118,7 +126,8 @@ class Cell:
 
     def label(self) -> str:
         """Short human label: ``clutter15 max_cases=10 max_case_size=5``."""
-        parts = [self.world.name, *(f"{column_name(p)}={csv_value(v)}" for p, v in self.levels)]
+        parts = [self.world.name, *([f"arm={self.arm}"] if self.arm else []),
+                 *(f"{column_name(p)}={csv_value(v)}" for p, v in self.levels)]
         return " ".join(parts)
 
 
@@ -134,6 +143,8 @@ class Grid:
     learners: int
     trials: int
     seed: int
+    arms: tuple[tuple[str, SinsConfig], ...] = ()
+    """The named arms and their configurations (the base under each), in grid order."""
 
     @property
     def n_learners(self) -> int:
@@ -151,13 +162,17 @@ class Grid:
 
     @property
     def extra_columns(self) -> tuple[str, ...]:
-        """Factor columns that ``sins.agent.trials.TRIAL_COLUMNS`` does not already hold."""
-        return tuple(f.column for f in self.factors if f.column not in TRIAL_COLUMNS)
+        """The ``arm`` column (with arms) and the factor columns that
+        ``sins.agent.trials.TRIAL_COLUMNS`` does not already hold."""
+        arm = ("arm",) if self.arms else ()
+        return (*arm, *(f.column for f in self.factors if f.column not in TRIAL_COLUMNS))
 
     @property
     def label_columns(self) -> tuple[str, ...]:
-        """Columns that describe a cell in ``cells.csv``: world, clutter, the factors."""
-        return ("world", "clutter", *(f.column for f in self.factors))
+        """Columns that describe a cell in ``cells.csv``: world, clutter, the arm (with
+        arms), the factors."""
+        arm = ("arm",) if self.arms else ()
+        return ("world", "clutter", *arm, *(f.column for f in self.factors))
 
     def cell_labels(self, cell: Cell) -> dict[str, Any]:
         """A cell's values of :attr:`label_columns`, as written in CSV."""
@@ -166,6 +181,8 @@ class Grid:
             "world": cell.world.name,
             "clutter": "" if clutter is None else clutter,
         }
+        if self.arms:
+            out["arm"] = cell.arm
         for f in self.factors:
             out[f.column] = csv_value(get_path(cell.config, f.path, ""))
         return out
@@ -173,7 +190,7 @@ class Grid:
     def identity(self) -> dict[str, Any]:
         """Everything the results depend on, as JSON data: two grids with equal identities
         produce the same learners (file names and world file paths are not part of it)."""
-        return {
+        identity = {
             "format": "sins-sweep-grid",
             "version": GRID_VERSION,
             "base": identity_dump(self.base),
@@ -183,6 +200,9 @@ class Grid:
             "trials": self.trials,
             "seed": self.seed,
         }
+        if self.arms:  # absent without arms: a grid without them keeps its identity
+            identity["arms"] = [[name, identity_dump(config)] for name, config in self.arms]
+        return identity
 
     @property
     def sha256(self) -> str:
@@ -196,6 +216,8 @@ class Grid:
             "version": GRID_VERSION,
             "base": self.base.model_dump(mode="json"),
             "factors": {f.path: [json_value(v) for v in f.levels] for f in self.factors},
+            **({"arms": {name: config.model_dump(mode="json") for name, config in self.arms}}
+               if self.arms else {}),
             "worlds": [world_files[w.name] for w in self.worlds],
             "learners": self.learners,
             "trials": self.trials,
@@ -296,49 +318,77 @@ def _has_setting(kind: Any, path: str) -> bool:
 
 
 def _cells(
-    base: SinsConfig, factors: list[Factor], worlds: tuple[GridWorld, ...], source: str
+    base: SinsConfig,
+    factors: list[Factor],
+    worlds: tuple[GridWorld, ...],
+    source: str,
+    arms: tuple[tuple[str, SinsConfig], ...] = (),
 ) -> tuple[Cell, ...]:
-    base_data = base.model_dump()
     cells: list[Cell] = []
     fitted: set[tuple[str, str]] = set()
     seen: dict[str, str] = {}
-    for world in worlds:
-        for combo in itertools.product(*(f.levels for f in factors)):
-            levels = tuple((f.path, v) for f, v in zip(factors, combo, strict=True))
-            label = ", ".join(f"{p}={csv_value(v)}" for p, v in levels) or "the base"
-            _check_learner_settings(levels, base.learner.kind, label, source)
-            data = copy.deepcopy(base_data)
-            for path, value in levels:
-                set_path(data, path, value)
+    for world, (arm, under), combo in itertools.product(
+        worlds, arms or (("", base),), itertools.product(*(f.levels for f in factors))
+    ):
+        levels = tuple((f.path, v) for f, v in zip(factors, combo, strict=True))
+        label = ", ".join(
+            [*([f"arm={arm}"] if arm else []), *(f"{p}={csv_value(v)}" for p, v in levels)]
+        ) or "the base"
+        _check_learner_settings(levels, under.learner.kind, label, source)
+        data = under.model_dump()
+        for path, value in levels:
+            set_path(data, path, value)
+        try:
+            config = _validated(data)
+        except ValidationError as err:
+            raise InputError(
+                f"{source}: factors: the combination {label} is not a valid configuration "
+                f"({_first_message(err)})"
+            ) from None
+        fit = {
+            "robot": config.robot.model_dump(mode="json"),
+            "goal_tolerance": config.trial.goal_tolerance,
+        }
+        robot_key = (world.digest, canonical_json(fit))
+        if robot_key not in fitted:
             try:
-                config = _validated(data)
-            except ValidationError as err:
-                raise InputError(
-                    f"{source}: factors: the combination {label} is not a valid configuration "
-                    f"({_first_message(err)})"
-                ) from None
-            fit = {
-                "robot": config.robot.model_dump(mode="json"),
-                "goal_tolerance": config.trial.goal_tolerance,
-            }
-            robot_key = (world.digest, canonical_json(fit))
-            if robot_key not in fitted:
-                try:
-                    SimBody(world.world, config.robot, np.random.default_rng(0))
-                    check_goal_tolerance(world.world, config.trial.goal_tolerance)
-                except InputError as err:
-                    raise InputError(f"{source}: {world.origin} with {label}: {err}") from None
-                fitted.add(robot_key)
-            identity = cell_identity(config, world.digest)
-            if identity in seen:
-                raise InputError(
-                    f"{source}: factors: the combinations {seen[identity]} and {label} in "
-                    f"{world.name} are the same configuration: their learners would be one arm "
-                    "under two labels; drop one of the levels"
-                )
-            seen[identity] = label
-            cells.append(Cell(len(cells), world, levels, config, identity))
+                SimBody(world.world, config.robot, np.random.default_rng(0))
+                check_goal_tolerance(world.world, config.trial.goal_tolerance)
+            except InputError as err:
+                raise InputError(f"{source}: {world.origin} with {label}: {err}") from None
+            fitted.add(robot_key)
+        identity = cell_identity(config, world.digest)
+        if identity in seen:
+            raise InputError(
+                f"{source}: factors: the combinations {seen[identity]} and {label} in "
+                f"{world.name} are the same configuration: their learners would be one arm "
+                "under two labels; drop one of them"
+            )
+        seen[identity] = label
+        cells.append(Cell(len(cells), world, levels, config, identity, arm))
     return tuple(cells)
+
+
+ARM_NAME = r"^[A-Za-z0-9][A-Za-z0-9 _.()+-]{0,59}$"
+"""What an arm's name may be: it is a column's value and names results."""
+
+
+def _arms(spec: GridFile, base: SinsConfig, source: str) -> tuple[tuple[str, SinsConfig], ...]:
+    """Each arm's configuration: its partial configuration (its ``preset`` first) over the
+    base."""
+    import re
+
+    from sins.config import deep_merge
+
+    out = []
+    for name, partial in spec.arms.items():
+        if not re.fullmatch(ARM_NAME, name):
+            raise InputError(f"{source}: arms: {name!r} is not an arm name (letters, digits, "
+                             "spaces and _.()+- , at most 60)")
+        where = f"{source}: arms.{name}"
+        data = deep_merge(base.model_dump(), resolve_preset(partial, where))
+        out.append((name, parse_model(SinsConfig, data, where)))
+    return tuple(out)
 
 
 def _check_learner_settings(
@@ -365,7 +415,7 @@ def _check_learner_settings(
 def check_size(spec: GridFile, source: str) -> None:
     """Refuse a grid over :data:`MAX_SWEEP_CELLS`, :data:`MAX_SWEEP_LEARNERS` or
     :data:`MAX_SWEEP_TRIALS`, counting before anything is generated or built."""
-    cells = count_worlds(spec.worlds, source)
+    cells = count_worlds(spec.worlds, source) * max(1, len(spec.arms))
     for levels in spec.factors.values():
         cells *= len(levels) if isinstance(levels, list) else 1
     learners = cells * spec.learners
@@ -419,7 +469,8 @@ def load_grid(path: Path) -> Grid:
     kinds = kinds if isinstance(kinds, list) else None
     factors = [_factor(str(p), raw, base_data, source, kinds) for p, raw in spec.factors.items()]
     worlds = resolve_worlds(spec.worlds, path.parent, source)
-    cells = _cells(base, factors, worlds, source)
+    arms = _arms(spec, base, source)
+    cells = _cells(base, factors, worlds, source, arms)
     return Grid(
         source=path,
         base=base,
@@ -429,6 +480,7 @@ def load_grid(path: Path) -> Grid:
         learners=spec.learners,
         trials=spec.trials,
         seed=spec.seed,
+        arms=arms,
     )
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from sins.errors import InputError
+from sins.filekind import FileKind, sniff
 from sins.sweep import identity_diff, load_grid
 from sins.sweep.factors import column_name, leaf_paths
 
@@ -163,7 +164,8 @@ def test_canonical_dump_reloads_to_the_same_identity(
 
 
 @pytest.mark.parametrize("name", sorted(p.name for p in (
-    Path(__file__).resolve().parents[2] / "experiments").glob("*.yaml")))
+    Path(__file__).resolve().parents[2] / "experiments").glob("*.yaml")
+    if sniff(p) is FileKind.GRID))
 def test_every_shipped_grid_loads(name: str) -> None:
     grid = load_grid(Path(__file__).resolve().parents[2] / "experiments" / name)
     assert grid.cells and grid.learners >= 1 and grid.trials >= 1
