@@ -37,8 +37,9 @@ families:
 - name: turtlebot3                 # the TurtleBot3 world's ROS map (worlds/maps/),
   worlds: [../worlds/turtlebot3.yaml] # driven by a TurtleBot3 Burger
   config: {preset: turtlebot3}
-- name: barn                       # BARN's Gazebo worlds, the challenge's protocol
-  worlds: [../worlds/barn/world_1.world, ../worlds/barn/world_111.world]
+- name: barn                       # BARN's Gazebo worlds, the challenge's protocol; the
+  worlds: [../worlds/barn/world_1.world, ../worlds/barn/world_111.world]  # default robot
+  # (0.34 m radius, 0.5 m/s) is Jackal-sized and as fast as the baseline's max_vel_x
   time_limit: 100
   config: {trial: {goal_tolerance: 1.0}}
 arms:

@@ -41,7 +41,8 @@ def learning_curves(suite: Suite, trials: pd.DataFrame, path: Path) -> Path:
 def league_chart(suite: Suite, table: pd.DataFrame, path: Path) -> Path:
     """Arms × families: each arm's late median over the fixed gains' (a ``tuned`` arm,
     else a ``fixed`` one; over the reference's without either), as a coloured grid with
-    the numbers."""
+    the numbers (green faster, red slower; an arm none of whose late trials reached the
+    goal says so)."""
     import matplotlib.pyplot as plt
 
     from sins.viz.plots import save_figure, text_of
@@ -50,18 +51,26 @@ def league_chart(suite: Suite, table: pd.DataFrame, path: Path) -> Path:
     arms = [a.label for a in suite.arms]
     column = "vs_fixed" if table["vs_fixed"].notna().any() else "ratio"
     grid = np.full((len(arms), len(families)), math.nan)
+    success = np.full_like(grid, math.nan)
     for j, family in enumerate(families):
         for i, arm in enumerate(arms):
             row = table[(table["family"] == family) & (table["arm"] == arm)]
             value = float(row[column].iloc[0]) if len(row) else math.nan
             grid[i, j] = 1.0 if column == "ratio" and arm == suite.reference else value
+            success[i, j] = float(row["late_success"].iloc[0]) if len(row) else math.nan
     fig, ax = plt.subplots(figsize=(2.4 + 1.3 * len(families), 1.2 + 0.45 * len(arms)))
+    from matplotlib.colors import TwoSlopeNorm
+
     finite = grid[np.isfinite(grid)]
-    spread = max(0.05, float(np.max(np.abs(finite - 1.0)))) if finite.size else 0.1
-    image = ax.imshow(grid, cmap="RdYlGn_r", vmin=1 - spread, vmax=1 + spread, aspect="auto")
+    low = min(0.9, float(finite.min())) if finite.size else 0.9
+    high = max(1.1, float(finite.max())) if finite.size else 1.1
+    norm = TwoSlopeNorm(vcenter=1.0, vmin=low, vmax=high)  # green faster, red slower
+    image = ax.imshow(grid, cmap="RdYlGn_r", norm=norm, aspect="auto")
     for (i, j), v in np.ndenumerate(grid):
-        ax.text(j, i, "" if not math.isfinite(v) else f"{v:.2f}", ha="center", va="center",
-                fontsize="small")
+        label = "" if not math.isfinite(v) else f"{v:.2f}"
+        if success[i, j] == 0.0:
+            label = "none reach\nthe goal"
+        ax.text(j, i, label, ha="center", va="center", fontsize="small")
     ax.set_xticks(range(len(families)), [text_of(f) for f in families], rotation=30, ha="right")
     ax.set_yticks(range(len(arms)), [text_of(a) for a in arms])
     what = "the fixed gains" if column == "vs_fixed" else text_of(suite.reference)
