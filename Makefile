@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out/learn
 
-.PHONY: demo test lint typecheck unit bench bench-sweep-batch bench-commands bench-learning bench-tuners bench-variants bench-sweep bench-traps reproduce clean
+.PHONY: demo test lint typecheck unit bench bench-sweep-batch bench-commands bench-learning bench-tuners bench-league bench-variants bench-sweep bench-traps reproduce clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -55,6 +55,10 @@ bench-learning: $(STAMP)
 # The black-box tuners from a deliberately bad setting (issue 28) → benchmarks/tuners.md.
 bench-tuners: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks.tuners --out benchmarks/tuners.md
+
+# The league (issue 28): --quick timed, then the whole league (resumable) → benchmarks/league.md.
+bench-league: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python -m benchmarks.league --out benchmarks/league.md
 
 bench-variants: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks.variants --out benchmarks/variants.md
