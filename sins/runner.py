@@ -57,7 +57,7 @@ from sins.fileio import (
     remove_empty_directories,
     write_target,
 )
-from sins.learners import entry, make_learner, with_learner
+from sins.learners import entry, make_learner, parse_settings, with_learner
 from sins.resume import (
     RunPlan,
     commit_trial,
@@ -85,6 +85,8 @@ class RunRequest:
     """Who sets the gains (a registered learner: ``sins``, ``momentum``, ``fixed``, …),
     over the configuration's ``learner``; ``None``: the configuration's."""
     library: Path | None = None
+    policy: Path | None = None
+    """The file of a learner found offline (``learner.policy`` of ``tuned`` and ``policy``)."""
     fresh: bool = False
     config_file: Path | None = None
     params: dict[str, float] | None = None
@@ -141,8 +143,8 @@ class RunSummary:
 
 def resolve_config(request: RunRequest) -> SinsConfig:
     """The run's configuration: the config file, its learner replaced by the request's
-    (that learner's default settings, unless the file names it), then the request's
-    ``params`` and ``time_limit``, the whole validated again (a gain outside its range is
+    (that learner's default settings, unless the file names it) and given the request's
+    ``policy`` file, then the request's ``params`` and ``time_limit``, the whole validated again (a gain outside its range is
     refused)."""
     config = load_config(request.config_file)
     if request.time_limit is not None:
@@ -153,6 +155,8 @@ def resolve_config(request: RunRequest) -> SinsConfig:
         except InputError as err:
             raise InputError(f"{param('learner')}: {err}") from None
         config = with_learner(config, request.learner)
+    if request.policy is not None:
+        config = _with_policy(config, request.policy)
     if not request.params and request.time_limit is None:
         return config
     data = config.model_dump()
@@ -163,6 +167,19 @@ def resolve_config(request: RunRequest) -> SinsConfig:
     if request.time_limit is not None:
         data["trial"]["time_limit"] = request.time_limit
     return parse_model(SinsConfig, data, source)
+
+
+def _with_policy(config: SinsConfig, policy: Path) -> SinsConfig:
+    """``config`` with its learner's ``policy`` file set to ``policy``; a learner that
+    reads none (every learner but ``tuned`` and ``policy``) is refused."""
+    settings = config.learner
+    if "policy" not in type(settings).model_fields:
+        raise InputError(
+            f"{param('policy')} is the file of the policy and tuned learners, not of "
+            f"{settings.kind} (choose one with {param('learner')})"
+        )
+    data = {**settings.model_dump(), "policy": str(policy)}
+    return config.model_copy(update={"learner": parse_settings(data)})
 
 
 def _check_out_dir(out: Path) -> None:

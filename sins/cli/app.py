@@ -20,6 +20,7 @@ from sins import __version__
 from sins.cli.analyze import analyze
 from sins.cli.config import config_app
 from sins.cli.library import library_app, trace_app
+from sins.cli.policy import policy_app
 from sins.cli.reproduce import reproduce_command
 from sins.cli.robot import robot_app
 from sins.cli.run import run
@@ -67,6 +68,7 @@ app.add_typer(trace_app, name="trace")
 command(app, "run")(run)
 command(app, "analyze")(analyze)
 app.add_typer(robot_app, name="robot")
+app.add_typer(policy_app, name="policy")
 command(app, "sweep")(sweep_command)
 command(app, "reproduce")(reproduce_command)
 

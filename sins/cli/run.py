@@ -100,9 +100,10 @@ def run(
         str | None,
         typer.Option(
             help="Who sets the gains: sins (case-based reasoning, the default), momentum "
-            "(Learning Momentum; no --library) or fixed (fixed gains, no learning). "
-            "Replaces the configuration's learner (with its defaults, unless the file names "
-            "it)."
+            "(Learning Momentum; no --library), fixed (fixed gains, no learning), or gains "
+            "found offline by sins policy train: tuned (fixed) or policy (situation-"
+            "dependent), each with --policy FILE. Replaces the configuration's learner (with "
+            "its defaults, unless the file names it)."
         ),
     ] = None,
     static: Annotated[
@@ -112,6 +113,13 @@ def run(
     library: Annotated[
         Path | None,
         typer.Option(help="Case library (.npz): loaded if it exists, saved after each trial."),
+    ] = None,
+    policy: Annotated[
+        Path | None,
+        typer.Option(
+            help="The file of --learner policy or tuned (.npz, written by sins policy "
+            "train): sets learner.policy."
+        ),
     ] = None,
     fresh: Annotated[
         bool,
@@ -193,6 +201,7 @@ def run(
         out=out,
         learner=learner,
         library=library,
+        policy=policy,
         fresh=fresh,
         config_file=config,
         params=parse_params(params) if params else None,

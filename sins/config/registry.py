@@ -207,7 +207,7 @@ def _settings_error(err: ValidationError, found: LearnerEntry) -> str:
 DEFAULT_KIND = "sins"
 """The learner of a configuration that names none."""
 
-BUILTIN = frozenset({"sins", "momentum", "fixed"})
+BUILTIN = frozenset({"sins", "momentum", "fixed", "tuned", "policy"})
 """The learners sins ships."""
 
 
@@ -235,6 +235,24 @@ def _register_builtins() -> None:
             "sins.learners.fixed:FixedSettings",
             "sins.learners.fixed:FixedGains",
             "fixed gains",
+            learns=False,
+        )
+    )
+    register(
+        LearnerEntry(
+            "tuned",
+            "sins.policy.settings:TunedSettings",
+            "sins.policy.learner:TunedGains",
+            "tuned fixed gains",
+            learns=False,
+        )
+    )
+    register(
+        LearnerEntry(
+            "policy",
+            "sins.policy.settings:PolicySettings",
+            "sins.policy.learner:PolicyLearner",
+            "the trained policy",
             learns=False,
         )
     )
