@@ -144,8 +144,8 @@ class RunSummary:
 def resolve_config(request: RunRequest) -> SinsConfig:
     """The run's configuration: the config file, its learner replaced by the request's
     (that learner's default settings, unless the file names it) and given the request's
-    ``policy`` file, then the request's ``params`` and ``time_limit``, the whole validated again (a gain outside its range is
-    refused)."""
+    ``policy`` file, then the request's ``params`` and ``time_limit``, the whole validated
+    again (a gain outside its range is refused)."""
     config = load_config(request.config_file)
     if request.time_limit is not None:
         check_field(TrialConfig, "time_limit", request.time_limit, param("time_limit"), unit="s")

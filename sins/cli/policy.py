@@ -109,7 +109,7 @@ def policy_train(
         highlight=False,
     )
     console.print(
-        f"development worlds, {episodes} fresh episodes each: the starting params "
+        f"development worlds, {budget.evaluation} fresh episodes each: the starting params "
         f"{trained.start_time:.1f} s, the {learner} {trained.policy_time:.1f} s (mean time)",
         highlight=False,
     )

@@ -60,12 +60,16 @@ class SearchBudget:
     """How much the search may spend: ``generations`` × ``population`` candidates, each
     driving ``episodes`` episodes in every development world; ``sigma`` is CMA-ES'
     initial step size (in σ's argument: 1 moves a centred gain to about 27 % or 73 % of
-    its range). ``population × episodes`` envs run at once in each world's vector env."""
+    its range). ``population × episodes`` envs run at once in each world's vector env.
+    The final evaluation runs the result and the starting gains for ``evaluation``
+    episodes in every world (the same episodes whatever the rest of the budget, so two
+    searches of one seed report the same starting time)."""
 
     generations: int = 100
     population: int = 16
     episodes: int = 8
     sigma: float = 1.0
+    evaluation: int = 16
 
     def check(self, worlds: int) -> None:
         """Refuse, in one line naming the parameter, a budget outside the limits for
@@ -74,6 +78,7 @@ class SearchBudget:
         check_number(self.population, param("population"), 2, MAX_POPULATION, integer=True)
         check_number(self.episodes, param("episodes"), 1, MAX_EPISODES, integer=True)
         check_number(self.sigma, param("sigma"), 0.0, MAX_SIGMA, low_open=True)
+        check_number(self.evaluation, param("evaluation"), 1, MAX_EPISODES, integer=True)
         check_number(worlds, "development worlds", 1, MAX_WORLDS, integer=True)
         if self.population * self.episodes > MAX_FLEET:
             raise InputError(
@@ -84,7 +89,7 @@ class SearchBudget:
 
     def episodes_total(self, worlds: int) -> int:
         """Episodes the search runs in ``worlds`` worlds (the final evaluation's included)."""
-        return (self.generations * self.population + 2) * self.episodes * worlds
+        return (self.generations * self.population * self.episodes + 2 * self.evaluation) * worlds
 
 
 @dataclass(frozen=True)
@@ -161,7 +166,7 @@ def train_policy(
         final = np.clip(np.asarray(es.result.xfavorite, dtype=np.float64), -MAX_PARAMETER,
                         MAX_PARAMETER)
         evaluation = rollouts.run(*_unpack(np.stack([final, x0])),
-                                  _seeds(seed, (_EVALUATION,), loaded, budget.episodes))
+                                  _seeds(seed, (_EVALUATION,), loaded, budget.evaluation))
     weights, bias = _unpack(final[None])
     policy = PolicyFile(
         kind,  # type: ignore[arg-type]
@@ -304,6 +309,7 @@ def _training(
         "population": budget.population,
         "episodes": budget.episodes,
         "sigma": budget.sigma,
+        "evaluation_episodes": budget.evaluation,
         "objective": "mean time (s) over each candidate's episodes, the time limit when "
         "the goal was not reached",
         "time_limit": config.trial.time_limit,
@@ -312,7 +318,7 @@ def _training(
         "last_generation": {"best": history[-1].best, "median": history[-1].median,
                             "sigma": history[-1].sigma},
         "evaluation": {
-            "episodes_per_world": budget.episodes,
+            "episodes_per_world": budget.evaluation,
             "start_time": start_time,
             "policy_time": policy_time,
             "start_reached": reached[1],

@@ -21,14 +21,17 @@ def policy_summary(path: Path) -> tuple[list[str], list[list[str]]]:
     inputs = INPUT_NAMES[task.representation]
     centre = policy.gains(np.full(len(inputs), 0.5))
     kind = "fixed gains" if policy.kind == "fixed" else "a situation-dependent policy σ(W·x + b)"
-    lines = [
-        f"{path}: {kind}; deploy it with learner.kind: {policy.learner}",
-        f"inputs x: {', '.join(INPUT_LABELS[n] for n in inputs)} over {task.seconds:g} s "
-        f"intervals (Obstacle-Density within {task.obstacle_radius:g} m)",
-        "gains at x = 0.5: " + ", ".join(
-            f"{PARAM_LABELS[n]} {v:.3g}" for n, v in zip(PARAM_NAMES, centre.tolist(), strict=True)
-        ),
-    ]
+    gains = ", ".join(
+        f"{PARAM_LABELS[n]} {v:.3g}" for n, v in zip(PARAM_NAMES, centre.tolist(), strict=True)
+    )
+    lines = [f"{path}: {kind}; deploy it with learner.kind: {policy.learner}"]
+    if policy.kind == "fixed":
+        lines.append(f"gains: {gains}")
+    else:
+        lines.append(f"inputs x: {', '.join(INPUT_LABELS[n] for n in inputs)} over "
+                     f"{task.seconds:g} s intervals (Obstacle-Density within "
+                     f"{task.obstacle_radius:g} m)")
+        lines.append(f"gains at x = 0.5: {gains}")
     training = policy.training
     worlds = [str(w.get("name", "?")) for w in training.get("worlds", []) if isinstance(w, dict)]
     if worlds:

@@ -49,6 +49,16 @@ def test_fixed_gains_search_the_bias_alone(tiny_world: World) -> None:
     assert found.policy.learner == "tuned"
 
 
+def test_the_final_evaluation_runs_the_same_episodes_whatever_the_budget(
+    tiny_world: World,
+) -> None:
+    short = train_policy([tiny_world], kind="fixed", budget=SearchBudget(1, 2, 1, evaluation=2),
+                         seed=4, config=SHORT)
+    longer = train_policy([tiny_world], kind="fixed", budget=SearchBudget(2, 4, 2, evaluation=2),
+                          seed=4, config=SHORT)
+    assert short.start_time == longer.start_time
+
+
 def test_the_search_leaves_numpys_global_stream_alone(tiny_world: World) -> None:
     np.random.seed(123)  # noqa: NPY002 (the global stream is what is checked)
     before = np.random.get_state()[1].copy()  # noqa: NPY002
@@ -63,6 +73,7 @@ def test_the_search_leaves_numpys_global_stream_alone(tiny_world: World) -> None
         (SearchBudget(population=1), "population must be an integer in [2, 1024], got 1"),
         (SearchBudget(episodes=0), "episodes must be an integer in [1, 1024], got 0"),
         (SearchBudget(sigma=0.0), "sigma must be a finite number in (0, 10], got 0.0"),
+        (SearchBudget(evaluation=0), "evaluation must be an integer in [1, 1024], got 0"),
         (SearchBudget(population=1024, episodes=8), "population 1024 × episodes 8 = 8192 "
          "episodes at once in a world, more than a vector env holds (4096)"),
     ],
