@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out/learn
 
-.PHONY: demo test lint typecheck unit bench bench-sweep-batch bench-commands bench-learning bench-variants bench-sweep bench-traps reproduce clean
+.PHONY: demo test lint typecheck unit bench bench-sweep-batch bench-commands bench-learning bench-variants bench-sweep bench-traps bench-policy reproduce clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -61,6 +61,11 @@ bench-sweep: $(STAMP)
 # Trap worlds (issue 17): resumable sweeps in out/bench-traps, then the report and figure.
 bench-traps: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks.traps --report benchmarks/traps.md
+
+# The offline learners (issue 28): tuned and policy trained on 3 clutter-15 % development
+# worlds (each within 10 min of CPU), judged on 4 unseen ones → benchmarks/policy.md.
+bench-policy: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python -m benchmarks.bench_policy --out benchmarks/policy.md
 
 # Every study of the paper's section 5 (resumable: rerun after an interruption), then the
 # report and its figures copied to docs/ (docs/reproduction.md, docs/reproduction/*.png).
