@@ -101,9 +101,10 @@ def run(
         typer.Option(
             help="Who sets the gains: sins (case-based reasoning, the default), momentum "
             "(Learning Momentum; no --library), tpe or cmaes (a black-box optimiser of the "
-            "four gains, one setting per trial) or fixed (fixed gains, no learning). "
-            "Replaces the configuration's learner (with its defaults, unless the file names "
-            "it)."
+            "four gains, one setting per trial), fixed (fixed gains, no learning), or gains "
+            "found offline by sins policy train: tuned (fixed) or policy (situation-"
+            "dependent), each with --policy FILE. Replaces the configuration's learner (with "
+            "its defaults, unless the file names it)."
         ),
     ] = None,
     static: Annotated[
@@ -115,6 +116,13 @@ def run(
         typer.Option(
             help="The learner's file (.npz; SINS' case library, a tuner's history): loaded "
             "if it exists, saved after each trial."
+        ),
+    ] = None,
+    policy: Annotated[
+        Path | None,
+        typer.Option(
+            help="The file of --learner policy or tuned (.npz, written by sins policy "
+            "train): sets learner.policy."
         ),
     ] = None,
     fresh: Annotated[
@@ -197,6 +205,7 @@ def run(
         out=out,
         learner=learner,
         library=library,
+        policy=policy,
         fresh=fresh,
         config_file=config,
         params=parse_params(params) if params else None,

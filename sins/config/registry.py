@@ -219,7 +219,7 @@ def _settings_error(err: ValidationError, found: LearnerEntry) -> str:
 DEFAULT_KIND = "sins"
 """The learner of a configuration that names none."""
 
-BUILTIN = frozenset({"sins", "momentum", "fixed", "tpe", "cmaes"})
+BUILTIN = frozenset({"sins", "momentum", "fixed", "tpe", "cmaes", "tuned", "policy"})
 """The learners sins ships."""
 
 
@@ -262,6 +262,24 @@ def _register_builtins() -> None:
                 restore="sins.tuners.learner:restore",
             )
         )
+    register(
+        LearnerEntry(
+            "tuned",
+            "sins.policy.settings:TunedSettings",
+            "sins.policy.learner:TunedGains",
+            "tuned fixed gains",
+            learns=False,
+        )
+    )
+    register(
+        LearnerEntry(
+            "policy",
+            "sins.policy.settings:PolicySettings",
+            "sins.policy.learner:PolicyLearner",
+            "the trained policy",
+            learns=False,
+        )
+    )
 
 
 PLUGIN_GROUP = "sins.learners"
