@@ -1,6 +1,7 @@
 # sins compare experiments/league.yaml: does SINS beat what a researcher would use instead?
 # Every arm learns on every family's judging worlds (3 learners per world × 30 trials);
-# each is compared with SINS on its late trials (docs/league.md). --quick: minutes.
+# each is compared with SINS on its late trials, and every family's headroom is found
+# offline on its development worlds (docs/league.md). --quick: minutes.
 version: 1
 seed: 1
 trials: 30
@@ -49,4 +50,13 @@ arms:
 - {label: TPE, learner: tpe}
 - {label: CMA-ES, learner: cmaes}
 - {label: fixed, learner: fixed}
-quick: {trials: 10, learners: 1, judging: 2}
+headroom:                          # found offline on each family's development worlds
+  tuned: {generations: 20, population: 8, episodes: 4}      # the best fixed gains
+  policy: {generations: 40, population: 16, episodes: 4}    # gains = σ(W·x + b)
+quick:
+  trials: 10
+  learners: 1
+  judging: 2
+  headroom:
+    tuned: {generations: 3, population: 6, episodes: 2, evaluation: 4}
+    policy: {generations: 3, population: 8, episodes: 2, evaluation: 4}

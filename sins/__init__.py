@@ -21,6 +21,7 @@ The public API (``sins.__all__``; everything else is private and may change)::
 * ``CaseLibrary`` — a learner's cases, ``.save(path)`` / ``CaseLibrary.load(path)``;
 * ``run_trials``, ``TrialRow``, ``BodyFactory`` — trials of one learner, one row each;
 * ``analyze`` — regression / ANOVA of trials (paper 5.3–5.7), in memory;
+* ``compare`` — the league (``sins compare``): learners across world families;
 * ``InputError`` — what every bad input raises, with one line saying what to fix.
 
 ``import sins.gym`` registers the Gymnasium environment ``sins/Navigation-v0``
@@ -37,6 +38,9 @@ Where each part of the paper lives:
 * ``sins.learners`` — the registry of learners, and fixed gains;
 * ``sins.cbr`` — continuous case-based reasoning (paper 4): the SINS learner;
 * ``sins.momentum`` — Learning Momentum, the lineage's learner beside SINS;
+* ``sins.tuners`` — black-box tuners of the four gains (TPE, CMA-ES), a setting per trial;
+* ``sins.policy`` — gains found offline (fixed, or σ(W·x + b) by situation) by CMA-ES;
+* ``sins.league`` — the league (``sins compare``): every learner across world families;
 * ``sins.sim`` — worlds, world generation, sonar ray casting and the pymunk body;
 * ``sins.maps`` — occupancy-grid maps (ROS ``map_server``) and BARN's Gazebo worlds
   imported as worlds, and the BARN Challenge's metric;
@@ -69,6 +73,7 @@ if TYPE_CHECKING:
         TrialRow,
         World,
         analyze,
+        compare,
         import_barn,
         import_map,
         load_config,
@@ -89,6 +94,7 @@ __all__ = [
     "World",
     "__version__",
     "analyze",
+    "compare",
     "import_barn",
     "import_map",
     "load_config",

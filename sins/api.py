@@ -41,6 +41,7 @@ if TYPE_CHECKING:
 
     from sins.analysis.options import AnalysisOptions
     from sins.analysis.result import Outcome
+    from sins.league import LeagueResult
 
 Config = SinsConfig
 """Everything that shapes a run (frozen; unknown keys refused). ``Config()`` gives the
@@ -57,6 +58,7 @@ __all__ = [
     "TrialRow",
     "World",
     "analyze",
+    "compare",
     "import_barn",
     "import_map",
     "load_config",
@@ -335,6 +337,38 @@ def run_trials(
             body=body,
         )
     ]
+
+
+def compare(
+    suite: str | Path,
+    out: str | Path,
+    *,
+    quick: bool = False,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    batch: int | None = None,
+) -> LeagueResult:
+    """The league of ``sins compare`` (docs/league.md): every arm of the suite file
+    ``suite`` on every family's judging worlds (after the family's offline searches, with
+    a ``headroom`` section), each against the reference, written to ``out``
+    (``league.csv``, ``report.md``, the figures). Resumable: the same call continues an
+    interrupted league. ``workers``, ``scheduler`` and ``batch`` change no number.
+
+    Returns
+    -------
+    sins.league.LeagueResult
+        ``table`` (``league.csv`` as a DataFrame), ``trials`` (every trial, with ``family``
+        and ``arm``), ``trials_run`` (by this call) and ``files``.
+
+    Raises
+    ------
+    InputError
+        A bad suite file (nothing written), or ``out`` holding another league.
+    """
+    from sins.league import run_compare
+
+    return run_compare(Path(suite), Path(out), quick=quick, workers=workers,
+                       scheduler=scheduler, batch=batch)
 
 
 def analyze(

@@ -22,7 +22,7 @@ import json
 import math
 import zlib
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -32,8 +32,9 @@ import yaml
 
 from sins.errors import InputError
 from sins.fileio import atomic_write_bytes, atomic_write_text, ensure_directory, file_lock
+from sins.league.headroom import headroom_arms
 from sins.league.measures import Pairwise, Summary, headroom_share, pairwise, summarise
-from sins.league.suite import Family, Suite, load_suite, slug
+from sins.league.suite import Arm, Family, Suite, load_suite, slug
 
 LOCK_FILE = ".compare.lock"
 IDENTITY_FILE = "suite.json"
@@ -111,7 +112,7 @@ def grid_document(suite: Suite, family: Family) -> dict[str, Any]:
     return {
         "version": 2,
         "base": suite.family_config(family),
-        "arms": {arm.label: suite.arm_config(arm) for arm in suite.arms},
+        "arms": {arm.label: suite.arm_config(arm) for arm in family.arms},
         "worlds": [f"../worlds/{slug(family.name)}/{w.name}.yaml" for w in family.judging],
         "learners": suite.learners,
         "trials": suite.trials,
@@ -140,6 +141,8 @@ def run_compare(
     cache = out / "worlds" / GENERATED
     suite = load_suite(suite_path, quick, cache if cache.is_dir() else None)
     text = suite_path.read_bytes()
+    if suite.headroom is not None and any(f.development for f in suite.families):
+        from sins.policy.search import train_policy  # noqa: F401 (needs gymnasium: say so now)
     identity = _identity(suite, text)
     _check_identity(out, identity)
     ensure_directory(out)
@@ -158,6 +161,17 @@ def run_compare(
                 if recipe.generator is not None and not (cache / f"{recipe.key}.yaml").exists():
                     ensure_directory(cache)
                     atomic_write_text(cache / f"{recipe.key}.yaml", w.text)
+        families = []
+        for family in suite.families:
+            def searching(name: str, generation: int, f: str = family.name) -> None:
+                if progress is not None:
+                    progress(CompareProgress(0, total, f, f"{name}: generation {generation}",
+                                             "headroom"))
+
+            extra = headroom_arms(suite, family, out, searching)
+            families.append(replace(family, arms=family.arms + extra))
+        suite = replace(suite, families=tuple(families))
+        total = suite.n_trials
         pool = LocalPool(workers, persistent=True) if scheduler is None else None
         offset, ran = 0, 0
         try:
@@ -185,7 +199,7 @@ def run_compare(
                     batch=batch, progress=tell, executor=pool,
                 )
                 ran += span[-1] - span[0] if span else 0
-                offset += len(family.judging) * len(suite.arms) * per_sweep
+                offset += len(family.judging) * len(family.arms) * per_sweep
         finally:
             if pool is not None:
                 pool.close()
@@ -232,12 +246,12 @@ def league_table(suite: Suite, trials: pd.DataFrame) -> pd.DataFrame:
         held = trials[trials["family"] == family.name]
         ref = held[held["arm"] == suite.reference]
         ref_late = ref[ref["trial"] >= first]["time"].to_numpy()
-        fixed = fixed_baseline(suite)
+        fixed = fixed_baseline(family.arms)
         fixed_late = float("nan")
         if fixed is not None:
             f_rows = held[(held["arm"] == fixed) & (held["trial"] >= first)]
             fixed_late = float(np.median(f_rows["time"]))
-        for arm in suite.arms:
+        for arm in family.arms:
             mine = held[held["arm"] == arm.label]
             early = _block(mine, 1, suite.early, _seed(family.name, arm.label, "early"))
             late = _block(mine, first, last, _seed(family.name, arm.label, "late"))
@@ -282,11 +296,11 @@ def _barn(family: Family, late: pd.DataFrame) -> dict[str, float]:
     return {"barn_success": float(success.mean()), "barn_score": float(np.mean(scores))}
 
 
-def fixed_baseline(suite: Suite) -> str | None:
+def fixed_baseline(arms: tuple[Arm, ...]) -> str | None:
     """The arm the league measures against as *the fixed gains*: the best fixed gains
-    found offline (a ``tuned`` arm) when the suite has one, else its first ``fixed`` arm."""
+    found offline (a ``tuned`` arm) when there is one, else the first ``fixed`` arm."""
     for kind in ("tuned", "fixed"):
-        for arm in suite.arms:
+        for arm in arms:
             if arm.kind == kind:
                 return arm.label
     return None
@@ -303,12 +317,12 @@ def _with_headroom(suite: Suite, table: pd.DataFrame) -> pd.DataFrame:
     """The share of the gap between the starting gains (the suite's first ``fixed`` arm:
     the configuration's ``params``) and the best situation-dependent policy found offline
     (its first ``policy`` arm) each arm captures."""
-    starts = [a.label for a in suite.arms if a.kind == "fixed"]
-    bests = [a.label for a in suite.arms if a.kind == "policy"]
-    if not starts or not bests:
-        return table
     out = table.copy()
     for family in suite.families:
+        starts = [a.label for a in family.arms if a.kind == "fixed"]
+        bests = [a.label for a in family.arms if a.kind == "policy"]
+        if not starts or not bests:
+            continue
         rows = out["family"] == family.name
         late = dict(zip(out.loc[rows, "arm"], out.loc[rows, "late_median"], strict=True))
         start, best = late[starts[0]], late[bests[0]]

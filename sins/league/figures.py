@@ -23,7 +23,7 @@ def learning_curves(suite: Suite, trials: pd.DataFrame, path: Path) -> Path:
     fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.6), squeeze=False)
     for ax, family in zip(axes[0], suite.families, strict=True):
         held = trials[trials["family"] == family.name]
-        for arm in suite.arms:
+        for arm in family.arms:
             times = held[held["arm"] == arm.label].groupby("trial")["time"]
             q = times.describe()[["25%", "50%", "75%"]]
             x = q.index.to_numpy()
@@ -48,7 +48,7 @@ def league_chart(suite: Suite, table: pd.DataFrame, path: Path) -> Path:
     from sins.viz.plots import save_figure, text_of
 
     families = [f.name for f in suite.families]
-    arms = [a.label for a in suite.arms]
+    arms = list(dict.fromkeys(a.label for f in suite.families for a in f.arms))
     column = "vs_fixed" if table["vs_fixed"].notna().any() else "ratio"
     grid = np.full((len(arms), len(families)), math.nan)
     success = np.full_like(grid, math.nan)

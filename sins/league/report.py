@@ -72,7 +72,9 @@ def report_markdown(suite: Suite, table: pd.DataFrame, figures: list[Path]) -> s
         f"{' --quick' if suite.quick else ''}`; written "
         f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.",
         "",
-        f"{len(suite.arms)} arms × {len(suite.families)} families; in each family every arm "
+        f"{len(suite.arms)} arms × {len(suite.families)} families (and, where a family has "
+        "development worlds and the suite a `headroom`, the two found offline there); in "
+        "each family every arm "
         f"runs {suite.learners} learner(s) per judging world × {suite.trials} trials. "
         f"*Early* is trials 1–{suite.early}, *late* trials {late_first}–{suite.trials}. "
         "A trial that misses the goal counts the time limit. Medians and success rates pool "

@@ -36,7 +36,7 @@ from __future__ import annotations
 import hashlib
 import json
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -190,6 +190,26 @@ class ArmFile(Frozen):
     """A partial configuration over the suite's ``base`` (``{preset: paper}``)."""
 
 
+class BudgetFile(Frozen):
+    """What one offline search may spend (:class:`sins.policy.search.SearchBudget`):
+    ``generations`` × ``population`` candidates, each driving ``episodes`` episodes in
+    every development world, then ``evaluation`` episodes of the result."""
+
+    generations: int = Field(30, ge=1, le=10_000)
+    population: int = Field(8, ge=2, le=1024)
+    episodes: int = Field(4, ge=1, le=1024)
+    evaluation: int = Field(8, ge=1, le=1024)
+
+
+class HeadroomFile(Frozen):
+    """The offline searches on each family's development worlds that define its headroom:
+    the best fixed gains (``tuned``) and the best situation-dependent policy (``policy``),
+    each then an arm of the family."""
+
+    tuned: BudgetFile | None = None
+    policy: BudgetFile | None = None
+
+
 class QuickFile(Frozen):
     """What ``--quick`` runs instead: fewer trials, learners and judging worlds."""
 
@@ -201,6 +221,8 @@ class QuickFile(Frozen):
     """Only these families."""
     arms: list[str] | None = None
     """Only these arms (the reference always runs)."""
+    headroom: HeadroomFile | None = None
+    """Smaller offline searches (the suite's otherwise)."""
 
 
 class SuiteFile(Frozen):
@@ -217,6 +239,7 @@ class SuiteFile(Frozen):
     base: dict[str, Any] = Field(default_factory=dict)
     families: list[FamilyFile] = Field(min_length=1, max_length=MAX_FAMILIES)
     arms: list[ArmFile] = Field(min_length=2, max_length=MAX_ARMS)
+    headroom: HeadroomFile | None = None
     quick: QuickFile = QuickFile()
 
     @model_validator(mode="after")
@@ -304,6 +327,8 @@ class Family:
     """How the judging worlds were made (their cache keys)."""
     time_limit: float
     config: dict[str, Any]
+    arms: tuple[Arm, ...] = ()
+    """The arms run in it: the suite's, and those of its offline searches once found."""
 
 
 @dataclass(frozen=True)
@@ -335,6 +360,8 @@ class Suite:
     families: tuple[Family, ...]
     arms: tuple[Arm, ...]
     quick: bool
+    headroom: HeadroomFile | None = None
+    """The offline searches to run (``None``: no headroom)."""
 
     def family_config(self, family: Family) -> dict[str, Any]:
         """The partial configuration under every arm in ``family`` (its grid's ``base``):
@@ -357,8 +384,8 @@ class Suite:
 
     @property
     def n_trials(self) -> int:
-        worlds = sum(len(f.judging) for f in self.families)
-        return worlds * len(self.arms) * self.learners * self.trials
+        cells = sum(len(f.judging) * len(f.arms or self.arms) for f in self.families)
+        return cells * self.learners * self.trials
 
 
 def _slug(text: str) -> str:
@@ -423,6 +450,19 @@ def _family(spec: FamilyFile, base: Path, source: str, i: int, suite: SuiteFile,
                   spec.config)
 
 
+def _check_budgets(headroom: HeadroomFile, source: str) -> None:
+    """Each search's budget within :class:`sins.policy.search.SearchBudget`'s limits."""
+    from sins.policy.search import SearchBudget
+
+    for name in ("tuned", "policy"):
+        budget = getattr(headroom, name)
+        if budget is not None:
+            try:
+                SearchBudget(**budget.model_dump()).check(1)
+            except InputError as err:
+                raise InputError(f"{source}: headroom.{name}: {err}") from None
+
+
 def load_suite(path: Path, quick: bool = False, cache: Path | None = None) -> Suite:
     """Read and validate a suite file, and build its judging worlds (``quick``: what its
     ``quick`` section says instead; ``cache``: a folder of worlds generated before, by
@@ -446,11 +486,15 @@ def load_suite(path: Path, quick: bool = False, cache: Path | None = None) -> Su
         for a in spec.arms
         if q.arms is None or a.label in q.arms or a.label == spec.reference
     ]
+    headroom = (q.headroom or spec.headroom) if quick else spec.headroom
+    if headroom is not None:
+        _check_budgets(headroom, source)
     suite = Suite(
         source=path, seed=spec.seed, trials=trials, learners=q.learners or spec.learners,
         early=min(spec.early, max(1, trials // 2)), late=min(spec.late, max(1, trials // 2)),
-        reference=spec.reference, base=spec.base, families=tuple(families),
-        arms=tuple(arms), quick=quick,
+        reference=spec.reference, base=spec.base,
+        families=tuple(replace(f, arms=tuple(arms)) for f in families),
+        arms=tuple(arms), quick=quick, headroom=headroom,
     )
     for family in suite.families:
         for i, arm in enumerate(suite.arms):

@@ -112,3 +112,36 @@ def test_another_suite_in_the_same_directory_is_refused(
     assert "holds a league of another suite file" in result.output
     quick = runner.invoke(app, ["compare", str(reference[0]), "--out", str(out), "--quick"])
     assert quick.exit_code == 2 and "holds the full league of this suite" in quick.output
+
+
+HEADROOM = {"generations": 2, "population": 4, "episodes": 2, "evaluation": 2}
+
+
+def test_the_headroom_searches_become_arms_of_families_with_development_worlds(
+    tmp_path: Path,
+) -> None:
+    suite = write_suite(tmp_path, {**TINY_SUITE,
+                                   "headroom": {"tuned": HEADROOM, "policy": HEADROOM}})
+    out = tmp_path / "out"
+    result = run_compare(suite, out, workers=1)
+    small = result.table[result.table["family"] == "small"].set_index("arm")
+    assert list(small.index) == ["SINS", "LM", "fixed", "tuned (offline)", "policy (offline)"]
+    assert small.loc["tuned (offline)", "vs_fixed"] == 1.0  # the fixed baseline: tuned
+    if small.loc["policy (offline)", "late_median"] < small.loc["fixed", "late_median"]:
+        assert small.loc["policy (offline)", "headroom_share"] == 1.0
+        assert small.loc["fixed", "headroom_share"] == 0.0
+    file_rows = result.table[result.table["family"] == "file"]
+    assert list(file_rows["arm"]) == ["SINS", "LM", "fixed"]  # no development worlds
+    files = sorted((out / "headroom" / "small").glob("*.npz"))
+    assert [p.name for p in files] == ["policy.npz", "tuned.npz"]
+    stamps = [p.stat().st_mtime_ns for p in files]
+    again = run_compare(suite, out, workers=1)
+    assert again.trials_run == 0 and [p.stat().st_mtime_ns for p in files] == stamps
+
+
+def test_a_headroom_budget_beyond_the_limits_is_one_line(tmp_path: Path) -> None:
+    suite = write_suite(tmp_path, {**TINY_SUITE, "headroom": {"policy": {
+        **HEADROOM, "population": 1000, "episodes": 1000}}})
+    result = runner.invoke(app, ["compare", str(suite), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2 and "headroom.policy" in result.output
+    assert not (tmp_path / "out").exists()
