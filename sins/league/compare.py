@@ -33,7 +33,14 @@ import yaml
 from sins.errors import InputError
 from sins.fileio import atomic_write_bytes, atomic_write_text, ensure_directory, file_lock
 from sins.league.headroom import headroom_arms
-from sins.league.measures import Pairwise, Summary, headroom_share, pairwise, summarise
+from sins.league.measures import (
+    ALPHA,
+    Pairwise,
+    Summary,
+    headroom_share,
+    pairwise,
+    summarise,
+)
 from sins.league.suite import Arm, Family, Suite, load_suite, slug
 
 LOCK_FILE = ".compare.lock"
@@ -276,7 +283,7 @@ def league_table(suite: Suite, trials: pd.DataFrame) -> pd.DataFrame:
     for i, result in zip(at, pairwise(pairs), strict=True):
         rows[i].update(_pair_columns(result))
     table = pd.DataFrame(rows, columns=list(LEAGUE_COLUMNS))
-    return _with_headroom(suite, table)
+    return _with_headroom(suite, table, trials)
 
 
 def _barn(family: Family, late: pd.DataFrame) -> dict[str, float]:
@@ -313,15 +320,26 @@ def _pair_columns(result: Pairwise) -> dict[str, Any]:
             "p_holm": result.p_holm, "verdict": result.verdict}
 
 
-def _with_headroom(suite: Suite, table: pd.DataFrame) -> pd.DataFrame:
-    """The share of the gap between the starting gains (the suite's first ``fixed`` arm:
+def _with_headroom(suite: Suite, table: pd.DataFrame, trials: pd.DataFrame) -> pd.DataFrame:
+    """The share of the gap between the starting gains (the family's first ``fixed`` arm:
     the configuration's ``params``) and the best situation-dependent policy found offline
-    (its first ``policy`` arm) each arm captures."""
+    (its first ``policy`` arm) each arm captures — where there is a gap to share: the
+    policy's late trials faster than the start's by the league's own test (Mann–Whitney
+    p below :data:`~sins.league.measures.ALPHA`, uncorrected: a property of the family,
+    not one of the table's comparisons). Without one, every share is blank."""
+    from sins.reproduce.stats import compare
+
     out = table.copy()
+    first, _ = _late(suite)
     for family in suite.families:
         starts = [a.label for a in family.arms if a.kind == "fixed"]
         bests = [a.label for a in family.arms if a.kind == "policy"]
         if not starts or not bests:
+            continue
+        held = trials[(trials["family"] == family.name) & (trials["trial"] >= first)]
+        gap = compare(held.loc[held["arm"] == starts[0], "time"].to_numpy(),
+                      held.loc[held["arm"] == bests[0], "time"].to_numpy(), "median", ALPHA)
+        if not (gap.p < ALPHA and gap.ratio < 1.0):
             continue
         rows = out["family"] == family.name
         late = dict(zip(out.loc[rows, "arm"], out.loc[rows, "late_median"], strict=True))

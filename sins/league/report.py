@@ -116,7 +116,9 @@ def report_markdown(suite: Suite, table: pd.DataFrame, figures: list[Path]) -> s
         "found offline, a `tuned` arm, else the `fixed` arm). *headroom*: the share of "
         "the gap between the `fixed` arm (the starting gains) and the situation-dependent "
         "policy found offline (a `policy` arm) that the arm's late median closes (1: the "
-        "policy's time; blank without both arms).",
+        "policy's time; 0: the start's), shown where there is a gap to share — the "
+        "policy's late trials faster than the start's by the Mann–Whitney test at "
+        f"{ALPHA} — and blank otherwise.",
         "",
     ]
     for figure in figures:

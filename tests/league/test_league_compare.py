@@ -127,9 +127,9 @@ def test_the_headroom_searches_become_arms_of_families_with_development_worlds(
     small = result.table[result.table["family"] == "small"].set_index("arm")
     assert list(small.index) == ["SINS", "LM", "fixed", "tuned (offline)", "policy (offline)"]
     assert small.loc["tuned (offline)", "vs_fixed"] == 1.0  # the fixed baseline: tuned
-    if small.loc["policy (offline)", "late_median"] < small.loc["fixed", "late_median"]:
-        assert small.loc["policy (offline)", "headroom_share"] == 1.0
-        assert small.loc["fixed", "headroom_share"] == 0.0
+    shares = small["headroom_share"]
+    assert shares.isna().all() or (  # a gap to share: the policy closes it, the start not
+        shares["policy (offline)"] == 1.0 and shares["fixed"] == 0.0)
     file_rows = result.table[result.table["family"] == "file"]
     assert list(file_rows["arm"]) == ["SINS", "LM", "fixed"]  # no development worlds
     files = sorted((out / "headroom" / "small").glob("*.npz"))

@@ -5,6 +5,7 @@ correction across the table, intervals that resample worlds, and headroom shares
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -70,3 +71,35 @@ def test_the_headroom_share_is_the_gap_closed() -> None:
     assert headroom_share(100.0, 110.0, 80.0) == -0.5
     assert math.isnan(headroom_share(100.0, 90.0, 100.0))  # no gap: nothing to capture
     assert math.isnan(headroom_share(100.0, 90.0, 105.0))
+
+
+def test_the_headroom_is_shared_only_where_the_policy_beats_the_start() -> None:
+    """Shares of a gap within noise would be huge and meaningless (a 0.2 s gap makes a
+    1 s difference 500 %): the league shows them only where the policy is faster than
+    the start by the Mann–Whitney test."""
+    import pandas as pd
+
+    from sins.league.compare import _with_headroom
+    from sins.league.suite import Arm, Family, Suite
+
+    rng = np.random.default_rng(2)
+    arms = (Arm("SINS", {"learner": "sins"}), Arm("fixed", {"learner": "fixed"}),
+            Arm("policy", {"learner": {"kind": "policy"}}))
+
+    def league(policy_scale: float) -> pd.DataFrame:
+        family = Family("f", (), (), (), 300.0, {}, arms)
+        suite = Suite(Path("s.yaml"), 0, 10, 3, 2, 5, "SINS", {}, (family,), arms, False)
+        trials = pd.DataFrame([
+            {"family": "f", "arm": a.label, "trial": t, "time": scale * rng.normal(90, 2)}
+            for a, scale in zip(arms, (0.95, 1.0, policy_scale), strict=True)
+            for t in range(1, 11) for _ in range(6)
+        ])
+        table = pd.DataFrame({"family": "f", "arm": [a.label for a in arms],
+                              "late_median": [trials[(trials.arm == a.label) & (trials.trial > 5)]
+                                              .time.median() for a in arms],
+                              "headroom_share": math.nan})
+        return _with_headroom(suite, table, trials).set_index("arm")["headroom_share"]
+
+    real = league(0.8)
+    assert real["policy"] == 1.0 and real["fixed"] == 0.0 and 0.0 < real["SINS"] < 1.0
+    assert league(1.0).isna().all()  # no gap beyond noise: nothing to share
