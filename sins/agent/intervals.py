@@ -72,14 +72,13 @@ class IntervalBook:
 
     :attr:`active` marks the rows whose learner perceives (a trial of a learner with
     :attr:`~sins.agent.contract.Learner.intervals`); :attr:`perceivers` holds each row's
-    interval, its state a row of :attr:`perception` when it is high-level."""
+    interval, its state the row of :attr:`perception`."""
 
     def __init__(self, size: int) -> None:
         self.size = size
         self.perception = PerceptionBatch(size)
         self.perceivers: list[Perceiver | None] = [None] * size
         self.active = np.zeros(size, dtype=np.bool_)
-        self.high = np.zeros(size, dtype=np.bool_)
         self.interval = np.ones(size, dtype=np.int64)
         """Body steps per interval, per row."""
         self.observed = np.zeros(size, dtype=np.int64)
@@ -91,6 +90,8 @@ class IntervalBook:
         self._due = np.zeros(size, dtype=np.intp)
         self._one = np.ones(1, dtype=np.bool_)
         self._contacts = np.zeros(1, dtype=np.int64)
+        self._any = False
+        """Whether any row is active (a book of learners that do not perceive counts nothing)."""
 
     def begin(
         self,
@@ -110,21 +111,20 @@ class IntervalBook:
         environment whose steps see each percept after the body moved)."""
         perceiver = Perceiver(spec.representation, v_max, dt, spec.obstacle_radius)
         perceiver.reset(start.pose[:2], goal)
-        high = spec.representation == "high"
-        if high:
-            self.perception.adopt(row, perceiver)
+        self.perception.adopt(row, perceiver)
         self.perceivers[row] = perceiver
-        self.high[row] = high
         self.interval[row] = spec.steps(dt)
         self.observed[row] = 1 if counted else 0
         self.seen_contacts[row] = start.contacts
         self.active[row] = True
+        self._any = True
         return perceiver
 
     def end(self, row: int) -> None:
         """``row``'s trial is over (or its learner does not perceive)."""
         self.active[row] = False
         self.perceivers[row] = None
+        self._any = bool(self.active.any())
 
     def step(
         self,
@@ -139,16 +139,19 @@ class IntervalBook:
         now (``percept_of(row)``: the same, as a percept, for a low-level perceiver).
         Returns the rows whose interval this step closed (a view: use it before the next
         call)."""
+        if not self._any:
+            return self._due[:0]
         n_high, n_low, n_due = _count(
-            live, self.active, self.observed, self.interval, self.high, contacts,
+            live, self.active, self.observed, self.interval, self.perception.high, contacts,
             self.seen_contacts, self.bumps, self._add_high, self._add_low, self._due,
         )
         if n_high:
             self.perception.add(self._add_high[:n_high], pose, ranges, self.bumps)
-        for row in self._add_low[:n_low].tolist():
-            perceiver = self.perceivers[row]
-            assert perceiver is not None
-            perceiver.add(percept_of(row), int(self.bumps[row]))
+        if n_low:
+            for row in self._add_low[:n_low].tolist():
+                perceiver = self.perceivers[row]
+                assert perceiver is not None
+                perceiver.add(percept_of(row), int(self.bumps[row]))
         return self._due[:n_due]
 
     def step_one(self, percept: Percept) -> bool:
@@ -170,3 +173,8 @@ class IntervalBook:
         perceiver = self.perceivers[row]
         assert perceiver is not None
         perceiver.reset(percept.pose[:2], perceiver.goal)
+
+    def close_rows(self, rows: NDArray[np.intp], pose: NDArray[np.float64]) -> None:
+        """:meth:`close` of each of ``rows`` at once, the robot at ``pose[k]``
+        (``(len(rows), ≥2)``, m)."""
+        self.perception.restart(rows, pose)

@@ -107,6 +107,8 @@ class PerceptionBatch:
         """``v_max · dt``: one step at full speed (m)."""
         self.radius = np.zeros(size)
         """Obstacle-Density's radius (m)."""
+        self.high = np.zeros(size, dtype=np.bool_)
+        """Whether the row's inputs are the high-level ones (else the low-level)."""
 
     def add(
         self,
@@ -123,13 +125,27 @@ class PerceptionBatch:
             self.steps, self.sums, self.unit_step, self.radius,
         )
 
+    def restart(self, rows: NDArray[np.intp], position: NDArray[np.float64]) -> None:
+        """Begin a new interval in each of ``rows`` at ``position[k]`` (``(len(rows), ≥2)``,
+        m), towards the same goal."""
+        _restart(rows, position, self.start, self.last, self.steps, self.travelled,
+                 self.sums, self.contacts)
+
+    def inputs(self, rows: NDArray[np.intp], out: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The ``(J,)`` normalised inputs of the interval of each of ``rows`` into
+        ``out[k]`` (``(len(rows), J)``); returns ``out``."""
+        _inputs(rows, self.high, self.goal, self.start, self.last, self.sums, self.steps,
+                self.unit_step, out)
+        return out
+
     def adopt(self, row: int, perceiver: Perceiver) -> None:
         """Move ``perceiver``'s state into ``row``; from now on it reads and writes there."""
         old, i = perceiver.batch, perceiver.row
         for name in ("goal", "start", "last", "steps", "travelled", "sums", "contacts",
-                     "unit_step", "radius"):
+                     "unit_step", "radius", "high"):
             getattr(self, name)[row] = getattr(old, name)[i]
         perceiver.batch, perceiver.row = self, row
+        perceiver.rows[0] = row
 
 
 class Perceiver:
@@ -147,8 +163,11 @@ class Perceiver:
         self.density_radius = density_radius
         self.batch = PerceptionBatch(1)
         self.row = 0
+        self.rows = np.zeros(1, dtype=np.intp)
+        """``[row]``: the perceiver's row as the batch's methods take it."""
         self.batch.unit_step[0] = v_max * dt
         self.batch.radius[0] = density_radius
+        self.batch.high[0] = representation == "high"
         self._src = np.zeros(1, dtype=np.intp)
         self._bumps = np.zeros(1, dtype=np.int64)
         self.reset(np.zeros(2), np.zeros(2))
@@ -187,14 +206,10 @@ class Perceiver:
 
     def reset(self, position: NDArray[np.float64], goal: NDArray[np.float64]) -> None:
         """Begin a new interval at ``position`` (and, at a trial's start, a new goal)."""
-        b, i = self.batch, self.row
-        b.goal[i] = goal
-        b.start[i] = position
-        b.last[i] = position
-        b.steps[i] = 0
-        b.travelled[i] = 0.0
-        b.sums[i] = 0.0
-        b.contacts[i] = 0
+        self.batch.goal[self.row] = goal
+        self.batch.restart(
+            self.rows, np.ascontiguousarray(position, dtype=np.float64).reshape(1, -1)
+        )
 
     def add(self, percept: Percept, contacts: int) -> None:
         """One step's sensor values; ``contacts`` are the bumps during that step."""
@@ -203,7 +218,7 @@ class Perceiver:
             self._bumps[0] = contacts
             _add_high(
                 self._src,
-                np.array([i], dtype=np.intp),
+                self.rows,
                 np.ascontiguousarray(percept.pose, dtype=np.float64).reshape(1, -1),
                 np.ascontiguousarray(percept.ranges, dtype=np.float64).reshape(1, -1),
                 self._bumps,
@@ -225,43 +240,26 @@ class Perceiver:
     def goal_progress(self) -> float:
         """Reduction of the distance to the goal over the interval (m)."""
         b = self.batch
-        return _goal_progress(b.goal, b.start, b.last, self.row)
-
-    def goal_distance(self) -> float:
-        """Distance to the goal where the interval's last step ended (m)."""
-        b = self.batch
-        return _goal_distance(b.goal, b.last, self.row)
+        return goal_progress(b.goal, b.start, b.last, self.row)
 
     def inputs(self, out: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
         """The interval's ``(J,)`` normalised inputs (written into ``out`` when given)."""
-        n = max(1, self.steps)
         if out is None:
             out = np.empty(J)
-        if self.representation == "low":
-            return np.clip(self.sums / n, 0.0, 1.0, out=out)
-        b = self.batch
-        _high_inputs(b.goal, b.start, b.last, b.sums, self.row, n, self.v_max, self.dt, out)
+        self.batch.inputs(self.rows, out[None])
         return out
 
 
 @numba.njit(cache=True, boundscheck=True)
-def _goal_progress(
+def goal_progress(
     goal: NDArray[np.float64], start: NDArray[np.float64], last: NDArray[np.float64], row: int
 ) -> float:  # pragma: no cover - compiled
-    """:meth:`Perceiver.goal_progress` of ``row``: ``hypot`` is the C library's, as numpy's
+    """Reduction of the distance to ``goal[row]`` from ``start[row]`` to ``last[row]``
+    (m; :meth:`Perceiver.goal_progress`): ``hypot`` is the C library's, as numpy's
     ``np.hypot`` is, so the same bits as the numpy expression it replaced."""
     before = np.hypot(goal[row, 0] - start[row, 0], goal[row, 1] - start[row, 1])
     after = np.hypot(goal[row, 0] - last[row, 0], goal[row, 1] - last[row, 1])
     return before - after
-
-
-@numba.njit(cache=True, boundscheck=True)
-def _goal_distance(
-    goal: NDArray[np.float64], last: NDArray[np.float64], row: int
-) -> float:  # pragma: no cover - compiled
-    """:meth:`Perceiver.goal_distance` of ``row``: the C library's ``hypot``, as
-    ``np.hypot(*(goal - last))``, so the same bits."""
-    return np.hypot(goal[row, 0] - last[row, 0], goal[row, 1] - last[row, 1])
 
 
 @numba.njit(cache=True, boundscheck=True)
@@ -274,25 +272,56 @@ def _clip01(x: float) -> float:  # pragma: no cover - compiled
     return x
 
 
-@numba.njit(cache=True, boundscheck=True)
-def _high_inputs(
+@numba.njit(cache=True)
+def _restart(
+    rows: NDArray[np.intp],
+    position: NDArray[np.float64],
+    start: NDArray[np.float64],
+    last: NDArray[np.float64],
+    steps: NDArray[np.int64],
+    travelled: NDArray[np.float64],
+    sums: NDArray[np.float64],
+    contacts: NDArray[np.int64],
+) -> None:  # pragma: no cover - compiled
+    """:meth:`PerceptionBatch.restart`: interval ``rows[k]`` begins at ``position[k]``."""
+    for k in range(rows.shape[0]):
+        r = rows[k]
+        start[r, 0] = last[r, 0] = position[k, 0]
+        start[r, 1] = last[r, 1] = position[k, 1]
+        steps[r] = 0
+        travelled[r] = 0.0
+        for j in range(sums.shape[1]):
+            sums[r, j] = 0.0
+        contacts[r] = 0
+
+
+@numba.njit(cache=True)
+def _inputs(
+    rows: NDArray[np.intp],
+    high: NDArray[np.bool_],
     goal: NDArray[np.float64],
     start: NDArray[np.float64],
     last: NDArray[np.float64],
     sums: NDArray[np.float64],
-    row: int,
-    n: int,
-    v_max: float,
-    dt: float,
+    steps: NDArray[np.int64],
+    unit_step: NDArray[np.float64],
     out: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled
-    """The high-level inputs of ``row`` over ``n`` steps into ``out`` ``(J,)``: the
-    operations, in order, of the numpy expressions they replaced (no fastmath)."""
-    span = v_max * dt * n
-    net = np.hypot(last[row, 0] - start[row, 0], last[row, 1] - start[row, 1])
-    progress = _goal_progress(goal, start, last, row)
-    out[0] = _clip01(sums[row, 0] / n)
-    out[1] = _clip01(sums[row, 1] / n)
-    out[2] = _clip01(net / span)
-    out[3] = _clip01(0.5 + 0.5 * progress / span)
-
+    """:meth:`PerceptionBatch.inputs`: the inputs of interval ``rows[k]`` over its
+    ``n = max(1, steps)`` steps into ``out[k]``, the operations, in order, of the numpy
+    expressions they replaced (no fastmath): high-level with ``span = v_max · dt · n``;
+    low-level ``np.clip(sums / n, 0, 1)``."""
+    for k in range(rows.shape[0]):
+        r = rows[k]
+        n = max(1, steps[r])
+        if not high[r]:
+            for j in range(sums.shape[1]):
+                out[k, j] = _clip01(sums[r, j] / n)
+            continue
+        span = unit_step[r] * n
+        net = np.hypot(last[r, 0] - start[r, 0], last[r, 1] - start[r, 1])
+        progress = goal_progress(goal, start, last, r)
+        out[k, 0] = _clip01(sums[r, 0] / n)
+        out[k, 1] = _clip01(sums[r, 1] / n)
+        out[k, 2] = _clip01(net / span)
+        out[k, 3] = _clip01(0.5 + 0.5 * progress / span)

@@ -42,16 +42,20 @@ def update_stats(used: int, mean: float, var: float, value: float) -> tuple[int,
     return used + 1, new_mean, new_var
 
 
+@numba.njit(cache=True, inline="always")
 def outcome(
     collisions: int, velocity: float, v_max: float, alpha: float = 0.5, beta: float = 1.0
-) -> float:
+) -> float:  # pragma: no cover - compiled
     """The reject value ρ = min(1, α·collisions + β·(v_max − v)/v_max), clipped to [0, 1].
 
     ``velocity`` is the interval's mean speed towards the goal (or its raw speed, by
-    configuration); moving away from the goal gives ρ = 1.
+    configuration); moving away from the goal gives ρ = 1. Inlined into the outcome
+    rules' kernels (:mod:`sins.cbr.outcome`); the clip is Python's
+    ``min(1.0, max(0.0, rho))``, NaN giving 0.
     """
     rho = alpha * collisions + beta * (v_max - velocity) / v_max
-    return float(min(1.0, max(0.0, rho)))
+    low = rho if rho > 0.0 else 0.0
+    return low if low < 1.0 else 1.0
 
 
 def reinforce(

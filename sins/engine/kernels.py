@@ -45,6 +45,7 @@ KERNEL_MODULES = (
     "sins.agent.perception",
     "sins.agent.trial",
     "sins.cbr.learning",
+    "sins.cbr.outcome",
     "sins.cbr.retrieve",
     "sins.engine.lanes",
     "sins.sim.fleet",

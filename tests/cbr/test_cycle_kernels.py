@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from sins.agent.params import Scale, SchemaParams, clip_unit, denormalise
-from sins.agent.perception import Perceiver
+from sins.agent.perception import Perceiver, PerceptionBatch
 from sins.cbr import learning
+from sins.cbr.outcome import STUCK_PROGRESS, Stuck, TowardsGoal
 
 EDGES = np.array([0.0, -0.0, 1.0, 0.5, -1e-300, 1.0 + 2**-52, 1.0 - 2**-53, 2.0, -3.0, 0.125])
 
@@ -144,6 +145,101 @@ def test_high_inputs_and_goal_progress_are_the_numpy_expressions() -> None:
         )
         assert same(p.goal_progress(), progress)
         assert same(p.inputs(), want)
+
+
+def test_low_inputs_are_the_numpy_expression() -> None:
+    rng = np.random.default_rng(5)
+    for _ in range(500):
+        p = Perceiver("low", 0.5, 0.1, 2.0)
+        p.sums[:] = rng.random(4) * rng.integers(1, 20) * rng.choice([1.0, -1.0, 3.0])
+        p.batch.steps[p.row] = int(rng.integers(0, 20))
+        assert same(p.inputs(), np.clip(p.sums / max(1, p.steps), 0.0, 1.0))
+
+
+def _old_outcome(
+    collisions: int, velocity: float, v_max: float, alpha: float, beta: float
+) -> float:
+    """``learning.outcome`` as it was, on Python floats."""
+    rho = alpha * collisions + beta * (v_max - velocity) / v_max
+    return float(min(1.0, max(0.0, rho)))
+
+
+def _old_towards_goal(p: Perceiver, v_max: float, alpha: float, beta: float) -> float:
+    return _old_outcome(p.contacts, p.goal_progress() / (p.steps * p.dt), v_max, alpha, beta)
+
+
+class _OldStuck:
+    """``outcome.Stuck`` around ``TowardsGoal`` as it was, on Python lists and floats."""
+
+    def __init__(self, window: int, alpha: float, beta: float) -> None:
+        self.window, self.alpha, self.beta = window, alpha, beta
+        self.best: list[float] = []
+        self.anchor: np.ndarray | None = None
+
+    def begin_trial(self, start: np.ndarray, goal: np.ndarray) -> None:
+        self.best = [float(np.hypot(*(goal - start)))]
+        self.anchor = None
+
+    def rho(self, p: Perceiver, v_max: float) -> float:
+        now = float(np.hypot(*(p.goal - p.last)))
+        best_before = self.best[-1]
+        self.best.append(min(best_before, now))
+        if len(self.best) > self.window + 1:
+            del self.best[0]
+        span = p.steps * p.dt
+        inner = _old_towards_goal(p, v_max, self.alpha, self.beta)
+        if len(self.best) == self.window + 1:
+            stuck = self.best[0] - self.best[-1] < STUCK_PROGRESS * v_max * span * self.window
+            if not stuck:
+                self.anchor = None
+            elif self.anchor is None:
+                self.anchor = p.last.copy()
+                return inner
+        if self.anchor is None:
+            return inner
+        away = float(np.hypot(*(p.last - self.anchor)) - np.hypot(*(p.start - self.anchor)))
+        moved = max(away, best_before - self.best[-1])
+        return _old_outcome(p.contacts, moved / span, v_max, self.alpha, self.beta)
+
+
+def test_outcome_rules_alone_and_in_a_batch_are_the_python_they_replaced() -> None:
+    """Random walks of 16 robots, some crawling (stuck), judged by the Python rules as
+    they were, by one rule per robot, and by one batched rule over a random subset of
+    the robots at a time in a random order: the same bits."""
+    rng = np.random.default_rng(6)
+    n, window, v_max, dt, alpha, beta = 16, 3, 0.5, 0.1, 0.5, 1.0
+    batch = PerceptionBatch(n)
+    perceivers = [Perceiver("high", v_max, dt, 2.0) for _ in range(n)]
+    for i, p in enumerate(perceivers):
+        batch.adopt(i, p)
+    goal = np.array([10.0, 3.0])
+    old = [_OldStuck(window, alpha, beta) for _ in range(n)]
+    alone = [Stuck(TowardsGoal(alpha, beta), window, alpha, beta) for _ in range(n)]
+    together = Stuck(TowardsGoal(alpha, beta, n), window, alpha, beta)
+    at = rng.normal(0.0, 1.0, (n, 2))
+    for i, p in enumerate(perceivers):
+        p.reset(at[i], goal)
+        old[i].begin_trial(at[i].copy(), goal)
+        alone[i].begin_trial(at[i].copy(), goal)
+        together.begin_trial(at[i].copy(), goal, i)
+    crawl = rng.random(n) < 0.5
+    out = np.zeros(n)
+    for _ in range(60):
+        rows = rng.permutation(n)[: int(rng.integers(1, n + 1))].astype(np.intp)
+        for i in rows.tolist():
+            p = perceivers[i]
+            p.reset(at[i], goal)
+            at[i] = at[i] + rng.normal(0.0, 0.02 if crawl[i] else 0.3, 2)
+            batch.last[i], batch.steps[i] = at[i], int(rng.integers(1, 15))
+            batch.contacts[i] = int(rng.integers(0, 2))
+        want = [old[i].rho(perceivers[i], v_max) for i in rows.tolist()]
+        got = [alone[i].rho(perceivers[i], v_max) for i in rows.tolist()]
+        together.judge(batch, rows, rows, v_max, dt, out[: rows.size])
+        assert same(np.array(got), np.array(want)) and same(out[: rows.size], np.array(want))
+        stuck = np.array([o.anchor is not None for o in old])
+        assert (together.stuck == stuck).all()
+        assert ([a.stuck[0] for a in alone] == stuck).all()
+    assert together.stuck.any() and not together.stuck.all()
 
 
 def test_match_and_prediction_criteria_use_a_correctly_rounded_sqrt() -> None:

@@ -53,18 +53,18 @@ def test_stuck_judges_by_speed_away_from_where_it_got_stuck(
     rule = Stuck(TowardsGoal(0.5, 1.0), 3, 0.5, 1.0)
     rule.begin_trial(np.zeros(2), GOAL)
     assert rule.rho(d.interval(0.5), V_MAX) == pytest.approx(0.0)
-    assert not rule.stuck
+    assert not rule.stuck[0]
     for _ in range(3):  # three intervals at a wall: less than 10 % of 1.5 m gained
         rule.rho(d.interval(0.01), V_MAX)
-    assert rule.stuck  # anchored at x = 0.53
+    assert rule.stuck[0]  # anchored at x = 0.53
     # Backing off 0.5 m is full speed away from the anchor: ρ = 0, not 1.
     assert rule.rho(d.interval(-0.5), V_MAX) == pytest.approx(0.0)
     # Coming back towards it earns nothing (and gains no new ground).
     assert rule.rho(d.interval(0.25), V_MAX) == pytest.approx(1.0)
-    assert rule.stuck
+    assert rule.stuck[0]
     for _ in range(3):  # nearer than ever, fast: free again, the inner rule judges
         last = rule.rho(d.interval(0.5), V_MAX)
-    assert not rule.stuck
+    assert not rule.stuck[0]
     assert last == pytest.approx(0.0)
 
 
@@ -73,4 +73,4 @@ def test_outcome_rule_follows_the_config() -> None:
     for rule in (outcome_rule(SinsSettings()), outcome_rule(SinsSettings(stuck_window=10))):
         # the default: judged towards the goal, by the speed away while stuck for 10 intervals
         assert isinstance(rule, Stuck) and isinstance(rule.inner, TowardsGoal)
-        assert not rule.stuck
+        assert not rule.stuck[0]
