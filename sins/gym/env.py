@@ -45,6 +45,23 @@ def task_intervals(settings: SinsSettings) -> IntervalSpec:
     )
 
 
+def goal_bearing_distance(
+    goal: NDArray[np.float64], pose: NDArray[np.float64], diagonal: float
+) -> NDArray[np.float64]:
+    """The last two observations ``(B, 2)`` of robots at odometry ``pose`` ``(B, ≥2)``
+    (m) towards ``goal`` ``(2,)``: the goal's bearing (rad) and distance (m, at most
+    ``diagonal``, the world's). Python's ``math`` on each robot's floats, in the single
+    and the vector env alike: numpy's vectorised ``arctan2`` may take a SIMD path with
+    other roundings, and ``math.hypot`` is not the C library's ``hypot``."""
+    dx = (goal[0] - pose[:, 0]).tolist()
+    dy = (goal[1] - pose[:, 1]).tolist()
+    out = np.empty((len(dx), 2))
+    out[:, 0] = list(map(math.atan2, dy, dx))
+    out[:, 1] = list(map(math.hypot, dx, dy))
+    np.minimum(out[:, 1], diagonal, out=out[:, 1])  # odometry may drift outside
+    return out
+
+
 def interval_rho(perceiver: Perceiver, v_max: float, settings: SinsSettings) -> float:
     """ρ of the interval ``perceiver`` holds (at least one step), in [0, 1], by the
     outcome rule ``settings`` choose (:func:`sins.cbr.outcome.outcome_rule`) for one
@@ -120,6 +137,7 @@ class NavigationEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
         self._perceiver: Perceiver | None = None
         self._contacts0 = 0
         self._outcome: Outcome = outcome_rule(self.task)
+        """The learner's rule, with its episode's memory."""
 
     @property
     def gains(self) -> SchemaParams:
@@ -157,7 +175,6 @@ class NavigationEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
         observation = self._observation(perceiver, percept)
         perceiver.reset(percept.pose[:2], self.goal)
         self._contacts0 = percept.contacts
-        self._outcome = outcome_rule(self.task)  # the learner's rule, with its trial memory
         self._outcome.begin_trial(percept.pose[:2].copy(), self.goal)
         self.interval_percepts = (percept,)
         self.result = None
@@ -190,11 +207,9 @@ class NavigationEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
         return observation, reward, terminated, truncated, self._info(percept)
 
     def _observation(self, perceiver: Perceiver, percept: Percept) -> NDArray[np.float64]:
-        dx, dy = self.goal[0] - percept.pose[0], self.goal[1] - percept.pose[1]
         obs = np.empty(6)
-        obs[:4] = perceiver.inputs()
-        obs[4] = math.atan2(dy, dx)
-        obs[5] = min(math.hypot(dx, dy), self._diagonal)  # odometry may drift outside
+        perceiver.inputs(obs[:4])
+        obs[4:] = goal_bearing_distance(self.goal, percept.pose[None], self._diagonal)[0]
         return obs
 
     def _info(self, percept: Percept) -> dict[str, Any]:

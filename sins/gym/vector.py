@@ -11,9 +11,10 @@ compiled call (high-level representation; the low-level one adds per env). It is
 what ``make_vec`` gives without a ``vectorization_mode``; ``"sync"`` still gives
 Gymnasium's ``SyncVectorEnv`` of single envs.
 
-An interval that ends is judged by the env's own outcome rule (which keeps its episode's
-memory) on its own perceiver, and its observation is that perceiver's inputs: the
-single env's code, not a copy of it.
+The intervals that end at one body step are judged in one call of the envs' outcome
+rule (each env's episode memory a row of it, :mod:`sins.cbr.outcome`), their inputs
+read in one call of the perception batch, and their next intervals begun in one more:
+the single env's code, which is the same calls for a batch of one, not a copy of it.
 
 Env ``i`` reset with seed ``s`` gives the numbers a single ``NavigationEnv`` reset with
 ``s`` gives for the same actions, bit for bit, whatever the other envs do: the engine's
@@ -43,10 +44,10 @@ from numpy.typing import NDArray
 from sins.agent.intervals import IntervalBook
 from sins.agent.params import denormalise
 from sins.agent.trial import TrialResult
-from sins.cbr.outcome import Outcome, outcome_rule
+from sins.cbr.outcome import outcome_rule
 from sins.config import SinsConfig, load_config
 from sins.engine.lanes import Lanes
-from sins.gym.env import task_intervals, task_settings
+from sins.gym.env import goal_bearing_distance, task_intervals, task_settings
 from sins.learners.fixed import FixedGains
 from sins.sim.fleet import MAX_FLEET
 from sins.sim.world import World, load_world
@@ -54,14 +55,6 @@ from sins.sim.world import World, load_world
 __all__ = ["NavigationVectorEnv"]
 
 Obs = NDArray[np.float64]
-
-
-def goal_bearing_distance(dx: float, dy: float, diagonal: float) -> tuple[float, float]:
-    """``NavigationEnv``'s last two observations for the goal ``(dx, dy)`` (m) away from
-    the robot's odometry: its bearing (rad) and distance (m, at most ``diagonal``).
-    Python's ``math`` per env, as the single env computes them: numpy's vectorised
-    ``arctan2`` may take a SIMD path with other roundings."""
-    return math.atan2(dy, dx), min(math.hypot(dx, dy), diagonal)  # odometry may drift outside
 
 
 def _is_seed(value: object) -> bool:
@@ -137,7 +130,10 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
         """Every env's control interval: the trial loop's bookkeeping, one row per env."""
         self._fixed = FixedGains(cfg)
         """Every lane's learner: its gains stay where :meth:`step` sets them."""
-        self._outcomes: list[Outcome] = [outcome_rule(self.task) for _ in range(n)]
+        self._outcome = outcome_rule(self.task, n)
+        """Every env's outcome rule (the learner's), its episode's memory in the env's row."""
+        self._rho = np.zeros(n)
+        self._inputs = np.zeros((n, 4))
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._seeds: list[int | None] = [None] * n
         self._contacts0 = np.zeros(n, dtype=np.int64)
@@ -219,16 +215,11 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
             i, self._spec, cfg.robot.v_max, cfg.robot.dt, percept, self.goal, counted=True
         )
         perceiver.add(percept, 0)
-        self._obs[i, :4] = perceiver.inputs()
-        self._obs[i, 4:] = goal_bearing_distance(
-            float(self.goal[0] - percept.pose[0]), float(self.goal[1] - percept.pose[1]),
-            self._diagonal,
-        )
+        perceiver.inputs(self._obs[i, :4])
+        self._obs[i, 4:] = goal_bearing_distance(self.goal, percept.pose[None], self._diagonal)[0]
         perceiver.reset(percept.pose[:2], self.goal)
         self._contacts0[i] = percept.contacts
-        outcome = outcome_rule(self.task)  # the learner's rule, with its trial memory
-        outcome.begin_trial(percept.pose[:2].copy(), self.goal)
-        self._outcomes[i] = outcome
+        self._outcome.begin_trial(percept.pose[:2].copy(), self.goal, i)
         self._started[i] = True
         self._add_infos(infos, np.array([i]))
 
@@ -258,14 +249,16 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
         lanes.persistence[stepping] = gains[:, 3]
         pending = stepping & lanes.live
         """The envs whose interval is still open (the lanes ``Lanes.step`` advances)."""
+        still_open = int(np.count_nonzero(pending))
         fleet = lanes.fleet
-        while pending.any():
+        while still_open:
             ended = lanes.step()
             due = self._book.step(lanes.live, fleet.odometry, lanes.ranges, fleet.contacts,
                                   lanes.percept)
-            closing = np.union1d(due, ended).astype(np.intp) if ended.size else due.copy()
+            closing = np.union1d(due, ended).astype(np.intp) if ended.size else due
             if closing.size:
                 self._end_intervals(closing, rewards, infos)
+                still_open -= int(np.count_nonzero(pending[closing]))
                 pending[closing] = False
             if ended.size:
                 terminated[ended] = lanes.reached[ended]
@@ -296,19 +289,19 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
         self, rows: NDArray[np.intp], rewards: NDArray[np.float64], infos: dict[str, Any]
     ) -> None:
         """The interval of each env in ``rows`` is over (its last step taken): its
-        reward, observation and info, and a new interval begins where it stands."""
+        reward, observation and info, and a new interval begins where it stands. The
+        envs' rule and inputs, each a batched call over the rows (the single env's code
+        for a batch of one)."""
         lanes = self._live_lanes()
+        book = self._book
+        robot = lanes.robot
+        rho = self._rho[: rows.size]
+        self._outcome.judge(book.perception, rows, rows, robot.v_max, robot.dt, rho)
+        rewards[rows] = 1.0 - rho
+        self._obs[rows, :4] = book.perception.inputs(rows, self._inputs[: rows.size])
         pose = lanes.fleet.odometry[rows]
-        v_max = lanes.robot.v_max
-        for k, i in enumerate(rows.tolist()):  # each env's own rule and inputs: one copy
-            perceiver = self._book.perceivers[i]
-            assert perceiver is not None
-            rewards[i] = 1.0 - self._outcomes[i].rho(perceiver, v_max)
-            self._obs[i, :4] = perceiver.inputs()
-            perceiver.reset(pose[k, :2], self.goal)
-        gx, gy = float(self.goal[0]), float(self.goal[1])
-        for i, (x, y) in zip(rows.tolist(), pose[:, :2].tolist(), strict=True):
-            self._obs[i, 4:] = goal_bearing_distance(gx - x, gy - y, self._diagonal)
+        self._obs[rows, 4:] = goal_bearing_distance(self.goal, pose, self._diagonal)
+        book.close_rows(rows, pose)
         self._add_infos(infos, rows)
 
     def _add_infos(self, infos: dict[str, Any], rows: NDArray[np.intp]) -> None:

@@ -4,6 +4,7 @@ mapping, termination and truncation, and its agreement with the agent loop."""
 from __future__ import annotations
 
 import importlib.util
+import math
 import sys
 import warnings
 from collections.abc import Callable
@@ -21,6 +22,7 @@ from sins.agent.params import SchemaParams
 from sins.agent.trials import run_one_trial
 from sins.cbr.trace import CycleRecord
 from sins.gym import NavigationEnv, SinsPolicy
+from sins.gym.env import goal_bearing_distance
 from sins.sim.world import World
 
 REPO = Path(__file__).resolve().parents[2]
@@ -67,6 +69,17 @@ def test_observations_stay_in_their_stated_bounds() -> None:
     rng = np.random.default_rng(0)
     for obs, reward, *_ in episode(env, 3, lambda k: rng.random(4)):
         assert obs in space and 0.0 <= reward <= 1.0
+
+
+def test_the_goal_observations_are_pythons_math_robot_by_robot() -> None:
+    rng = np.random.default_rng(0)
+    goal = np.array([27.0, 27.0])
+    pose = rng.normal(10.0, 20.0, (200, 3))
+    got = goal_bearing_distance(goal, pose, 40.0)
+    for (x, y, _), (bearing, distance) in zip(pose.tolist(), got.tolist(), strict=True):
+        dx, dy = 27.0 - x, 27.0 - y
+        assert bearing == math.atan2(dy, dx) and distance == min(math.hypot(dx, dy), 40.0)
+    assert (got[:, 1] == 40.0).any() and (got[:, 1] < 40.0).any()
 
 
 def test_reset_with_a_seed_is_deterministic_and_seeds_differ() -> None:

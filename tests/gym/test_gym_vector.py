@@ -107,6 +107,24 @@ def same_info(vector: dict[str, Any], i: int, single: dict[str, Any]) -> None:
     assert vector["time"][i] == single["time"] and vector["collisions"][i] == single["collisions"]
 
 
+def same_as_single(
+    got: list[tuple[Any, ...]], i: int, want: list[tuple[Any, ...]]
+) -> list[tuple[int, bool, bool, int]]:
+    """Assert that env ``i`` of the vector run ``got`` is the single run ``want``, bit for
+    bit; returns ``(call, terminated, truncated, collisions)`` of each of its steps."""
+    assert len(want) == len(got)
+    steps = []
+    for k, (w, g) in enumerate(zip(want, got, strict=True)):
+        assert g[0][i].tobytes() == w[0].tobytes()  # bit-identical observations
+        if len(w) == 2:  # a reset
+            same_info(g[1], i, w[1])
+            continue
+        assert g[1][i] == w[1] and g[2][i] == w[2] and g[3][i] == w[3]
+        same_info(g[4], i, w[4])
+        steps.append((k, bool(w[2]), bool(w[3]), int(w[4]["collisions"])))
+    return steps
+
+
 CASES: dict[str, dict[str, Any]] = {
     "default": {},
     "stuck-window": {"learner": {"stuck_window": 3}},
@@ -133,22 +151,41 @@ def test_each_env_is_a_single_env_seeded_seed_plus_i(
             NavigationEnv(where, cfg), seed + i, plan[:, i],
             {k: v[i] for k, v in reseed.items()},
         )
-        assert len(want) == len(got)
-        for w, g in zip(want, got, strict=True):
-            assert g[0][i].tobytes() == w[0].tobytes()  # bit-identical observations
-            if len(w) == 2:  # a reset
-                same_info(g[1], i, w[1])
-                continue
-            assert g[1][i] == w[1] and g[2][i] == w[2] and g[3][i] == w[3]
-            same_info(g[4], i, w[4])
-            ends["terminated"] += int(w[2])
-            ends["truncated"] += int(w[3])
-            if w[2] or w[3]:
+        for _, terminated, truncated, collisions in same_as_single(got, i, want):
+            ends["terminated"] += terminated
+            ends["truncated"] += truncated
+            if terminated or truncated:
                 ended.add(i)
-            ends["collisions"] = max(ends["collisions"], int(w[4]["collisions"]))
+            ends["collisions"] = max(ends["collisions"], collisions)
     assert ended == set(range(n)) and ends["truncated"] > 0  # episodes end, autoreset
     if world == "corridor":
         assert ends["terminated"] >= 1 and ends["collisions"] > 0
+
+
+def test_64_envs_are_64_single_envs_through_mixed_episode_ends() -> None:
+    """The batch the benchmark runs: every env's numbers alone and among 63 others, as
+    episodes end at the goal or the limit at different steps, some envs autoreset while
+    the rest go on, and some are reseeded in the middle."""
+    n, steps, seed = 64, 40, 3
+    cfg = config(24.0, 0.0)
+    plan = action_plan(n, steps)
+    plan[:, 2::3] = TOWARD  # a third head straight for the goal, the others wander
+    reseed: dict[int, list[int | None]] = {25: [7 * i if i % 5 == 0 else None for i in range(n)]}
+    got = vector_run(make_vec(n, corridor(), cfg), seed, plan, reseed)
+    ended_at: dict[int, set[int]] = {}
+    how = set()
+    for i in range(n):
+        want = single_run(
+            NavigationEnv(corridor(), cfg), seed + i, plan[:, i],
+            {k: v[i] for k, v in reseed.items()},
+        )
+        for k, terminated, truncated, _ in same_as_single(got, i, want):
+            if terminated or truncated:
+                ended_at.setdefault(k, set()).add(i)
+                how.add("terminated" if terminated else "truncated")
+    assert how == {"terminated", "truncated"}
+    assert len(ended_at) > 1  # episodes end at several steps ...
+    assert any(0 < len(envs) < n for envs in ended_at.values())  # ... while others go on
 
 
 def test_it_matches_gymnasiums_own_sync_vector_env() -> None:
