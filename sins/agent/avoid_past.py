@@ -238,7 +238,7 @@ class PastMemory:
             self._span,
             self.origin,
             self._fresh,
-            np.ascontiguousarray(position[:, :2], dtype=np.float64),
+            np.ascontiguousarray(position, dtype=np.float64),  # columns 0, 1 are read
             goal,
             live,
             c.cell,

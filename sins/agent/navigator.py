@@ -244,19 +244,6 @@ drawn one at a time or in blocks, so this changes no number, only the cost."""
 
 
 @numba.njit(cache=True)
-def _due_refill(
-    age: NDArray[np.int64], used: NDArray[np.int64], live: NDArray[np.bool_], out: NDArray[np.intp]
-) -> int:  # pragma: no cover - compiled
-    """The live robots about to draw a new direction with no angle left: into ``out``."""
-    n = 0
-    for i in range(age.shape[0]):
-        if live[i] and age[i] <= 0 and used[i] >= NOISE_BLOCK:
-            out[n] = i
-            n += 1
-    return n
-
-
-@numba.njit(cache=True)
 def _noise_kernel(
     age: NDArray[np.int64],
     direction: NDArray[np.float64],
@@ -264,7 +251,18 @@ def _noise_kernel(
     live: NDArray[np.bool_],
     angles: NDArray[np.float64],
     used: NDArray[np.int64],
-) -> None:  # pragma: no cover - compiled
+    refill: NDArray[np.intp],
+) -> int:  # pragma: no cover - compiled
+    """One step of every live robot's noise direction. When a live robot must draw a new
+    direction and has no angle left, nothing is stepped: those robots go into
+    ``refill`` and their number is returned (0: stepped)."""
+    n = 0
+    for i in range(age.shape[0]):
+        if live[i] and age[i] <= 0 and used[i] >= NOISE_BLOCK:
+            refill[n] = i
+            n += 1
+    if n:
+        return n
     for i in range(age.shape[0]):
         if not live[i]:
             continue
@@ -275,6 +273,7 @@ def _noise_kernel(
             age[i] = max(1, int(np.rint(persistence[i]))) - 1
         else:
             age[i] -= 1
+    return 0
 
 
 class NoiseDirections:
@@ -300,13 +299,16 @@ class NoiseDirections:
 
     def advance(self, persistence: NDArray[np.float64], live: NDArray[np.bool_]) -> None:
         """One step of every live robot, with noise persistences ``persistence`` (steps)."""
-        n = _due_refill(self.age, self._used, live, self._refill)
-        for i in self._refill[:n].tolist():
-            rng = self._rngs[i]
-            assert rng is not None, "reset a robot's noise before its first step"
-            self._angles[i] = rng.uniform(0.0, 2.0 * np.pi, NOISE_BLOCK)
-            self._used[i] = 0
-        _noise_kernel(self.age, self.direction, persistence, live, self._angles, self._used)
+        args = (self.age, self.direction, persistence, live, self._angles, self._used,
+                self._refill)
+        n = _noise_kernel(*args)
+        if n:
+            for i in self._refill[:n].tolist():
+                rng = self._rngs[i]
+                assert rng is not None, "reset a robot's noise before its first step"
+                self._angles[i] = rng.uniform(0.0, 2.0 * np.pi, NOISE_BLOCK)
+                self._used[i] = 0
+            _noise_kernel(*args)
 
 
 

@@ -56,11 +56,15 @@ def _arriving(
     live: NDArray[np.bool_],
     rows: NDArray[np.int64],
     taken: NDArray[np.int64],
+    dt: float,
     out: NDArray[np.bool_],
+    time: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled
-    """``out``: the live lanes whose robot has moved since their path's last row."""
+    """``out``: the live lanes whose robot has moved since their path's last row;
+    ``time``: each lane's body clock after its ``taken`` steps of ``dt`` s."""
     for i in range(live.shape[0]):
         out[i] = live[i] and rows[i] == taken[i]
+        time[i] = taken[i] * dt
 
 
 @numba.njit(cache=True)
@@ -133,18 +137,22 @@ class Lanes:
         self._time = np.zeros(b)
         self._done_lanes = np.zeros(b, dtype=np.intp)
         self.ranges = np.full((b, robot.sonar.count), robot.sonar.max_range)
+        """Every lane's latest sonar ``(size, S)``."""
+        self._spare = self.ranges.copy()
+        """What :meth:`step` senses into next (then :attr:`ranges`: two buffers, in turn)."""
         self.out = np.zeros((b, 8))
         self.observers: list[StepObserver | None] = [None] * b
         self.kept: list[DeadEnds | None] = [None] * b
         """What each lane's avoid-past memory keeps from its trial (``None``: nothing)."""
 
     def percept(self, lane: int, ranges: NDArray[np.float64] | None = None) -> Percept:
-        """What lane ``lane``'s robot senses now (``ranges``: its latest sonar)."""
+        """What lane ``lane``'s robot senses now (``ranges``: its latest sonar), copied
+        (the sonar buffers are written again two steps on)."""
         fleet = self.fleet
         return Percept(
             time=float(fleet.steps[lane]) * self.robot.dt,
             pose=fleet.odometry[lane].copy(),
-            ranges=self.ranges[lane] if ranges is None else ranges,
+            ranges=(self.ranges[lane] if ranges is None else ranges).copy(),
             bearings=fleet.bearings,
             max_range=self.robot.sonar.max_range,
             contacts=int(fleet.contacts[lane]),
@@ -216,8 +224,7 @@ class Lanes:
     def _arrive(self) -> None:
         fleet = self.fleet
         arriving = self._arriving_mask
-        _arriving(self.live, self.rows, fleet.steps, arriving)
-        np.multiply(fleet.steps, self.robot.dt, out=self._time)
+        _arriving(self.live, self.rows, fleet.steps, self.robot.dt, arriving, self._time)
         arrive_kernel(
             fleet.odometry,
             self._time,
@@ -284,7 +291,7 @@ class Lanes:
                 raise
             raise LaneError(lane) from err
         fleet.act(out)
-        self.ranges = fleet.ranges()
+        self.ranges, self._spare = fleet.ranges(self._spare), self.ranges
         self._arrive()
         n = _ended(live, self.done, self.steps, self._done_lanes)
         return self._done_lanes[:n].copy()

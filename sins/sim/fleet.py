@@ -45,6 +45,10 @@ WALL_RADIUS = 0.02
 
 _CONTACT_FIELDS = pb.ArbiterFields.BODY_A_ID | pb.ArbiterFields.BODY_B_ID | pb.ArbiterFields.NORMAL
 """What the fleet reads of each contact (made once: combining the flags costs per step)."""
+_VELOCITY, _POSITION = pb.BodyFields.VELOCITY, pb.BodyFields.POSITION
+_NO_CONTACTS = np.zeros(0, dtype=np.intp)
+"""The lanes of no contact, shared by every fleet (empty: nothing writes it; writable, as
+a read-only array would compile the command kernel a second time)."""
 
 ROBOT_GROUP = 1
 """The ``ShapeFilter`` group of every robot: shapes of one group never collide."""
@@ -329,7 +333,7 @@ class Fleet:
     def place(self, lane: int, rng: np.random.Generator) -> None:
         """Put a fresh robot at rest at ``world.start`` in ``lane`` (replacing any robot
         there); ``rng`` is its sonar and odometry noise stream (unused without noise)."""
-        self.clear(lane)
+        self._remove(lane)
         start = self.world.start
         body = pymunk.Body(1.0, float("inf"))
         body.position = (float(start[0]), float(start[1]))
@@ -354,9 +358,14 @@ class Fleet:
 
     def clear(self, lane: int) -> None:
         """Take the robot out of ``lane`` (if any)."""
+        if self._remove(lane):
+            self._reorder()
+
+    def _remove(self, lane: int) -> bool:
+        """:meth:`clear` but for the lanes' order in the space; whether there was a robot."""
         body = self._bodies[lane]
         if body is None:
-            return
+            return False
         for shape in list(body.shapes):
             self._lane_of_shape.pop(shape, None)
         self._lane_of_body.pop(body.id, None)
@@ -365,7 +374,7 @@ class Fleet:
         self._rngs[lane] = None
         self.live[lane] = False
         self._contact_lane = np.where(self._contact_lane == lane, -1, self._contact_lane)
-        self._reorder()
+        return True
 
     def stop(self, lane: int) -> None:
         """Zero ``lane``'s velocity (end of trial, or an emergency)."""
@@ -382,14 +391,16 @@ class Fleet:
         # The batch calls visit every body, the static one included (lane -1).
         self._order = np.array([self._lane_of_body.get(i, -1) for i in ids], dtype=np.intp)
         self._rows = np.zeros((self._order.size, 2))
+        self._setter.set_float_buf(self._rows.reshape(-1))  # pymunk reads the array itself
         self._any = bool(self.live.any())
 
     # ---------------------------------------------------------------- sense, act
 
-    def ranges(self) -> NDArray[np.float64]:
+    def ranges(self, out: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
         """``(size, S)`` sonar clearances from each robot's surface, capped at the
-        sonar's range, noise added per robot (rows of empty lanes: the range)."""
-        return self._clearances(self.caster.cast_many(self.position), 0)
+        sonar's range, noise added per robot (rows of empty lanes: the range); written
+        into ``out`` (a C-contiguous float64 ``(size, S)`` array) when given."""
+        return self._clearances(self.caster.cast_many(self.position, out), 0)
 
     def ranges_of(self, lane: int) -> NDArray[np.float64]:
         """``(S,)``: :meth:`ranges` of one robot (the same numbers, the same noise draws)."""
@@ -430,8 +441,7 @@ class Fleet:
             rows,
         )
         if self._any:
-            self._setter.set_float_buf(rows.reshape(-1))
-            pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, self._setter)
+            pb.set_space_bodies(self.space, _VELOCITY, self._setter)
         self.space.step(cfg.dt)
         self._read_back()
 
@@ -441,7 +451,7 @@ class Fleet:
         if not self._any:
             return
         buf.clear()
-        pb.get_space_bodies(self.space, pb.BodyFields.POSITION, buf)
+        pb.get_space_bodies(self.space, _POSITION, buf)
         got = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 2)
         _moved_kernel(got, order, self.position, self.live, self.path_length, self.steps, moved)
         noise = self.config.odometry_noise
@@ -456,7 +466,7 @@ class Fleet:
         pb.get_space_arbiters(self.space, _CONTACT_FIELDS, buf)
         normals = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 2)
         if normals.shape[0] == 0:
-            self._contact_lane = np.zeros(0, dtype=np.intp)
+            self._contact_lane = _NO_CONTACTS
             return
         ids = np.frombuffer(buf.int_buf(), dtype=np.uintp).reshape(-1, 2)
         lanes = np.full(ids.shape[0], -1, dtype=np.intp)
