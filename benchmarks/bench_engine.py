@@ -73,12 +73,13 @@ def config_of(kind: str) -> SinsConfig:
     return config
 
 
-def baseline_tree(root: Path) -> Path | None:
-    """The :data:`BASELINE` commit's files under ``root`` (``None`` without git history)."""
-    tree = root / "baseline"
+def baseline_tree(root: Path, commit: str = BASELINE) -> Path | None:
+    """The files of ``commit`` (:data:`BASELINE`) under ``root`` (``None`` without git
+    history)."""
+    tree = root / commit
     tree.mkdir()
     archive = subprocess.run(
-        ["git", "-C", str(ROOT), "archive", BASELINE], capture_output=True, check=False
+        ["git", "-C", str(ROOT), "archive", commit], capture_output=True, check=False
     )
     if archive.returncode != 0:
         return None
@@ -308,13 +309,52 @@ def profile_section(learners: int = 64) -> str:
 
 TRIP = 750
 """Steps of one drifting trial in :func:`past_section` (75 s, 30 m)."""
-VECTOR_TARGET = 20_000
-"""Env steps per CPU second of the vector env at N = 64 (issue 18)."""
+VECTOR_TARGET = 50_000
+"""Env steps per CPU second of the vector env at N = 64 (issue 28; issue 18's was 20,000)."""
+VECTOR_BASELINE = "297baad"
+"""The last commit before issue 28 batched the vector env's intervals: its vector env is
+"before" in :func:`vector_section`."""
+
+_VECTOR = """
+import sys, time
+import gymnasium, numpy as np
+import sins.gym
+from sins.agent.params import normalise
+from sins.config import SinsConfig
+world, n_envs, steps = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+config = SinsConfig()
+action = normalise(config.params.to_params().as_array(), config.ranges.as_array())
+venv = gymnasium.make_vec(sins.gym.ENV_ID, num_envs=n_envs,
+                          vectorization_mode="vector_entry_point", world=world, config=config)
+venv.reset(seed=0)
+actions = np.tile(action, (n_envs, 1))
+venv.step(actions)
+cpu = time.process_time()
+for _ in range(steps):
+    venv.step(actions)
+print(steps * n_envs / (time.process_time() - cpu))
+"""
+"""The vector env's loop of :func:`vector_section` as a script, for a commit's own tree."""
+
+
+def vector_before(tree: Path, n_envs: int, steps: int) -> float:
+    """Env steps per CPU second of the vector env of :data:`VECTOR_BASELINE` (``tree``), in
+    a subprocess importing that tree's package."""
+    out = subprocess.run(
+        [sys.executable, "-c", _VECTOR, str(WORLD), str(n_envs), str(steps)],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=tree,
+        env={"PYTHONPATH": str(tree), "PATH": "/usr/bin:/bin", "OPENBLAS_NUM_THREADS": "1"},
+    )
+    return float(out.stdout.strip().splitlines()[-1])
 
 
 def vector_section(steps: int = 300) -> str:
     """Env steps per CPU second: the single env in a loop, and the vector env at N = 1, 8,
-    64 (fixed gains every interval, ``worlds/clutter15.yaml``)."""
+    64 (fixed gains every interval, ``worlds/clutter15.yaml``); at N = 64 also the vector
+    env of :data:`VECTOR_BASELINE`, interleaved in the same rounds."""
     import gymnasium
     import numpy as np
 
@@ -324,46 +364,67 @@ def vector_section(steps: int = 300) -> str:
     config = SinsConfig()
     action = normalise(config.params.to_params().as_array(), config.ranges.as_array())
     rates: dict[str, list[float]] = {}
-    for _ in range(ROUNDS):
-        env = gymnasium.make(sins.gym.ENV_ID, world=WORLD, config=config)
-        env.reset(seed=0)
-        cpu, n = time.process_time(), 0
-        for _ in range(steps):
-            _, _, terminated, truncated, _ = env.step(action)
-            n += 1
-            if terminated or truncated:
-                env.reset()
-        rates.setdefault("single env", []).append(n / (time.process_time() - cpu))
-        for n_envs in (1, 8, 64):
-            venv = gymnasium.make_vec(
-                sins.gym.ENV_ID, num_envs=n_envs, vectorization_mode="vector_entry_point",
-                world=WORLD, config=config,
-            )
-            venv.reset(seed=0)
-            actions = np.tile(action, (n_envs, 1))
-            venv.step(actions)  # compiled kernels loaded
-            cpu = time.process_time()
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = baseline_tree(Path(tmp), VECTOR_BASELINE)
+        if tree is not None:
+            vector_before(tree, 64, 10)  # its kernels compiled into its tree's cache
+        for _ in range(ROUNDS):
+            env = gymnasium.make(sins.gym.ENV_ID, world=WORLD, config=config)
+            env.reset(seed=0)
+            cpu, n = time.process_time(), 0
             for _ in range(steps):
-                venv.step(actions)
-            rates.setdefault(f"vector, N = {n_envs}", []).append(
-                steps * n_envs / (time.process_time() - cpu)
-            )
-            venv.close()
+                _, _, terminated, truncated, _ = env.step(action)
+                n += 1
+                if terminated or truncated:
+                    env.reset()
+            rates.setdefault("single env", []).append(n / (time.process_time() - cpu))
+            if tree is not None:
+                rates.setdefault(f"vector, N = 64, before (`{VECTOR_BASELINE}`)", []).append(
+                    vector_before(tree, 64, steps)
+                )
+            for n_envs in (1, 8, 64):
+                venv = gymnasium.make_vec(
+                    sins.gym.ENV_ID, num_envs=n_envs, vectorization_mode="vector_entry_point",
+                    world=WORLD, config=config,
+                )
+                venv.reset(seed=0)
+                actions = np.tile(action, (n_envs, 1))
+                venv.step(actions)  # compiled kernels loaded
+                cpu = time.process_time()
+                for _ in range(steps):
+                    venv.step(actions)
+                rates.setdefault(f"vector, N = {n_envs}", []).append(
+                    steps * n_envs / (time.process_time() - cpu)
+                )
+                venv.close()
     base = statistics.median(rates["single env"])
     lines = [
         "## The vector Gym env",
         "",
         f"Env steps (control intervals) per CPU second, medians of {ROUNDS} runs of {steps} "
         "steps, fixed gains, `worlds/clutter15.yaml`: `gymnasium.make` in a loop against "
-        '`gymnasium.make_vec(..., vectorization_mode="vector_entry_point")`.',
+        '`gymnasium.make_vec(..., vectorization_mode="vector_entry_point")`; *before*: the '
+        f"vector env of commit `{VECTOR_BASELINE}` (before its intervals were batched, issue "
+        "28), from `git archive`, in a subprocess in the same rounds.",
         "",
         "| env | env steps / CPU s | × single | target |",
         "|---|---|---|---|",
     ]
     for name, values in rates.items():
         rate = statistics.median(values)
-        target = f"≥ {VECTOR_TARGET:,}" if name.endswith("64") else ""
+        target = f"≥ {VECTOR_TARGET:,}" if name == "vector, N = 64" else ""
         lines.append(f"| {name} | {rate:,.0f} | {rate / base:.1f}× | {target} |")
+    before_name = f"vector, N = 64, before (`{VECTOR_BASELINE}`)"
+    if before_name in rates:
+        ratios = sorted(
+            now / then
+            for now, then in zip(rates["vector, N = 64"], rates[before_name], strict=True)
+        )
+        lines += [
+            "",
+            f"N = 64 against before: **{statistics.median(ratios):.2f}×** (the median of the "
+            f"rounds' own ratios, {ratios[0]:.2f}–{ratios[-1]:.2f}×).",
+        ]
     return "\n".join(lines) + "\n"
 
 
