@@ -247,6 +247,48 @@ def memory_section() -> str:
     )
 
 
+class StageTimer:
+    """Seconds of ``clock`` (this thread's CPU time by default) spent in methods wrapped by
+    :meth:`time`, by label."""
+
+    def __init__(self, clock: Callable[[], float] = time.thread_time) -> None:
+        self.clock = clock
+        self.spent: dict[str, float] = {}
+        self._undo: list[Callable[[], None]] = []
+
+    def time(self, owner: Any, name: str, label: str) -> None:
+        """Time ``owner.name`` under ``label`` (until :meth:`restore`); rows come in the
+        order their labels were first given."""
+        original, spent, clock = getattr(owner, name), self.spent, self.clock
+        spent.setdefault(label, 0.0)
+
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            t0 = clock()
+            try:
+                return original(*args, **kwargs)
+            finally:
+                spent[label] += clock() - t0
+
+        setattr(owner, name, wrapper)
+        self._undo.append(lambda: setattr(owner, name, original))
+
+    def restore(self) -> None:
+        """Unwrap every timed method."""
+        for undo in self._undo:
+            undo()
+        self._undo.clear()
+
+    def rows(self, total: float, per: float, rest: str) -> list[str]:
+        """Table rows ``| label | µs per unit | share |`` (``per`` units in ``total`` s), the
+        untimed remainder as ``rest``, and the total."""
+        lines = []
+        remainder = total - sum(self.spent.values())
+        for label, seconds in [*self.spent.items(), (rest, remainder)]:
+            lines.append(f"| {label} | {seconds / per * 1e6:.2f} | {seconds / total:.0%} |")
+        lines.append(f"| **total** | **{total / per * 1e6:.2f}** | |")
+        return lines
+
+
 def profile_section(learners: int = 64) -> str:
     """Where a lockstep step of SINS learners goes: each stage timed in place."""
     import sins.engine.lanes as lanes_module
@@ -256,41 +298,23 @@ def profile_section(learners: int = 64) -> str:
     from sins.cbr.learner import SinsLearner
     from sins.sim.fleet import Fleet
 
-    spent: dict[str, float] = {}
-    clock = time.thread_time
-
-    def timed(owner: Any, name: str, label: str) -> Callable[[], None]:
-        original = getattr(owner, name)
-
-        def wrapper(*args: Any, **kwargs: Any) -> Any:
-            t0 = clock()
-            try:
-                return original(*args, **kwargs)
-            finally:
-                spent[label] = spent.get(label, 0.0) + clock() - t0
-
-        setattr(owner, name, wrapper)
-        return lambda: setattr(owner, name, original)
-
     world, config = load_world(WORLD), SinsConfig()
     run_lockstep([LearnerJob(world, config, make_learner(config), 1, 99)])
     jobs = [LearnerJob(world, config, make_learner(config), TRIALS, s) for s in range(learners)]
-    undo = [
-        timed(Fleet, "ranges", "sonar (one ray-cast call)"),
-        timed(Fleet, "act", "physics: slew, contacts, pymunk step, odometry"),
-        timed(lanes_module, "schemas", "motor schemas (one kernel call)"),
-        timed(NoiseDirections, "advance", "noise persistence"),
-        timed(PastMemory, "advance", "avoid-past memory (one kernel call)"),
-        timed(PerceptionBatch, "add", "perception (one kernel call)"),
-        timed(SinsLearner, "end_interval", "CBR cycles (retrieval, learning), per learner"),
-    ]
+    timer = StageTimer()
+    timer.time(Fleet, "ranges", "sonar (one ray-cast call)")
+    timer.time(Fleet, "act", "physics: slew, contacts, pymunk step, odometry")
+    timer.time(lanes_module, "schemas", "motor schemas (one kernel call)")
+    timer.time(NoiseDirections, "advance", "noise persistence")
+    timer.time(PastMemory, "advance", "avoid-past memory (one kernel call)")
+    timer.time(PerceptionBatch, "add", "perception (one kernel call)")
+    timer.time(SinsLearner, "end_interval", "CBR cycles (retrieval, learning), per learner")
     try:
-        t0 = clock()
+        t0 = timer.clock()
         records = run_lockstep(jobs)
-        total = clock() - t0
+        total = timer.clock() - t0
     finally:
-        for u in undo:
-            u()
+        timer.restore()
     steps = sum(r.result.steps for rs in records for r in rs)
     lines = [
         f"## Where a lockstep step goes ({learners} SINS learners)",
@@ -299,11 +323,8 @@ def profile_section(learners: int = 64) -> str:
         "",
         "| stage | µs / robot-step | share |",
         "|---|---|---|",
+        *timer.rows(total, steps, "the loop's own bookkeeping (numpy, Python)"),
     ]
-    rest = total - sum(spent.values())
-    for label, seconds in [*spent.items(), ("the loop's own bookkeeping (numpy, Python)", rest)]:
-        lines.append(f"| {label} | {seconds / steps * 1e6:.2f} | {seconds / total:.0%} |")
-    lines.append(f"| **total** | **{total / steps * 1e6:.2f}** | |")
     return "\n".join(lines) + "\n"
 
 
@@ -428,6 +449,65 @@ def vector_section(steps: int = 300) -> str:
     return "\n".join(lines) + "\n"
 
 
+def vector_profile_section(n_envs: int = 64, steps: int = 300) -> str:
+    """Where a step of the vector env goes at ``n_envs`` envs (the loop of
+    :func:`vector_section`): each stage timed in place, in env steps."""
+    import gymnasium
+    import numpy as np
+
+    import sins.engine.lanes as lanes_module
+    import sins.gym
+    from sins.agent.avoid_past import PastMemory
+    from sins.agent.intervals import IntervalBook
+    from sins.agent.navigator import NoiseDirections
+    from sins.agent.params import normalise
+    from sins.engine.lanes import Lanes
+    from sins.gym.vector import NavigationVectorEnv
+    from sins.sim.fleet import Fleet
+
+    config = SinsConfig()
+    action = normalise(config.params.to_params().as_array(), config.ranges.as_array())
+    venv = gymnasium.make_vec(
+        sins.gym.ENV_ID, num_envs=n_envs, vectorization_mode="vector_entry_point",
+        world=WORLD, config=config,
+    )
+    venv.reset(seed=0)
+    actions = np.tile(action, (n_envs, 1))
+    venv.step(actions)  # compiled kernels loaded
+    timer = StageTimer(time.perf_counter)  # a CPU clock costs as much as a small stage here
+    timer.time(NoiseDirections, "advance", "noise persistence")
+    timer.time(PastMemory, "advance", "avoid-past memory (one kernel call)")
+    timer.time(lanes_module, "schemas", "motor schemas (one kernel call)")
+    timer.time(Fleet, "act", "physics: slew, contacts, pymunk step, odometry")
+    timer.time(Fleet, "ranges", "sonar (one ray-cast call)")
+    timer.time(IntervalBook, "step", "the intervals' count and perception (one kernel call)")
+    timer.time(NavigationVectorEnv, "_end_intervals", "the intervals' ends: ρ, inputs, infos")
+    timer.time(Lanes, "finish", "episode ends and autoresets (per env)")
+    timer.time(NavigationVectorEnv, "_begin", "episode ends and autoresets (per env)")
+    try:
+        t0 = timer.clock()
+        for _ in range(steps):
+            venv.step(actions)
+        total = timer.clock() - t0
+    finally:
+        timer.restore()
+        venv.close()
+    lines = [
+        f"## Where a vector env step goes (N = {n_envs})",
+        "",
+        f"µs per env step (control interval) of each stage over {steps} steps of the loop "
+        "above, timed in place by the wall clock (`time.perf_counter`: on this machine a CPU "
+        "clock costs 1.7 µs a call, as much as a small stage; a busy machine stretches every "
+        "stage alike): the first five are parts of the ten body steps "
+        "(`sins.engine.lanes.Lanes.step`) an env step takes.",
+        "",
+        "| stage | µs / env step | share |",
+        "|---|---|---|",
+        *timer.rows(total, steps * n_envs, "the loops' own Python and numpy"),
+    ]
+    return "\n".join(lines) + "\n"
+
+
 def past_section(robots: int = 64, steps: int = 3000) -> str:
     """The avoid-past kernel alone (``sins.agent.avoid_past.PastMemory.advance``): CPU µs per
     robot-step for ``robots`` robots over ``steps`` steps of two seeded synthetic paths:
@@ -485,6 +565,7 @@ def run() -> str:
             profile_section(),
             past_section(),
             vector_section(),
+            vector_profile_section(),
             memory_section(),
             study1_section(),
         ]
