@@ -73,12 +73,13 @@ def config_of(kind: str) -> SinsConfig:
     return config
 
 
-def baseline_tree(root: Path) -> Path | None:
-    """The :data:`BASELINE` commit's files under ``root`` (``None`` without git history)."""
-    tree = root / "baseline"
+def baseline_tree(root: Path, commit: str = BASELINE) -> Path | None:
+    """The files of ``commit`` (:data:`BASELINE`) under ``root`` (``None`` without git
+    history)."""
+    tree = root / commit
     tree.mkdir()
     archive = subprocess.run(
-        ["git", "-C", str(ROOT), "archive", BASELINE], capture_output=True, check=False
+        ["git", "-C", str(ROOT), "archive", commit], capture_output=True, check=False
     )
     if archive.returncode != 0:
         return None
@@ -246,6 +247,48 @@ def memory_section() -> str:
     )
 
 
+class StageTimer:
+    """Seconds of ``clock`` (this thread's CPU time by default) spent in methods wrapped by
+    :meth:`time`, by label."""
+
+    def __init__(self, clock: Callable[[], float] = time.thread_time) -> None:
+        self.clock = clock
+        self.spent: dict[str, float] = {}
+        self._undo: list[Callable[[], None]] = []
+
+    def time(self, owner: Any, name: str, label: str) -> None:
+        """Time ``owner.name`` under ``label`` (until :meth:`restore`); rows come in the
+        order their labels were first given."""
+        original, spent, clock = getattr(owner, name), self.spent, self.clock
+        spent.setdefault(label, 0.0)
+
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            t0 = clock()
+            try:
+                return original(*args, **kwargs)
+            finally:
+                spent[label] += clock() - t0
+
+        setattr(owner, name, wrapper)
+        self._undo.append(lambda: setattr(owner, name, original))
+
+    def restore(self) -> None:
+        """Unwrap every timed method."""
+        for undo in self._undo:
+            undo()
+        self._undo.clear()
+
+    def rows(self, total: float, per: float, rest: str) -> list[str]:
+        """Table rows ``| label | µs per unit | share |`` (``per`` units in ``total`` s), the
+        untimed remainder as ``rest``, and the total."""
+        lines = []
+        remainder = total - sum(self.spent.values())
+        for label, seconds in [*self.spent.items(), (rest, remainder)]:
+            lines.append(f"| {label} | {seconds / per * 1e6:.2f} | {seconds / total:.0%} |")
+        lines.append(f"| **total** | **{total / per * 1e6:.2f}** | |")
+        return lines
+
+
 def profile_section(learners: int = 64) -> str:
     """Where a lockstep step of SINS learners goes: each stage timed in place."""
     import sins.engine.lanes as lanes_module
@@ -255,41 +298,23 @@ def profile_section(learners: int = 64) -> str:
     from sins.cbr.learner import SinsLearner
     from sins.sim.fleet import Fleet
 
-    spent: dict[str, float] = {}
-    clock = time.thread_time
-
-    def timed(owner: Any, name: str, label: str) -> Callable[[], None]:
-        original = getattr(owner, name)
-
-        def wrapper(*args: Any, **kwargs: Any) -> Any:
-            t0 = clock()
-            try:
-                return original(*args, **kwargs)
-            finally:
-                spent[label] = spent.get(label, 0.0) + clock() - t0
-
-        setattr(owner, name, wrapper)
-        return lambda: setattr(owner, name, original)
-
     world, config = load_world(WORLD), SinsConfig()
     run_lockstep([LearnerJob(world, config, make_learner(config), 1, 99)])
     jobs = [LearnerJob(world, config, make_learner(config), TRIALS, s) for s in range(learners)]
-    undo = [
-        timed(Fleet, "ranges", "sonar (one ray-cast call)"),
-        timed(Fleet, "act", "physics: slew, contacts, pymunk step, odometry"),
-        timed(lanes_module, "schemas", "motor schemas (one kernel call)"),
-        timed(NoiseDirections, "advance", "noise persistence"),
-        timed(PastMemory, "advance", "avoid-past memory (one kernel call)"),
-        timed(PerceptionBatch, "add", "perception (one kernel call)"),
-        timed(SinsLearner, "end_interval", "CBR cycles (retrieval, learning), per learner"),
-    ]
+    timer = StageTimer()
+    timer.time(Fleet, "ranges", "sonar (one ray-cast call)")
+    timer.time(Fleet, "act", "physics: slew, contacts, pymunk step, odometry")
+    timer.time(lanes_module, "schemas", "motor schemas (one kernel call)")
+    timer.time(NoiseDirections, "advance", "noise persistence")
+    timer.time(PastMemory, "advance", "avoid-past memory (one kernel call)")
+    timer.time(PerceptionBatch, "add", "perception (one kernel call)")
+    timer.time(SinsLearner, "end_interval", "CBR cycles (retrieval, learning), per learner")
     try:
-        t0 = clock()
+        t0 = timer.clock()
         records = run_lockstep(jobs)
-        total = clock() - t0
+        total = timer.clock() - t0
     finally:
-        for u in undo:
-            u()
+        timer.restore()
     steps = sum(r.result.steps for rs in records for r in rs)
     lines = [
         f"## Where a lockstep step goes ({learners} SINS learners)",
@@ -298,23 +323,59 @@ def profile_section(learners: int = 64) -> str:
         "",
         "| stage | µs / robot-step | share |",
         "|---|---|---|",
+        *timer.rows(total, steps, "the loop's own bookkeeping (numpy, Python)"),
     ]
-    rest = total - sum(spent.values())
-    for label, seconds in [*spent.items(), ("the loop's own bookkeeping (numpy, Python)", rest)]:
-        lines.append(f"| {label} | {seconds / steps * 1e6:.2f} | {seconds / total:.0%} |")
-    lines.append(f"| **total** | **{total / steps * 1e6:.2f}** | |")
     return "\n".join(lines) + "\n"
 
 
 TRIP = 750
 """Steps of one drifting trial in :func:`past_section` (75 s, 30 m)."""
-VECTOR_TARGET = 20_000
-"""Env steps per CPU second of the vector env at N = 64 (issue 18)."""
+VECTOR_TARGET = 50_000
+"""Env steps per CPU second of the vector env at N = 64 (issue 28; issue 18's was 20,000)."""
+VECTOR_BASELINE = "297baad"
+"""The last commit before issue 28 batched the vector env's intervals: its vector env is
+"before" in :func:`vector_section`."""
+
+_VECTOR = """
+import sys, time
+import gymnasium, numpy as np
+import sins.gym
+from sins.agent.params import normalise
+from sins.config import SinsConfig
+world, n_envs, steps = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+config = SinsConfig()
+action = normalise(config.params.to_params().as_array(), config.ranges.as_array())
+venv = gymnasium.make_vec(sins.gym.ENV_ID, num_envs=n_envs,
+                          vectorization_mode="vector_entry_point", world=world, config=config)
+venv.reset(seed=0)
+actions = np.tile(action, (n_envs, 1))
+venv.step(actions)
+cpu = time.process_time()
+for _ in range(steps):
+    venv.step(actions)
+print(steps * n_envs / (time.process_time() - cpu))
+"""
+"""The vector env's loop of :func:`vector_section` as a script, for a commit's own tree."""
+
+
+def vector_before(tree: Path, n_envs: int, steps: int) -> float:
+    """Env steps per CPU second of the vector env of :data:`VECTOR_BASELINE` (``tree``), in
+    a subprocess importing that tree's package."""
+    out = subprocess.run(
+        [sys.executable, "-c", _VECTOR, str(WORLD), str(n_envs), str(steps)],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=tree,
+        env={"PYTHONPATH": str(tree), "PATH": "/usr/bin:/bin", "OPENBLAS_NUM_THREADS": "1"},
+    )
+    return float(out.stdout.strip().splitlines()[-1])
 
 
 def vector_section(steps: int = 300) -> str:
     """Env steps per CPU second: the single env in a loop, and the vector env at N = 1, 8,
-    64 (fixed gains every interval, ``worlds/clutter15.yaml``)."""
+    64 (fixed gains every interval, ``worlds/clutter15.yaml``); at N = 64 also the vector
+    env of :data:`VECTOR_BASELINE`, interleaved in the same rounds."""
     import gymnasium
     import numpy as np
 
@@ -324,46 +385,126 @@ def vector_section(steps: int = 300) -> str:
     config = SinsConfig()
     action = normalise(config.params.to_params().as_array(), config.ranges.as_array())
     rates: dict[str, list[float]] = {}
-    for _ in range(ROUNDS):
-        env = gymnasium.make(sins.gym.ENV_ID, world=WORLD, config=config)
-        env.reset(seed=0)
-        cpu, n = time.process_time(), 0
-        for _ in range(steps):
-            _, _, terminated, truncated, _ = env.step(action)
-            n += 1
-            if terminated or truncated:
-                env.reset()
-        rates.setdefault("single env", []).append(n / (time.process_time() - cpu))
-        for n_envs in (1, 8, 64):
-            venv = gymnasium.make_vec(
-                sins.gym.ENV_ID, num_envs=n_envs, vectorization_mode="vector_entry_point",
-                world=WORLD, config=config,
-            )
-            venv.reset(seed=0)
-            actions = np.tile(action, (n_envs, 1))
-            venv.step(actions)  # compiled kernels loaded
-            cpu = time.process_time()
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = baseline_tree(Path(tmp), VECTOR_BASELINE)
+        if tree is not None:
+            vector_before(tree, 64, 10)  # its kernels compiled into its tree's cache
+        for _ in range(ROUNDS):
+            env = gymnasium.make(sins.gym.ENV_ID, world=WORLD, config=config)
+            env.reset(seed=0)
+            cpu, n = time.process_time(), 0
             for _ in range(steps):
-                venv.step(actions)
-            rates.setdefault(f"vector, N = {n_envs}", []).append(
-                steps * n_envs / (time.process_time() - cpu)
-            )
-            venv.close()
+                _, _, terminated, truncated, _ = env.step(action)
+                n += 1
+                if terminated or truncated:
+                    env.reset()
+            rates.setdefault("single env", []).append(n / (time.process_time() - cpu))
+            if tree is not None:
+                rates.setdefault(f"vector, N = 64, before (`{VECTOR_BASELINE}`)", []).append(
+                    vector_before(tree, 64, steps)
+                )
+            for n_envs in (1, 8, 64):
+                venv = gymnasium.make_vec(
+                    sins.gym.ENV_ID, num_envs=n_envs, vectorization_mode="vector_entry_point",
+                    world=WORLD, config=config,
+                )
+                venv.reset(seed=0)
+                actions = np.tile(action, (n_envs, 1))
+                venv.step(actions)  # compiled kernels loaded
+                cpu = time.process_time()
+                for _ in range(steps):
+                    venv.step(actions)
+                rates.setdefault(f"vector, N = {n_envs}", []).append(
+                    steps * n_envs / (time.process_time() - cpu)
+                )
+                venv.close()
     base = statistics.median(rates["single env"])
     lines = [
         "## The vector Gym env",
         "",
         f"Env steps (control intervals) per CPU second, medians of {ROUNDS} runs of {steps} "
         "steps, fixed gains, `worlds/clutter15.yaml`: `gymnasium.make` in a loop against "
-        '`gymnasium.make_vec(..., vectorization_mode="vector_entry_point")`.',
+        '`gymnasium.make_vec(..., vectorization_mode="vector_entry_point")`; *before*: the '
+        f"vector env of commit `{VECTOR_BASELINE}` (before its intervals were batched, issue "
+        "28), from `git archive`, in a subprocess in the same rounds.",
         "",
         "| env | env steps / CPU s | × single | target |",
         "|---|---|---|---|",
     ]
     for name, values in rates.items():
         rate = statistics.median(values)
-        target = f"≥ {VECTOR_TARGET:,}" if name.endswith("64") else ""
+        target = f"≥ {VECTOR_TARGET:,}" if name == "vector, N = 64" else ""
         lines.append(f"| {name} | {rate:,.0f} | {rate / base:.1f}× | {target} |")
+    before_name = f"vector, N = 64, before (`{VECTOR_BASELINE}`)"
+    if before_name in rates:
+        ratios = sorted(
+            now / then
+            for now, then in zip(rates["vector, N = 64"], rates[before_name], strict=True)
+        )
+        lines += [
+            "",
+            f"N = 64 against before: **{statistics.median(ratios):.2f}×** (the median of the "
+            f"rounds' own ratios, {ratios[0]:.2f}–{ratios[-1]:.2f}×).",
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def vector_profile_section(n_envs: int = 64, steps: int = 300) -> str:
+    """Where a step of the vector env goes at ``n_envs`` envs (the loop of
+    :func:`vector_section`): each stage timed in place, in env steps."""
+    import gymnasium
+    import numpy as np
+
+    import sins.engine.lanes as lanes_module
+    import sins.gym
+    from sins.agent.avoid_past import PastMemory
+    from sins.agent.intervals import IntervalBook
+    from sins.agent.navigator import NoiseDirections
+    from sins.agent.params import normalise
+    from sins.engine.lanes import Lanes
+    from sins.gym.vector import NavigationVectorEnv
+    from sins.sim.fleet import Fleet
+
+    config = SinsConfig()
+    action = normalise(config.params.to_params().as_array(), config.ranges.as_array())
+    venv = gymnasium.make_vec(
+        sins.gym.ENV_ID, num_envs=n_envs, vectorization_mode="vector_entry_point",
+        world=WORLD, config=config,
+    )
+    venv.reset(seed=0)
+    actions = np.tile(action, (n_envs, 1))
+    venv.step(actions)  # compiled kernels loaded
+    timer = StageTimer(time.perf_counter)  # a CPU clock costs as much as a small stage here
+    timer.time(NoiseDirections, "advance", "noise persistence")
+    timer.time(PastMemory, "advance", "avoid-past memory (one kernel call)")
+    timer.time(lanes_module, "schemas", "motor schemas (one kernel call)")
+    timer.time(Fleet, "act", "physics: slew, contacts, pymunk step, odometry")
+    timer.time(Fleet, "ranges", "sonar (one ray-cast call)")
+    timer.time(IntervalBook, "step", "the intervals' count and perception (one kernel call)")
+    timer.time(NavigationVectorEnv, "_end_intervals", "the intervals' ends: ρ, inputs, infos")
+    timer.time(Lanes, "finish", "episode ends and autoresets (per env)")
+    timer.time(NavigationVectorEnv, "_begin", "episode ends and autoresets (per env)")
+    try:
+        t0 = timer.clock()
+        for _ in range(steps):
+            venv.step(actions)
+        total = timer.clock() - t0
+    finally:
+        timer.restore()
+        venv.close()
+    lines = [
+        f"## Where a vector env step goes (N = {n_envs})",
+        "",
+        f"µs per env step (control interval) of each stage over {steps} steps of the loop "
+        "above, timed in place by the wall clock (`time.perf_counter`: on this machine a CPU "
+        "clock costs 1.7 µs a call, as much as a small stage; a busy machine stretches every "
+        "stage alike): the first five are parts of the ten body steps "
+        "(`sins.engine.lanes.Lanes.step`) an env step takes.",
+        "",
+        "| stage | µs / env step | share |",
+        "|---|---|---|",
+        *timer.rows(total, steps * n_envs, "the loops' own Python and numpy"),
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -424,6 +565,7 @@ def run() -> str:
             profile_section(),
             past_section(),
             vector_section(),
+            vector_profile_section(),
             memory_section(),
             study1_section(),
         ]
