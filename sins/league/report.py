@@ -118,7 +118,9 @@ def report_markdown(suite: Suite, table: pd.DataFrame, figures: list[Path]) -> s
         "policy found offline (a `policy` arm) that the arm's late median closes (1: the "
         "policy's time; 0: the start's), shown where there is a gap to share — the "
         "policy's late trials faster than the start's by the Mann–Whitney test at "
-        f"{ALPHA} — and blank otherwise.",
+        f"{ALPHA} — and blank otherwise. The policy keeps no memory between trials: an "
+        "arm that does (SINS and Learning Momentum keep the dead ends of their trials) "
+        "can pass it, a share above 1.",
         "",
     ]
     for figure in figures:
