@@ -48,3 +48,10 @@ class LearnerSettings(Frozen):
     subclass declares ``kind: Literal["its-name"] = "its-name"`` and its own keys."""
 
     kind: str
+
+    def identity(self) -> dict[str, Any]:
+        """The settings as the data a configuration's identity (its digest, a sweep
+        cell's seeds) is computed from: every field. A learner whose setting names a file
+        gives the file's content instead of its name (the learners depend on what it
+        holds, not on where it lies)."""
+        return self.model_dump(mode="json")

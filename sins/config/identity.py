@@ -25,8 +25,10 @@ def canonical_json(data: Any) -> str:
 
 def identity_dump(config: SinsConfig) -> dict[str, Any]:
     """``config`` as the JSON data its identity is computed from (config digests, sweep
-    cell and grid identities): every field."""
+    cell and grid identities): every field, the learner's as its settings' ``identity()``
+    gives them (a file a setting names by its content)."""
     data: dict[str, Any] = config.model_dump(mode="json")
+    data["learner"] = config.learner.identity()
     return data
 
 
