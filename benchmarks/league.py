@@ -44,7 +44,7 @@ def main() -> None:
     shutil.rmtree(quick_out, ignore_errors=True)
     load = os.getloadavg()[0]
     quick = _compare(quick_out, "--quick")
-    fresh = not (args.league / "league.csv").exists() and not (args.league / "runs").exists()
+    fresh = not args.league.exists()
     full = _compare(args.league)
     for name, copy in (("learning_curves.png", "league-curves.png"),
                        ("league.png", "league-chart.png")):
