@@ -20,6 +20,7 @@ from sins.agent.contract import IntervalSpec
 from sins.agent.params import SchemaParams
 from sins.agent.perception import Perceiver
 from sins.config import SinsConfig
+from sins.learners.fixed import FixedGains
 from sins.policy.file import PolicyFile, check_ranges, load_policy
 from sins.policy.settings import PolicySettings, TunedSettings
 
@@ -88,42 +89,17 @@ class PolicyLearner:
         return None
 
 
-class TunedGains:
+class TunedGains(FixedGains):
     """Fixed gains found offline (``learner: {kind: tuned, policy: FILE}``, a file
-    ``sins policy train --kind fixed`` wrote): σ(b) every step of every trial; the learner
-    never decides within a trial."""
+    ``sins policy train --kind fixed`` wrote): :class:`~sins.learners.fixed.FixedGains`
+    at σ(b) instead of ``config.params`` — every step of every trial, nothing learnt,
+    no dead ends kept."""
 
     kind = "tuned"
-    experience = 0
-    intervals: IntervalSpec | None = None
 
     def __init__(self, config: SinsConfig | None = None) -> None:
-        from sins.learners import with_learner
-
-        self.config = with_learner(config if config is not None else SinsConfig(), self.kind)
+        super().__init__(config)
         self.policy = _policy_for(self.config, "fixed")
         """The file's gains (``None``: no file, the gains are ``config.params``)."""
-        self.params = (
-            self.config.params.to_params()
-            if self.policy is None
-            else _params(self.policy.gains(np.zeros(self.policy.weights.shape[1])))
-        )
-        """The gains of every step."""
-
-    def begin_trial(
-        self, goal: NDArray[np.float64], start: Percept, v_max: float, rng: np.random.Generator
-    ) -> SchemaParams:
-        """The gains of every step of the trial: :attr:`params`."""
-        return self.params
-
-    def end_interval(self, interval: Perceiver, percept: Percept) -> SchemaParams:
-        """Never called (no :attr:`intervals`)."""
-        return self.params
-
-    def end_trial(self, reached: bool) -> None:
-        """Nothing is learnt."""
-        return None
-
-    def dead_ends(self, place: str) -> DeadEnds | None:
-        """``None``: tuned gains keep nothing, not even the dead ends."""
-        return None
+        if self.policy is not None:
+            self.params = _params(self.policy.gains(np.zeros(self.policy.weights.shape[1])))
