@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out/learn
 
-.PHONY: demo test lint typecheck unit bench bench-sweep-batch bench-commands bench-learning bench-tuners bench-league bench-variants bench-sweep bench-traps bench-policy reproduce clean
+.PHONY: demo test lint typecheck unit bench bench-sweep-batch bench-commands bench-learning bench-tuners bench-league bench-variants bench-cases bench-noise bench-sweep bench-traps bench-policy reproduce clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -62,6 +62,12 @@ bench-league: $(STAMP)
 
 bench-variants: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks.variants --out benchmarks/variants.md
+
+bench-cases: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python -m benchmarks.cases --out benchmarks/cases.md
+
+bench-noise: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python -m benchmarks.noise --out benchmarks/noise.md
 
 bench-sweep: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks.run --only bench_sweep --out benchmarks/sweep.md

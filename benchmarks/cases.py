@@ -1,0 +1,445 @@
+"""Why SINS' cases learn little (issue 29's first questions), answered with traces and
+numbers on the development worlds of :mod:`benchmarks.learnlab` (``dev``: 15 % clutter,
+seeds 201–204), never on the worlds the learner is judged on.
+
+1. **Where the learning goes.** The default learner, traced (``CycleRecord`` per control
+   interval): how many intervals are judged good (and so only reinforce), how many
+   explore, how far an exploration moves the gains, how the use concentrates on a few
+   cases, and the goal gain in use at the first trial and at trials 26–30.
+2. **Does ρ rank gain settings as trial times do?** A grid of fixed gains (the learner
+   traced with an empty, frozen library: it judges every interval and changes nothing):
+   each setting's mean ρ per interval against its median trial time, and their rank
+   correlation.
+3. **What one interval's ρ says about each gain.** Gains perturbed every interval around
+   the cases' (``search: gradient`` with a step too small to move them): the interval's
+   reward regressed on the gains used, one intercept per case — the direction a
+   one-interval judge pushes each gain — beside the direction the trial times point.
+4. **The variants** that act on it (``search: gradient``: each case's gains moved along
+   the perturbation that paid; shared with every case; credited over a horizon), each a
+   configuration, against the default and fixed gains.
+
+``make bench-cases`` writes ``benchmarks/cases.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from benchmarks.learnlab import ROOT, Arm, arm_seed, run_arm, world_set
+from sins.agent.params import PARAM_NAMES
+from sins.agent.trials import iter_trials
+from sins.cbr.learner import SinsLearner
+from sins.cbr.trace import CycleRecord
+from sins.config import SinsConfig
+from sins.sim.world import World
+from sins.sweep.factors import set_path
+
+ROOT_SEED = 2026
+GRID = {"obstacle_gain": (0.1, 0.3, 0.5, 1.0), "goal_gain": (0.5, 1.25, 2.0)}
+"""Section 2's fixed settings (noise gain 0.5 and persistence 10.5, the centre)."""
+PERTURBED = {
+    "learner.search": "gradient",
+    "learner.gradient_rate": 1e-9,
+    "learner.new_case_outputs": "current",
+}
+"""Section 3: gains perturbed every interval (σ = 0.1 of each range), cases not moved."""
+GRADIENT = {"learner.search": "gradient", "learner.new_case_outputs": "current"}
+ARMS: tuple[tuple[str, dict[str, Any]], ...] = (
+    ("default (explore after a bad interval)", {}),
+    ("new cases keep the gains in use", {"learner.new_case_outputs": "current"}),
+)
+"""Section 4's SINS arms of this tree (dotted overrides of the defaults)."""
+PATCHED_ARMS: tuple[tuple[str, dict[str, Any]], ...] = (
+    ("perturbed every interval, never moved", PERTURBED),
+    ("gradient, each case its own (rate 0.03)", {**GRADIENT, "learner.gradient_rate": 0.03}),
+    ("gradient, each case its own (rate 0.01)", {**GRADIENT, "learner.gradient_rate": 0.01}),
+    (
+        "gradient shared by every case (rate 0.01)",
+        {**GRADIENT, "learner.gradient_rate": 0.01, "learner.gradient_shared": 1.0},
+    ),
+    (
+        "gradient shared, credited over 10 intervals (rate 0.003)",
+        {
+            **GRADIENT,
+            "learner.gradient_rate": 0.003,
+            "learner.gradient_shared": 1.0,
+            "learner.gradient_horizon": 10.0,
+        },
+    ),
+    (
+        "gradient, half shared (rate 0.03)",
+        {**GRADIENT, "learner.gradient_rate": 0.03, "learner.gradient_shared": 0.5},
+    ),
+)
+"""Section 4's arms of ``search: gradient``, which lost and is a patch (:data:`PATCH`)."""
+PATCH = ROOT / "benchmarks" / "patches" / "cases-gradient.diff"
+"""The ``search: gradient`` variant (``learner.search``, ``gradient_sigma``,
+``gradient_rate``, ``gradient_shared``, ``gradient_horizon``): sections 3 and 4 run it in
+a copy of this tree with the patch applied (:func:`patched`)."""
+
+
+def _config(overrides: dict[str, Any], gains: Sequence[float] | None = None) -> SinsConfig:
+    data: dict[str, Any] = {}
+    for path, value in overrides.items():
+        set_path(data, path, value)
+    if gains is not None:
+        data["params"] = dict(zip(PARAM_NAMES, (float(g) for g in gains), strict=True))
+    return SinsConfig.model_validate(data)
+
+
+Task = tuple[World, dict[str, Any], tuple[float, ...] | None, int, int, str]
+"""A traced learner: world, overrides, fixed gains (or ``None``), seed, trials, tag."""
+
+
+def _traced(task: Task) -> dict[str, Any]:
+    """One traced learner: its trial times and, per interval, (trial, case, ρ, reward,
+    good, action, gains used, gains next)."""
+    world, overrides, gains, seed, trials, tag = task
+    config = _config(overrides, gains)
+    learner = SinsLearner(config)
+    rows: list[tuple[Any, ...]] = []
+
+    def keep(r: CycleRecord) -> None:
+        rows.append(
+            (r.experience, r.case, r.rho, r.reward, r.good, r.action, *r.gains_used, *r.gains_next)
+        )
+
+    learner.on_cycle = keep
+    times = [
+        rec.result.time for rec in iter_trials(world, config, learner, trials=trials, seed=seed)
+    ]
+    return {"tag": tag, "times": times, "rows": rows}
+
+
+def _frame(results: Sequence[dict[str, Any]]) -> Any:
+    import pandas as pd
+
+    columns = [
+        "trial",
+        "case",
+        "rho",
+        "reward",
+        "good",
+        "action",
+        *(f"used_{n}" for n in PARAM_NAMES),
+        *(f"next_{n}" for n in PARAM_NAMES),
+    ]
+    frames = []
+    for k, r in enumerate(results):
+        f = pd.DataFrame(r["rows"], columns=columns)
+        f["learner"] = k
+        f["tag"] = r["tag"]
+        frames.append(f)
+    return pd.concat(frames, ignore_index=True)
+
+
+def where_learning_goes(
+    pool: ProcessPoolExecutor, worlds: Sequence[World], learners: int, trials: int
+) -> tuple[str, Any]:
+    tasks: list[Task] = [
+        (w, {}, None, arm_seed(ROOT_SEED, "cases", w.name, w.seed, i), trials, w.name)
+        for w in worlds
+        for i in range(learners)
+    ]
+    results = list(pool.map(_traced, tasks))
+    t = _frame(results)
+    t = t[t.case >= 0]
+    ranges = SinsConfig().ranges.as_array()
+    span = ranges[:, 1] - ranges[:, 0]
+    explored = t[t.action == "explore"]
+    step = (
+        np.abs(
+            explored[[f"next_{n}" for n in PARAM_NAMES]].to_numpy()
+            - explored[[f"used_{n}" for n in PARAM_NAMES]].to_numpy()
+        )
+        / span
+    )
+    uses = t.groupby(["learner", "case"]).size()
+    share_top = float(uses.groupby(level=0).apply(lambda u: u.nlargest(1).sum() / u.sum()).median())
+    share_top3 = float(
+        uses.groupby(level=0).apply(lambda u: u.nlargest(3).sum() / u.sum()).median()
+    )
+    first, late = t[t.trial == 1], t[t.trial > trials - 5]
+
+    def q(frame: Any, name: str) -> str:
+        a, b, c = frame[f"used_{name}"].quantile([0.1, 0.5, 0.9]).to_numpy()
+        return f"{b:.2f} ({a:.2f}–{c:.2f})"
+
+    early_t = statistics.median(x for r in results for x in r["times"][:5])
+    late_t = statistics.median(x for r in results for x in r["times"][-5:])
+    lines = [
+        "## 1. Where the default learner's learning goes",
+        "",
+        f"The default configuration, {len(worlds)} worlds × {learners} learners × {trials} "
+        f"trials, every control interval traced ({len(t):,} intervals directed by a case); "
+        f"median trial time {early_t:.1f} s (trials 1–5) → {late_t:.1f} s (last 5).",
+        "",
+        "| measure | value |",
+        "|---|---|",
+        f"| intervals judged good (ρ ≤ 0.5, no collision): reinforce only, the gains unchanged "
+        f"| {t.good.mean():.1%} |",
+        f"| intervals that explore | {(t.action == 'explore').mean():.1%} |",
+        f"| median ρ of an interval | {t.rho.median():.3f} |",
+        "| mean move of an exploration, fraction of each range (obstacle, goal, noise, "
+        f"persistence) | {', '.join(f'{v:.2f}' for v in step.mean(axis=0))} |",
+        f"| share of a learner's intervals directed by its most-used case / its top 3 "
+        f"(median) | {share_top:.0%} / {share_top3:.0%} |",
+        f"| goal gain in use, trial 1: median (10–90 %) | {q(first, 'goal_gain')} |",
+        f"| goal gain in use, trials {trials - 4}–{trials} | {q(late, 'goal_gain')} |",
+        f"| obstacle gain in use, trial 1 | {q(first, 'obstacle_gain')} |",
+        f"| obstacle gain in use, trials {trials - 4}–{trials} | {q(late, 'obstacle_gain')} |",
+        "",
+    ]
+    return "\n".join(lines), t
+
+
+def rho_against_time(
+    pool: ProcessPoolExecutor, worlds: Sequence[World], trials: int
+) -> tuple[str, tuple[float, float]]:
+    from scipy.stats import spearmanr
+
+    frozen = {"learner.memory": "frozen", "learner.freeze_after": 0}
+    settings = list(itertools.product(*GRID.values()))
+    tasks = [
+        (
+            w,
+            frozen,
+            (go, gg, 0.5, 10.5),
+            arm_seed(ROOT_SEED, "grid", w.name, w.seed, k),
+            trials,
+            f"{go},{gg}",
+        )
+        for k, (go, gg) in enumerate(settings)
+        for w in worlds
+    ]
+    results = list(pool.map(_traced, tasks))
+    t = _frame(results)
+    rows = []
+    for go, gg in settings:
+        tag = f"{go},{gg}"
+        times = [x for r in results if r["tag"] == tag for x in r["times"]]
+        rows.append((go, gg, float(t[t.tag == tag].rho.mean()), statistics.median(times)))
+    rho_c = spearmanr([r[2] for r in rows], [r[3] for r in rows])
+    best = min(rows, key=lambda r: r[3])
+    lines = [
+        "## 2. Does ρ rank gain settings as trial times do?",
+        "",
+        f"Fixed gains (noise 0.5, persistence 10.5) on {len(worlds)} worlds × {trials} "
+        "trials each, every interval judged by the default outcome rule (an empty library, "
+        "frozen: nothing learns).",
+        "",
+        "| obstacle gain | goal gain | mean ρ per interval | median trial time (s) |",
+        "|---|---|---|---|",
+        *(f"| {go} | {gg} | {rho:.3f} | {tm:.1f} |" for go, gg, rho, tm in rows),
+        "",
+        f"Spearman rank correlation of mean ρ and trial time across the {len(rows)} "
+        f"settings: **{rho_c.statistic:.2f}** (p = {rho_c.pvalue:.2g}); the fastest setting "
+        f"is obstacle {best[0]}, goal {best[1]} ({best[3]:.1f} s).",
+        "",
+    ]
+    return "\n".join(lines), (best[0], best[1])
+
+
+def one_interval(
+    pool: ProcessPoolExecutor,
+    worlds: Sequence[World],
+    learners: int,
+    trials: int,
+    best: tuple[float, float],
+) -> str:
+    import statsmodels.formula.api as smf
+
+    tasks = [
+        (w, PERTURBED, None, arm_seed(ROOT_SEED, "perturbed", w.name, w.seed, i), trials, w.name)
+        for w in worlds
+        for i in range(learners)
+    ]
+    t = _frame(list(pool.map(_traced, tasks)))
+    t = t[t.case >= 0].copy()
+    t["group"] = t.tag + "/" + t.learner.astype(str) + "/" + t.case.astype(str)
+    fit = smf.ols("reward ~ C(group) + " + " + ".join(f"used_{n}" for n in PARAM_NAMES), t).fit()
+    centre = SinsConfig().params.to_params().as_array()
+    towards = {"obstacle_gain": (centre[0], best[0]), "goal_gain": (centre[1], best[1])}
+    lines = [
+        "## 3. What one interval's ρ says about each gain",
+        "",
+        f"Gains perturbed every interval (σ = 0.1 of each range) around the cases' own, "
+        f"which do not move: {len(worlds)} worlds × {learners} learners × {trials} trials, "
+        f"{len(t):,} intervals. The interval's reward 1 − ρ regressed on the four gains "
+        f"used, one intercept per case (R² {fit.rsquared:.2f}).",
+        "",
+        "| gain | reward per unit of gain | p | one interval pushes it | the trial times point |",
+        "|---|---|---|---|---|",
+    ]
+    for name in PARAM_NAMES:
+        coef, p = float(fit.params[f"used_{name}"]), float(fit.pvalues[f"used_{name}"])
+        push = ("up" if coef > 0 else "down") if p < 0.01 else "nowhere (p ≥ 0.01)"
+        trial = "not in the grid"
+        if name in towards:
+            here, there = towards[name]
+            trial = f"from {here:g} to {there:g} (section 2's fastest)"
+        lines.append(f"| {name} | {coef:+.3f} | {p:.2g} | {push} | {trial} |")
+    return "\n".join(lines) + "\n"
+
+
+def arm_rows(
+    pool: ProcessPoolExecutor,
+    arms: Sequence[tuple[str, Arm, tuple[float, ...] | None]],
+    worlds: Sequence[World],
+    learners: int,
+    trials: int,
+) -> list[str]:
+    """Section 4's table rows of ``arms`` (name, arm, fixed gains or ``None``)."""
+    rows = []
+    for name, arm, gains in arms:
+        r = run_arm(
+            pool, arm, worlds, learners=learners, trials=trials, seed=ROOT_SEED, gains=gains
+        )
+        early, late = r.early_late()
+        over = ", ".join(f"`{k.removeprefix('learner.')}={v}`" for k, v in arm.overrides.items())
+        rows.append(
+            f"| {name} | {over or '—'} | {early:.1f} | {late:.1f} | {late / early:.2f} | "
+            f"{r.reached.mean():.1%} |"
+        )
+    return rows
+
+
+def variants(rows: Sequence[str], worlds: int, learners: int, trials: int) -> str:
+    lines = [
+        "## 4. The variants",
+        "",
+        f"Each arm {worlds} worlds × {learners} learners × {trials} trials from an empty "
+        "library (`benchmarks/learnlab.py`, common random numbers across arms); medians of "
+        f"trials 1–5 and {trials - 4}–{trials} pool {worlds * learners * 5} trials each. The "
+        "`search: gradient` rows run the patch `benchmarks/patches/cases-gradient.diff` (the "
+        "variant lost, so it is not a configuration key).",
+        "",
+        "| arm | overrides | trials 1–5 | last 5 | late / early | goal reached |",
+        "|---|---|---|---|---|---|",
+        *rows,
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def patched(
+    learners: int, trials: int, variant_learners: int, best: tuple[float, float], workers: int
+) -> dict[str, Any]:
+    """Sections 3 and 4's gradient rows, run by this module in a copy of the package with
+    :data:`PATCH` applied (a subprocess importing the copy)."""
+    ignore = shutil.ignore_patterns("__pycache__")
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = Path(tmp)
+        for part in ("sins", "benchmarks"):
+            shutil.copytree(ROOT / part, tree / part, ignore=ignore)
+        subprocess.run(["git", "apply", str(PATCH)], cwd=tree, check=True)
+        out = tree / "patched.json"
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "benchmarks.cases",
+                "--part",
+                "patched",
+                "--json",
+                str(out),
+                "--learners",
+                str(learners),
+                "--trials",
+                str(trials),
+                "--workers",
+                str(workers),
+                "--best",
+                f"{best[0]},{best[1]}",
+                "--variant-learners",
+                str(variant_learners),
+            ],
+            cwd=tree,
+            check=True,
+            env={**os.environ, "PYTHONPATH": str(tree)},
+        )
+        result: dict[str, Any] = json.loads(out.read_text())
+    return result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/cases.md"))
+    parser.add_argument("--learners", type=int, default=4)
+    parser.add_argument("--variant-learners", type=int, default=6)
+    parser.add_argument("--trials", type=int, default=30)
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--part", choices=["all", "patched"], default="all")
+    parser.add_argument("--json", type=Path, help="--part patched: where its results go")
+    parser.add_argument("--best", default="0.3,2.0", help="--part patched: section 2's best")
+    args = parser.parse_args()
+    worlds = world_set("dev")
+    start = time.perf_counter()
+    centre = tuple(SinsConfig().params.to_params().as_array())
+    if args.part == "patched":
+        go, gg = (float(v) for v in args.best.split(","))
+        with ProcessPoolExecutor(args.workers) as pool:
+            third = one_interval(pool, worlds, args.learners, 10, (go, gg))
+            arms = [(name, Arm(name, o), None) for name, o in PATCHED_ARMS]
+            rows = arm_rows(pool, arms, worlds, args.variant_learners, args.trials)
+        args.json.write_text(json.dumps({"third": third, "rows": rows}))
+        return
+    with ProcessPoolExecutor(args.workers) as pool:
+        first, _ = where_learning_goes(pool, worlds, args.learners, args.trials)
+        second, best = rho_against_time(pool, worlds, 4)
+        own = arm_rows(
+            pool,
+            [(name, Arm(name, o), None) for name, o in ARMS],
+            worlds,
+            args.variant_learners,
+            args.trials,
+        )
+        fixed = arm_rows(
+            pool,
+            [
+                ("fixed: the centre gains", Arm("fixed", fixed=True), centre),
+                (
+                    f"fixed: the fastest of section 2 (obstacle {best[0]}, goal {best[1]})",
+                    Arm("fixed", fixed=True),
+                    (best[0], best[1], 0.5, 10.5),
+                ),
+            ],
+            worlds,
+            args.variant_learners,
+            args.trials,
+        )
+    gradient = patched(args.learners, args.trials, args.variant_learners, best, args.workers)
+    fourth = variants(
+        [*own, *gradient["rows"], *fixed], len(worlds), args.variant_learners, args.trials
+    )
+    header = [
+        "# Why the cases learn little (development worlds)",
+        "",
+        f"`make bench-cases`: sins, {platform.machine()}, {os.cpu_count()} cores, "
+        f"{args.workers} workers, {time.strftime('%Y-%m-%d')}, "
+        f"{time.perf_counter() - start:.0f} s wall; root seed {ROOT_SEED}. Worlds: the `dev` "
+        "set of `benchmarks/learnlab.py` (15 % clutter, seeds 201–204), never the judging "
+        "worlds. Times are simulated seconds to the goal (300 s when not reached).",
+        "",
+    ]
+    args.out.write_text("\n".join([*header, first, second, gradient["third"], fourth]))
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
