@@ -15,8 +15,9 @@ seeds 201–204), never on the worlds the learner is judged on.
    reward regressed on the gains used, one intercept per case — the direction a
    one-interval judge pushes each gain — beside the direction the trial times point.
 4. **The variants** that act on it (``search: gradient``: each case's gains moved along
-   the perturbation that paid; shared with every case; credited over a horizon), each a
-   configuration, against the default and fixed gains.
+   the perturbation that paid; shared with every case; credited over a horizon;
+   ``search: momentum``: Learning Momentum's step on the case's gains, which the case
+   keeps), each a configuration, against the default and fixed gains.
 
 ``make bench-cases`` writes ``benchmarks/cases.md``.
 """
@@ -63,6 +64,8 @@ GRADIENT = {"learner.search": "gradient", "learner.new_case_outputs": "current"}
 ARMS: tuple[tuple[str, dict[str, Any]], ...] = (
     ("default (explore after a bad interval)", {}),
     ("new cases keep the gains in use", {"learner.new_case_outputs": "current"}),
+    ("Learning Momentum (its own learner)", {"learner.kind": "momentum"}),
+    ("TPE (the four gains, one setting per trial)", {"learner.kind": "tpe"}),
 )
 """Section 4's SINS arms of this tree (dotted overrides of the defaults)."""
 PATCHED_ARMS: tuple[tuple[str, dict[str, Any]], ...] = (
@@ -86,12 +89,18 @@ PATCHED_ARMS: tuple[tuple[str, dict[str, Any]], ...] = (
         "gradient, half shared (rate 0.03)",
         {**GRADIENT, "learner.gradient_rate": 0.03, "learner.gradient_shared": 0.5},
     ),
+    ("Learning Momentum's step on the case's gains", {"learner.search": "momentum"}),
+    (
+        "the same, library reset every trial",
+        {"learner.search": "momentum", "learner.memory": "reset"},
+    ),
 )
-"""Section 4's arms of ``search: gradient``, which lost and is a patch (:data:`PATCH`)."""
-PATCH = ROOT / "benchmarks" / "patches" / "cases-gradient.diff"
-"""The ``search: gradient`` variant (``learner.search``, ``gradient_sigma``,
-``gradient_rate``, ``gradient_shared``, ``gradient_horizon``): sections 3 and 4 run it in
-a copy of this tree with the patch applied (:func:`patched`)."""
+"""Section 4's arms of ``search: gradient`` and ``search: momentum``, which lost and are a
+patch (:data:`PATCH`)."""
+PATCH = ROOT / "benchmarks" / "patches" / "cases-search.diff"
+"""The ``learner.search`` variants: ``gradient`` (with ``gradient_sigma``,
+``gradient_rate``, ``gradient_shared``, ``gradient_horizon``) and ``momentum``; sections 3
+and 4 run them in a copy of this tree with the patch applied (:func:`patched`)."""
 
 
 def _config(overrides: dict[str, Any], gains: Sequence[float] | None = None) -> SinsConfig:
@@ -327,8 +336,8 @@ def variants(rows: Sequence[str], worlds: int, learners: int, trials: int) -> st
         f"Each arm {worlds} worlds × {learners} learners × {trials} trials from an empty "
         "library (`benchmarks/learnlab.py`, common random numbers across arms); medians of "
         f"trials 1–5 and {trials - 4}–{trials} pool {worlds * learners * 5} trials each. The "
-        "`search: gradient` rows run the patch `benchmarks/patches/cases-gradient.diff` (the "
-        "variant lost, so it is not a configuration key).",
+        "`search` rows run the patch `benchmarks/patches/cases-search.diff` (the variants "
+        "lost, so they are not configuration keys).",
         "",
         "| arm | overrides | trials 1–5 | last 5 | late / early | goal reached |",
         "|---|---|---|---|---|---|",

@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-PATCH = ROOT / "benchmarks" / "patches" / "cases-gradient.diff"
+PATCH = ROOT / "benchmarks" / "patches" / "cases-search.diff"
 
 _CHECK = """
 from sins.config import SinsConfig
@@ -20,6 +20,8 @@ settings = SinsConfig.model_validate(
 assert (settings.search, settings.gradient_sigma, settings.gradient_shared) == (
     "gradient", 0.1, 0.5
 ), settings
+momentum = SinsConfig.model_validate({"learner": {"kind": "sins", "search": "momentum"}})
+assert momentum.learner.search == "momentum"
 try:
     SinsConfig.model_validate({"learner": {"kind": "sins", "search": "sideways"}})
 except ValueError:
@@ -27,7 +29,7 @@ except ValueError:
 """
 
 
-def test_the_gradient_patch_applies_and_configures_its_variant(tmp_path: Path) -> None:
+def test_the_search_patch_applies_and_configures_its_variants(tmp_path: Path) -> None:
     shutil.copytree(ROOT / "sins", tmp_path / "sins", ignore=shutil.ignore_patterns("__pycache__"))
     subprocess.run(["git", "apply", "--check", str(PATCH)], cwd=tmp_path, check=True)
     subprocess.run(["git", "apply", str(PATCH)], cwd=tmp_path, check=True)
@@ -43,7 +45,7 @@ def test_the_gradient_patch_applies_and_configures_its_variant(tmp_path: Path) -
 
 
 def test_this_tree_has_no_gradient_search() -> None:
-    """The variant lost: it is a patch, not a key (docs/design.md)."""
+    """The variants lost: they are a patch, not a key (docs/design.md)."""
     from sins.cbr.settings import SinsSettings
 
     assert "search" not in SinsSettings.model_fields
