@@ -19,6 +19,10 @@ seeds 201–204), never on the worlds the learner is judged on.
    ``search: momentum``: Learning Momentum's step on the case's gains, which the case
    keeps), each a configuration, against the default and fixed gains.
 
+5. **What the offline policy does differently**: a σ(W·x + b) policy found by CMA-ES on
+   the same worlds, run as a learner, and its inputs → gains map beside the cases' on the
+   inputs the cases met.
+
 ``make bench-cases`` writes ``benchmarks/cases.md``.
 """
 
@@ -44,6 +48,7 @@ import numpy as np
 
 from benchmarks.learnlab import ROOT, Arm, arm_seed, run_arm, world_set
 from sins.agent.params import PARAM_NAMES
+from sins.agent.perception import J
 from sins.agent.trials import iter_trials
 from sins.cbr.learner import SinsLearner
 from sins.cbr.trace import CycleRecord
@@ -52,6 +57,12 @@ from sins.sim.world import World
 from sins.sweep.factors import set_path
 
 ROOT_SEED = 2026
+INPUTS = ("density", "absolute", "relative", "towards")
+"""The four SINS inputs of an interval (Obstacle-Density, Absolute-Motion, Relative-Motion,
+Motion-Towards-Goal), as trace columns."""
+POLICY_BUDGET = {"generations": 20, "population": 12, "episodes": 3, "evaluation": 8}
+"""Section 5's offline search on the development worlds (``sins.policy.search``)."""
+
 GRID = {"obstacle_gain": (0.1, 0.3, 0.5, 1.0), "goal_gain": (0.5, 1.25, 2.0)}
 """Section 2's fixed settings (noise gain 0.5 and persistence 10.5, the centre)."""
 PERTURBED = {
@@ -125,8 +136,20 @@ def _traced(task: Task) -> dict[str, Any]:
     rows: list[tuple[Any, ...]] = []
 
     def keep(r: CycleRecord) -> None:
+        # the inputs of the interval just ended: what the gains of the next were chosen on
+        inputs = learner.history.view()[0, :J].tolist()
         rows.append(
-            (r.experience, r.case, r.rho, r.reward, r.good, r.action, *r.gains_used, *r.gains_next)
+            (
+                r.experience,
+                r.case,
+                r.rho,
+                r.reward,
+                r.good,
+                r.action,
+                *r.gains_used,
+                *r.gains_next,
+                *inputs,
+            )
         )
 
     learner.on_cycle = keep
@@ -148,6 +171,7 @@ def _frame(results: Sequence[dict[str, Any]]) -> Any:
         "action",
         *(f"used_{n}" for n in PARAM_NAMES),
         *(f"next_{n}" for n in PARAM_NAMES),
+        *INPUTS,
     ]
     frames = []
     for k, r in enumerate(results):
@@ -216,6 +240,89 @@ def where_learning_goes(
         "",
     ]
     return "\n".join(lines), t
+
+
+INPUT_NAMES = ("Obstacle-Density", "Absolute-Motion", "Relative-Motion", "Motion-Towards-Goal")
+
+
+def _corr(a: Any, b: Any) -> str:
+    """Pearson's r of ``a`` and ``b`` to two places (a dash where either is constant)."""
+    if np.std(a) == 0 or np.std(b) == 0:
+        return "—"
+    return f"{np.corrcoef(a, b)[0, 1]:+.2f}"
+
+
+def policy_against_cases(
+    pool: ProcessPoolExecutor,
+    worlds: Sequence[World],
+    traces: Any,
+    learners: int,
+    trials: int,
+) -> str:
+    """Section 5: a σ(W·x + b) policy found offline on the same worlds, its time as a
+    learner of its own, and its inputs → gains map beside the cases' on the inputs the
+    cases met in their last five trials."""
+    import pandas as pd
+
+    from sins.policy.file import save_policy
+    from sins.policy.search import SearchBudget, train_policy
+
+    budget = SearchBudget(**POLICY_BUDGET)
+    trained = train_policy(worlds, budget=budget, seed=ROOT_SEED)
+    policy = trained.policy
+    late = traces[traces.trial > trials - 5]
+    x = late[list(INPUTS)].to_numpy()
+    units = np.stack([policy.units(row) for row in x])
+    ranges = policy.ranges
+    gains = ranges[:, 0] + units * (ranges[:, 1] - ranges[:, 0])
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "policy.npz"
+        save_policy(policy, path)
+        arm = Arm("policy", {"learner.kind": "policy", "learner.policy": str(path)})
+        run = run_arm(pool, arm, worlds, learners=learners, trials=trials, seed=ROOT_SEED)
+    early_p, late_p = run.early_late()
+    bins = pd.qcut(late["density"], 4, duplicates="drop")
+    lines = [
+        "## 5. What the offline policy does differently",
+        "",
+        f"A policy gains = σ(W·x + b) on the four inputs, found by CMA-ES on these worlds "
+        f"({budget.generations} generations × {budget.population} candidates × "
+        f"{budget.episodes} episodes per world, `sins.policy.search.train_policy`): on "
+        f"fresh episodes {trained.start_time:.1f} s for the centre gains, "
+        f"{trained.policy_time:.1f} s for the policy (mean times). Run as a learner like "
+        f"the arms of section 4 (same seeds): {early_p:.1f} s (trials 1–5) and {late_p:.1f} s "
+        f"(trials {trials - 4}–{trials}). Its gains and the cases' on the inputs the cases "
+        f"met in trials {trials - 4}–{trials} of section 1 ({len(late):,} intervals), by "
+        "quarter of Obstacle-Density (the share of echoes within 2 m), mean of each gain, "
+        "cases / policy:",
+        "",
+        "| Obstacle-Density | obstacle gain | goal gain | noise gain | noise persistence |",
+        "|---|---|---|---|---|",
+    ]
+    for interval, group in late.groupby(bins, observed=True):
+        rows = late.index.get_indexer(group.index)
+        cells = [
+            f"{group[f'next_{n}'].mean():.2f} / {gains[rows, k].mean():.2f}"
+            for k, n in enumerate(PARAM_NAMES)
+        ]
+        low = max(float(interval.left), 0.0)
+        lines.append(f"| {low:.2f}–{interval.right:.2f} | {' | '.join(cells)} |")
+    lines += [
+        "",
+        "Correlation of each gain with each input over those intervals, cases / policy:",
+        "",
+        "| gain | " + " | ".join(INPUT_NAMES) + " |",
+        "|---|" + "---|" * len(INPUTS),
+    ]
+    for k, n in enumerate(PARAM_NAMES):
+        cells = []
+        for name in INPUTS:
+            cases = _corr(late[name].to_numpy(), late[f"next_{n}"].to_numpy())
+            pol = _corr(late[name].to_numpy(), gains[:, k])
+            cells.append(f"{cases} / {pol}")
+        lines.append(f"| {n} | {' | '.join(cells)} |")
+    lines.append("")
+    return "\n".join(lines)
 
 
 def rho_against_time(
@@ -409,7 +516,8 @@ def main() -> None:
         args.json.write_text(json.dumps({"third": third, "rows": rows}))
         return
     with ProcessPoolExecutor(args.workers) as pool:
-        first, _ = where_learning_goes(pool, worlds, args.learners, args.trials)
+        first, traces = where_learning_goes(pool, worlds, args.learners, args.trials)
+        fifth = policy_against_cases(pool, worlds, traces, args.variant_learners, args.trials)
         second, best = rho_against_time(pool, worlds, 4)
         own = arm_rows(
             pool,
@@ -446,7 +554,7 @@ def main() -> None:
         "worlds. Times are simulated seconds to the goal (300 s when not reached).",
         "",
     ]
-    args.out.write_text("\n".join([*header, first, second, gradient["third"], fourth]))
+    args.out.write_text("\n".join([*header, first, second, gradient["third"], fourth, fifth]))
     print(f"wrote {args.out}")
 
 
