@@ -281,6 +281,17 @@ def policy_against_cases(
         arm = Arm("policy", {"learner.kind": "policy", "learner.policy": str(path)})
         run = run_arm(pool, arm, worlds, learners=learners, trials=trials, seed=ROOT_SEED)
     early_p, late_p = run.early_late()
+    mean_gains = tuple(float(g) for g in gains.mean(axis=0))
+    flat = run_arm(
+        pool,
+        Arm("fixed", fixed=True),
+        worlds,
+        learners=learners,
+        trials=trials,
+        seed=ROOT_SEED,
+        gains=mean_gains,
+    )
+    _, late_flat = flat.early_late()
     bins = pd.qcut(late["density"], 4, duplicates="drop")
     lines = [
         "## 5. What the offline policy does differently",
@@ -291,7 +302,10 @@ def policy_against_cases(
         f"fresh episodes {trained.start_time:.1f} s for the centre gains, "
         f"{trained.policy_time:.1f} s for the policy (mean times). Run as a learner like "
         f"the arms of section 4 (same seeds): {early_p:.1f} s (trials 1–5) and {late_p:.1f} s "
-        f"(trials {trials - 4}–{trials}). Its gains and the cases' on the inputs the cases "
+        f"(trials {trials - 4}–{trials}); fixed gains at its mean over the intervals below "
+        f"({', '.join(f'{g:.2f}' for g in mean_gains)}) {late_flat:.1f} s, so what its "
+        "variation with the situation adds is the difference. Its gains and the cases' on "
+        "the inputs the cases "
         f"met in trials {trials - 4}–{trials} of section 1 ({len(late):,} intervals), by "
         "quarter of Obstacle-Density (the share of echoes within 2 m), mean of each gain, "
         "cases / policy:",
