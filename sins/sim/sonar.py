@@ -3,17 +3,24 @@
 ``cast_rays`` is the reference kernel (numpy): every ray of the ring against every
 obstacle at once, ``(S, M)`` and ``(S, K)`` arrays, no Python loop; slow, kept for tests.
 ``RayCaster`` is what the simulator uses: the rings of any number of robots of one world
-in one call to a compiled (numba) loop, ``RayCaster.cast_many``. Circles are culled to
-those that can be within range of the robot's cell of a uniform grid, the arena's four
-axis-aligned walls are intersected in closed form, and each ray is tested only against
-the wall segments it can reach from the robot's cell of a second grid (an imported map
-has thousands of them): those meeting the strip the ray sweeps from anywhere in the cell,
-in order of how near they can be. A cell's candidates are found, by compiled loops too,
-among those of its *tile* of 8 × 8 cells, themselves found once among every segment; they
-are exactly :func:`strip_candidates`' (the numpy reference). The per-pair arithmetic is the
-reference kernel's, term for term, written as scalar expressions: no matrix product, whose
-rounding depends on the CPU and on the batch, so a robot's ranges are the same numbers
-whatever the batch it is cast in and whatever the machine.
+in one call to a compiled (numba) loop, ``RayCaster.cast_many``. The arena's four
+axis-aligned walls are intersected in closed form; each ray is tested only against the
+discs and wall segments it can reach from the robot's cell of a uniform grid (one grid
+for discs, a finer one for segments: an imported map has thousands of them), those
+meeting the strip the ray sweeps from anywhere in the cell, in order of a lower bound on
+how near they can be, until the bound passes the nearest hit so far. A disc meets the
+strip if its centre is within its radius of it (an exact distance, with a margin far above
+the rounding of a hit distance); its bound is the distance from the cell to it. A disc
+cell's candidates are stored by *rank* (every ray's first, every ray's second, …), so the
+kernel tests a rank of all rays in one branch-free, vectorised loop while many rays are
+still open, then the few left ray by ray. A disc holding the origin reads 0 along every
+ray: it is every ray's candidate, bound below 0. A wall cell's candidates are found, by
+compiled loops too, among those of its *tile* of 8 × 8 cells, themselves found once among
+every segment; they are exactly :func:`strip_candidates`' (the numpy reference). The
+per-pair arithmetic is the reference kernel's, term for term, written as scalar
+expressions: no matrix product, whose rounding depends on the CPU and on the batch, so a
+robot's ranges are the same numbers whatever the batch it is cast in and whatever the
+machine, and no pruning changes them: every candidate that could be the nearest is tested.
 """
 
 from __future__ import annotations
@@ -195,6 +202,20 @@ skipped by its bound can never be the nearest even as the kernel rounds: far abo
 rounding of the bound and of the rounded hit distance of a pair at least
 ``_NEAR_PARALLEL`` from parallel (≲ 1e-9 m in a 200 m arena)."""
 
+_DISC_MARGIN = 1e-4
+"""Slack (m) of the disc candidates: a ray keeps a disc whose centre is within ``r`` plus
+this of the strip it sweeps from the cell, and a disc's lower bound on its hit distance is
+this under the distance from the cell to it. Far above the rounding of a computed hit
+distance, which the square root amplifies near a tangent (the ~1e-13 m² rounding of
+``disc`` in a 200 m arena to ~3e-7 m): a disc left out, or passed by its bound, can never
+read nearer than the nearest so far, and a disc that may hold an origin of the cell is a
+candidate of every ray, bound below 0."""
+
+_RANK_RAYS = 4
+"""The kernel tests a disc cell's candidates a rank (every ray's next) at a time while at
+least one ray in this many may still meet a nearer disc, then ray by ray (a dense world's
+rays through a gap have many more candidates than the rest)."""
+
 _NEAR_PARALLEL = 1e-4
 """``|cross(u, e)| / |e|`` (the sine of the angle between ray and segment) under which a
 pair is never skipped by its bound: so near parallel, the rounded hit distance may
@@ -226,6 +247,23 @@ def _grid_cell(ox: float, oy: float, grid: NDArray[np.float64]) -> int:
 
 
 @njit(cache=True)
+def _disc_hit(
+    ux: float, uy: float, dx: float, dy: float, r: float, max_range: float
+) -> tuple[float, float]:
+    """Where ray ``u`` from an origin first meets the disc of centre origin + ``(dx, dy)``
+    and radius ``r`` (``max_range`` if it does not, or from inside), and ``c``, which is
+    below 0 inside: :func:`cast_rays`' arithmetic, term for term."""
+    c = dx * dx + dy * dy - r * r
+    proj = ux * dx + uy * dy  # the centre's projection on the ray
+    disc = proj * proj - c
+    root = np.sqrt(np.abs(disc))
+    # In front (proj > 0) and not missed (disc >= 0): from outside the disc (c >= 0) the
+    # nearer root is then positive.
+    hit = (disc >= 0.0) & (proj > 0.0) & (c >= 0.0)
+    return (proj - root if hit else max_range), c
+
+
+@njit(cache=True)
 def _cast_kernel(
     origins: NDArray[np.float64],
     out: NDArray[np.float64],
@@ -245,11 +283,14 @@ def _cast_kernel(
 
     ``rays`` ``(6, S)``: ``ux, uy``, the inverses ``1/ux, 1/uy`` and the arena's exit
     coordinates ``x, y`` along each ray. ``grids`` ``(2, 3)``: ``size, nx, ny`` of the
-    disc grid and of the wall grid. Discs: cell ``i``'s candidates are rows
-    ``c_span[i, 0]`` … ``+ c_span[i, 1]`` of ``c_items`` (``x, y, r``); a count of -1 is a
-    cell not built yet. Walls: cell ``i``'s ray ``s`` tests rows ``w_span[w_slot[i], s, 0]``
-    … ``+ w_span[…, 1]`` of ``w_items`` (``px, py, ex, ey``, a lower bound on the hit
-    distance, ascending); a slot of -1 is a cell not built yet.
+    disc grid and of the wall grid. Discs: cell ``i``'s candidates are the *ranks*
+    ``c_span[i, 0]`` … ``+ c_span[i, 1]`` of ``c_items`` ``(R, 4, S)``: rank ``j`` holds
+    each ray's ``j``-th candidate, ``x, y, r`` and a lower bound on the hit distance
+    (ascending along a ray's ranks; a ray with fewer candidates has NaN discs, bound
+    ``inf``); a count of -1 is a cell not built yet. Walls: cell ``i``'s ray ``s`` tests
+    rows ``w_span[w_slot[i], s, 0]`` … ``+ w_span[…, 1]`` of ``w_items`` (``px, py, ex,
+    ey``, a lower bound on the hit distance, ascending); a slot of -1 is a cell not built
+    yet.
 
     Each origin's two cells go to ``cells[b]``. An origin whose cells are not both built is
     left out; those are moved to the front of ``todo``, and their number is returned.
@@ -277,25 +318,36 @@ def _cast_kernel(
             ty = (rays[5, s] - oy) * rays[3, s]
             t = tx if tx < ty else ty
             row[s] = t if t < max_range else max_range
-        # Discs, every ray per disc: the inner loop has no branch and vectorises.
-        inside = False
-        first = c_span[ci, 0]
-        for k in range(first, first + c_span[ci, 1]):
-            dx = c_items[k, 0] - ox
-            dy = c_items[k, 1] - oy
-            r = c_items[k, 2]
-            c = dx * dx + dy * dy - r * r
-            if c < 0.0:  # inside the disc: it reads 0 along every ray (set below)
-                inside = True
-                continue
+        # Discs, a rank of every ray's candidates at a time (the inner loop has no branch
+        # and vectorises) while many rays may still meet a nearer disc, then the rest ray
+        # by ray: once a ray's next bound passes its nearest hit so far, no later
+        # candidate of it can be nearer. A disc holding the origin (c < 0) is every ray's
+        # candidate, bound below 0: it is met by every ray whose range it can change.
+        inside = 0
+        j = c_span[ci, 0]
+        last = j + c_span[ci, 1]
+        active = n_rays
+        while j < last and active * _RANK_RAYS >= n_rays:
             for s in range(n_rays):
-                proj = rays[0, s] * dx + rays[1, s] * dy  # the centre's projection on the ray
-                disc = proj * proj - c
-                root = np.sqrt(np.abs(disc))
-                # In front (proj > 0) and not missed (disc >= 0): from outside the disc
-                # the nearer root is then positive.
-                t = proj - root if (disc >= 0.0) & (proj > 0.0) else max_range
+                dx = c_items[j, 0, s] - ox
+                dy = c_items[j, 1, s] - oy
+                t, c = _disc_hit(rays[0, s], rays[1, s], dx, dy, c_items[j, 2, s], max_range)
                 row[s] = t if t < row[s] else row[s]
+                inside += c < 0.0
+            j += 1
+            active = 0
+            if j < last:
+                for s in range(n_rays):
+                    active += c_items[j, 3, s] <= row[s]
+        for s in range(n_rays if active else 0):
+            for k in range(j, last):
+                if c_items[k, 3, s] > row[s]:
+                    break
+                dx = c_items[k, 0, s] - ox
+                dy = c_items[k, 1, s] - oy
+                t, c = _disc_hit(rays[0, s], rays[1, s], dx, dy, c_items[k, 2, s], max_range)
+                row[s] = t if t < row[s] else row[s]
+                inside += c < 0.0
         # Wall segments, nearest-first: once a candidate's lower bound passes the nearest
         # hit so far, no later one can be nearer (the answer is the same as testing all).
         slot = w_slot[wi]
@@ -476,6 +528,91 @@ def _cell_kernel(
     return items, span
 
 
+@njit(cache=True)
+def _box_gap(x: float, y: float, half: float) -> float:
+    """Distance from ``(x, y)`` to the square ``|x|, |y| <= half`` (0 inside)."""
+    gx = max(np.abs(x) - half, 0.0)
+    gy = max(np.abs(y) - half, 0.0)
+    return np.sqrt(gx * gx + gy * gy)
+
+
+@njit(cache=True)
+def _point_segment_gap(px: float, py: float, ax: float, ay: float, ex: float, ey: float) -> float:
+    """Distance from ``(px, py)`` to the segment from ``(ax, ay)`` along ``(ex, ey)``."""
+    length2 = ex * ex + ey * ey
+    along = ((px - ax) * ex + (py - ay) * ey) / length2 if length2 > 0.0 else 0.0
+    along = min(max(along, 0.0), 1.0)
+    dx = ax + along * ex - px
+    dy = ay + along * ey - py
+    return np.sqrt(dx * dx + dy * dy)
+
+
+@njit(cache=True)
+def _strip_gap(ax: float, ay: float, ex: float, ey: float, half: float) -> float:
+    """Distance from the segment from ``(ax, ay)`` along ``(ex, ey)`` to the square
+    ``|x|, |y| <= half``: 0 if they meet (separating axes x, y and the segment's normal),
+    else the least from a vertex of either to the other (two convex polygons)."""
+    bx = ax + ex
+    by = ay + ey
+    across_x = min(ax, bx) <= half and max(ax, bx) >= -half
+    across_y = min(ay, by) <= half and max(ay, by) >= -half
+    if across_x and across_y and np.abs(ex * ay - ey * ax) <= half * (np.abs(ex) + np.abs(ey)):
+        return 0.0
+    gap = min(_box_gap(ax, ay, half), _box_gap(bx, by, half))
+    for kx in (-half, half):
+        for ky in (-half, half):
+            gap = min(gap, _point_segment_gap(kx, ky, ax, ay, ex, ey))
+    return gap
+
+
+@njit(cache=True)
+def _disc_cell_kernel(
+    directions: NDArray[np.float64],
+    circles: NDArray[np.float64],
+    reach: float,
+    cx: float,
+    cy: float,
+    half: float,
+) -> NDArray[np.float64]:
+    """A disc cell's ranks ``(R, 4, S)``: rank ``j`` holds ``x, y, r, bound`` of each ray's
+    ``j``-th candidate, ``R`` the most any ray has; a ray's candidates are the discs that
+    meet its strip over ``[0, reach]`` from the square of centre ``(cx, cy)`` and half-side
+    ``half`` grown by ``_DISC_MARGIN`` (the centre within ``r`` plus that of the strip), by
+    ascending bound (ties in the discs' order), then NaN discs of bound ``inf``. A disc's
+    bound is the distance from the square to its centre, less ``r`` and ``_DISC_MARGIN``:
+    no ray from the square can meet the disc nearer."""
+    n_rays = directions.shape[0]
+    gap = np.empty(circles.shape[0])
+    near = np.empty(circles.shape[0], dtype=np.intp)
+    n_near = 0
+    for k in range(circles.shape[0]):  # those within reach of the square at all
+        g = _box_gap(circles[k, 0] - cx, circles[k, 1] - cy, half) - circles[k, 2]
+        if g <= reach + _DISC_MARGIN:
+            gap[n_near] = g
+            near[n_near] = k
+            n_near += 1
+    order = np.argsort(gap[:n_near], kind="mergesort")  # stable: ties in the discs' order
+    ranks = np.full((n_near, 4, n_rays), np.nan)
+    ranks[:, 3, :] = np.inf
+    depth = 0
+    for s in range(n_rays):
+        ex = -reach * directions[s, 0]  # the strip's centre line, from the disc's centre
+        ey = -reach * directions[s, 1]
+        j = 0
+        for i in order:
+            k = near[i]
+            ax = circles[k, 0] - cx
+            ay = circles[k, 1] - cy
+            if _strip_gap(ax, ay, ex, ey, half) <= circles[k, 2] + _DISC_MARGIN:
+                ranks[j, 0, s] = circles[k, 0]
+                ranks[j, 1, s] = circles[k, 1]
+                ranks[j, 2, s] = circles[k, 2]
+                ranks[j, 3, s] = gap[i] - _DISC_MARGIN
+                j += 1
+        depth = max(depth, j)
+    return ranks[:depth].copy()
+
+
 # ---------------------------------------------------------------- the culling tables
 
 
@@ -596,13 +733,17 @@ class RayCaster:
         exits = (np.where(inv_ux > 0.0, width, 0.0), np.where(inv_uy > 0.0, height, 0.0))
         self._rays = np.ascontiguousarray(np.stack([ux, uy, inv_ux, inv_uy, *exits]))
 
-        # Discs: one (start, count) per cell, and a last entry for origins off the grid,
-        # which test every disc (the head of the candidate table).
-        cells = int(self._grids[0, 1] * self._grids[0, 2])
+        # Discs: one (start, count) of ranks per cell, and a last entry for origins off the
+        # grid, which test every disc along every ray, unordered (bound -inf; the head of
+        # the table).
+        cells, n_circles = int(self._grids[0, 1] * self._grids[0, 2]), self.circles.shape[0]
         self._c_span = np.zeros((cells + 1, 2), dtype=np.intp)
-        self._c_span[:, 1] = -1 if self.circles.shape[0] else 0
-        self._c_span[cells, 1] = self.circles.shape[0]
-        self._c_items = _Table(self.circles)
+        self._c_span[:, 1] = -1 if n_circles else 0
+        self._c_span[cells, 1] = n_circles
+        every = np.empty((n_circles, 4, n_rays))
+        every[:, :3, :] = self.circles[:, :, None]
+        every[:, 3, :] = -np.inf
+        self._c_items = _Table(every)
 
         # Walls: a slot per cell into a table of per-ray spans; slot 0 (off the grid, or no
         # segments at all) tests every segment, unordered (bound -inf).
@@ -726,15 +867,14 @@ class RayCaster:
         return bool(self._c_span[cell, 1] >= 0)
 
     def _disc_cell(self, cell: int) -> _Block:
-        """``(C, 3)``: the discs that can be within range of an origin in disc cell
-        ``cell``."""
+        """``(R, 4, S)``: disc cell ``cell``'s ranks of candidates (:func:`_disc_cell_kernel`):
+        each ray's discs that can meet it within range from anywhere in the cell, by
+        ascending lower bound on where it can."""
         size, _, ny = self._grids[0]
         ix, iy = divmod(cell, int(ny))
-        centre = (np.array([ix, iy], dtype=np.float64) + 0.5) * size
-        reach = self.max_range + size * math.sqrt(0.5) + _STRIP_MARGIN
-        xy, r = self.circles[:, :2], self.circles[:, 2]
-        gap = np.hypot(xy[:, 0] - centre[0], xy[:, 1] - centre[1]) - r
-        return (self.circles[gap <= reach],)
+        cx, cy = ix * float(size) + 0.5 * size, iy * float(size) + 0.5 * size
+        half = 0.5 * size + _STRIP_MARGIN
+        return (_disc_cell_kernel(self.directions, self.circles, self.max_range, cx, cy, half),)
 
     def _discs_fit(self, block: _Block) -> bool:
         return self._c_items.nbytes + block[0].nbytes <= MAX_CIRCLE_CACHE_BYTES
