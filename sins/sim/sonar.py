@@ -698,7 +698,11 @@ class RayCaster:
         segments: ``(K, 4)`` further wall segments (not the arena boundary).
         directions: ``(S, 2)`` unit rays.
         max_range: maximum hit distance.
-        cell: size of the disc grid's cells (m).
+        cell: size of the disc grid's cells (m). A ray's candidates are the discs in the
+            strip it sweeps from the cell: from a 0.5 m cell, casting costs some 15 % less
+            than from a 1 m cell in the 15 % world (30 % less in a BARN world), and building
+            the cells a robot enters some 2.5 times as much, once per world and process
+            (measured: ``benchmarks/bench_sonar.py``'s origins).
         wall_cell: size of the wall-segment grid's cells (m). An imported map's outline is
             many short segments (0.05 m in the TurtleBot3 map); from a 0.25 m cell a ray
             has a quarter of the candidates it has from a 1 m cell, and casting costs a
@@ -713,7 +717,7 @@ class RayCaster:
         segments: NDArray[np.float64],
         directions: NDArray[np.float64],
         max_range: float,
-        cell: float = 1.0,
+        cell: float = 0.5,
         wall_cell: float = 0.25,
     ) -> None:
         self.width, self.height = width, height
