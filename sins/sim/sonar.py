@@ -596,13 +596,22 @@ def _disc_cell_kernel(
     ranks[:, 3, :] = np.inf
     depth = 0
     for s in range(n_rays):
-        ex = -reach * directions[s, 0]  # the strip's centre line, from the disc's centre
-        ey = -reach * directions[s, 1]
+        ux = directions[s, 0]
+        uy = directions[s, 1]
+        ex = -reach * ux  # the strip's centre line, from the disc's centre
+        ey = -reach * uy
+        h = half * (np.abs(ux) + np.abs(uy))  # the square's half-extent along u and across
         j = 0
         for i in order:
             k = near[i]
             ax = circles[k, 0] - cx
             ay = circles[k, 1] - cy
+            # Most discs are clear of the strip's bounding box in the ray's frame by far:
+            # skipped at once (with room to spare: the exact test would skip them too).
+            clear = circles[k, 2] + 2.0 * _DISC_MARGIN + h
+            along = ux * ax + uy * ay
+            if np.abs(-uy * ax + ux * ay) > clear or along < -clear or along > reach + clear:
+                continue
             if _strip_gap(ax, ay, ex, ey, half) <= circles[k, 2] + _DISC_MARGIN:
                 ranks[j, 0, s] = circles[k, 0]
                 ranks[j, 1, s] = circles[k, 1]
