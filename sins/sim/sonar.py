@@ -206,10 +206,10 @@ _DISC_MARGIN = 1e-4
 """Slack (m) of the disc candidates: a ray keeps a disc whose centre is within ``r`` plus
 this of the strip it sweeps from the cell, and a disc's lower bound on its hit distance is
 this under the distance from the cell to it. Far above the rounding of a computed hit
-distance, which the square root amplifies near a tangent (the ~1e-13 m² rounding of
-``disc`` in a 200 m arena to ~3e-7 m): a disc left out, or passed by its bound, can never
-read nearer than the nearest so far, and a disc that may hold an origin of the cell is a
-candidate of every ray, bound below 0."""
+distance, which the square root amplifies near a tangent (the rounding of ``disc``, a few
+ulps of ``proj²``, ≲ 1e-11 m² at the longest sonar range, 100 m, to ≲ 3e-6 m): a disc
+left out, or passed by its bound, can never read nearer than the nearest so far, and a
+disc that may hold an origin of the cell is a candidate of every ray, bound below 0."""
 
 _RANK_RAYS = 4
 """The kernel tests a disc cell's candidates a rank (every ray's next) at a time while at
@@ -746,17 +746,12 @@ class RayCaster:
         exits = (np.where(inv_ux > 0.0, width, 0.0), np.where(inv_uy > 0.0, height, 0.0))
         self._rays = np.ascontiguousarray(np.stack([ux, uy, inv_ux, inv_uy, *exits]))
 
-        # Discs: one (start, count) of ranks per cell, and a last entry for origins off the
-        # grid, which test every disc along every ray, unordered (bound -inf; the head of
-        # the table).
-        cells, n_circles = int(self._grids[0, 1] * self._grids[0, 2]), self.circles.shape[0]
+        # Discs: one (start, count) of ranks per cell, and a last one for origins off the
+        # grid, built like the others when first needed.
+        cells = int(self._grids[0, 1] * self._grids[0, 2])
         self._c_span = np.zeros((cells + 1, 2), dtype=np.intp)
-        self._c_span[:, 1] = -1 if n_circles else 0
-        self._c_span[cells, 1] = n_circles
-        every = np.empty((n_circles, 4, n_rays))
-        every[:, :3, :] = self.circles[:, :, None]
-        every[:, 3, :] = -np.inf
-        self._c_items = _Table(every)
+        self._c_span[:, 1] = -1 if self.circles.shape[0] else 0
+        self._c_items = _Table(np.empty((0, 4, n_rays)))
 
         # Walls: a slot per cell into a table of per-ray spans; slot 0 (off the grid, or no
         # segments at all) tests every segment, unordered (bound -inf).
@@ -882,8 +877,14 @@ class RayCaster:
     def _disc_cell(self, cell: int) -> _Block:
         """``(R, 4, S)``: disc cell ``cell``'s ranks of candidates (:func:`_disc_cell_kernel`):
         each ray's discs that can meet it within range from anywhere in the cell, by
-        ascending lower bound on where it can."""
-        size, _, ny = self._grids[0]
+        ascending lower bound on where it can. Off the grid, every disc along every ray,
+        unordered (bound -inf)."""
+        size, nx, ny = self._grids[0]
+        if cell == int(nx * ny):
+            every = np.empty((self.circles.shape[0], 4, self.directions.shape[0]))
+            every[:, :3, :] = self.circles[:, :, None]
+            every[:, 3, :] = -np.inf
+            return (every,)
         ix, iy = divmod(cell, int(ny))
         cx, cy = ix * float(size) + 0.5 * size, iy * float(size) + 0.5 * size
         half = 0.5 * size + _STRIP_MARGIN
@@ -898,7 +899,7 @@ class RayCaster:
         self._c_span[cell] = (start, items.shape[0])
 
     def _drop_discs(self) -> None:
-        self._c_span[:-1, 1] = -1
+        self._c_span[:, 1] = -1
         self._c_items.drop()
 
     def _w_built(self, cell: int) -> bool:

@@ -199,8 +199,9 @@ def test_a_barn_like_world_is_the_all_discs_kernel_bit_for_bit():
 
 @pytest.mark.parametrize("budget", [1, 20_000])
 def test_dropped_and_rebuilt_disc_cells_answer_the_same(monkeypatch, budget):
-    """Under a budget of one cell or a few, cells are dropped and rebuilt mid-batch; the
-    ranges are the all-discs kernel's whatever was cached."""
+    """Under a budget of one cell or a few, cells (the table for origins off the grid too)
+    are dropped and rebuilt mid-batch; the ranges are the all-discs kernel's whatever was
+    cached."""
     rng = np.random.default_rng(3)
     width, height, circles, segs = dense_world(rng)
     origins = awkward_origins(rng, width, height, circles, 0.5, 200)
@@ -210,7 +211,8 @@ def test_dropped_and_rebuilt_disc_cells_answer_the_same(monkeypatch, budget):
         for origin, row in zip(part, caster.cast_many(part), strict=True):
             want = all_discs_cast(origin, RING, circles, segs, width, height, 8.34)
             np.testing.assert_array_equal(row, want)
-        assert caster.cache_bytes[0] <= budget or caster.built_cells[0] == 1
+        built = int((caster._c_span[:, 1] >= 0).sum())  # the off-grid table counted
+        assert caster.cache_bytes[0] <= budget or built == 1
 
 
 def test_a_disc_holding_the_origin_is_found_by_the_rays_left_to_test_one_by_one():
