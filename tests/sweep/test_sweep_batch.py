@@ -3,7 +3,7 @@ size (1, 7, 64) and the number of workers (the batched engine, sins.engine)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -12,7 +12,7 @@ from sweep_helpers import assert_same_results, write_grid
 from sins.errors import InputError
 from sins.sim.generate import generate_clutter
 from sins.sim.world import save_world
-from sins.sweep import run_sweep
+from sins.sweep import LocalPool, run_sweep
 from sins.sweep.execute import DEFAULT_BATCH, batch_size
 
 
@@ -23,12 +23,26 @@ def same_libraries(a: Path, b: Path) -> None:
         assert (a / "libraries" / name).read_bytes() == (b / "libraries" / name).read_bytes()
 
 
-def run_three_ways(grid: Path, root: Path, libraries: bool = True) -> None:
+Pools = dict[int, LocalPool]
+
+
+@pytest.fixture(scope="module")
+def pools() -> Iterator[Pools]:
+    """A pool of one worker and one of two, each started once for the module's sweeps
+    (``persistent``: what a caller running several sweeps in a row does): the workers are
+    real processes, but their start-up is paid twice instead of nine times."""
+    made = {n: LocalPool(n, persistent=True) for n in (1, 2)}
+    yield made
+    for pool in made.values():
+        pool.close()
+
+
+def run_three_ways(grid: Path, root: Path, pools: Pools, libraries: bool = True) -> None:
     """Batch 1 on one worker, 7 on two, 64 on one: all identical."""
     outs = []
     for batch, workers in ((1, 1), (7, 2), (64, 1)):
         out = root / f"b{batch}w{workers}"
-        run_sweep(grid, out, workers=workers, save_libraries=libraries, batch=batch)
+        run_sweep(grid, out, executor=pools[workers], save_libraries=libraries, batch=batch)
         outs.append(out)
     for out in outs[1:]:
         assert_same_results(outs[0], out)
@@ -36,7 +50,8 @@ def run_three_ways(grid: Path, root: Path, libraries: bool = True) -> None:
             same_libraries(outs[0], out)
 
 
-def test_a_study1_subset_is_the_same_in_any_batch(grid_dir: Path, tmp_path: Path) -> None:
+def test_a_study1_subset_is_the_same_in_any_batch(grid_dir: Path, tmp_path: Path,
+                                                  pools: Pools) -> None:
     grid = write_grid(
         grid_dir,
         {
@@ -49,16 +64,17 @@ def test_a_study1_subset_is_the_same_in_any_batch(grid_dir: Path, tmp_path: Path
             "time_limit": 40,
         },
     )
-    run_three_ways(grid, tmp_path)
+    run_three_ways(grid, tmp_path, pools)
 
 
 def test_a_static_sweep_is_the_same_in_any_batch(make_grid: Callable[..., Path],
-                                                 tmp_path: Path) -> None:
+                                                 tmp_path: Path, pools: Pools) -> None:
     grid = make_grid(factors={"learner.kind": ["fixed"], "params.goal_gain": [0.5, 1.0]})
-    run_three_ways(grid, tmp_path, libraries=False)
+    run_three_ways(grid, tmp_path, pools, libraries=False)
 
 
-def test_a_mixed_world_sweep_is_the_same_in_any_batch(grid_dir: Path, tmp_path: Path) -> None:
+def test_a_mixed_world_sweep_is_the_same_in_any_batch(grid_dir: Path, tmp_path: Path,
+                                                      pools: Pools) -> None:
     grid_dir.mkdir(parents=True, exist_ok=True)
     other = generate_clutter(0.2, 5, width=12, height=9, start=(1.5, 1.5), goal=(10.5, 7.5))
     save_world(other, grid_dir / "other.yaml")
@@ -74,7 +90,7 @@ def test_a_mixed_world_sweep_is_the_same_in_any_batch(grid_dir: Path, tmp_path: 
             "time_limit": 40,
         },
     )
-    run_three_ways(grid, tmp_path)
+    run_three_ways(grid, tmp_path, pools)
 
 
 def test_the_batch_is_recorded_and_defaults_to_fill_the_workers(
