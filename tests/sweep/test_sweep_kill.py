@@ -15,13 +15,24 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from sweep_helpers import assert_same_results
+from sweep_helpers import TINY_GRID, assert_same_results, write_grid
 
 from sins.sweep import SweepSummary, run_sweep
 
 pytestmark = pytest.mark.slow
 
 Reference = tuple[Path, Path, SweepSummary]
+
+
+@pytest.fixture(scope="module")
+def six_learners(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """The tiny grid with 6 learners a cell and its uninterrupted run on two workers,
+    ``(grid, out)``, once for the tests that stop the CLI midway (they only read it)."""
+    root = tmp_path_factory.mktemp("six-learners")
+    grid = write_grid(root / "grids", {**TINY_GRID, "learners": 6})
+    out = root / "uninterrupted"
+    run_sweep(grid, out, workers=2, scheduler=None, save_libraries=False, progress=None)
+    return grid, out
 
 SELF_KILL = """
 import os, signal, sys
@@ -134,10 +145,8 @@ def test_sigkill_midway_then_resume(reference: Reference, tmp_path: Path) -> Non
     _resume_and_check(grid, out, ref_out, ref.learners_total)
 
 
-def test_external_kill_of_the_cli(make_grid: Callable[..., Path], tmp_path: Path) -> None:
-    grid = make_grid(learners=6)
-    ref_out = tmp_path / "uninterrupted"
-    run_sweep(grid, ref_out, workers=2, scheduler=None, save_libraries=False, progress=None)
+def test_external_kill_of_the_cli(six_learners: tuple[Path, Path], tmp_path: Path) -> None:
+    grid, ref_out = six_learners
     out = tmp_path / "killed"
     process = _start_held(grid, out, workers=1)
     _kill_group(process)
@@ -167,26 +176,24 @@ def _stop_the_cli_midway(
     assert status == "interrupted"
 
 
-def test_ctrl_c_stops_workers_and_resumes(make_grid: Callable[..., Path], tmp_path: Path) -> None:
-    grid = make_grid(learners=6)
+def test_ctrl_c_stops_workers_and_resumes(six_learners: tuple[Path, Path],
+                                          tmp_path: Path) -> None:
+    grid, ref_out = six_learners
     out = tmp_path / "interrupted"
     # What Ctrl-C in a terminal sends: SIGINT to the whole process group.
     _stop_the_cli_midway(grid, out, lambda p: os.killpg(p.pid, signal.SIGINT))
-    ref_out = tmp_path / "uninterrupted"
-    run_sweep(grid, ref_out, workers=2, scheduler=None, save_libraries=False, progress=None)
     summary = run_sweep(grid, out, workers=1, scheduler=None, save_libraries=False, progress=None)
     assert summary.learners_resumed >= 2
     assert_same_results(ref_out, out)
 
 
-def test_sigterm_stops_the_cli_like_ctrl_c(make_grid: Callable[..., Path], tmp_path: Path) -> None:
+def test_sigterm_stops_the_cli_like_ctrl_c(six_learners: tuple[Path, Path],
+                                           tmp_path: Path) -> None:
     """SIGTERM (a job scheduler's stop) to the ``sins sweep`` process alone: the CLI turns
     it into an interruption (``run_sweep`` installs no handler), so the workers go, the
     manifest says ``interrupted`` and the directory resumes to the uninterrupted result."""
-    grid = make_grid(learners=6)
+    grid, ref_out = six_learners
     out = tmp_path / "terminated"
     _stop_the_cli_midway(grid, out, lambda p: p.send_signal(signal.SIGTERM))
-    ref_out = tmp_path / "uninterrupted"
-    run_sweep(grid, ref_out, workers=2, scheduler=None, save_libraries=False, progress=None)
     run_sweep(grid, out, workers=1, scheduler=None, save_libraries=False, progress=None)
     assert_same_results(ref_out, out)
