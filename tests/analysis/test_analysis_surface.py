@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from itertools import product
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -161,7 +159,8 @@ def test_stationary_law_in_original_units() -> None:
 
 def grid_min(q: QuadraticForm, lower: np.ndarray, upper: np.ndarray, n: int = 401) -> float:
     axes = [np.linspace(lo, hi, n) for lo, hi in zip(lower, upper, strict=True)]
-    pts = np.array(list(product(*axes)))
+    # every point of the grid (product(*axes), without building n**d tuples in Python)
+    pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
     return float(q.value(pts).min())
 
 
