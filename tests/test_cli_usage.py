@@ -60,12 +60,21 @@ def test_run_help_shows_flags_without_a_value_and_the_argument_in_capitals(
     assert not re.search(r"every\s*\n\s*trial,\s*\n", text)
 
 
-def test_every_command_help_has_no_bool_metavar() -> None:
+def test_every_command_help_has_no_bool_metavar(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Through main in this process (the help text is the question, not the process; the
+    # subprocess tests above cover ``sins run --help`` as a user runs it), in _sins's
+    # environment.
+    monkeypatch.delenv("COLUMNS", raising=False)
+    monkeypatch.delenv("LINES", raising=False)
+    monkeypatch.setenv("TERM", "dumb")
     for args in (["--help"], ["sweep", "--help"], ["robot", "--help"], ["world", "generate",
                  "--help"], ["reproduce", "--help"], ["analyze", "--help"]):
-        result = _sins(*args)
-        assert result.returncode == 0, (args, result.stderr)
-        assert "<bool>" not in result.stdout and "{" not in result.stdout.split("\n\n")[0], args
+        code, out, err = _exit(args, capsys)
+        assert code == 0, (args, err)
+        assert "Usage: sins" in out, (args, out)
+        assert "<bool>" not in out and "{" not in out.split("\n\n")[0], args
 
 
 def test_a_usage_error_is_one_line_exit_2(capsys: pytest.CaptureFixture[str]) -> None:

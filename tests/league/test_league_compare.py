@@ -16,14 +16,6 @@ from sins.league import CompareProgress, run_compare
 from sins.league.compare import LEAGUE_COLUMNS
 
 
-@pytest.fixture(scope="module")
-def reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
-    root = tmp_path_factory.mktemp("league")
-    suite = write_suite(root, TINY_SUITE)
-    run_compare(suite, root / "out", workers=1)
-    return suite, root / "out"
-
-
 def _rows(out: Path) -> list[dict[str, str]]:
     with (out / "league.csv").open(encoding="utf-8") as fh:
         return list(csv.DictReader(fh))

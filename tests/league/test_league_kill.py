@@ -11,7 +11,6 @@ import sys
 from pathlib import Path
 
 import pytest
-from league_helpers import TINY_SUITE, write_suite
 
 from sins.league import run_compare
 
@@ -31,11 +30,10 @@ run_compare(Path(sys.argv[1]), Path(sys.argv[2]), workers=2, progress=progress)
 
 
 def test_a_killed_league_run_again_gives_the_uninterrupted_table(
-    tmp_path: Path, serial_sweeps: None
+    reference: tuple[Path, Path], tmp_path: Path, serial_sweeps: None
 ) -> None:
-    suite = write_suite(tmp_path, TINY_SUITE)
-    whole, cut = tmp_path / "whole", tmp_path / "cut"
-    run_compare(suite, whole, workers=1)
+    suite, whole = reference  # the uninterrupted league (conftest), read only
+    cut = tmp_path / "cut"
     process = subprocess.Popen([sys.executable, "-c", SELF_KILL, str(suite), str(cut)],
                                start_new_session=True)
     try:
