@@ -21,7 +21,8 @@ seeds 201–204), never on the worlds the learner is judged on.
 
 5. **What the offline policy does differently**: a σ(W·x + b) policy found by CMA-ES on
    the same worlds, run as a learner, and its inputs → gains map beside the cases' on the
-   inputs the cases met.
+   inputs the cases met; 6. the same policy against fixed gains at its mean on mixed
+   worlds.
 
 ``make bench-cases`` writes ``benchmarks/cases.md``.
 """
@@ -339,6 +340,80 @@ def policy_against_cases(
     return "\n".join(lines)
 
 
+MIXED_SEEDS = (1, 2, 3)
+"""Section 6's mixed worlds (``sins world generate --kind mixed``): the league's development
+seeds of its mixed family (``experiments/league.yaml``)."""
+
+
+def mixed_levels(pool: ProcessPoolExecutor, learners: int, trials: int) -> str:
+    """Section 6: on mixed worlds, the offline policy against fixed gains at its mean gains
+    (over the intervals it directs) and the centre gains."""
+    from sins.policy.file import save_policy
+    from sins.policy.learner import PolicyLearner
+    from sins.policy.search import SearchBudget, train_policy
+    from sins.sim.mixed import generate_mixed
+
+    worlds = [generate_mixed(seed) for seed in MIXED_SEEDS]
+    budget = SearchBudget(**POLICY_BUDGET)
+    trained = train_policy(worlds, budget=budget, seed=ROOT_SEED)
+    units: list[Any] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "policy.npz"
+        save_policy(trained.policy, path)
+        config = _config({"learner.kind": "policy", "learner.policy": str(path)})
+        for world in worlds:  # the policy's gains over the intervals it directs
+            learner = PolicyLearner(config)
+            ends = learner.end_interval
+
+            def keep(interval: Any, percept: Any, ends: Any = ends) -> Any:
+                params = ends(interval, percept)
+                units.append(params.as_array())
+                return params
+
+            learner.end_interval = keep  # type: ignore[method-assign]
+            for _ in iter_trials(world, config, learner, trials=2, seed=ROOT_SEED):
+                pass
+        mean_gains = tuple(float(g) for g in np.mean(units, axis=0))
+        arms = [
+            (
+                "policy (offline)",
+                Arm("policy", {"learner.kind": "policy", "learner.policy": str(path)}),
+                None,
+            ),
+            ("fixed at the policy's mean gains", Arm("fixed", fixed=True), mean_gains),
+            (
+                "fixed: the centre gains",
+                Arm("fixed", fixed=True),
+                tuple(SinsConfig().params.to_params().as_array()),
+            ),
+            ("SINS, default", Arm("default"), None),
+        ]
+        rows = []
+        for name, arm, gains in arms:
+            r = run_arm(
+                pool, arm, worlds, learners=learners, trials=trials, seed=ROOT_SEED, gains=gains
+            )
+            early, late = r.early_late()
+            rows.append(f"| {name} | {early:.1f} | {late:.1f} | {r.reached.mean():.1%} |")
+    lines = [
+        "## 6. The same on mixed worlds",
+        "",
+        f"Mixed worlds (a sparse start, a dense band, an open field, a canyon before the goal; "
+        f"seeds {', '.join(map(str, MIXED_SEEDS))}, the league's development seeds of its "
+        f"mixed family): a policy found the same way ({trained.start_time:.1f} s for the centre "
+        f"gains, {trained.policy_time:.1f} s for the policy on fresh episodes), and fixed gains "
+        f"at its mean over the intervals it directs "
+        f"({', '.join(f'{g:.2f}' for g in mean_gains)}); {len(worlds)} worlds × {learners} "
+        f"learners × {trials} trials each.",
+        "",
+        f"| arm | trials 1–5 | trials {trials - 4}–{trials} | goal reached |",
+        "|---|---|---|---|",
+        *rows,
+        "",
+    ]
+    return "\n".join(lines)
+
+
 def rho_against_time(
     pool: ProcessPoolExecutor, worlds: Sequence[World], trials: int
 ) -> tuple[str, tuple[float, float]]:
@@ -532,6 +607,7 @@ def main() -> None:
     with ProcessPoolExecutor(args.workers) as pool:
         first, traces = where_learning_goes(pool, worlds, args.learners, args.trials)
         fifth = policy_against_cases(pool, worlds, traces, args.variant_learners, args.trials)
+        sixth = mixed_levels(pool, 3, 10)
         second, best = rho_against_time(pool, worlds, 4)
         own = arm_rows(
             pool,
@@ -568,7 +644,9 @@ def main() -> None:
         "worlds. Times are simulated seconds to the goal (300 s when not reached).",
         "",
     ]
-    args.out.write_text("\n".join([*header, first, second, gradient["third"], fourth, fifth]))
+    args.out.write_text(
+        "\n".join([*header, first, second, gradient["third"], fourth, fifth, sixth])
+    )
     print(f"wrote {args.out}")
 
 
