@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -25,11 +26,21 @@ class History:
         self.length = 0
 
     def push(self, association: NDArray[np.float64]) -> None:
-        self._head = (self._head - 1) % self.depth
-        self._buf[self._head] = association
-        self._buf[self._head + self.depth] = association
+        """Copy ``association`` ``(width,)`` in as the newest row."""
+        self._head = head = (self._head - 1) % self.depth
+        _write_twice(self._buf, head, head + self.depth, association)
         self.length = min(self.length + 1, self.depth)
 
     def view(self) -> NDArray[np.float64]:
         """``(depth, D)``: row 0 is the newest association; rows past ``length`` are zeros."""
         return self._buf[self._head : self._head + self.depth]
+
+
+@numba.njit(cache=True, boundscheck=True)
+def _write_twice(
+    buf: NDArray[np.float64], first: int, second: int, row: NDArray[np.float64]
+) -> None:  # pragma: no cover - compiled
+    """``buf[first] = buf[second] = row``: two numpy row assignments cost more than this
+    call."""
+    for d in range(row.shape[0]):
+        buf[first, d] = buf[second, d] = row[d]

@@ -40,13 +40,13 @@ from sins.agent.avoid_past import DeadEnds
 from sins.agent.body import Percept
 from sins.agent.contract import IntervalSpec
 from sins.agent.params import Scale, SchemaParams, clip_unit, denormalise, normalise
-from sins.agent.perception import J, Perceiver
+from sins.agent.perception import J, Perceiver, _inputs
 from sins.cbr import learning
 from sins.cbr.exploration import Match, Trial, accepts, exploration_rules
 from sins.cbr.history import History
 from sins.cbr.library import CaseLibrary, D, K, LibraryShape, library_snapshot, save_library
 from sins.cbr.outcome import outcome_rule
-from sins.cbr.retrieve import _scan, retrieve
+from sins.cbr.retrieve import retrieve
 from sins.cbr.settings import SinsSettings
 from sins.cbr.trace import CycleRecord
 from sins.config import SinsConfig
@@ -109,6 +109,8 @@ class SinsLearner:
         self.weights = np.ones(D)
         self.history = History(settings.history_depth, D)
         self._association = np.empty(D)
+        self._inputs_row = self._association[None, :J]
+        """``(1, J)``: the association's inputs, where the perceiver's kernel writes them."""
         self.stats = CycleStats()
         self._initial = normalise(config.params.to_params().as_array(), self.ranges)
         self._outputs = self._initial.copy()
@@ -217,7 +219,9 @@ class SinsLearner:
         """Push the interval's association (inputs, outputs in use) onto E; return E
         ``(H, D)`` (newest first) and its valid length."""
         association = self._association
-        perceiver.inputs(association[:J])
+        b = perceiver.batch  # its compiled rule called directly (Perceiver.inputs)
+        _inputs(perceiver.rows, b.high, b.goal, b.start, b.last, b.sums, b.steps, b.unit_step,
+                self._inputs_row)
         association[J:] = self._outputs
         self.history.push(association)  # copied into the history
         return self.history.view(), self.history.length
@@ -261,27 +265,21 @@ class SinsLearner:
     def _reinforce(self, m: Match, env: NDArray[np.float64], env_len: int, reward: float) -> bool:
         """A good interval (or any, without external reward): update the rewards and the
         prediction statistics, reinforce the case, and extend it when it predicted well
-        at its end; returns whether it was extended."""
-        settings, lib, n = self.settings, self.library, m.n
-        case = lib.cases[n]
+        at its end (:func:`~sins.cbr.learning.reinforce_case`); returns whether it was
+        extended."""
+        lib = self.library
         self._rewarded(m, env, reward)
         self.stats.good += 1
         self._bad_run = 0
-        error = learning.prediction_error(case[m.q, :J], env[0, :J], self.weights[:J])
-        used, mean, var = lib.pred_used.item(n), lib.pred_mean.item(n), lib.pred_var.item(n)
-        predicted = learning.is_good_prediction(error, used, mean, var)
-        lib.pred_used[n], lib.pred_mean[n], lib.pred_var[n] = learning.update_stats(
-            used, mean, var, error
+        # the compiled rule called directly (reinforce_case, less its argument packing)
+        extended: bool = learning._reinforce_case(
+            lib.cases, lib.lengths, lib.pred_used, lib.pred_mean, lib.pred_var, m.n, m.q,
+            env, env_len, self.weights, self.settings.learning_rate, lib.shape.max_case_size,
+            learning.SQUARE,
         )
-        learning.reinforce(case, env, env_len, m.q, settings.learning_rate)
         self.stats.reinforced += 1
-        last = lib.lengths.item(n) - 1
-        if not (predicted and m.q == last and last + 1 < lib.shape.max_case_size):
-            return False
-        case[last + 1] = case[last]
-        lib.lengths[m.n] = last + 2
-        self.stats.extended += 1
-        return True
+        self.stats.extended += extended
+        return extended
 
     def _explore(self, m: Match, rho: float) -> str:
         """A bad interval: after ``explore_after`` in a row of one case, explore new
@@ -356,33 +354,25 @@ class SinsLearner:
         return self._table_value(m, self.library.cases[m.n, m.q, J:])
 
     def _retrieve(self, env: NDArray[np.float64], env_len: int) -> Match | None:
-        """The best case and position for ``env`` (``None``: a frozen, empty library)."""
+        """The best case and position for ``env`` (``None``: a frozen, empty library),
+        or a new case for a poor match (:func:`~sins.cbr.learning.match_case`): its
+        compiled scan called directly, since the library's arrays already have the
+        kernel's layout (``retrieve`` checks and converts them, which costs more than the
+        scan of a small library); on a bad value, ``retrieve`` itself raises its error."""
         lib = self.library
         if lib.n_cases == 0:
             return self._create(env) if self._learning else None
-        n, p, sm = self._best(env, env_len)
-        used, mean, var = lib.match_used.item(n), lib.match_mean.item(n), lib.match_var.item(n)
-        if not self._learning:
-            return Match(n, p, min(p + 1, lib.lengths.item(n) - 1), sm)
-        if not lib.full and learning.is_poor_match(sm, used, mean, var):
-            return self._create(env)
-        lib.match_used[n], lib.match_mean[n], lib.match_var[n] = learning.update_stats(
-            used, mean, var, sm
+        status, n, p, q, sm = learning._match_case(  # match_case, less its argument packing
+            lib.cases, lib.lengths, lib.n_cases, lib.match_used, lib.match_mean, lib.match_var,
+            env, env_len, self.weights, self._learning, lib.full, learning.SQUARE,
         )
-        q = min(p + 1, lib.lengths.item(n) - 1)
-        return Match(n, p, q, sm)
-
-    def _best(self, env: NDArray[np.float64], env_len: int) -> tuple[int, int, float]:
-        """``retrieve`` over the library's cases: its compiled scan called directly, since
-        the library's arrays already have the kernel's layout (``retrieve`` checks and
-        converts them, which costs more than the scan of a small library); on a bad
-        value, ``retrieve`` itself raises its error."""
-        lib = self.library
-        cases, lengths = lib.cases[: lib.n_cases], lib.lengths[: lib.n_cases]
-        status, n, p, sm = _scan(cases, lengths, env[: min(env_len, cases.shape[1])], self.weights)
         if status != 0:
-            return retrieve(cases, lengths, env, env_len, self.weights)
-        return n, p, sm
+            cases, lengths = lib.cases[: lib.n_cases], lib.lengths[: lib.n_cases]
+            retrieve(cases, lengths, env, env_len, self.weights)  # raises its message
+            raise RuntimeError(f"retrieval failed with status {status}")
+        if q < 0:
+            return self._create(env)
+        return Match(n, p, q, sm)
 
     def _create(self, env: NDArray[np.float64]) -> Match:
         """A new case: the current association, then one that keeps its inputs and

@@ -28,6 +28,15 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from sins.agent.perception import J
+from sins.cbr.retrieve import _scan
+
+SQUARE = 2.0
+"""The exponent the compiled rules square with, passed to them as an argument:
+Python's ``x ** 2`` on a float is libm's ``pow(x, 2.0)``, which is not always ``x * x``
+(it differs in about 1 value in 1,000 here), and LLVM rewrites a ``pow`` whose exponent
+it can see is 2.0 into ``x * x``; an exponent that arrives at run time keeps libm's."""
+
 
 def update_stats(used: int, mean: float, var: float, value: float) -> tuple[int, float, float]:
     """Running mean and sample variance (paper 4.2): the statistics after ``value``.
@@ -35,11 +44,36 @@ def update_stats(used: int, mean: float, var: float, value: float) -> tuple[int,
     ``var' = (used-1)/used · var + (mean'-mean)² + (value-mean')²/used`` (0 when
     ``used`` is 0), which is Welford's sample-variance update.
     """
+    new_used, new_mean, new_var = _update_stats(used, mean, var, value, SQUARE)
+    return int(new_used), float(new_mean), float(new_var)
+
+
+@numba.njit(cache=True)
+def _square(x: float, two: float) -> float:  # pragma: no cover - compiled
+    """Python's ``x ** 2`` (``two`` is :data:`SQUARE`): libm's ``pow(|x|, 2.0)``."""
+    return math.pow(abs(x), two)
+
+
+@numba.njit(cache=True)
+def _update_stats(
+    used: int, mean: float, var: float, value: float, two: float
+) -> tuple[int, float, float]:  # pragma: no cover - compiled
+    """:func:`update_stats`, the IEEE operations of its Python original in order."""
     new_mean = (used * mean + value) / (used + 1)
     if used == 0:
         return 1, new_mean, 0.0
-    new_var = (used - 1) / used * var + (new_mean - mean) ** 2 + (value - new_mean) ** 2 / used
+    new_var = (
+        (used - 1) / used * var + _square(new_mean - mean, two)
+        + _square(value - new_mean, two) / used
+    )
     return used + 1, new_mean, new_var
+
+
+@numba.njit(cache=True)
+def _spread(mean: float, var: float) -> float:  # pragma: no cover - compiled
+    """``mean + math.sqrt(max(var, 0.0))`` (Python's ``max`` keeps ``var`` unless 0 is
+    larger: NaN and -0.0 stay)."""
+    return mean + math.sqrt(0.0 if 0.0 > var else var)
 
 
 @numba.njit(cache=True, inline="always")
@@ -100,8 +134,76 @@ def prediction_error(
 ) -> float:
     """Predictive similarity: weighted squared distance of the case's predicted inputs
     ``C_in(q)`` from the inputs that followed, ``E_in(0)`` (lower is better)."""
-    diff = case_inputs - env_inputs
-    return float(np.dot(weights, diff * diff))
+    return float(_prediction_error(case_inputs, env_inputs, weights))
+
+
+@numba.njit(cache=True, boundscheck=True)
+def _prediction_error(
+    case_inputs: NDArray[np.float64], env_inputs: NDArray[np.float64], weights: NDArray[np.float64]
+) -> float:  # pragma: no cover - compiled
+    """``sum_d w_d · (c_d − e_d)²``, ``d`` ascending from 0.0 — what ``np.dot(weights,
+    diff * diff)`` summed (BLAS adds fewer than 16 terms in order; with the learner's
+    unit weights the products are exact either way)."""
+    error = 0.0
+    for d in range(case_inputs.shape[0]):
+        diff = case_inputs[d] - env_inputs[d]
+        error += weights[d] * (diff * diff)
+    return error
+
+
+def reinforce_case(
+    cases: NDArray[np.float64],
+    lengths: NDArray[np.int64],
+    stats: tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]],
+    n: int,
+    q: int,
+    env: NDArray[np.float64],
+    env_length: int,
+    weights: NDArray[np.float64],
+    rate: float,
+    max_case_size: int,
+) -> bool:
+    """A good interval of case ``n`` at position ``q`` (paper 4.3–4.4), in place: its
+    prediction error (inputs ``C_in(q)`` against ``E_in(0)``, ``weights``) updates its
+    prediction statistics ``stats`` (``used``, ``mean``, ``var`` per case); the case is
+    reinforced towards ``env`` at ``rate`` (:func:`reinforce`); and when it predicted
+    well (:func:`is_good_prediction`, the statistics before this error) at its last
+    position, with room for one more, that association is repeated at its end. Returns
+    whether the case was extended."""
+    used, mean, var = stats
+    return bool(_reinforce_case(cases, lengths, used, mean, var, n, q, env, env_length,
+                                weights, rate, max_case_size, SQUARE))
+
+
+@numba.njit(cache=True, boundscheck=True)
+def _reinforce_case(
+    cases: NDArray[np.float64],
+    lengths: NDArray[np.int64],
+    used: NDArray[np.int64],
+    mean: NDArray[np.float64],
+    var: NDArray[np.float64],
+    n: int,
+    q: int,
+    env: NDArray[np.float64],
+    env_length: int,
+    weights: NDArray[np.float64],
+    rate: float,
+    max_case_size: int,
+    two: float,
+) -> bool:  # pragma: no cover - compiled
+    case = cases[n]
+    error = _prediction_error(case[q, :J], env[0, :J], weights[:J])
+    u, m, v = used[n], mean[n], var[n]
+    predicted = u == 0 or error <= _spread(m, v)
+    used[n], mean[n], var[n] = _update_stats(u, m, v, error, two)
+    _reinforce(case, env, env_length, q, rate)
+    last = lengths[n] - 1
+    if not (predicted and q == last and last + 1 < max_case_size):
+        return False
+    for d in range(case.shape[1]):
+        case[last + 1, d] = case[last, d]
+    lengths[n] = last + 2
+    return True
 
 
 def value_bins(values: NDArray[np.float64], bins: int) -> NDArray[np.int64]:
@@ -248,10 +350,72 @@ def _mix(
 def is_poor_match(sm: float, used: int, mean: float, var: float) -> bool:
     """Relative-similarity criterion: worse than the case's mean past match by more than
     one standard deviation. Needs two past matches (before that there is no spread)."""
-    return used >= 2 and sm > mean + math.sqrt(max(var, 0.0))  # as np.sqrt: correctly rounded
+    return bool(_poor_match(sm, used, mean, var))
+
+
+@numba.njit(cache=True)
+def _poor_match(sm: float, used: int, mean: float, var: float) -> bool:  # pragma: no cover
+    return used >= 2 and sm > _spread(mean, var)
 
 
 def is_good_prediction(error: float, used: int, mean: float, var: float) -> bool:
     """The case predicted within one standard deviation of its mean predictive
     similarity (the first prediction always counts as good: nothing to compare with)."""
-    return used == 0 or error <= mean + math.sqrt(max(var, 0.0))
+    return used == 0 or error <= float(_spread(mean, var))
+
+
+def match_case(
+    cases: NDArray[np.float64],
+    lengths: NDArray[np.int64],
+    n_cases: int,
+    stats: tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]],
+    env: NDArray[np.float64],
+    env_length: int,
+    weights: NDArray[np.float64],
+    learning: bool,
+    full: bool,
+) -> tuple[int, int, int, int, float]:
+    """The best case and position for ``env`` among the library's first ``n_cases``
+    (:func:`sins.cbr.retrieve.retrieve`'s scan, paper 4.2), judged by the relative
+    similarity criterion and counted in the retrieval statistics ``stats`` (``used``,
+    ``mean``, ``var`` per case), in place.
+
+    Returns ``(status, n, p, q, sm)``: ``status`` 0, or the scan's error code (call
+    ``retrieve`` for its message); the match ``(n, p)`` with similarity ``sm`` and the
+    position ``q`` whose outputs it installs, ``min(p + 1, l_C)`` — or ``q = -1`` when
+    ``learning``, the library is not ``full`` and the match is poor (:func:`is_poor_match`):
+    a case is to be created, and the statistics are left as they were. Without
+    ``learning`` the statistics are not updated."""
+    used, mean, var = stats
+    status, n, p, q, sm = _match_case(cases, lengths, n_cases, used, mean, var, env,
+                                      env_length, weights, learning, full, SQUARE)
+    return int(status), int(n), int(p), int(q), float(sm)
+
+
+@numba.njit(cache=True, boundscheck=True)
+def _match_case(
+    cases: NDArray[np.float64],
+    lengths: NDArray[np.int64],
+    n_cases: int,
+    used: NDArray[np.int64],
+    mean: NDArray[np.float64],
+    var: NDArray[np.float64],
+    env: NDArray[np.float64],
+    env_length: int,
+    weights: NDArray[np.float64],
+    learning: bool,
+    full: bool,
+    two: float,
+) -> tuple[int, int, int, int, float]:  # pragma: no cover - compiled
+    k = min(env_length, cases.shape[1])
+    status, n, p, sm = _scan(cases[:n_cases], lengths[:n_cases], env[:k], weights)
+    if status != 0:
+        return status, n, p, -1, sm
+    q = min(p + 1, lengths[n] - 1)
+    if not learning:
+        return 0, n, p, q, sm
+    u, m, v = used[n], mean[n], var[n]
+    if not full and _poor_match(sm, u, m, v):
+        return 0, n, p, -1, sm
+    used[n], mean[n], var[n] = _update_stats(u, m, v, sm, two)
+    return 0, n, p, q, sm

@@ -150,10 +150,19 @@ class Stuck(Outcome):
         dt: float,
         out: NDArray[np.float64],
     ) -> None:
+        p, inner = perception, self.inner
+        if type(inner) is TowardsGoal:  # both rules in one compiled call
+            began = _stuck_towards_goal(
+                src, dst, p.goal, p.start, p.last, p.steps, p.contacts, v_max, dt,
+                inner.alpha, inner.beta, self.alpha, self.beta, self.window, self.best,
+                self.first, self.filled, self.anchor, self._stuck, out,
+            )
+            if not began:
+                raise RuntimeError("judged before its trial began (begin_trial)")
+            return
         if not self.filled[dst].all():
             raise RuntimeError("judged before its trial began (begin_trial)")
-        self.inner.judge(perception, src, dst, v_max, dt, out)  # keeps its state current
-        p = perception
+        inner.judge(perception, src, dst, v_max, dt, out)  # keeps its state current
         _stuck(src, dst, p.goal, p.start, p.last, p.steps, p.contacts, v_max, dt,
                self.alpha, self.beta, self.window, self.best, self.first, self.filled,
                self.anchor, self._stuck, out)
@@ -243,3 +252,38 @@ def _stuck(
         gained = best_before - newest
         moved = gained if gained > away else away  # max(away, gained)
         out[k] = learning.outcome(contacts[s], moved / span, v_max, alpha, beta)
+
+
+@numba.njit(cache=True)
+def _stuck_towards_goal(
+    src: NDArray[np.intp],
+    dst: NDArray[np.intp],
+    goal: NDArray[np.float64],
+    start: NDArray[np.float64],
+    last: NDArray[np.float64],
+    steps: NDArray[np.int64],
+    contacts: NDArray[np.int64],
+    v_max: float,
+    dt: float,
+    inner_alpha: float,
+    inner_beta: float,
+    alpha: float,
+    beta: float,
+    window: int,
+    best: NDArray[np.float64],
+    first: NDArray[np.int64],
+    filled: NDArray[np.int64],
+    anchor: NDArray[np.float64],
+    stuck: NDArray[np.bool_],
+    out: NDArray[np.float64],
+) -> bool:  # pragma: no cover - compiled
+    """:meth:`Stuck.judge` over :class:`TowardsGoal`: :func:`_towards_goal`, then
+    :func:`_stuck`; ``False`` (nothing judged) when a trial of ``dst`` has not begun."""
+    for k in range(dst.shape[0]):
+        if filled[dst[k]] == 0:
+            return False
+    _towards_goal(src, goal, start, last, steps, contacts, v_max, dt, inner_alpha, inner_beta,
+                  out)
+    _stuck(src, dst, goal, start, last, steps, contacts, v_max, dt, alpha, beta, window, best,
+           first, filled, anchor, stuck, out)
+    return True

@@ -259,15 +259,18 @@ class Lanes:
                     found = percepts[row] = self.percept(row, ranges[row])
                 return found
 
-            due = self.book.step(live, fleet.odometry, ranges, fleet.contacts, percept_of)
-            for lane in due.tolist():
-                learner = self.learners[lane]
-                assert learner is not None
-                interval = self.book.perceivers[lane]
-                assert interval is not None
-                percept = percept_of(lane)
-                self.set_gains(lane, learner.end_interval(interval, percept))
-                self.book.close(lane, percept)
+            book = self.book
+            due = book.step(live, fleet.odometry, ranges, fleet.contacts, percept_of)
+            if due.size:
+                for lane in due.tolist():
+                    learner = self.learners[lane]
+                    assert learner is not None
+                    interval = book.perceivers[lane]
+                    assert interval is not None
+                    self.set_gains(lane, learner.end_interval(interval, percept_of(lane)))
+                lane = -1
+                # each interval was handed to its learner: the next ones begin here, at once
+                book.close_rows(due, fleet.odometry[due])
             lane = -1
             self.noise.advance(self.persistence, live)
             past = None if self.past is None else self.past.advance(fleet.odometry, self.goal, live)
