@@ -57,6 +57,10 @@ CASES: dict[str, tuple[str | None, dict[str, Any]]] = {
     "momentum": (None, {"learner": {"kind": "momentum"}}),
     "representation-low": (None, {"learner": {"representation": "low"}}),
     "reward-none-reset": (None, {"learner": {"reward": "none", "memory": "reset"}}),
+    "commit-better": (None, {"learner": {"commit": "better"}}),
+    "select-best-current": (
+        None, {"learner": {"adaptation": "select-best", "new_case_outputs": "current"}}
+    ),
 }
 """Name → (shipped configuration or ``None`` for the defaults, overrides)."""
 

@@ -18,7 +18,7 @@ version 4: docs/config.md.)
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,9 +26,9 @@ from numpy.typing import NDArray
 from sins.cbr.settings import SinsSettings
 
 
-@dataclass
-class Match:
-    """The case in use: index ``n``, matched position ``p``, installed position ``q``."""
+class Match(NamedTuple):
+    """The case in use: index ``n``, matched position ``p``, installed position ``q``
+    (a named tuple: one is made every cycle)."""
 
     n: int
     p: int

@@ -27,9 +27,20 @@ class History:
 
     def push(self, association: NDArray[np.float64]) -> None:
         """Copy ``association`` ``(width,)`` in as the newest row."""
-        self._head = head = (self._head - 1) % self.depth
+        head = self.advance()
         _write_twice(self._buf, head, head + self.depth, association)
+
+    def advance(self) -> int:
+        """Make room for a newest row and return its index in :attr:`buffer`: the caller
+        writes it there and ``depth`` rows on (what :meth:`push` does)."""
+        self._head = head = (self._head - 1) % self.depth
         self.length = min(self.length + 1, self.depth)
+        return head
+
+    @property
+    def buffer(self) -> NDArray[np.float64]:
+        """``(2 · depth, width)``: the mirrored ring itself."""
+        return self._buf
 
     def view(self) -> NDArray[np.float64]:
         """``(depth, D)``: row 0 is the newest association; rows past ``length`` are zeros."""

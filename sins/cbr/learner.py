@@ -31,7 +31,7 @@ import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,11 +41,11 @@ from sins.agent.body import Percept
 from sins.agent.contract import IntervalSpec
 from sins.agent.params import Scale, SchemaParams, clip_unit, denormalise, normalise
 from sins.agent.perception import J, Perceiver, _inputs
-from sins.cbr import learning
+from sins.cbr import cycle, learning
 from sins.cbr.exploration import Match, Trial, accepts, exploration_rules
 from sins.cbr.history import History
 from sins.cbr.library import CaseLibrary, D, K, LibraryShape, library_snapshot, save_library
-from sins.cbr.outcome import outcome_rule
+from sins.cbr.outcome import Outcome, Stuck, TowardsGoal, outcome_rule
 from sins.cbr.retrieve import retrieve
 from sins.cbr.settings import SinsSettings
 from sins.cbr.trace import CycleRecord
@@ -129,6 +129,19 @@ class SinsLearner:
         """Outputs on trial in the current interval (``exploration: trial``)."""
         self.on_cycle: Callable[[CycleRecord], None] | None = None
         """Called with a :class:`~sins.cbr.trace.CycleRecord` at the end of every cycle."""
+        self._rule = _compiled_rule(self.outcome)
+        """The outcome rule as :func:`sins.cbr.cycle.interval_end` takes it (``None``: a
+        rule it does not know; the cycle then runs in Python, step by step)."""
+        self._constants = np.array([
+            settings.good_threshold, float(settings.reward == "none"), settings.learning_rate,
+            settings.reward_rate, float(shape.max_case_size), learning.SQUARE,
+        ])
+        self._scale_row = np.array([*self._scale.low, *self._scale.span])
+        self._found = np.zeros(6, dtype=np.int64)
+        self._floats = np.zeros(2)
+        self._outs = np.zeros(2 * K)
+        self._arrays: tuple[Any, ...] | None = None
+        """What :meth:`_kernel_arrays` gave for the current perceiver and library."""
 
     # ---------------------------------------------------------------- Learner
 
@@ -201,19 +214,85 @@ class SinsLearner:
         self._params = self._scale.params(unit)
 
     def _cycle(self, perceiver: Perceiver, now: float) -> None:
-        """One CBR cycle at the end of a control interval (paper Algorithm 1)."""
+        """One CBR cycle at the end of a control interval (paper Algorithm 1): in one
+        compiled call as far as it goes (:mod:`sins.cbr.cycle`), the rest here."""
         self.stats.cycles += 1
         used = self._outputs  # _set_outputs replaces the array, never writes into it
-        env, env_len = self._perceive(perceiver)
-        rho, contacts = self.outcome.rho(perceiver, self._v_max), perceiver.contacts
         trial, self._trial = self._trial, None
         last = trial.match if trial is not None else self._match
-        verdict = self._learn(last, trial, env, env_len, rho, contacts)
+        if self._rule is None or self.on_cycle is not None:
+            env, env_len = self._perceive(perceiver)
+            rho, contacts = self.outcome.rho(perceiver, self._v_max), perceiver.contacts
+            verdict = self._learn(last, trial, env, env_len, rho, contacts)
+        else:
+            done = self._compiled(perceiver, last, trial)
+            if done == cycle.DONE:
+                return
+            env, env_len = self.history.view(), self.history.length
+            rho, contacts = float(self._floats[0]), perceiver.contacts
+            if done == cycle.JUDGED:
+                verdict = self._learn(last, trial, env, env_len, rho, contacts)
+            else:  # reinforced: the match is left to _retrieve
+                found = self._found
+                verdict = Verdict(bool(found[4]), "reinforce", bool(found[5]))
         created_before = self.stats.created
         self._match = self._retrieve(env, env_len)
         self._adapt()
         if self.on_cycle is not None:
             self.on_cycle(self._record(now, last, verdict, rho, contacts, used, created_before))
+
+    def _compiled(self, perceiver: Perceiver, last: Match | None, trial: Trial | None) -> int:
+        """:func:`sins.cbr.cycle.interval_end` of this interval, and what it did recorded
+        as the Python steps would have (statistics, the match, the outputs); returns its
+        code (:data:`~sins.cbr.cycle.DONE`: the cycle is over)."""
+        lib, history = self.library, self.history
+        arrays = self._arrays
+        if (arrays is None or arrays[0] is not perceiver.rows
+                or arrays[1] is not perceiver.batch.high or arrays[18] is not lib.cases):
+            arrays = self._arrays = self._kernel_arrays(perceiver)
+        head = history.advance()
+        n, q = (last.n, last.q) if last is not None else (-1, -1)
+        if trial is None:
+            on_trial, outputs, bar = False, self._outputs, None
+        else:
+            on_trial, outputs, bar = True, trial.outputs, trial.bar
+        done: int = cycle.interval_end(  # type: ignore[call-arg]
+            *arrays, head, history.length, self._outputs, self._v_max, perceiver.dt,
+            self._learning and last is not None, n, q, lib.n_cases,
+            lib.n_cases >= lib.shape.max_cases, on_trial, outputs, bar is not None,
+            0.0 if bar is None else bar,
+        )
+        if done == cycle.NOT_BEGUN:
+            raise RuntimeError("judged before its trial began (begin_trial)")
+        if done == cycle.JUDGED:
+            return done
+        stats, found = self.stats, self._found
+        stats.good += 1  # as _reinforce counts
+        self._bad_run = 0
+        stats.reinforced += 1
+        if found[5]:
+            stats.extended += 1
+        if done == cycle.DONE:
+            _, n, p, q = found[:4].tolist()
+            outputs = self._outs
+            self._match = Match(n, p, q, float(self._floats[1]))
+            self._outputs = outputs[:K].copy()
+            self._params = SchemaParams(*outputs[K:].tolist())
+        return done
+
+    def _kernel_arrays(self, perceiver: Perceiver) -> tuple[Any, ...]:
+        """The arrays :func:`sins.cbr.cycle.interval_end` takes, in its order: the same
+        objects while the perceiver (a trial's) and the library are."""
+        b, lib, rule = perceiver.batch, self.library, self._rule
+        assert rule is not None
+        rewards = lib.rewards if self.settings.reward == "external" else learning._NO_REWARDS
+        return (
+            perceiver.rows, b.high, b.goal, b.start, b.last, b.sums, b.steps, b.unit_step,
+            b.contacts, self.history.buffer, self._association, *rule, lib.cases,
+            lib.lengths, lib.pred_used, lib.pred_mean, lib.pred_var, lib.match_used,
+            lib.match_mean, lib.match_var, rewards, self.weights, self._constants,
+            self._scale_row, self._found, self._floats, self._outs,
+        )
 
     def _perceive(self, perceiver: Perceiver) -> tuple[NDArray[np.float64], int]:
         """Push the interval's association (inputs, outputs in use) onto E; return E
@@ -267,14 +346,16 @@ class SinsLearner:
         prediction statistics, reinforce the case, and extend it when it predicted well
         at its end (:func:`~sins.cbr.learning.reinforce_case`); returns whether it was
         extended."""
-        lib = self.library
-        self._rewarded(m, env, reward)
+        lib, settings = self.library, self.settings
         self.stats.good += 1
         self._bad_run = 0
-        # the compiled rule called directly (reinforce_case, less its argument packing)
+        # the compiled rule called directly (reinforce_case, less its argument packing),
+        # the expected-reward update (_rewarded) inside it
+        external = settings.reward == "external"
         extended: bool = learning._reinforce_case(
             lib.cases, lib.lengths, lib.pred_used, lib.pred_mean, lib.pred_var, m.n, m.q,
-            env, env_len, self.weights, self.settings.learning_rate, lib.shape.max_case_size,
+            env, env_len, self.weights, settings.learning_rate, lib.shape.max_case_size,
+            lib.rewards if external else learning._NO_REWARDS, reward, settings.reward_rate,
             learning.SQUARE,
         )
         self.stats.reinforced += 1
@@ -388,6 +469,25 @@ class SinsLearner:
         )
         self.stats.created += 1
         return Match(n, 0, 1, 0.0)
+
+
+_NO_STUCK = (np.zeros((1, 1)), np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64),
+             np.zeros((1, 2)), np.zeros(1, dtype=np.bool_))
+"""The stuck rule's state where there is none (:func:`_compiled_rule`)."""
+
+
+def _compiled_rule(rule: Outcome) -> tuple[NDArray[Any], ...] | None:
+    """``(constants, dst, best, first, filled, anchor, stuck)``: ``rule`` as
+    :func:`sins.cbr.cycle.interval_end` takes it — towards the goal, or the stuck rule
+    over it, for one trial — or ``None`` for a rule of another kind."""
+    dst = np.zeros(1, dtype=np.intp)
+    if type(rule) is TowardsGoal and rule.size == 1:
+        return (np.array([rule.alpha, rule.beta, 0.0, 0.0, 0.0]), dst, *_NO_STUCK)
+    if type(rule) is Stuck and type(rule.inner) is TowardsGoal and rule.size == 1:
+        inner = rule.inner
+        constants = np.array([inner.alpha, inner.beta, rule.window, rule.alpha, rule.beta])
+        return (constants, dst, rule.best, rule.first, rule.filled, rule.anchor, rule._stuck)
+    return None
 
 
 def _gains(

@@ -172,7 +172,11 @@ def reinforce_case(
     whether the case was extended."""
     used, mean, var = stats
     return bool(_reinforce_case(cases, lengths, used, mean, var, n, q, env, env_length,
-                                weights, rate, max_case_size, SQUARE))
+                                weights, rate, max_case_size, _NO_REWARDS, 0.0, 0.0, SQUARE))
+
+
+_NO_REWARDS = np.zeros((0, 1, 1, 1))
+"""No expected-reward tables to update (:func:`_reinforce_case`)."""
 
 
 @numba.njit(cache=True, boundscheck=True)
@@ -189,8 +193,16 @@ def _reinforce_case(
     weights: NDArray[np.float64],
     rate: float,
     max_case_size: int,
+    rewards: NDArray[np.float64],
+    reward: float,
+    reward_rate: float,
     two: float,
 ) -> bool:  # pragma: no cover - compiled
+    """:func:`reinforce_case`; first, when ``rewards`` ``(C, P, K, bins)`` holds tables
+    (``C > 0``), case ``n``'s first table is updated with ``reward`` at ``reward_rate``
+    for the outputs of ``E(0)`` (:func:`update_rewards`)."""
+    if rewards.shape[0] > 0:
+        _update_rewards(rewards[n, 0], env[0, J:], reward, reward_rate)
     case = cases[n]
     error = _prediction_error(case[q, :J], env[0, :J], weights[:J])
     u, m, v = used[n], mean[n], var[n]

@@ -44,6 +44,7 @@ KERNEL_MODULES = (
     "sins.agent.navigator",
     "sins.agent.perception",
     "sins.agent.trial",
+    "sins.cbr.cycle",
     "sins.cbr.history",
     "sins.cbr.learning",
     "sins.cbr.outcome",
