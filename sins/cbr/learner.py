@@ -266,18 +266,17 @@ class SinsLearner:
             raise RuntimeError("judged before its trial began (begin_trial)")
         if done == cycle.JUDGED:
             return done
-        stats, found = self.stats, self._found
+        stats = self.stats
+        _, n, p, q, _, extended = self._found.tolist()
         stats.good += 1  # as _reinforce counts
         self._bad_run = 0
         stats.reinforced += 1
-        if found[5]:
-            stats.extended += 1
+        stats.extended += extended
         if done == cycle.DONE:
-            _, n, p, q = found[:4].tolist()
-            outputs = self._outs
+            values = self._outs.tolist()
             self._match = Match(n, p, q, float(self._floats[1]))
-            self._outputs = outputs[:K].copy()
-            self._params = SchemaParams(*outputs[K:].tolist())
+            self._outputs = np.array(values[:K])
+            self._params = SchemaParams(*values[K:])
         return done
 
     def _kernel_arrays(self, perceiver: Perceiver) -> tuple[Any, ...]:
