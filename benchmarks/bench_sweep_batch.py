@@ -20,9 +20,12 @@ bench-sweep-batch`` writes ``benchmarks/sweep-batch.md``)
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -31,7 +34,9 @@ from typing import Any
 import yaml
 
 import sins
+from benchmarks.bench_engine import baseline_tree
 from benchmarks.run import cpu_name
+from sins.cbr import cycle
 from sins.cbr.learner import SinsLearner
 from sins.fileio import atomic_write_text
 from sins.sweep import load_grid, run_sweep
@@ -129,15 +134,18 @@ def run(rounds: int = 3) -> str:
         f"* Identical rows at both batch sizes: **{'yes' if identical else 'NO'}**.",
         "",
         breakdown(default),
+        before_after(default, rounds),
     ]
     return "\n".join(lines)
 
 
-def cycle_share(batch: int, trials: int = 3) -> dict[str, float]:
+def cycle_share(batch: int, trials: int = GRID["trials"]) -> dict[str, float]:
     """CPU µs per learner-step of the grid's learners run in-process
     (:func:`sins.sweep.tasks.run_learners`, in tasks of ``batch``) for ``trials`` trials:
     in all, inside SINS' CBR cycles (``SinsLearner._cycle``, once per control interval,
-    timed around each call), and the rest (the simulator, the navigator, the loop)."""
+    timed around each call), and the rest (the simulator, the navigator, the loop); and
+    the cycles' share and µs (wall clock) by how far their compiled call took them
+    (``sins.cbr.cycle``: ``done`` — the whole cycle; ``python`` — on in Python)."""
     with tempfile.TemporaryDirectory(prefix="bench-sweep-cycle-") as tmp:
         path = Path(tmp) / "grid.yaml"
         path.write_text(yaml.safe_dump({**GRID, "trials": trials}, sort_keys=False), "utf-8")
@@ -145,14 +153,24 @@ def cycle_share(batch: int, trials: int = 3) -> dict[str, float]:
     tasks = list(learner_tasks(grid, list(grid.learner_keys())))
     run_learners(tasks[:1])  # compiled, warmed
     spent = [0.0]
-    original = SinsLearner._cycle
+    paths = {"done": [0.0, 0], "python": [0.0, 0]}
+    original, compiled = SinsLearner._cycle, SinsLearner._compiled
+    last = [cycle.JUDGED]
 
     def timed(self: SinsLearner, perceiver: Any, now: float) -> None:
-        t0 = time.process_time()
+        t0, w0 = time.process_time(), time.perf_counter()
         original(self, perceiver, now)
         spent[0] += time.process_time() - t0
+        path = paths["done" if last[0] == cycle.DONE else "python"]
+        path[0] += time.perf_counter() - w0
+        path[1] += 1
+
+    def seen(self: SinsLearner, *args: Any) -> int:
+        last[0] = compiled(self, *args)
+        return last[0]
 
     SinsLearner._cycle = timed  # type: ignore[method-assign]
+    SinsLearner._compiled = seen  # type: ignore[method-assign]
     try:
         c0 = time.process_time()
         chunks = [tasks[k : k + batch] for k in range(0, len(tasks), batch)]
@@ -160,11 +178,15 @@ def cycle_share(batch: int, trials: int = 3) -> dict[str, float]:
         total = time.process_time() - c0
     finally:
         SinsLearner._cycle = original  # type: ignore[method-assign]
+        SinsLearner._compiled = compiled  # type: ignore[method-assign]
     steps = sum(int(row["steps"]) for r in results for row in r.rows)
+    cycles = sum(n for _, n in paths.values())
     return {
         "total": total / steps * 1e6,
         "cycle": spent[0] / steps * 1e6,
         "rest": (total - spent[0]) / steps * 1e6,
+        **{f"{k}_share": n / cycles for k, (_, n) in paths.items()},
+        **{f"{k}_us": t / max(n, 1) * 1e6 for k, (t, n) in paths.items()},
     }
 
 
@@ -176,8 +198,9 @@ def breakdown(default: int) -> str:
         "### Where the difference goes",
         "",
         f"CPU µs per learner-step, the grid's {GRID['learners'] * 4} learners run in this "
-        "process (`sins.sweep.tasks.run_learners`) for 3 trials, SINS' CBR cycle "
-        "(`SinsLearner._cycle`, once per control interval) timed around each call:",
+        f"process (`sins.sweep.tasks.run_learners`) for the grid's {GRID['trials']} trials, "
+        "SINS' CBR cycle (`SinsLearner._cycle`, once per control interval) timed around "
+        "each call:",
         "",
         "| | `--batch 1` | default batch | ratio |",
         "|---|---:|---:|---:|",
@@ -190,10 +213,99 @@ def breakdown(default: int) -> str:
             )
         ),
         "",
-        f"The CBR cycle is each learner's own Python at any batch: the batch shares the "
-        f"simulator's and the loop's cost, not the cycle's. With the rest free, a trial at "
+        f"At the default batch, {many['done_share']:.0%} of the cycles end in their one "
+        f"compiled call (`sins.cbr.cycle.interval_end`: perceive, judge, reinforce, "
+        f"retrieve, adapt), {many['done_us']:.1f} µs each (wall clock); the other "
+        f"{many['python_share']:.0%} go on in Python (exploring, which draws from the "
+        f"learner's stream and numpy's `exp`, or creating a case), {many['python_us']:.1f} "
+        "µs each. A cycle is each learner's own call at any batch: the batch shares the "
+        "simulator's and the loop's cost, not the cycle's. With the rest free, a trial at "
         f"the default batch would still cost the cycle, so the ratio is bounded by "
-        f"{ceiling:.1f}× until the cycle itself is batched or compiled.",
+        f"{ceiling:.1f}× until the cycles of a batch are one call.",
+        "",
+    ])
+
+
+BEFORE = "d5fef75"
+"""The last commit before the CBR cycle became one compiled call (issue 31): "before" in
+:func:`before_after`."""
+
+_STEP_COST = """
+import json, sys, tempfile, time, yaml
+from pathlib import Path
+from sins.sweep import load_grid
+from sins.sweep.tasks import learner_tasks, run_learners
+grid_data, batch = json.loads(sys.argv[1]), int(sys.argv[2])
+with tempfile.TemporaryDirectory() as tmp:
+    path = Path(tmp) / "grid.yaml"
+    path.write_text(yaml.safe_dump(grid_data, sort_keys=False), "utf-8")
+    grid = load_grid(path)
+tasks = list(learner_tasks(grid, list(grid.learner_keys())))
+run_learners(tasks[:1])
+cpu = time.process_time()
+results = [r for k in range(0, len(tasks), batch) for r in run_learners(tasks[k : k + batch])]
+cpu = time.process_time() - cpu
+print(cpu / sum(int(row["steps"]) for r in results for row in r.rows) * 1e6)
+"""
+"""CPU µs per learner-step of the grid's learners, in tasks of a batch, in a tree of its
+own (the script runs with that tree first on ``PYTHONPATH``)."""
+
+
+def _step_cost(tree: Path, batch: int) -> float:
+    out = subprocess.run(
+        [sys.executable, "-c", _STEP_COST, json.dumps(GRID), str(batch)],
+        capture_output=True, text=True, check=True, cwd=tree,
+        env={**os.environ, "PYTHONPATH": str(tree)},
+    )
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def before_after(default: int, rounds: int) -> str:
+    """CPU µs per learner-step at ``--batch 1`` and the default batch, this tree against
+    :data:`BEFORE`'s (``git archive``), each in a subprocess, rounds interleaved; with no
+    git history, nothing."""
+    with tempfile.TemporaryDirectory(prefix="bench-sweep-before-") as tmp:
+        tree = baseline_tree(Path(tmp), BEFORE)
+        if tree is None:
+            return ""
+        costs: dict[tuple[str, int], list[float]] = {}
+        for where in (tree, ROOT):
+            _step_cost(where, default)  # its kernels compiled into its tree's cache
+        for _ in range(rounds):
+            for batch in (1, default):
+                for who, where in (("before", tree), ("now", ROOT)):
+                    costs.setdefault((who, batch), []).append(_step_cost(where, batch))
+
+    def med(who: str, batch: int) -> float:
+        return statistics.median(costs[who, batch])
+
+    def paired(batch: int) -> list[float]:
+        return [b / n for b, n in zip(costs["before", batch], costs["now", batch], strict=True)]
+
+    ratio = {who: [a / b for a, b in zip(costs[who, 1], costs[who, default], strict=True)]
+             for who in ("before", "now")}
+    rows = [
+        f"| {label} | {med(who, 1):.1f} | {med(who, default):.1f} | "
+        f"{statistics.median(ratio[who]):.1f}× |"
+        for who, label in (("before", f"before (`{BEFORE}`)"), ("now", "now"))
+    ]
+    return "\n".join([
+        "### Against the cycle before it was compiled",
+        "",
+        f"CPU µs per learner-step of the grid's {GRID['learners'] * 4} learners for its "
+        f"{GRID['trials']} trials (`sins.sweep.tasks.run_learners`, no timers inside), in "
+        f"tasks of one learner and of the default batch ({default}), this tree against "
+        f"commit `{BEFORE}`'s (the last before the CBR cycle became one compiled call), each "
+        f"in a process of its own; {rounds} interleaved rounds, medians.",
+        "",
+        "| | `--batch 1` | default batch | ratio |",
+        "|---|---:|---:|---:|",
+        *rows,
+        "",
+        f"Now against before, paired rounds: a learner-step at the default batch "
+        f"**{statistics.median(paired(default)):.2f}×** cheaper (rounds "
+        f"{min(paired(default)):.2f}–{max(paired(default)):.2f}×), at `--batch 1` "
+        f"{statistics.median(paired(1)):.2f}× ({min(paired(1)):.2f}–{max(paired(1)):.2f}×).",
         "",
     ])
 
