@@ -214,11 +214,11 @@ def breakdown(default: int) -> str:
         ),
         "",
         f"At the default batch, {many['done_share']:.0%} of the cycles end in their one "
-        f"compiled call (`sins.cbr.cycle.interval_end`: perceive, judge, reinforce, "
-        f"retrieve, adapt), {many['done_us']:.1f} µs each (wall clock); the other "
-        f"{many['python_share']:.0%} go on in Python (exploring, which draws from the "
-        f"learner's stream and numpy's `exp`, or creating a case), {many['python_us']:.1f} "
-        "µs each. A cycle is each learner's own call at any batch: the batch shares the "
+        f"compiled call (`sins.cbr.cycle.interval_end`: perceive, judge, reinforce or "
+        f"explore, retrieve or create a case, adapt), {many['done_us']:.1f} µs each (wall "
+        f"clock); the other {many['python_share']:.1%} go on in Python (a learner's first "
+        f"cycle: its library's first case), {many['python_us']:.1f} µs each. A cycle is "
+        "each learner's own call at any batch: the batch shares the "
         "simulator's and the loop's cost, not the cycle's. With the rest free, a trial at "
         f"the default batch would still cost the cycle, so the ratio is bounded by "
         f"{ceiling:.1f}× until the cycles of a batch are one call.",
@@ -226,9 +226,11 @@ def breakdown(default: int) -> str:
     ])
 
 
-BEFORE = "d5fef75"
-"""The last commit before the CBR cycle became one compiled call (issue 31): "before" in
-:func:`before_after`."""
+BEFORE = (
+    ("d5fef75", "the cycle step by step in Python (the last commit before it was compiled)"),
+    ("f38a400", "the cycle compiled, exploration and new cases still in Python"),
+)
+"""Earlier trees the learner-step is measured against (:func:`before_after`), oldest first."""
 
 _STEP_COST = """
 import json, sys, tempfile, time, yaml
@@ -262,32 +264,44 @@ def _step_cost(tree: Path, batch: int) -> float:
 
 def before_after(default: int, rounds: int) -> str:
     """CPU µs per learner-step at ``--batch 1`` and the default batch, this tree against
-    :data:`BEFORE`'s (``git archive``), each in a subprocess, rounds interleaved; with no
-    git history, nothing."""
+    each of :data:`BEFORE` (``git archive``), each in a subprocess, rounds interleaved;
+    with no git history, nothing."""
+    costs: dict[tuple[str, int], list[float]] = {}
     with tempfile.TemporaryDirectory(prefix="bench-sweep-before-") as tmp:
-        tree = baseline_tree(Path(tmp), BEFORE)
-        if tree is None:
+        trees = {commit: baseline_tree(Path(tmp), commit) for commit, _ in BEFORE}
+        if any(tree is None for tree in trees.values()):
             return ""
-        costs: dict[tuple[str, int], list[float]] = {}
-        for where in (tree, ROOT):
-            _step_cost(where, default)  # its kernels compiled into its tree's cache
+        where = {**{c: t for c, t in trees.items() if t is not None}, "now": ROOT}
+        for tree in where.values():
+            _step_cost(tree, default)  # its kernels compiled into its tree's cache
         for _ in range(rounds):
             for batch in (1, default):
-                for who, where in (("before", tree), ("now", ROOT)):
-                    costs.setdefault((who, batch), []).append(_step_cost(where, batch))
+                for who, tree in where.items():
+                    costs.setdefault((who, batch), []).append(_step_cost(tree, batch))
 
     def med(who: str, batch: int) -> float:
         return statistics.median(costs[who, batch])
 
-    def paired(batch: int) -> list[float]:
-        return [b / n for b, n in zip(costs["before", batch], costs["now", batch], strict=True)]
+    def paired(who: str, batch: int) -> list[float]:
+        return [b / n for b, n in zip(costs[who, batch], costs["now", batch], strict=True)]
 
-    ratio = {who: [a / b for a, b in zip(costs[who, 1], costs[who, default], strict=True)]
-             for who in ("before", "now")}
+    def ratio(who: str) -> float:
+        return statistics.median(
+            a / b for a, b in zip(costs[who, 1], costs[who, default], strict=True)
+        )
+
+    labels = [(commit, f"`{commit}`: {label}") for commit, label in BEFORE]
     rows = [
-        f"| {label} | {med(who, 1):.1f} | {med(who, default):.1f} | "
-        f"{statistics.median(ratio[who]):.1f}× |"
-        for who, label in (("before", f"before (`{BEFORE}`)"), ("now", "now"))
+        f"| {label} | {med(who, 1):.1f} | {med(who, default):.1f} | {ratio(who):.1f}× |"
+        for who, label in (*labels, ("now", "now"))
+    ]
+    against = [
+        f"* against `{commit}`: a learner-step at the default batch "
+        f"**{statistics.median(paired(commit, default)):.2f}×** cheaper now (rounds "
+        f"{min(paired(commit, default)):.2f}–{max(paired(commit, default)):.2f}×), at "
+        f"`--batch 1` {statistics.median(paired(commit, 1)):.2f}× "
+        f"({min(paired(commit, 1)):.2f}–{max(paired(commit, 1)):.2f}×)."
+        for commit, _ in BEFORE
     ]
     return "\n".join([
         "### Against the cycle before it was compiled",
@@ -295,17 +309,16 @@ def before_after(default: int, rounds: int) -> str:
         f"CPU µs per learner-step of the grid's {GRID['learners'] * 4} learners for its "
         f"{GRID['trials']} trials (`sins.sweep.tasks.run_learners`, no timers inside), in "
         f"tasks of one learner and of the default batch ({default}), this tree against "
-        f"commit `{BEFORE}`'s (the last before the CBR cycle became one compiled call), each "
-        f"in a process of its own; {rounds} interleaved rounds, medians.",
+        "earlier ones, each in a process of its own; "
+        f"{rounds} interleaved rounds, medians.",
         "",
         "| | `--batch 1` | default batch | ratio |",
         "|---|---:|---:|---:|",
         *rows,
         "",
-        f"Now against before, paired rounds: a learner-step at the default batch "
-        f"**{statistics.median(paired(default)):.2f}×** cheaper (rounds "
-        f"{min(paired(default)):.2f}–{max(paired(default)):.2f}×), at `--batch 1` "
-        f"{statistics.median(paired(1)):.2f}× ({min(paired(1)):.2f}–{max(paired(1)):.2f}×).",
+        "Paired rounds:",
+        "",
+        *against,
         "",
     ])
 

@@ -34,7 +34,7 @@ from sins.fileio import atomic_write_text
 from sins.sim.simbody import SimBody
 from sins.sim.world import World, world_digest
 
-NUMERICS = 4
+NUMERICS = 5
 """The revision of the arithmetic behind a trial's numbers: raised whenever a change makes
 the same seed give different numbers, so that caches of results keyed by it are not
 reused across such a change (2: the batched engine's compiled kernels, in a fixed order,
@@ -43,7 +43,11 @@ sees the trial's first percept instead of sensing again, one fewer sonar noise d
 trial where ``robot.sonar.noise_sd`` > 0; without sonar noise every number is as it was;
 4: the sonar beam model — range noise on echoes only, drawn by a hash of a per-robot key
 instead of from the robot's stream — and a learner's odometry drift drawn once for all
-its trials; with the ideal ring and no drift every number is as it was)."""
+its trials; with the ideal ring and no drift every number is as it was; 5: SINS'
+exploration weighs the bins by libm's ``exp`` summed left to right, where it took numpy's
+``exp`` (its own SIMD code on AVX-512 machines) and numpy's sum — the same bits on any
+CPU now; a draw can change only where a uniform falls within a last bit of a bin's edge,
+and none of the reference runs of ``tests/`` changed)."""
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""SINS' cycle at the end of a control interval as one compiled call, where it can be.
+"""SINS' cycle at the end of a control interval as one compiled call.
 
 :meth:`sins.cbr.learner.SinsLearner._cycle` is five steps (paper Algorithm 1): perceive,
 judge the outcome, learn, retrieve, adapt. Each is a small compiled rule of its own
@@ -7,18 +7,16 @@ module — the perceiver's inputs (:mod:`sins.agent.perception`), the outcome ru
 (:mod:`sins.cbr.learning`) — and called one by one from Python, the calls and the
 Python between them cost several times their arithmetic (a cycle runs on a handful of
 numbers). :func:`interval_end` calls the same rules, in the same order, from one
-compiled function: it perceives and judges every interval, and goes on to learn,
-retrieve and adapt when the interval needs nothing the compiled code does not do —
+compiled function: perceive and judge; reinforce (and extend) the case after a good
+interval, or count a bad one and explore; retrieve, creating a case for a poor match;
+install the outputs. Its draws (exploration, a new case's outputs) are the learner's
+stream taken ahead (:class:`sins.cbr.stream.Uniforms`), in the order the Python steps
+take them.
 
-* the interval was good (or every interval is reinforced, ``reward: none``): the
-  outputs on trial in it are kept or not and the case is reinforced (and extended), not
-  explored (exploration draws from the learner's random stream, in Python);
-* the best match is good enough, or the library is full: no case is created (a new
-  case's outputs are random, in Python).
-
-Otherwise it stops after judging, having changed nothing the rest of the cycle reads, and
-the learner goes on in Python from there. The rules are the same functions whichever way,
-so the numbers are the same bits (``tests/cbr/test_cycle_identity.py``).
+It leaves to the learner only what is rare: the library's first case (an empty library
+before the first cycle of a learner) and a retrieval that fails (the learner raises the
+scan's error). The rules are the same functions whichever way, so the numbers are the
+same bits (``tests/cbr/test_cycle_compiled.py``, ``tests/cbr/test_cycle_identity.py``).
 """
 
 from __future__ import annotations
@@ -29,17 +27,45 @@ from numpy.typing import NDArray
 
 from sins.agent.perception import J, _inputs
 from sins.cbr.history import _write_twice
-from sins.cbr.learning import _match_case, _reinforce_case
+from sins.cbr.learning import (
+    _choose,
+    _match_case,
+    _mix,
+    _reinforce_case,
+    _table_value,
+    _update_rewards,
+    _update_stats,
+)
 from sins.cbr.outcome import _stuck, _towards_goal
 
 NOT_BEGUN = -1
 """:func:`interval_end` judged nothing: the stuck rule's trial has not begun."""
 JUDGED = 0
-"""It perceived and judged the interval, and did nothing else."""
-REINFORCED = 1
-"""It also reinforced the case used (and extended it): retrieval is still to do."""
+"""It perceived and judged the interval, and did nothing else (the library is empty)."""
+LEARNED = 1
+"""It also learned on the interval; the retrieval failed (the learner raises its error)."""
 DONE = 2
-"""It also retrieved a match and adapted: the cycle is over."""
+"""It also retrieved a match (or created a case) and adapted: the cycle is over."""
+
+# What interval_end says in its ``found`` (int64) array
+STATUS, CASE, POSITION, INSTALLED = 0, 1, 2, 3
+"""The retrieval's status and match ``(n, p, q)``."""
+LEARNT = 4
+"""What the interval taught: :data:`NOTHING`, :data:`REINFORCE` or :data:`BAD`."""
+EXTENDED, EXPLORED, ON_TRIAL, CREATED = 5, 6, 7, 8
+"""Whether the case was extended, outputs explored, they are on trial, a case created."""
+BAD_RUN, BAD_CASE, DRAWN = 9, 10, 11
+"""The bad intervals in a row of case ``BAD_CASE``; the draws' next index."""
+FOUND = 12
+"""The length of ``found``."""
+NOTHING, REINFORCE, BAD = 0, 1, 2
+
+# ... and in its ``settings`` (float64) array
+GOOD_THRESHOLD, REWARD_NONE, LEARNING_RATE, REWARD_RATE, MAX_CASE_SIZE, SQUARE = range(6)
+EXPLORE_AFTER, METHOD, TEMPERATURE, PLACE_ON_TRIAL, COMMIT_BETTER = range(6, 11)
+NEW_RANDOM, REWARD_PRIOR = 11, 12
+SETTINGS = 13
+"""The length of ``settings``."""
 
 
 @numba.njit(cache=True, boundscheck=True)
@@ -70,19 +96,22 @@ def interval_end(
     match_used: NDArray[np.int64],
     match_mean: NDArray[np.float64],
     match_var: NDArray[np.float64],
+    table: NDArray[np.float64],
     rewards: NDArray[np.float64],
     weights: NDArray[np.float64],
     settings: NDArray[np.float64],
     scale: NDArray[np.float64],
+    uniforms: NDArray[np.float64],
     found: NDArray[np.int64],
     floats: NDArray[np.float64],
     outputs: NDArray[np.float64],
+    explored: NDArray[np.float64],
     head: int,
     length: int,
     in_use: NDArray[np.float64],
     v_max: float,
     dt: float,
-    learn: bool,
+    learning: bool,
     n: int,
     q: int,
     n_cases: int,
@@ -91,6 +120,9 @@ def interval_end(
     trial_outputs: NDArray[np.float64],
     has_bar: bool,
     bar: float,
+    bad_run: int,
+    bad_case: int,
+    drawn: int,
 ) -> int:  # pragma: no cover - compiled
     """The end of one learner's control interval (the module docstring): the arrays
     first, each the same object every interval of a trial; then what changes.
@@ -104,22 +136,26 @@ def interval_end(
     alone; else the stuck rule's state ``best`` … ``stuck`` of trial ``dst[0]``), with
     the interval's bumps ``contacts[rows[0]]``.
 
-    Then, when ``learn`` (the learner learns and used case ``n`` at position ``q``), the
-    library holds cases (``n_cases``) and the interval is good by ``settings`` =
-    ``[good_threshold, reward_none, learning_rate, reward_rate, max_case_size, square]``
-    (or every interval is reinforced): keep the outputs ``on_trial`` in the interval,
-    ``trial_outputs``, as the case's if the interval was good and its reward beats
-    ``bar`` (when it ``has_bar``: :func:`sins.cbr.exploration.accepts`); reinforce case ``n``
-    (and its expected rewards ``rewards``, unless that holds no case; ``found[4]`` ←
-    whether the interval was good, ``found[5]`` ← whether the case was extended);
-    retrieve (``found[:4]`` ← ``[status, n, p, q]``, ``floats[1]`` ← the similarity);
-    and, unless the scan failed or a case must be created (``q = -1``; the library is
-    ``full`` or not), write the outputs of the match's position ``q`` clipped to [0, 1]
-    into ``outputs[:K]`` and their physical values by ``scale`` = ``[low…, span…]`` into
-    ``outputs[K:]``.
+    Learn, when ``learning`` and the interval was directed by case ``n`` at position
+    ``q`` (``n`` ≥ 0), by the ``settings`` (their indices are this module's constants):
+    after a good interval (or any, ``reward: none``), keep the outputs ``on_trial``,
+    ``trial_outputs``, as the case's if they beat ``bar`` (when it ``has_bar``:
+    :func:`sins.cbr.exploration.accepts`) and reinforce the case (its expected rewards
+    too, when ``rewards`` holds tables: the library's ``table`` with external rewards);
+    after a bad one, update its expected rewards and count it (``bad_run`` bad intervals
+    in a row of case ``bad_case`` before it), and explore once the run is long enough:
+    new outputs into ``explored``, into the case or on trial, with the expected reward
+    of the case's own outputs as the trial's bar in ``floats[2]`` (commit: better).
 
-    Returns what it did: :data:`NOT_BEGUN`, :data:`JUDGED`, :data:`REINFORCED` or
-    :data:`DONE`.
+    Retrieve among the library's ``n_cases`` cases (the library is ``full`` or not; the
+    statistics change only when ``learning``), creating a case for a poor match; install
+    the outputs on trial, or those of the match's position ``q``, clipped to [0, 1] into
+    ``outputs[:K]`` and their physical values by ``scale`` = ``[low…, span…]`` into
+    ``outputs[K:]``. The draws are ``uniforms[drawn:]``, enough for one cycle. What it
+    did goes into ``found`` (the indices of this module's constants) and ``floats[1]``
+    (the match's similarity).
+
+    Returns :data:`NOT_BEGUN`, :data:`JUDGED`, :data:`LEARNED` or :data:`DONE`.
     """
     for k in range(in_use.shape[0]):
         association[J + k] = in_use[k]
@@ -135,33 +171,80 @@ def interval_end(
     if window > 0:
         _stuck(rows, dst, goal, start, last, steps, contacts, v_max, dt, rule[3], rule[4],
                window, best, first, filled, anchor, stuck, rho)
-    if not learn or n_cases == 0:
+    if n_cases == 0:
         return JUDGED
-    reward = 1.0 - floats[0]
-    good = contacts[r] == 0 and reward >= 1.0 - settings[0]
-    if not (good or settings[1] != 0.0):
-        return JUDGED
-    if on_trial and good and (not has_bar or reward > bar):
-        for k in range(trial_outputs.shape[0]):
-            cases[n, q, J + k] = trial_outputs[k]
-    two = settings[5]
+    for i in range(LEARNT, FOUND):
+        found[i] = 0
+    two = settings[SQUARE]
     env = buf[head : head + depth]
-    extended = _reinforce_case(cases, lengths, pred_used, pred_mean, pred_var, n, q, env,
-                               length, weights, settings[2], int(settings[4]), rewards, reward,
-                               settings[3], two)
-    found[4] = 1 if good else 0
-    found[5] = 1 if extended else 0
+    k_out = outputs.shape[0] // 2
+    placed = False
+    if learning and n >= 0:
+        reward = 1.0 - floats[0]
+        good = contacts[r] == 0 and reward >= 1.0 - settings[GOOD_THRESHOLD]
+        if good or settings[REWARD_NONE] != 0.0:
+            if on_trial and good and (not has_bar or reward > bar):
+                for k in range(trial_outputs.shape[0]):
+                    cases[n, q, J + k] = trial_outputs[k]
+            extended = _reinforce_case(cases, lengths, pred_used, pred_mean, pred_var, n, q,
+                                       env, length, weights, settings[LEARNING_RATE],
+                                       int(settings[MAX_CASE_SIZE]), rewards, reward,
+                                       settings[REWARD_RATE], two)
+            found[LEARNT] = REINFORCE
+            found[EXTENDED] = 1 if extended else 0
+            bad_run = 0
+        else:
+            if rewards.shape[0] > 0:
+                _update_rewards(rewards[n, 0], env[0, J:], reward, settings[REWARD_RATE])
+            found[LEARNT] = BAD
+            bad_run = bad_run + 1 if bad_case == n else 1
+            bad_case = n
+            if bad_run >= settings[EXPLORE_AFTER]:
+                chosen = np.empty(k_out)
+                drawn = _choose(table[n, 0], int(settings[METHOD]), settings[TEMPERATURE],
+                                uniforms, drawn, chosen)
+                new = _mix(cases[n, q, J:], floats[0], chosen)
+                if settings[COMMIT_BETTER] != 0.0:
+                    floats[2] = _table_value(table[n, 0], cases[n, q, J:])
+                if settings[PLACE_ON_TRIAL] != 0.0:
+                    placed = True
+                    for k in range(k_out):
+                        explored[k] = new[k]
+                else:
+                    for k in range(k_out):
+                        cases[n, q, J + k] = new[k]
+                found[EXPLORED] = 1
+                found[ON_TRIAL] = 1 if placed else 0
+    found[BAD_RUN], found[BAD_CASE], found[DRAWN] = bad_run, bad_case, drawn
     status, best_n, p, next_q, sm = _match_case(cases, lengths, n_cases, match_used,
                                                 match_mean, match_var, env, length, weights,
-                                                True, full, two)
-    if status != 0 or next_q < 0:
-        return REINFORCED  # the match is left to the learner (its error, or a new case)
-    found[0], found[1], found[2], found[3] = status, best_n, p, next_q
+                                                learning, full, two)
+    if status != 0:
+        return LEARNED  # the learner raises the scan's error
+    if next_q < 0:  # a poor match: a new case, the association and one to recommend
+        best_n, p, next_q, sm = n_cases, 0, 1, 0.0
+        c = cases[best_n]
+        for d in range(c.shape[1]):
+            c[0, d] = c[1, d] = env[0, d]
+        if settings[NEW_RANDOM] != 0.0:
+            for k in range(k_out):
+                c[1, J + k] = uniforms[drawn + k]
+            drawn += k_out
+        c[2:] = 0.0
+        lengths[best_n] = 2
+        pred_used[best_n] = 0
+        pred_mean[best_n] = pred_var[best_n] = 0.0
+        table[best_n] = settings[REWARD_PRIOR]
+        match_used[best_n], match_mean[best_n], match_var[best_n] = _update_stats(
+            0, 0.0, 0.0, 0.0, two)
+        found[CREATED] = 1
+        found[DRAWN] = drawn
+    found[STATUS], found[CASE], found[POSITION], found[INSTALLED] = status, best_n, p, next_q
     floats[1] = sm
-    k = outputs.shape[0] // 2
-    for i in range(k):
-        x = cases[best_n, next_q, J + i]
+    source = explored if placed else cases[best_n, next_q, J:]
+    for i in range(k_out):
+        x = source[i]
         u = 0.0 if x < 0.0 else 1.0 if x > 1.0 else x
         outputs[i] = u
-        outputs[k + i] = scale[i] + u * scale[k + i]
+        outputs[k_out + i] = scale[i] + u * scale[k_out + i]
     return DONE

@@ -48,6 +48,7 @@ from sins.cbr.library import CaseLibrary, D, K, LibraryShape, library_snapshot, 
 from sins.cbr.outcome import Outcome, Stuck, TowardsGoal, outcome_rule
 from sins.cbr.retrieve import retrieve
 from sins.cbr.settings import SinsSettings
+from sins.cbr.stream import Uniforms
 from sins.cbr.trace import CycleRecord
 from sins.config import SinsConfig
 
@@ -116,7 +117,12 @@ class SinsLearner:
         self._outputs = self._initial.copy()
         self._params = SchemaParams.from_array(denormalise(self._outputs, self.ranges))
         self._match: Match | None = None
-        self._rng = np.random.default_rng(0)
+        self._method = learning.METHODS.index(settings.adaptation)
+        self._draws_per_explore = learning.draws(settings.adaptation, (K, settings.reward_bins))
+        self._per_cycle = self._draws_per_explore + K
+        """The most draws one cycle takes: an exploration and a new case."""
+        self._draws = Uniforms(np.random.default_rng(0), max(256, 4 * self._per_cycle))
+        """The trial's stream, taken ahead (:mod:`sins.cbr.stream`)."""
         self._v_max = 1.0
         self._learning = True
         self._bad_run = 0
@@ -132,14 +138,27 @@ class SinsLearner:
         self._rule = _compiled_rule(self.outcome)
         """The outcome rule as :func:`sins.cbr.cycle.interval_end` takes it (``None``: a
         rule it does not know; the cycle then runs in Python, step by step)."""
-        self._constants = np.array([
-            settings.good_threshold, float(settings.reward == "none"), settings.learning_rate,
-            settings.reward_rate, float(shape.max_case_size), learning.SQUARE,
-        ])
+        constants = {
+            cycle.GOOD_THRESHOLD: settings.good_threshold,
+            cycle.REWARD_NONE: float(settings.reward == "none"),
+            cycle.LEARNING_RATE: settings.learning_rate,
+            cycle.REWARD_RATE: settings.reward_rate,
+            cycle.MAX_CASE_SIZE: float(shape.max_case_size),
+            cycle.SQUARE: learning.SQUARE,
+            cycle.EXPLORE_AFTER: float(settings.explore_after),
+            cycle.METHOD: float(self._method),
+            cycle.TEMPERATURE: settings.temperature,
+            cycle.PLACE_ON_TRIAL: float(settings.exploration == "trial"),
+            cycle.COMMIT_BETTER: float(settings.commit == "better"),
+            cycle.NEW_RANDOM: float(settings.new_case_outputs == "random"),
+            cycle.REWARD_PRIOR: settings.reward_prior,
+        }
+        self._constants = np.array([constants[i] for i in range(cycle.SETTINGS)])
         self._scale_row = np.array([*self._scale.low, *self._scale.span])
-        self._found = np.zeros(6, dtype=np.int64)
-        self._floats = np.zeros(2)
+        self._found = np.zeros(cycle.FOUND, dtype=np.int64)
+        self._floats = np.zeros(3)
         self._outs = np.zeros(2 * K)
+        self._explored = np.zeros(K)
         self._arrays: tuple[Any, ...] | None = None
         """What :meth:`_kernel_arrays` gave for the current perceiver and library."""
 
@@ -156,7 +175,7 @@ class SinsLearner:
         """A trial begins (:meth:`sins.agent.contract.Learner.begin_trial`): the library is
         emptied (``memory: reset``) or frozen as the settings say, the history cleared;
         returns the starting gains (``config.params``)."""
-        self._rng = rng
+        self._draws.rng, self._draws.at = rng, self._draws.buffer.shape[0]
         self._v_max = v_max
         self.outcome.begin_trial(start.pose[:2].copy(), np.asarray(goal, dtype=np.float64))
         memory = self.settings.memory
@@ -232,9 +251,8 @@ class SinsLearner:
             rho, contacts = float(self._floats[0]), perceiver.contacts
             if done == cycle.JUDGED:
                 verdict = self._learn(last, trial, env, env_len, rho, contacts)
-            else:  # reinforced: the match is left to _retrieve
-                found = self._found
-                verdict = Verdict(bool(found[4]), "reinforce", bool(found[5]))
+            else:  # learned; the retrieval failed, and _retrieve raises its error
+                verdict = Verdict()
         created_before = self.stats.created
         self._match = self._retrieve(env, env_len)
         self._adapt()
@@ -243,14 +261,15 @@ class SinsLearner:
 
     def _compiled(self, perceiver: Perceiver, last: Match | None, trial: Trial | None) -> int:
         """:func:`sins.cbr.cycle.interval_end` of this interval, and what it did recorded
-        as the Python steps would have (statistics, the match, the outputs); returns its
-        code (:data:`~sins.cbr.cycle.DONE`: the cycle is over)."""
-        lib, history = self.library, self.history
+        as the Python steps would have (statistics, the trial, the match, the outputs);
+        returns its code (:data:`~sins.cbr.cycle.DONE`: the cycle is over)."""
+        lib, history, draws = self.library, self.history, self._draws
         arrays = self._arrays
         if (arrays is None or arrays[0] is not perceiver.rows
                 or arrays[1] is not perceiver.batch.high or arrays[18] is not lib.cases):
             arrays = self._arrays = self._kernel_arrays(perceiver)
         head = history.advance()
+        draws.reserve(self._per_cycle)
         n, q = (last.n, last.q) if last is not None else (-1, -1)
         if trial is None:
             on_trial, outputs, bar = False, self._outputs, None
@@ -258,21 +277,33 @@ class SinsLearner:
             on_trial, outputs, bar = True, trial.outputs, trial.bar
         done: int = cycle.interval_end(  # type: ignore[call-arg]
             *arrays, head, history.length, self._outputs, self._v_max, perceiver.dt,
-            self._learning and last is not None, n, q, lib.n_cases,
-            lib.n_cases >= lib.shape.max_cases, on_trial, outputs, bar is not None,
-            0.0 if bar is None else bar,
+            self._learning, n, q, lib.n_cases, lib.n_cases >= lib.shape.max_cases,
+            on_trial, outputs, bar is not None, 0.0 if bar is None else bar, self._bad_run,
+            self._bad_case, draws.at,
         )
         if done == cycle.NOT_BEGUN:
             raise RuntimeError("judged before its trial began (begin_trial)")
         if done == cycle.JUDGED:
             return done
+        (_, n, p, q, learnt, extended, explored, placed, created, self._bad_run,
+         self._bad_case, draws.at) = self._found.tolist()
         stats = self.stats
-        _, n, p, q, _, extended = self._found.tolist()
-        stats.good += 1  # as _reinforce counts
-        self._bad_run = 0
-        stats.reinforced += 1
-        stats.extended += extended
+        if learnt == cycle.REINFORCE:
+            stats.good += 1  # as _reinforce counts
+            stats.reinforced += 1
+            stats.extended += extended
+        elif learnt == cycle.BAD:
+            stats.bad += 1
+            stats.explored += explored
+        if placed:
+            assert last is not None
+            better = self.rules.commit.uses_case_value
+            self._trial = Trial(last, self._explored.copy(),
+                                float(self._floats[2]) if better else None)
         if done == cycle.DONE:
+            if created:
+                lib.n_cases += 1
+                stats.created += 1
             values = self._outs.tolist()
             self._match = Match(n, p, q, float(self._floats[1]))
             self._outputs = np.array(values[:K])
@@ -289,8 +320,9 @@ class SinsLearner:
             perceiver.rows, b.high, b.goal, b.start, b.last, b.sums, b.steps, b.unit_step,
             b.contacts, self.history.buffer, self._association, *rule, lib.cases,
             lib.lengths, lib.pred_used, lib.pred_mean, lib.pred_var, lib.match_used,
-            lib.match_mean, lib.match_var, rewards, self.weights, self._constants,
-            self._scale_row, self._found, self._floats, self._outs,
+            lib.match_mean, lib.match_var, lib.rewards, rewards, self.weights,
+            self._constants, self._scale_row, self._draws.buffer, self._found, self._floats,
+            self._outs, self._explored,
         )
 
     def _perceive(self, perceiver: Perceiver) -> tuple[NDArray[np.float64], int]:
@@ -372,10 +404,10 @@ class SinsLearner:
         if self._bad_run < settings.explore_after:
             return "none"
         case = lib.cases[m.n]
-        explored = learning.explore(
-            case[m.q, J:], rho, lib.rewards[m.n, 0], settings.adaptation,
-            settings.temperature, self._rng,
-        )
+        chosen = np.empty(K)
+        learning._choose(lib.rewards[m.n, 0], self._method, settings.temperature,
+                         self._draws.take(self._draws_per_explore), 0, chosen)
+        explored = learning._mix(case[m.q, J:], rho, chosen)
         bar = rules.commit.bar(self._case_value(m))
         self._trial = rules.placement.place(case[m.q, J:], explored, Trial(m, explored, bar))
         self.stats.explored += 1
@@ -461,7 +493,7 @@ class SinsLearner:
         first = env[0]
         second = first.copy()
         if self.settings.new_case_outputs == "random":
-            second[J:] = self._rng.random(K)
+            second[J:] = self._draws.take(K)
         n = self.library.add_case(np.stack([first, second]))
         self.library.match_used[n], self.library.match_mean[n], self.library.match_var[n] = (
             learning.update_stats(0, 0.0, 0.0, 0.0)

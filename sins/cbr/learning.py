@@ -10,7 +10,11 @@ operations in the same order* as the numpy expressions they replaced:
 ``x < 0 → 0, x > 1 → 1, else x`` is ``np.clip(x, 0, 1)`` (NaN and -0.0 kept), and a
 left-to-right sum of fewer than 8 terms is numpy's (its pairwise summation only splits
 from 8 on). ``tests/cbr/test_cycle_identity.py`` holds every number of many runs to
-the bits they had before.
+the bits they had before. One exception, numerics revision 5
+(:data:`sins.agent.trials.NUMERICS`): the exploration's Boltzmann weights take libm's
+``exp`` and a left-to-right sum, where they took numpy's (its own SIMD ``exp`` on
+AVX-512 machines, libm's elsewhere): the same bits on any CPU now, and a draw changes
+only where a uniform falls within a last bit of a bin's edge.
 
 Timeline (docs/design.md, *Timeline and alignment*): at interval ``t`` the match
 ``(n, p)`` aligned ``C(p)`` with ``E^t(0)`` and installed the outputs of ``C(q)``,
@@ -269,6 +273,19 @@ def _update_rewards(
         rewards[k, b] = r + rate * (reward - r)
 
 
+METHODS = ("stochastic", "select-best")
+"""The exploration's ways of choosing values; a method's code is its index here."""
+
+
+def draws(method: str, shape: tuple[int, int]) -> int:
+    """How many uniform draws :func:`choose_values` takes for ``rewards`` of ``shape``."""
+    if method == "stochastic":
+        return 2 * shape[0]
+    if method == "select-best":
+        return shape[0] * shape[1]
+    raise ValueError(f"unknown adaptation method {method!r}")
+
+
 def choose_values(
     rewards: NDArray[np.float64], method: str, temperature: float, rng: np.random.Generator
 ) -> NDArray[np.float64]:
@@ -276,63 +293,60 @@ def choose_values(
 
     ``stochastic``: a bin drawn with Boltzmann probability ``∝ exp(R / temperature)``, a
     value uniform inside it. ``select-best``: the bin with the highest expected reward
-    (ties broken at random), its centre.
+    (ties broken at random), its centre. The draws are :func:`draws` uniforms of ``rng``,
+    taken at once (the same stream as any split of them).
     """
+    uniforms = rng.random(draws(method, rewards.shape))
+    out = np.empty(rewards.shape[0])
+    _choose(rewards, METHODS.index(method), temperature, uniforms, 0, out)
+    return out
+
+
+@numba.njit(cache=True, boundscheck=True)
+def _choose(
+    rewards: NDArray[np.float64],
+    method: int,
+    temperature: float,
+    uniforms: NDArray[np.float64],
+    at: int,
+    out: NDArray[np.float64],
+) -> int:  # pragma: no cover - compiled
+    """:func:`choose_values` into ``out`` with method ``method`` (its :data:`METHODS`
+    index), its draws ``uniforms[at:]`` in order; returns the index after the last one
+    taken. Stochastic: row ``k`` takes ``u = uniforms[at + k]`` and ``offset =
+    uniforms[at + n + k]`` (n rows); ``exp`` is libm's and a row's sum runs left to right,
+    so the same bits on any CPU. Select-best: row ``k``'s jitter is ``uniforms[at + k ·
+    bins:]``; the first highest jitter among the bins within 1e-12 of the best wins."""
     n_params, bins = rewards.shape
-    if method == "stochastic":
-        # exp and the row sums stay numpy's (its exp is its own SIMD code, its sums of 8
-        # or more terms pairwise); the rest, compiled, is the same operations per element
-        prob = np.exp(_logits(rewards, temperature))
-        total = prob.sum(axis=1, keepdims=True)
-        u = np.asarray(rng.random(n_params))
-        return _draw_bins(prob, total, u, np.asarray(rng.random(n_params)))
-    if method == "select-best":
-        best = rewards.max(axis=1, keepdims=True)
-        jitter = rng.random(rewards.shape)
-        chosen = np.argmax(np.where(rewards >= best - 1e-12, jitter, -1.0), axis=1)
-        return (chosen + 0.5) / bins
-    raise ValueError(f"unknown adaptation method {method!r}")
-
-
-@numba.njit(cache=True, boundscheck=True)
-def _logits(
-    rewards: NDArray[np.float64], temperature: float
-) -> NDArray[np.float64]:  # pragma: no cover - compiled
-    """``R / temperature`` less its row maximum."""
-    out = rewards / temperature
-    for k in range(out.shape[0]):
-        top = out[k, 0]
-        for j in range(1, out.shape[1]):
-            if out[k, j] > top:
-                top = out[k, j]
-        for j in range(out.shape[1]):
-            out[k, j] = out[k, j] - top
-    return out
-
-
-@numba.njit(cache=True, boundscheck=True)
-def _draw_bins(
-    prob: NDArray[np.float64],
-    total: NDArray[np.float64],
-    u: NDArray[np.float64],
-    offset: NDArray[np.float64],
-) -> NDArray[np.float64]:  # pragma: no cover - compiled
-    """Row ``k``: the bin where the cumulative ``prob / total`` first reaches ``u[k]``
-    (counted as numpy's ``(cum < u).sum()``, at most the last bin), plus ``offset[k]``,
-    over the bins. ``prob`` is normalised in place."""
-    n_params, bins = prob.shape
-    out = np.empty(n_params)
+    if method == 0:
+        for k in range(n_params):
+            top = rewards[k, 0] / temperature
+            for j in range(1, bins):
+                top = max(top, rewards[k, j] / temperature)
+            total = 0.0
+            for j in range(bins):
+                total += math.exp(rewards[k, j] / temperature - top)
+            u = uniforms[at + k]
+            below = 0
+            cum = 0.0
+            for j in range(bins):
+                p = math.exp(rewards[k, j] / temperature - top) / total
+                cum = p if j == 0 else cum + p
+                if cum < u:
+                    below += 1
+            out[k] = (min(below, bins - 1) + uniforms[at + n_params + k]) / bins
+        return at + 2 * n_params
     for k in range(n_params):
-        below = 0
-        cum = 0.0
+        best = rewards[k, 0]
+        for j in range(1, bins):
+            best = max(best, rewards[k, j])
+        chosen, top = 0, -2.0
         for j in range(bins):
-            p = prob[k, j] / total[k, 0]
-            prob[k, j] = p
-            cum = p if j == 0 else cum + p
-            if cum < u[k]:
-                below += 1
-        out[k] = (min(below, bins - 1) + offset[k]) / bins
-    return out
+            jitter = uniforms[at + k * bins + j] if rewards[k, j] >= best - 1e-12 else -1.0
+            if jitter > top:
+                chosen, top = j, jitter
+        out[k] = (chosen + 0.5) / bins
+    return at + n_params * bins
 
 
 def explore(

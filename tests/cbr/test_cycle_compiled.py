@@ -88,23 +88,45 @@ def test_in_lockstep_too() -> None:
         assert _numbers(x, job.learner) == _numbers(y, twin.learner)
 
 
-def test_every_way_out_of_the_kernel_is_taken(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A default run ends cycles in the kernel (most), after reinforcing (a new case
-    follows) and after judging (exploration, a trial's first interval): the test above
-    compares all three."""
+def test_every_cycle_but_the_first_ends_in_the_kernel(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A default run ends every cycle in the kernel — reinforcing, exploring (on trial),
+    creating cases — but a learner's very first (an empty library: the Python steps
+    create the first case); the tests above compare them with the Python steps."""
     seen: Counter[int] = Counter()
+    did: Counter[str] = Counter()
     kernel = cycle.interval_end
 
     def counted(*args: Any) -> int:
         code: int = kernel(*args)
         seen[code] += 1
+        found = args[32]
+        if code == cycle.DONE:
+            did.update(name for name, i in (("explored", cycle.EXPLORED),
+                                            ("on trial", cycle.ON_TRIAL),
+                                            ("created", cycle.CREATED)) if found[i])
+            did["reinforced"] += found[cycle.LEARNT] == cycle.REINFORCE
         return code
 
     monkeypatch.setattr(cycle, "interval_end", counted)
     config = _config("default")
-    list(iter_trials(WORLD, config, SinsLearner(config), trials=2, seed=4))
-    assert {cycle.JUDGED, cycle.REINFORCED, cycle.DONE} <= set(seen)
-    assert seen[cycle.DONE] > seen[cycle.JUDGED] + seen[cycle.REINFORCED]
+    learner = SinsLearner(config)
+    list(iter_trials(WORLD, config, learner, trials=2, seed=4))
+    assert seen == {cycle.JUDGED: 1, cycle.DONE: learner.stats.cycles - 1}
+    assert did["explored"] == did["on trial"] == learner.stats.explored > 0
+    assert did["created"] == learner.stats.created - 1 > 0
+    assert did["reinforced"] == learner.stats.reinforced > 0
+
+
+@pytest.mark.parametrize("stepwise", [False, True])
+def test_a_failed_retrieval_raises_the_scans_error(stepwise: bool) -> None:
+    """The kernel learns, then leaves a failed scan to the learner, which raises its
+    message, as the Python steps do."""
+    config = _config("default")
+    learner = _stepwise(config) if stepwise else SinsLearner(config)
+    list(iter_trials(WORLD, config, learner, trials=1, seed=4))
+    learner.library.cases[0, 0, 0] = np.inf
+    with pytest.raises(ValueError, match="finite"):
+        list(iter_trials(WORLD, config, learner, trials=1, seed=5))
 
 
 def test_an_interval_before_the_trial_began_is_refused() -> None:
