@@ -6,9 +6,9 @@ A grid of 4 cells × 16 learners × 8 trials on ``worlds/clutter15.yaml`` runs a
 size, and so does the same grid with 1 trial: the difference, over 7 trials, is what a
 trial costs once the sweep is running, start-up (pool, imports, the first trial's
 compiles) left out. Rounds are interleaved (batch 1, default, batch 1 with 1 trial,
-default with 1 trial) and each round's ratio is its own arms' ratio, so that the
-machine's drift between rounds cancels; the median of the rounds' ratios is reported,
-with their range.
+default with 1 trial; the next round in the reverse order) and each round's ratio is its
+own arms' ratio, so that the machine's drift between rounds cancels; the median of the
+rounds' ratios is reported, with their range.
 
 Then *where the difference goes*: the CPU of a learner-step at both batch sizes, inside
 SINS' CBR cycle and outside it.
@@ -80,14 +80,11 @@ def run(rounds: int = 3) -> str:
         grid = load_grid(full)
         default = batch_size(None, grid.n_learners, 1)
         walls: dict[str, list[float]] = {"b1": [], "bd": [], "b1-1": [], "bd-1": []}
-        for r in range(rounds):
-            for arm, path, batch in (
-                ("b1", full, 1),
-                ("bd", full, None),
-                ("b1-1", short, 1),
-                ("bd-1", short, None),
-            ):
+        arms = [("b1", full, 1), ("bd", full, None), ("b1-1", short, 1), ("bd-1", short, None)]
+        for r in range(rounds):  # each round in the order of the last reversed
+            for arm, path, batch in arms:
                 walls[arm].append(_wall(path, folder / f"{arm}-{r}", batch))
+            arms.reverse()
         identical = _numeric(folder / "b1-0") == _numeric(folder / "bd-0")
     per_trial = {
         b: [(walls[b][r] - walls[f"{b}-1"][r]) / (GRID["trials"] - 1) for r in range(rounds)]
@@ -111,7 +108,8 @@ def run(rounds: int = 3) -> str:
         f"{GRID['learners']} learners × {GRID['trials']} trials = {grid.n_trials} trials on "
         f"`worlds/clutter15.yaml` (default SINS configuration), one worker; the default "
         f"batch here is {default} (all {learners} learners in one task). "
-        f"{rounds} interleaved rounds; load average before {load_before:.2f}, after "
+        f"{rounds} interleaved rounds, each in the order of the last reversed; load average "
+        f"before {load_before:.2f}, after "
         f"{os.getloadavg()[0]:.2f}. `python -m benchmarks.bench_sweep_batch`; sins "
         f"{sins.__version__}, Python {platform.python_version()} on {platform.machine()} "
         f"({cpu_name()}), {os.cpu_count()} cores, "
@@ -274,10 +272,15 @@ def before_after(default: int, rounds: int) -> str:
         where = {**{c: t for c, t in trees.items() if t is not None}, "now": ROOT}
         for tree in where.values():
             _step_cost(tree, default)  # its kernels compiled into its tree's cache
-        for _ in range(rounds):
-            for batch in (1, default):
-                for who, tree in where.items():
+        # the default batch's runs are short (seconds) and the machine drifts by tens of
+        # per cent within a minute: three times the rounds, each in the order of the last
+        # reversed, so that a drift through a round weighs on every tree alike
+        order = list(where.items())
+        for batch, n in ((1, rounds), (default, 3 * rounds)):
+            for _ in range(n):
+                for who, tree in order:
                     costs.setdefault((who, batch), []).append(_step_cost(tree, batch))
+                order.reverse()
 
     def med(who: str, batch: int) -> float:
         return statistics.median(costs[who, batch])
@@ -286,9 +289,7 @@ def before_after(default: int, rounds: int) -> str:
         return [b / n for b, n in zip(costs[who, batch], costs["now", batch], strict=True)]
 
     def ratio(who: str) -> float:
-        return statistics.median(
-            a / b for a, b in zip(costs[who, 1], costs[who, default], strict=True)
-        )
+        return med(who, 1) / med(who, default)
 
     labels = [(commit, f"`{commit}`: {label}") for commit, label in BEFORE]
     rows = [
@@ -309,8 +310,9 @@ def before_after(default: int, rounds: int) -> str:
         f"CPU µs per learner-step of the grid's {GRID['learners'] * 4} learners for its "
         f"{GRID['trials']} trials (`sins.sweep.tasks.run_learners`, no timers inside), in "
         f"tasks of one learner and of the default batch ({default}), this tree against "
-        "earlier ones, each in a process of its own; "
-        f"{rounds} interleaved rounds, medians.",
+        "earlier ones, each in a process of its own; interleaved rounds (at `--batch 1` "
+        f"{rounds}, at the default batch {3 * rounds}, each round in the order of the last "
+        "reversed), medians; the ratio is the medians'.",
         "",
         "| | `--batch 1` | default batch | ratio |",
         "|---|---:|---:|---:|",
