@@ -37,6 +37,11 @@ CONFIGS: dict[str, tuple[str | None, dict[str, Any]]] = {
     "commit better": (None, {"learner": {"commit": "better"}}),
     "frozen after 1": (None, {"learner": {"memory": "frozen", "freeze_after": 1}}),
     "small library": (None, {"learner": {"max_cases": 3, "max_case_size": 3}}),
+    "select-best": (None, {"learner": {"adaptation": "select-best"}}),
+    "12 bins, temperature 1": (None, {"learner": {"reward_bins": 12, "temperature": 1.0}}),
+    "explore after 2, new cases current": (
+        None, {"learner": {"explore_after": 2, "new_case_outputs": "current"}}
+    ),
 }
 
 
