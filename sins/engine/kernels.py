@@ -31,6 +31,7 @@ import logging
 import os
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 from numba.extending import is_jitted
 
 if TYPE_CHECKING:
@@ -167,6 +168,12 @@ def compile_kernels() -> None:
     run_lockstep(
         [LearnerJob(world, c, make_learner(c), trials=WARM_UP_TRIALS, seed=0) for c in configs]
     )
+    # the warm-up's robots may touch nothing: the kernel of a step with contacts, directly
+    # (the arrays of the kinds pymunk's buffers give)
+    from sins.sim.fleet import _contacts_kernel
+
+    _contacts_kernel(np.zeros((1, 2), dtype=np.uintp), np.zeros((1, 2)),
+                     np.zeros(1, dtype=np.uintp), np.zeros(1, dtype=np.intp))
 
 
 def _moving(config: SinsConfig, drive: str) -> SinsConfig:

@@ -339,6 +339,68 @@ def _moved_kernel(
         moved[i, 0], moved[i, 1], moved[i, 2] = mx, my, dist
 
 
+@numba.njit(cache=True, inline="always")
+def _lane_of(
+    body: int, body_ids: NDArray[np.uintp], body_lanes: NDArray[np.intp]
+) -> int:  # pragma: no cover - compiled
+    """The lane of pymunk body ``body`` (``-1``: not a robot: the static body)."""
+    k = np.searchsorted(body_ids, body)
+    if k < body_ids.shape[0] and body_ids[k] == body:
+        return int(body_lanes[k])
+    return -1
+
+
+@numba.njit(cache=True)
+def _contacts_kernel(
+    ids: NDArray[np.uintp],
+    normals: NDArray[np.float64],
+    body_ids: NDArray[np.uintp],
+    body_lanes: NDArray[np.intp],
+) -> tuple[NDArray[np.intp], NDArray[np.float64]]:  # pragma: no cover - compiled
+    """The contacts pymunk lists (``ids`` ``(C, 2)``: the two bodies of each, ``normals``
+    from the first to the second) as each robot's: its lane and the normal pointing
+    away from it (flipped where the robot is the second body), sorted by lane, then
+    normal x, then normal y, ties in pymunk's order (``np.lexsort``'s stable order).
+    pymunk lists a robot's contacts in an order that depends on the other robots in the
+    space; sorted so, they are the same alone or among many."""
+    c = ids.shape[0]
+    lanes = np.empty(c, dtype=np.intp)
+    flipped = np.empty((c, 2))
+    for a in range(c):
+        lane, sign = _lane_of(ids[a, 0], body_ids, body_lanes), 1.0
+        if lane < 0:
+            lane = _lane_of(ids[a, 1], body_ids, body_lanes)
+            if lane >= 0:
+                sign = -1.0
+        lanes[a] = lane
+        flipped[a, 0] = normals[a, 0] * sign
+        flipped[a, 1] = normals[a, 1] * sign
+    order = np.arange(c)
+    for i in range(1, c):  # insertion sort: stable, and a step has few contacts
+        cur = order[i]
+        j = i
+        while j > 0:
+            prev = order[j - 1]
+            if lanes[cur] != lanes[prev]:
+                before = lanes[cur] < lanes[prev]
+            elif flipped[cur, 0] != flipped[prev, 0]:
+                before = flipped[cur, 0] < flipped[prev, 0]
+            else:
+                before = flipped[cur, 1] < flipped[prev, 1]
+            if not before:
+                break
+            order[j] = prev
+            j -= 1
+        order[j] = cur
+    out_lanes = np.empty(c, dtype=np.intp)
+    out_normals = np.empty((c, 2))
+    for k in range(c):
+        out_lanes[k] = lanes[order[k]]
+        out_normals[k, 0] = flipped[order[k], 0]
+        out_normals[k, 1] = flipped[order[k], 1]
+    return out_lanes, out_normals
+
+
 @numba.njit(cache=True)
 def _odometry_kernel(
     moved: NDArray[np.float64], odometry: NDArray[np.float64]
@@ -496,6 +558,9 @@ class Fleet:
         )
         self._lane_of_body: dict[int, int] = {}
         self._order = np.zeros(0, dtype=np.intp)
+        self._body_ids = np.zeros(0, dtype=np.uintp)
+        self._body_lanes = np.zeros(0, dtype=np.intp)
+        """The robots' pymunk body ids, ascending, and each one's lane (:meth:`_reorder`)."""
         """Lanes in pymunk's native body order (what the batch calls read and write)."""
         self._out = np.zeros((size, 2))
         self._moved = np.zeros((size, 3))
@@ -588,6 +653,10 @@ class Fleet:
         ids = np.frombuffer(buf.int_buf(), dtype=np.uintp).tolist()
         # The batch calls visit every body, the static one included (lane -1).
         self._order = np.array([self._lane_of_body.get(i, -1) for i in ids], dtype=np.intp)
+        robots = self._order >= 0
+        by_id = np.argsort(np.asarray(ids, dtype=np.uintp)[robots], kind="stable")
+        self._body_ids = np.ascontiguousarray(np.asarray(ids, dtype=np.uintp)[robots][by_id])
+        self._body_lanes = np.ascontiguousarray(self._order[robots][by_id])
         self._rows = np.zeros((self._order.size, 2))
         self._setter.set_float_buf(self._rows.reshape(-1))  # pymunk reads the array itself
         self._any = bool(self.live.any())
@@ -722,16 +791,6 @@ class Fleet:
             self._contact_lane = _NO_CONTACTS
             return
         ids = np.frombuffer(buf.int_buf(), dtype=np.uintp).reshape(-1, 2)
-        lanes = np.full(ids.shape[0], -1, dtype=np.intp)
-        signs = np.ones(ids.shape[0])
-        for a, (body_a, body_b) in enumerate(ids.tolist()):
-            if body_a in self._lane_of_body:
-                lanes[a] = self._lane_of_body[body_a]
-            elif body_b in self._lane_of_body:  # the normal points from A to B: flip it
-                lanes[a], signs[a] = self._lane_of_body[body_b], -1.0
-        normals = normals * signs[:, None]
-        # pymunk lists a robot's contacts in an order that depends on the other robots in
-        # the space; sorted by lane and normal they are the same alone or among many.
-        order = np.lexsort((normals[:, 1], normals[:, 0], lanes))
-        self._contact_lane = np.ascontiguousarray(lanes[order])
-        self._contact_normal = np.ascontiguousarray(normals[order])
+        self._contact_lane, self._contact_normal = _contacts_kernel(
+            ids, normals, self._body_ids, self._body_lanes
+        )

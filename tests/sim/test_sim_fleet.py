@@ -116,3 +116,42 @@ def test_a_fleet_size_out_of_range_is_refused(size):
     world = load_world(ROOT / "worlds" / "clutter15.yaml")
     with pytest.raises(ValueError, match="fleet holds"):
         Fleet(world, RobotConfig(), size)
+
+
+def _contacts_as_numpy(ids, normals, lane_of_body):
+    """The contacts' lanes and normals as the fleet computed them before its kernel
+    (a dict of body ids, a Python loop, ``np.lexsort``)."""
+    lanes = np.full(ids.shape[0], -1, dtype=np.intp)
+    signs = np.ones(ids.shape[0])
+    for a, (body_a, body_b) in enumerate(ids.tolist()):
+        if body_a in lane_of_body:
+            lanes[a] = lane_of_body[body_a]
+        elif body_b in lane_of_body:
+            lanes[a], signs[a] = lane_of_body[body_b], -1.0
+    normals = normals * signs[:, None]
+    order = np.lexsort((normals[:, 1], normals[:, 0], lanes))
+    return lanes[order], normals[order]
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_the_contacts_kernel_is_the_dict_and_lexsort_it_replaced(seed):
+    from sins.sim.fleet import _contacts_kernel
+
+    rng = np.random.default_rng(seed)
+    robots = rng.choice(np.arange(100, 400, dtype=np.uintp), size=int(rng.integers(1, 9)),
+                        replace=False)
+    lane_of_body = {int(body): lane for lane, body in enumerate(robots.tolist())}
+    static = np.uintp(7)
+    n = int(rng.integers(0, 25))
+    ids = np.empty((n, 2), dtype=np.uintp)
+    for a in range(n):  # a robot against the static body, either way round
+        robot = rng.choice(robots)
+        ids[a] = (robot, static) if rng.random() < 0.5 else (static, robot)
+    # repeated normals (ties the sort must keep in pymunk's order), and signed zeros
+    normals = rng.choice([-1.0, -0.5, -0.0, 0.0, 0.5, 1.0], size=(n, 2))
+    by_id = np.argsort(robots, kind="stable")
+    lanes, flipped = _contacts_kernel(ids, normals, robots[by_id],
+                                      np.arange(robots.size, dtype=np.intp)[by_id])
+    want_lanes, want_normals = _contacts_as_numpy(ids, normals, lane_of_body)
+    np.testing.assert_array_equal(lanes, want_lanes)
+    assert flipped.tobytes() == want_normals.tobytes()  # -0.0 kept where it was
