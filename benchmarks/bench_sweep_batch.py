@@ -35,7 +35,7 @@ import yaml
 
 import sins
 from benchmarks.bench_engine import baseline_tree
-from benchmarks.run import cpu_name
+from benchmarks.run import cpu_name, yardstick
 from sins.cbr import cycle
 from sins.cbr.learner import SinsLearner
 from sins.fileio import atomic_write_text
@@ -72,6 +72,7 @@ def _numeric(out: Path) -> list[str]:
 
 def run(rounds: int = 3) -> str:
     load_before = os.getloadavg()[0]
+    stick_before = yardstick()
     with tempfile.TemporaryDirectory(prefix="bench-sweep-batch-") as tmp:
         folder = Path(tmp)
         full, short = folder / "full.yaml", folder / "short.yaml"
@@ -113,7 +114,11 @@ def run(rounds: int = 3) -> str:
         f"{os.getloadavg()[0]:.2f}. `python -m benchmarks.bench_sweep_batch`; sins "
         f"{sins.__version__}, Python {platform.python_version()} on {platform.machine()} "
         f"({cpu_name()}), {os.cpu_count()} cores, "
-        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.",
+        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}. Yardstick "
+        f"(`benchmarks/run.py`: `sum(range(10**7))`, fastest of 5, CPU) {stick_before:.0f} ms "
+        f"before, {yardstick():.0f} ms after: the `--batch 1` arm is mostly per-call Python, "
+        "which a faster or slower moment of this shared machine stretches more than the "
+        "default batch, so the ratio moves with it.",
         "",
         "| | `--batch 1` | default batch |",
         "|---|---:|---:|",
