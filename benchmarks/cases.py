@@ -76,6 +76,8 @@ GRADIENT = {"learner.search": "gradient", "learner.new_case_outputs": "current"}
 ARMS: tuple[tuple[str, dict[str, Any]], ...] = (
     ("default (explore after a bad interval)", {}),
     ("new cases keep the gains in use", {"learner.new_case_outputs": "current"}),
+    ("a good interval is one of ρ ≤ 0.2 (default 0.5)", {"learner.good_threshold": 0.2}),
+    ("a good interval is one of ρ ≤ 0.1", {"learner.good_threshold": 0.1}),
     ("Learning Momentum (its own learner)", {"learner.kind": "momentum"}),
     ("TPE (the four gains, one setting per trial)", {"learner.kind": "tpe"}),
 )
