@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 import sins
-from benchmarks.run import cpu_name
+from benchmarks.run import cpu_name, packages
 from sins.agent.params import PARAM_LABELS, PARAM_NAMES
 from sins.config import SinsConfig
 from sins.engine import LearnerJob, run_lockstep
@@ -147,7 +147,7 @@ def report(
         f"{sins.__version__}, Python {platform.python_version()} on {platform.machine()} "
         f"({cpu_name()}), {os.cpu_count()} cores, load average before {load_before:.2f}, "
         f"after {os.getloadavg()[0]:.2f}; "
-        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.",
+        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; {packages()}.",
         "",
         "### Training (on the development worlds)",
         "",

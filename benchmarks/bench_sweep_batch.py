@@ -35,7 +35,7 @@ import yaml
 
 import sins
 from benchmarks.bench_engine import baseline_tree
-from benchmarks.run import cpu_name, yardstick
+from benchmarks.run import cpu_name, packages, yardstick
 from sins.cbr import cycle
 from sins.cbr.learner import SinsLearner
 from sins.fileio import atomic_write_text
@@ -114,7 +114,7 @@ def run(rounds: int = 3) -> str:
         f"{os.getloadavg()[0]:.2f}. `python -m benchmarks.bench_sweep_batch`; sins "
         f"{sins.__version__}, Python {platform.python_version()} on {platform.machine()} "
         f"({cpu_name()}), {os.cpu_count()} cores, "
-        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}. Yardstick "
+        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; {packages()}. Yardstick "
         f"(`benchmarks/run.py`: `sum(range(10**7))`, fastest of 5, CPU) {stick_before:.0f} ms "
         f"before, {yardstick():.0f} ms after: the `--batch 1` arm is mostly per-call Python, "
         "which a faster or slower moment of this shared machine stretches more than the "

@@ -48,6 +48,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks.learnlab import ROOT, Arm, arm_seed, run_arm, world_set
+from benchmarks.run import packages
 from sins.agent.params import PARAM_NAMES
 from sins.agent.perception import J
 from sins.agent.trials import iter_trials
@@ -641,7 +642,8 @@ def main() -> None:
         "",
         f"`make bench-cases`: sins, {platform.machine()}, {os.cpu_count()} cores, "
         f"{args.workers} workers, {time.strftime('%Y-%m-%d')}, "
-        f"{time.perf_counter() - start:.0f} s wall; root seed {ROOT_SEED}. Worlds: the `dev` "
+        f"{time.perf_counter() - start:.0f} s wall; {packages()}; root seed {ROOT_SEED}. "
+        "Worlds: the `dev` "
         "set of `benchmarks/learnlab.py` (15 % clutter, seeds 201–204), never the judging "
         "worlds. Times are simulated seconds to the goal (300 s when not reached).",
         "",

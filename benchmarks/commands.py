@@ -28,7 +28,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from benchmarks.run import cpu_name, yardstick
+from benchmarks.run import cpu_name, packages, yardstick
 from sins import __version__
 from sins.fileio import atomic_write_text
 
@@ -191,7 +191,7 @@ def run(repeats: int = 3, robot: bool = True) -> str:
         f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; load average before "
         f"{load[0]:.2f} (1 min), {load[1]:.2f} (5 min), after {os.getloadavg()[0]:.2f}. "
         f"Yardstick (`sum(range(10**7))`, fastest of 5, CPU): {before:.0f} ms before, "
-        f"{after:.0f} ms after (`benchmarks/results.md` explains it).",
+        f"{after:.0f} ms after (`benchmarks/results.md` explains it); {packages()}.",
         "",
         "Each command as the README gives it (`.venv/bin/sins`, `TERM=dumb`, a fresh `--out` "
         "each run), wall time from start to exit, so start-up (imports, the worker pool, "

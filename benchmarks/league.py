@@ -19,7 +19,7 @@ import sys
 import time
 from pathlib import Path
 
-from benchmarks.run import cpu_name
+from benchmarks.run import cpu_name, packages
 from sins import __version__
 from sins.fileio import atomic_write_text
 
@@ -60,7 +60,8 @@ def main() -> None:
         "",
         f"sins {__version__}; Python {platform.python_version()} on {platform.machine()} "
         f"({cpu_name()}), {os.cpu_count()} cores; load average before {load:.2f}; written "
-        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} by `make bench-league`.",
+        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} by `make bench-league`; "
+        f"{packages()}.",
         "",
         f"* `sins compare experiments/league.yaml --quick`: {quick / 60:.1f} min (wall, "
         "from nothing; issue 28 asks ≤ 5 min on 2 cores).",

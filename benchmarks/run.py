@@ -41,6 +41,25 @@ def cpu_name() -> str:
     return platform.processor() or platform.machine()
 
 
+PACKAGES = ("numpy", "numba", "pymunk", "scipy", "statsmodels", "gymnasium", "cma", "optuna")
+"""The installed packages a benchmark's numbers can depend on (a new release of one can
+move a figure the code did not: an optimiser's path, the physics)."""
+
+
+def packages() -> str:
+    """``"numpy 2.4.6, numba 0.68.1, …"``: the installed version of each of
+    :data:`PACKAGES` (those not installed left out), for a report's header."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    found = []
+    for name in PACKAGES:
+        try:
+            found.append(f"{name} {version(name)}")
+        except PackageNotFoundError:
+            continue
+    return ", ".join(found)
+
+
 def yardstick(rounds: int = 5) -> float:
     """CPU ms of a fixed piece of plain Python (``sum(range(10**7))``), the fastest of
     ``rounds``: the same code on every run, so that two reports' ratio of it says how much
@@ -60,7 +79,7 @@ def header(load: float, before: float, after: float) -> str:
             "",
             f"sins {__version__}; Python {platform.python_version()} on {platform.machine()} "
             f"({cpu_name()}), {os.cpu_count()} cores; load average before the run {load:.2f}; "
-            f"written {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.",
+            f"written {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; {packages()}.",
             "",
             f"Yardstick (`sum(range(10**7))`, fastest of 5, CPU): {before:.0f} ms before the "
             f"run, {after:.0f} ms after. The machine is shared: absolute figures of two "

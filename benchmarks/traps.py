@@ -50,7 +50,7 @@ import numpy as np
 import yaml
 
 from benchmarks.learnlab import WORLD_SETS
-from benchmarks.run import cpu_name
+from benchmarks.run import cpu_name, packages
 from sins import __version__
 from sins.agent.params import PARAM_NAMES
 from sins.fileio import atomic_write_text
@@ -640,7 +640,7 @@ def render(
         "* Intervals: 95 %, bootstrap over worlds (2000 resamples).",
         f"* Run: {minutes:.1f} min wall in its sweeps (their manifests) on {workers} "
         f"worker(s) of a {os.cpu_count()}-core machine ({cpu_name()}) shared with other jobs, sins "
-        f"{__version__}, Python {platform.python_version()}.",
+        f"{__version__}, Python {platform.python_version()}; {packages()}.",
         "",
         "## Judging trap worlds",
         "",
