@@ -36,7 +36,7 @@ from sins.cbr.learning import (
     _update_rewards,
     _update_stats,
 )
-from sins.cbr.outcome import _stuck, _towards_goal
+from sins.cbr.outcome import _stuck_towards_goal, _towards_goal
 
 NOT_BEGUN = -1
 """:func:`interval_end` judged nothing: the stuck rule's trial has not begun."""
@@ -164,13 +164,13 @@ def interval_end(
     depth = buf.shape[0] // 2
     _write_twice(buf, head, head + depth, association)
     alpha, beta, window = rule[0], rule[1], int(rule[2])
-    if window > 0 and filled[dst[0]] == 0:
-        return NOT_BEGUN
     rho = floats[:1]
-    _towards_goal(rows, goal, start, last, steps, contacts, v_max, dt, alpha, beta, rho)
-    if window > 0:
-        _stuck(rows, dst, goal, start, last, steps, contacts, v_max, dt, rule[3], rule[4],
-               window, best, first, filled, anchor, stuck, rho)
+    if window == 0:
+        _towards_goal(rows, goal, start, last, steps, contacts, v_max, dt, alpha, beta, rho)
+    elif not _stuck_towards_goal(rows, dst, goal, start, last, steps, contacts, v_max, dt,
+                                 alpha, beta, rule[3], rule[4], window, best, first, filled,
+                                 anchor, stuck, rho):
+        return NOT_BEGUN
     if n_cases == 0:
         return JUDGED
     for i in range(LEARNT, FOUND):
