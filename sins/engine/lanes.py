@@ -68,6 +68,30 @@ def _arriving(
 
 
 @numba.njit(cache=True)
+def _arrive_kernel(
+    live: NDArray[np.bool_],
+    body_steps: NDArray[np.int64],
+    dt: float,
+    arriving: NDArray[np.bool_],
+    time: NDArray[np.float64],
+    pose: NDArray[np.float64],
+    goal: NDArray[np.float64],
+    tolerance: NDArray[np.float64],
+    time_limit: NDArray[np.float64],
+    rows: NDArray[np.int64],
+    path: NDArray[np.float64],
+    path_length: NDArray[np.float64],
+    reached: NDArray[np.bool_],
+    done: NDArray[np.bool_],
+) -> None:  # pragma: no cover - compiled
+    """Book where each live lane's robot arrived, if it moved (:func:`_arriving`, then
+    :func:`sins.agent.trial.arrive_kernel` on those lanes): ``Lanes._arrive`` in one call."""
+    _arriving(live, rows, body_steps, dt, arriving, time)
+    arrive_kernel(pose, time, goal, tolerance, time_limit, arriving, rows, path, path_length,
+                  reached, done)
+
+
+@numba.njit(cache=True)
 def _ended(
     live: NDArray[np.bool_],
     done: NDArray[np.bool_],
@@ -83,6 +107,31 @@ def _ended(
                 out[n] = i
                 n += 1
     return n
+
+
+@numba.njit(cache=True)
+def _step_end_kernel(
+    live: NDArray[np.bool_],
+    body_steps: NDArray[np.int64],
+    dt: float,
+    arriving: NDArray[np.bool_],
+    time: NDArray[np.float64],
+    pose: NDArray[np.float64],
+    goal: NDArray[np.float64],
+    tolerance: NDArray[np.float64],
+    time_limit: NDArray[np.float64],
+    rows: NDArray[np.int64],
+    path: NDArray[np.float64],
+    path_length: NDArray[np.float64],
+    reached: NDArray[np.bool_],
+    done: NDArray[np.bool_],
+    steps: NDArray[np.int64],
+    out: NDArray[np.intp],
+) -> int:  # pragma: no cover - compiled
+    """The end of :meth:`Lanes.step`: :func:`_arrive_kernel`, then :func:`_ended`."""
+    _arrive_kernel(live, body_steps, dt, arriving, time, pose, goal, tolerance, time_limit,
+                   rows, path, path_length, reached, done)
+    return _ended(live, done, steps, out)
 
 
 class LaneError(Exception):
@@ -226,15 +275,16 @@ class Lanes:
 
     def _arrive(self) -> None:
         fleet = self.fleet
-        arriving = self._arriving_mask
-        _arriving(self.live, self.rows, fleet.steps, self.robot.dt, arriving, self._time)
-        arrive_kernel(
-            fleet.odometry,
+        _arrive_kernel(
+            self.live,
+            fleet.steps,
+            self.robot.dt,
+            self._arriving_mask,
             self._time,
+            fleet.odometry,
             self.goal,
             self.tolerance,
             self.time_limit,
-            arriving,
             self.rows,
             self.path,
             self.path_length,
@@ -298,8 +348,24 @@ class Lanes:
             raise LaneError(lane) from err
         fleet.act(out)
         self.ranges, self._spare = fleet.ranges(self._spare), self.ranges
-        self._arrive()
-        n = _ended(live, self.done, self.steps, self._done_lanes)
+        n = _step_end_kernel(
+            live,
+            fleet.steps,
+            self.robot.dt,
+            self._arriving_mask,
+            self._time,
+            fleet.odometry,
+            self.goal,
+            self.tolerance,
+            self.time_limit,
+            self.rows,
+            self.path,
+            self.path_length,
+            self.reached,
+            self.done,
+            self.steps,
+            self._done_lanes,
+        )
         return self._done_lanes[:n].copy()
 
     def _observe(

@@ -411,6 +411,23 @@ def _odometry_kernel(
 
 
 @numba.njit(cache=True)
+def _moved_odometry_kernel(
+    rows: NDArray[np.float64],
+    order: NDArray[np.intp],
+    position: NDArray[np.float64],
+    live: NDArray[np.bool_],
+    path_length: NDArray[np.float64],
+    steps: NDArray[np.int64],
+    moved: NDArray[np.float64],
+    odometry: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled
+    """:func:`_moved_kernel`, then :func:`_odometry_kernel`: one call for odometry that
+    neither drifts nor has noise."""
+    _moved_kernel(rows, order, position, live, path_length, steps, moved)
+    _odometry_kernel(moved, odometry)
+
+
+@numba.njit(cache=True)
 def _drift_kernel(
     moved: NDArray[np.float64],
     velocity: NDArray[np.float64],
@@ -528,6 +545,10 @@ class Fleet:
         weakref.finalize(self, _give_back, weakref.ref(world), self.space).atexit = False
 
         self.position = np.zeros((size, 2))
+        self._lanes_in_order = np.arange(size, dtype=np.intp)
+        self._todo = np.arange(size, dtype=np.intp)
+        self._cells = np.zeros((size, 2), dtype=np.intp)
+        """:meth:`ranges`' scratch for the caster (``RayCaster.cast_into``)."""
         self.odometry = np.zeros((size, 3))
         self.velocity = np.zeros((size, 2))
         """The slewed velocity of each robot (m/s), before contacts strip it."""
@@ -551,6 +572,8 @@ class Fleet:
         self.path_length = np.zeros(size)
         self.live = np.zeros(size, dtype=np.bool_)
         self._bodies: list[pymunk.Body | None] = [None] * size
+        self._shapes: list[pymunk.Circle | None] = [None] * size
+        """Each lane's robot's body and shape (``None``: no robot)."""
         self._rngs: list[np.random.Generator | None] = [None] * size
         self._lane_of_shape: dict[pymunk.Shape, int] = {}
         self.space.on_collision(
@@ -581,17 +604,21 @@ class Fleet:
         ``drift`` the stream its odometry's systematic errors are drawn from (``rng`` when
         ``None``): one robot driven trial after trial is placed with a stream that gives
         the same errors every time (:func:`sins.agent.trials.robot_rng`)."""
-        self._remove(lane)
         start = self.world.start
+        self._remove(lane)
+        # A new robot, not the lane's last one put back: pymunk keeps state it does not
+        # show (the bias velocity its contact solver left) that a new body does not have.
         body = pymunk.Body(1.0, float("inf"))
-        body.position = (float(start[0]), float(start[1]))
         shape = pymunk.Circle(body, self.config.radius)
         shape.collision_type = ROBOT_TYPE
         shape.friction = 0.0
         shape.elasticity = 0.0
         shape.filter = pymunk.ShapeFilter(group=ROBOT_GROUP)
+        self._bodies[lane], self._shapes[lane] = body, shape
+        self._lane_of_shape[shape] = lane
+        self._lane_of_body[body.id] = lane
+        body.position = (float(start[0]), float(start[1]))
         self.space.add(body, shape)
-        self._bodies[lane] = body
         self._rngs[lane] = rng
         if self.beam is not None:
             self._keys[lane] = noise_key(rng)
@@ -605,8 +632,6 @@ class Fleet:
         self.error[lane] = 0.0
         self.heading[lane] = 0.0
         self.wheels[lane] = 0.0
-        self._lane_of_shape[shape] = lane
-        self._lane_of_body[body.id] = lane
         self.position[lane] = start
         self.odometry[lane] = (start[0], start[1], 0.0)
         self.velocity[lane] = 0.0
@@ -623,14 +648,14 @@ class Fleet:
 
     def _remove(self, lane: int) -> bool:
         """:meth:`clear` but for the lanes' order in the space; whether there was a robot."""
-        body = self._bodies[lane]
+        body, shape = self._bodies[lane], self._shapes[lane]
         if body is None:
             return False
-        for shape in list(body.shapes):
-            self._lane_of_shape.pop(shape, None)
+        assert shape is not None  # placed together
+        self._lane_of_shape.pop(shape, None)
         self._lane_of_body.pop(body.id, None)
-        self.space.remove(body, *body.shapes)
-        self._bodies[lane] = None
+        self.space.remove(body, shape)
+        self._bodies[lane] = self._shapes[lane] = None
         self._rngs[lane] = None
         self.live[lane] = False
         if self.beam is not None:
@@ -647,18 +672,27 @@ class Fleet:
             body.velocity = (0.0, 0.0)
 
     def _reorder(self) -> None:
+        """Read pymunk's body order after robots were added or taken out."""
         buf = self._buffer
         buf.clear()
         pb.get_space_bodies(self.space, pb.BodyFields.BODY_ID, buf)
-        ids = np.frombuffer(buf.int_buf(), dtype=np.uintp).tolist()
+        ids = np.frombuffer(buf.int_buf(), dtype=np.uintp)
+        known = self._lane_of_body
+        body_ids = np.fromiter(known.keys(), dtype=np.uintp, count=len(known))
+        body_lanes = np.fromiter(known.values(), dtype=np.intp, count=len(known))
+        by_id = np.argsort(body_ids, kind="stable")
+        self._body_ids = np.ascontiguousarray(body_ids[by_id])
+        self._body_lanes = np.ascontiguousarray(body_lanes[by_id])
         # The batch calls visit every body, the static one included (lane -1).
-        self._order = np.array([self._lane_of_body.get(i, -1) for i in ids], dtype=np.intp)
-        robots = self._order >= 0
-        by_id = np.argsort(np.asarray(ids, dtype=np.uintp)[robots], kind="stable")
-        self._body_ids = np.ascontiguousarray(np.asarray(ids, dtype=np.uintp)[robots][by_id])
-        self._body_lanes = np.ascontiguousarray(self._order[robots][by_id])
-        self._rows = np.zeros((self._order.size, 2))
-        self._setter.set_float_buf(self._rows.reshape(-1))  # pymunk reads the array itself
+        order = np.full(ids.size, -1, dtype=np.intp)
+        if body_ids.size:
+            at = np.minimum(np.searchsorted(self._body_ids, ids), body_ids.size - 1)
+            robot = self._body_ids[at] == ids
+            order[robot] = self._body_lanes[at[robot]]
+        self._order = order
+        if self._rows.shape[0] != self._order.size:
+            self._rows = np.zeros((self._order.size, 2))
+            self._setter.set_float_buf(self._rows.reshape(-1))  # pymunk reads the array itself
         self._any = bool(self.live.any())
 
     # ---------------------------------------------------------------- sense, act
@@ -668,7 +702,20 @@ class Fleet:
         sonar's range, noise added per robot (rows of empty lanes: the range); written
         into ``out`` (a C-contiguous float64 ``(size, S)`` array) when given."""
         if self.beam is None:
-            return self._clearances(self.caster.cast_many(self.position, out), 0)
+            if out is None:
+                out = np.empty((self.size, self.config.sonar.count))
+            elif not (
+                out.shape == (self.size, self.config.sonar.count)
+                and out.dtype == np.float64
+                and out.flags.c_contiguous
+                and out.flags.writeable
+            ):
+                raise ValueError("out must be a writable C-contiguous float64 (size, S) array")
+            todo = self._todo
+            todo[:] = self._lanes_in_order
+            self.caster.cast_into(self.position, out, todo, self._cells)
+            _clearance_kernel(out, self.config.radius, self.config.sonar.max_range, self.live)
+            return out
         if out is None:
             out = np.empty((self.size, self.config.sonar.count))
         return self._beam_readings(slice(0, self.size), out)
@@ -761,8 +808,15 @@ class Fleet:
         buf.clear()
         pb.get_space_bodies(self.space, _POSITION, buf)
         got = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 2)
-        _moved_kernel(got, order, self.position, self.live, self.path_length, self.steps, moved)
         noise = self.config.odometry_noise
+        if noise == 0.0 and not self._drifts:
+            _moved_odometry_kernel(
+                got, order, self.position, self.live, self.path_length, self.steps, moved,
+                self.odometry,
+            )
+            self._read_contacts()
+            return
+        _moved_kernel(got, order, self.position, self.live, self.path_length, self.steps, moved)
         if noise > 0.0:
             for lane in np.flatnonzero(self.live & (moved[:, 2] > 0.0)):
                 rng = self._rngs[lane]
@@ -783,7 +837,11 @@ class Fleet:
             )
         else:
             _odometry_kernel(moved, self.odometry)
+        self._read_contacts()
 
+    def _read_contacts(self) -> None:
+        """The contacts pymunk holds now, as each robot's (:func:`_contacts_kernel`)."""
+        buf = self._buffer
         buf.clear()
         pb.get_space_arbiters(self.space, _CONTACT_FIELDS, buf)
         normals = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 2)

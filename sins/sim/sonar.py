@@ -890,8 +890,23 @@ class RayCaster:
             raise ValueError(f"incidence must be a writable C-contiguous float64 {shape} array")
         todo = np.arange(shape[0], dtype=np.intp)
         cells = np.empty((shape[0], 2), dtype=np.intp)
+        return self.cast_into(origins, out, todo, cells, incidence)
+
+    def cast_into(
+        self,
+        origins: NDArray[np.float64],
+        out: NDArray[np.float64],
+        todo: NDArray[np.intp],
+        cells: NDArray[np.intp],
+        incidence: NDArray[np.float64] = _NO_INCIDENCE,
+    ) -> NDArray[np.float64]:
+        """:meth:`cast_many` into buffers the caller checked and keeps (a simulator casting
+        the same robots every step): ``origins`` ``(B, 2)``, ``out`` (and ``incidence``, or
+        an empty one) ``(B, S)``, all C-contiguous, writable float64; ``todo``
+        ``np.arange(B)`` (intp, overwritten: give it afresh each call) and ``cells``
+        ``(B, 2)`` intp scratch."""
         with self._lock:
-            pending = self._kernel(origins, out, todo, shape[0], cells, incidence)
+            pending = self._kernel(origins, out, todo, origins.shape[0], cells, incidence)
             while pending:
                 self._build(cells[todo[:pending]])
                 pending = self._kernel(origins, out, todo, pending, cells, incidence)

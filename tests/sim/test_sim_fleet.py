@@ -111,6 +111,25 @@ def test_an_empty_lane_stays_empty_and_reads_nothing():
     assert not fleet.live.any()
 
 
+def test_ranges_into_a_buffer_are_the_ranges_and_a_wrong_buffer_is_refused():
+    world = load_world(ROOT / "worlds" / "clutter15.yaml")
+    fleet = Fleet(world, RobotConfig(), 4)
+    for lane in (0, 2, 3):
+        fleet.place(lane, np.random.default_rng(lane))
+    fleet.clear(3)  # lanes empty, placed and taken out read the range
+    fleet.act(np.tile([0.3, 0.1], (4, 1)))
+    want = fleet.ranges()
+    out = np.zeros_like(want)
+    assert fleet.ranges(out) is out
+    np.testing.assert_array_equal(out, want)
+    assert (out[[1, 3]] == RobotConfig().sonar.max_range).all()
+    assert (out[[0, 2]] < RobotConfig().sonar.max_range).any()
+    for bad in (np.zeros((3, want.shape[1])), np.zeros(want.shape, dtype=np.float32),
+                np.zeros((want.shape[1], 4)).T):
+        with pytest.raises(ValueError, match="out must be"):
+            fleet.ranges(bad)
+
+
 @pytest.mark.parametrize("size", [0, -1, MAX_FLEET + 1])
 def test_a_fleet_size_out_of_range_is_refused(size):
     world = load_world(ROOT / "worlds" / "clutter15.yaml")
