@@ -101,7 +101,7 @@ class TrialRow:
 
     def as_dict(self) -> dict[str, Any]:
         """The row as a mapping from column name to value, in column order."""
-        return dataclasses.asdict(self)
+        return {name: getattr(self, name) for name in TRIAL_COLUMNS}  # scalars: no deep copy
 
     @classmethod
     def from_csv(cls, row: Mapping[str, str]) -> dict[str, Any]:
@@ -173,12 +173,15 @@ class TrialRecord:
     mean_case_length: float
     wall_time: float
 
-    def trial_row(self, config: SinsConfig, world: World | str, mode: str) -> TrialRow:
+    def trial_row(
+        self, config: SinsConfig, world: World | str, mode: str, digest: str | None = None
+    ) -> TrialRow:
         """The trial as a :class:`TrialRow` of a run with ``config`` in ``world`` (a world,
         or just the name of a place without a map, such as a real robot's room, whose
         ``clutter`` is ``""``); ``mode`` is the learner's kind (``sins``, ``momentum``,
         ``fixed``, …). The columns of SINS' settings (``max_cases`` … ``reward``) hold
-        ``config.learner``'s values when that learner has them, else ``""``."""
+        ``config.learner``'s values when that learner has them, else ``""``. ``digest``:
+        ``config_digest(config)`` if the caller has it (a run's rows share it)."""
         r = self.result
         name, clutter = (world, None) if isinstance(world, str) else (world.name, world.clutter)
         params = config.params
@@ -211,13 +214,15 @@ class TrialRecord:
             goal_gain=params.goal_gain,
             noise_gain=params.noise_gain,
             noise_persistence=params.noise_persistence,
-            config_digest=config_digest(config),
+            config_digest=config_digest(config) if digest is None else digest,
             wall_time=round(self.wall_time, 4),
         )
 
-    def row(self, config: SinsConfig, world: World | str, mode: str) -> dict[str, Any]:
+    def row(
+        self, config: SinsConfig, world: World | str, mode: str, digest: str | None = None
+    ) -> dict[str, Any]:
         """:meth:`trial_row` as a ``trials.csv`` mapping (column → value)."""
-        return self.trial_row(config, world, mode).as_dict()
+        return self.trial_row(config, world, mode, digest).as_dict()
 
 
 def library_profile(learner: Learner) -> tuple[int, float]:

@@ -25,7 +25,7 @@ from sins.agent.avoid_past import DeadEnds
 from sins.agent.contract import Learner, PersistentLearner
 from sins.agent.trials import TRIAL_COLUMNS, kept_memory
 from sins.cbr.library import library_bytes
-from sins.config import SinsConfig
+from sins.config import SinsConfig, config_digest
 from sins.engine import MAX_BATCH, LearnerJob, iter_lockstep
 from sins.learners import entry, make_learner
 from sins.sim.world import World
@@ -163,13 +163,14 @@ def run_learners(
         for task, learner, start, held in zip(batch, made, starts, kept, strict=True)
     ]
     modes = [task.config.learner.kind for task in batch]
+    digests = [config_digest(task.config) for task in batch]  # once, not once a trial
     rows: list[list[dict[str, Any]]] = [[] for _ in batch]
     for i, record in iter_lockstep(learners):
         task = batch[i]
         row = {
             "cell": task.cell,
             "learner": task.learner,
-            **record.row(task.config, task.world, modes[i]),
+            **record.row(task.config, task.world, modes[i], digests[i]),
             **dict(task.extra),
         }
         row["trial"] = record.experience  # a sweep's learner starts empty: trial = experience
