@@ -76,6 +76,10 @@ class _Deferred:
         return [_Deferred(s, self._kind) for s in self._seed.spawn(n_children)]
 
     def __getattr__(self, name: str) -> Any:
+        # Only what a Generator has: not its own slots (unset while pickle or copy builds
+        # one), nor the special names those protocols look up.
+        if name in _Deferred.__slots__ or name.startswith("__"):
+            raise AttributeError(name)
         rng = self._rng
         if rng is None:
             rng = self._rng = np.random.Generator(self._kind(self._seed))

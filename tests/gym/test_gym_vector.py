@@ -420,3 +420,19 @@ def test_deferred_streams_are_the_streams_spawn_makes() -> None:
         for w, g in zip(want[2].spawn(2), got[2].spawn(2), strict=True):
             assert g.random(3).tobytes() == w.random(3).tobytes()
     assert got_parent.random(3).tobytes() == want_parent.random(3).tobytes()
+
+
+def test_deferred_streams_survive_pickle_and_copy() -> None:
+    """A stream not yet built and one built and drawn from: a pickled or deep-copied
+    clone draws what the original would (and what spawn's own stream would)."""
+    import copy
+    import pickle
+
+    from sins.gym.vector import _spawn_deferred
+
+    want = np.random.default_rng(3).spawn(2)
+    got = _spawn_deferred(np.random.default_rng(3), 2)
+    assert got[1].random() == want[1].random()  # one built, one not
+    for clone in (pickle.loads(pickle.dumps(got)), copy.deepcopy(got)):
+        for w, g in zip(copy.deepcopy(want), clone, strict=True):
+            assert g.random(3).tobytes() == w.random(3).tobytes()
