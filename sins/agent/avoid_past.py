@@ -108,9 +108,15 @@ class DeadEnds:
 
 @numba.njit(cache=True)
 def _erase_loops(
-    rows: NDArray[np.int64], cols: NDArray[np.int64], side: int, out: NDArray[np.int64]
+    rows: NDArray[np.int64],
+    cols: NDArray[np.int64],
+    side: int,
+    out: NDArray[np.int64],
+    where: NDArray[np.int64],
 ) -> int:  # pragma: no cover - compiled
-    where = np.full(side * side, -1, dtype=np.int64)
+    """Loop erasure of the cells ``(rows[k], cols[k])`` into ``out`` as keys ``row · side
+    + column``; returns how many. ``where`` ``(side²,)`` is scratch, all -1 on entry and
+    left so (only the route's entries are touched)."""
     n = 0
     for k in range(rows.size):
         a, b = rows[k], cols[k]
@@ -128,7 +134,26 @@ def _erase_loops(
             where[key] = n
             out[n] = key
             n += 1
+    for k in range(n):
+        where[out[k]] = -1
     return n
+
+
+def _route_keys(
+    path: NDArray[np.float64],
+    origin: NDArray[np.float64],
+    cell: float,
+    side: int,
+    where: NDArray[np.int64],
+) -> NDArray[np.int64]:
+    """:func:`route_cells` as keys ``row · side + column``, with ``where`` the scratch of
+    :func:`_erase_loops`."""
+    ij = np.floor((np.asarray(path, dtype=np.float64) - origin) / cell)
+    ij = np.clip(ij, -1, side).astype(np.int64)
+    out = np.empty(ij.shape[0], dtype=np.int64)
+    n = _erase_loops(np.ascontiguousarray(ij[:, 0]), np.ascontiguousarray(ij[:, 1]), side, out,
+                     where)
+    return out[:n]
 
 
 def route_cells(
@@ -138,12 +163,50 @@ def route_cells(
     cells with its corner at ``origin`` that ``path`` ``(rows, 2)`` goes through once its
     loops are cut out (loop erasure: each time the path comes back to a cell on the route
     so far, the route since that cell is dropped). Points off the grid are skipped."""
-    ij = np.floor((np.asarray(path, dtype=np.float64) - origin) / cell)
-    ij = np.clip(ij, -1, side).astype(np.int64)
-    out = np.empty(ij.shape[0], dtype=np.int64)
-    n = _erase_loops(np.ascontiguousarray(ij[:, 0]), np.ascontiguousarray(ij[:, 1]), side, out)
-    keys = out[:n]
+    keys = _route_keys(path, origin, cell, side, np.full(side * side, -1, dtype=np.int64))
     return np.stack([keys // side, keys % side], axis=1)
+
+
+@numba.njit(cache=True)
+def _off_route(
+    grid: NDArray[np.float32], route: NDArray[np.int64]
+) -> tuple[NDArray[np.int16], NDArray[np.float32]]:  # pragma: no cover - compiled
+    """The cells of ``grid`` ``(side, side)`` holding time once the ``route``'s (keys
+    ``row · side + column``) are wiped, in row-major order (``np.argwhere``'s), and their
+    times: ``(m, 2)`` int16 and ``(m,)`` float32."""
+    side = grid.shape[1]
+    held = grid != np.float32(0.0)
+    for key in route:
+        held[key // side, key % side] = False
+    m = 0
+    for a in range(grid.shape[0]):
+        for b in range(side):
+            m += held[a, b]
+    cells = np.empty((m, 2), dtype=np.int16)
+    time = np.empty(m, dtype=np.float32)
+    k = 0
+    for a in range(grid.shape[0]):
+        for b in range(side):
+            if held[a, b]:
+                cells[k, 0], cells[k, 1] = a, b
+                time[k] = grid[a, b]
+                k += 1
+    return cells, time
+
+
+@numba.njit(cache=True)
+def _spans(grid: NDArray[np.float32], span: NDArray[np.int16]) -> None:  # pragma: no cover
+    """Each row's lowest and highest column holding time into ``span`` ``(side, 2)``
+    (``(side, -1)`` for an empty row)."""
+    side = grid.shape[1]
+    for a in range(grid.shape[0]):
+        low, high = side, -1
+        for b in range(side):
+            if grid[a, b] != np.float32(0.0):
+                if high < 0:
+                    low = b
+                high = b
+        span[a, 0], span[a, 1] = low, high
 
 
 class PastMemory:
@@ -178,6 +241,8 @@ class PastMemory:
         self._fresh = np.ones(size, dtype=np.bool_)
         self.vector = np.zeros((size, 2))
         """``(size, 2)`` the schema's vectors at the last :meth:`advance` (units of v_max)."""
+        self._where: NDArray[np.int64] | None = None
+        """:meth:`keep`'s loop-erasure scratch (:func:`_erase_loops`), made at its first use."""
 
     @staticmethod
     def nbytes(config: AvoidPastConfig, size: int) -> int:
@@ -194,11 +259,7 @@ class PastMemory:
     def refresh(self, robot: int) -> None:
         """Re-read ``robot``'s visited columns from :attr:`grid` after writing it directly
         (:meth:`advance` keeps them itself)."""
-        side = self.grid.shape[1]
-        held = self.grid[robot] != 0.0
-        rows = held.any(axis=1)
-        self._span[robot, :, 0] = np.where(rows, held.argmax(axis=1), side)
-        self._span[robot, :, 1] = np.where(rows, side - 1 - held[:, ::-1].argmax(axis=1), -1)
+        _spans(self.grid[robot], self._span[robot])
 
     def recall(self, robot: int, kept: DeadEnds) -> None:
         """Begin ``robot``'s trial (after :meth:`reset`) with what ``kept`` holds of its
@@ -218,13 +279,11 @@ class PastMemory:
         if self._fresh[robot] or not kept.learning:  # never stepped, or frozen
             return
         side = self.grid.shape[1]
-        grid = self.grid[robot].copy()
-        route = route_cells(path[:, :2], self.origin[robot], self.config.cell, side)
-        grid[route[:, 0], route[:, 1]] = 0.0
-        cells = np.argwhere(grid != 0.0).astype(np.int16)
+        if self._where is None:
+            self._where = np.full(side * side, -1, dtype=np.int64)
+        route = _route_keys(path[:, :2], self.origin[robot], self.config.cell, side, self._where)
         kept.origin = self.origin[robot].copy()
-        kept.cells = cells
-        kept.time = grid[cells[:, 0], cells[:, 1]]
+        kept.cells, kept.time = _off_route(self.grid[robot], route)
 
     def advance(
         self, position: NDArray[np.float64], goal: NDArray[np.float64], live: NDArray[np.bool_]

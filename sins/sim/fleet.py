@@ -62,6 +62,8 @@ a read-only array would compile the command kernel a second time)."""
 
 ROBOT_GROUP = 1
 """The ``ShapeFilter`` group of every robot: shapes of one group never collide."""
+_ROBOT_FILTER = pymunk.ShapeFilter(group=ROBOT_GROUP)
+"""Robots do not collide with each other (a filter is an immutable tuple: one serves all)."""
 
 MAX_FLEET = 4096
 """Most robots one fleet holds (a batch of learners in one world)."""
@@ -351,6 +353,22 @@ def _lane_of(
 
 
 @numba.njit(cache=True)
+def _order_kernel(
+    ids: NDArray[np.uintp], known: NDArray[np.uintp], lanes: NDArray[np.intp]
+) -> tuple[NDArray[np.intp], NDArray[np.uintp], NDArray[np.intp]]:  # pragma: no cover
+    """From pymunk's bodies ``ids`` in its order and the robots' ``known`` ids with their
+    ``lanes``: each body's lane in that order (-1: not a robot, the static body), and the
+    robots' ids ascending with their lanes (what :func:`_lane_of` searches)."""
+    by_id = np.argsort(known, kind="mergesort")  # stable, as np.argsort(kind="stable")
+    body_ids = known[by_id]
+    body_lanes = lanes[by_id]
+    order = np.full(ids.shape[0], -1, dtype=np.intp)
+    for r in range(ids.shape[0]):
+        order[r] = _lane_of(ids[r], body_ids, body_lanes)
+    return order, body_ids, body_lanes
+
+
+@numba.njit(cache=True)
 def _contacts_kernel(
     ids: NDArray[np.uintp],
     normals: NDArray[np.float64],
@@ -613,7 +631,7 @@ class Fleet:
         shape.collision_type = ROBOT_TYPE
         shape.friction = 0.0
         shape.elasticity = 0.0
-        shape.filter = pymunk.ShapeFilter(group=ROBOT_GROUP)
+        shape.filter = _ROBOT_FILTER
         self._bodies[lane], self._shapes[lane] = body, shape
         self._lane_of_shape[shape] = lane
         self._lane_of_body[body.id] = lane
@@ -678,18 +696,12 @@ class Fleet:
         pb.get_space_bodies(self.space, pb.BodyFields.BODY_ID, buf)
         ids = np.frombuffer(buf.int_buf(), dtype=np.uintp)
         known = self._lane_of_body
-        body_ids = np.fromiter(known.keys(), dtype=np.uintp, count=len(known))
-        body_lanes = np.fromiter(known.values(), dtype=np.intp, count=len(known))
-        by_id = np.argsort(body_ids, kind="stable")
-        self._body_ids = np.ascontiguousarray(body_ids[by_id])
-        self._body_lanes = np.ascontiguousarray(body_lanes[by_id])
         # The batch calls visit every body, the static one included (lane -1).
-        order = np.full(ids.size, -1, dtype=np.intp)
-        if body_ids.size:
-            at = np.minimum(np.searchsorted(self._body_ids, ids), body_ids.size - 1)
-            robot = self._body_ids[at] == ids
-            order[robot] = self._body_lanes[at[robot]]
-        self._order = order
+        self._order, self._body_ids, self._body_lanes = _order_kernel(
+            ids,
+            np.fromiter(known.keys(), dtype=np.uintp, count=len(known)),
+            np.fromiter(known.values(), dtype=np.intp, count=len(known)),
+        )
         if self._rows.shape[0] != self._order.size:
             self._rows = np.zeros((self._order.size, 2))
             self._setter.set_float_buf(self._rows.reshape(-1))  # pymunk reads the array itself

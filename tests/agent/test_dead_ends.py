@@ -95,6 +95,57 @@ def test_keep_holds_the_time_off_the_route_and_recall_starts_the_next_trial_with
     assert push[1] < 0.0  # away from the dead end at y = 6.5
 
 
+def _numpy_keep(grid: np.ndarray, path: np.ndarray, origin: np.ndarray, cell: float):
+    """What PastMemory.keep computed with numpy before its compiled pass (the reference)."""
+    side = grid.shape[1]
+    grid = grid.copy()
+    on = route_cells(path, origin, cell, side)
+    grid[on[:, 0], on[:, 1]] = 0.0
+    held = np.argwhere(grid != 0.0).astype(np.int16)
+    return held, grid[held[:, 0], held[:, 1]]
+
+
+def _numpy_spans(grid: np.ndarray) -> np.ndarray:
+    side = grid.shape[1]
+    held = grid != 0.0
+    rows = held.any(axis=1)
+    return np.stack([np.where(rows, held.argmax(axis=1), side),
+                     np.where(rows, side - 1 - held[:, ::-1].argmax(axis=1), -1)], axis=1)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_keep_and_the_visited_columns_are_what_numpy_computed(seed):
+    """keep (loop erasure with a reused scratch, the off-route cells in one pass) and
+    refresh against the numpy code they replaced, on random memories and wandering paths
+    that leave the grid, loop and come back; the scratch stays clean between trials."""
+    rng = np.random.default_rng(seed)
+    cfg = AvoidPastConfig(gain=2.0, cell=0.5, radius=2.0, saturation=3.0, extent=10.0,
+                          goal_fade=0.0)
+    m = PastMemory(cfg, 1, dt=0.1)
+    side = m.grid.shape[1]
+    for _ in range(4):  # the same memory's scratch, trial after trial
+        m.reset(0)
+        m.advance(np.array([[5.0, 5.0]]), np.full((1, 2), 100.0), np.ones(1, dtype=np.bool_))
+        grid = np.where(rng.random((side, side)) < 0.3, rng.random((side, side)), 0.0)
+        grid[rng.random((side, side)) < 0.05] = -0.0  # signed zeros hold no time
+        m.grid[0] = grid.astype(np.float32)
+        m.refresh(0)
+        np.testing.assert_array_equal(m._span[0], _numpy_spans(m.grid[0]))
+        steps = rng.normal(0.0, 0.6, (int(rng.integers(1, 400)), 2))
+        path = m.origin[0] + 5.0 + np.cumsum(steps, axis=0)  # wanders off the grid, too
+        kept = DeadEnds()
+        m.keep(0, path, kept)
+        cells_want, time_want = _numpy_keep(m.grid[0], path, m.origin[0], cfg.cell)
+        assert kept.cells.dtype == np.int16 and kept.time.dtype == np.float32
+        np.testing.assert_array_equal(kept.cells, cells_want)
+        np.testing.assert_array_equal(kept.time, time_want)
+        assert m._where is not None and (m._where == -1).all()
+    empty = np.zeros((side, side), dtype=np.float32)
+    m.grid[0] = empty
+    m.refresh(0)
+    np.testing.assert_array_equal(m._span[0], _numpy_spans(empty))
+
+
 def test_recalling_an_empty_keep_is_a_fresh_trial():
     m = memory()
     m.reset(0)
