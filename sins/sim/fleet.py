@@ -623,18 +623,30 @@ class Fleet:
         ``None``): one robot driven trial after trial is placed with a stream that gives
         the same errors every time (:func:`sins.agent.trials.robot_rng`)."""
         start = self.world.start
-        self._remove(lane)
-        # A new robot, not the lane's last one put back: pymunk keeps state it does not
-        # show (the bias velocity its contact solver left) that a new body does not have.
-        body = pymunk.Body(1.0, float("inf"))
-        shape = pymunk.Circle(body, self.config.radius)
-        shape.collision_type = ROBOT_TYPE
-        shape.friction = 0.0
-        shape.elasticity = 0.0
-        shape.filter = _ROBOT_FILTER
-        self._bodies[lane], self._shapes[lane] = body, shape
-        self._lane_of_shape[shape] = lane
-        self._lane_of_body[body.id] = lane
+        body, shape = self._bodies[lane], self._shapes[lane]
+        if body is None:
+            body = pymunk.Body(1.0, float("inf"))
+            shape = pymunk.Circle(body, self.config.radius)
+            shape.collision_type = ROBOT_TYPE
+            shape.friction = 0.0
+            shape.elasticity = 0.0
+            shape.filter = _ROBOT_FILTER
+            self._bodies[lane], self._shapes[lane] = body, shape
+            self._lane_of_shape[shape] = lane
+            self._lane_of_body[body.id] = lane
+        else:
+            # The lane's robot again, as a new one: out of the space (its contacts go with
+            # it) and back in (appended to the bodies, a new shape id), at rest, and with
+            # the bias velocity pymunk's contact solver left in it cleared (an update of
+            # its position over no time: what a new body starts with).
+            assert shape is not None
+            self._take_out(lane)
+            body.velocity = (0.0, 0.0)
+            body.angular_velocity = 0.0
+            body.force = (0.0, 0.0)
+            body.torque = 0.0
+            body.angle = 0.0
+            pymunk.Body.update_position(body, 0.0)
         body.position = (float(start[0]), float(start[1]))
         self.space.add(body, shape)
         self._rngs[lane] = rng
@@ -670,16 +682,22 @@ class Fleet:
         if body is None:
             return False
         assert shape is not None  # placed together
+        self._take_out(lane)
         self._lane_of_shape.pop(shape, None)
         self._lane_of_body.pop(body.id, None)
-        self.space.remove(body, shape)
         self._bodies[lane] = self._shapes[lane] = None
+        return True
+
+    def _take_out(self, lane: int) -> None:
+        """Take ``lane``'s robot (there is one) out of the space; the lane is empty."""
+        body, shape = self._bodies[lane], self._shapes[lane]
+        assert body is not None and shape is not None
+        self.space.remove(body, shape)
         self._rngs[lane] = None
         self.live[lane] = False
         if self.beam is not None:
             self._readings[lane] = self.config.sonar.max_range  # an empty lane reads its range
         self._contact_lane = np.where(self._contact_lane == lane, -1, self._contact_lane)
-        return True
 
     def stop(self, lane: int) -> None:
         """Zero ``lane``'s velocity (end of trial, or an emergency)."""

@@ -111,6 +111,36 @@ def test_an_empty_lane_stays_empty_and_reads_nothing():
     assert not fleet.live.any()
 
 
+@pytest.mark.parametrize("name", ["box-canyon.yaml", "clutter20.yaml"])
+def test_a_robot_placed_again_after_pushing_into_a_wall_is_a_new_robot(name):
+    """Fleet.place puts a lane's robot back in the space rather than making one: after a
+    trial that ends pressed against an obstacle (pymunk's solver leaves a bias velocity in
+    the body), the next trial moves bit for bit as a robot placed for the first time."""
+    world = load_world(ROOT / "worlds" / name)
+    config = RobotConfig()
+    used = Fleet(world, config, 2)
+    for lane in range(2):
+        used.place(lane, np.random.default_rng(lane))
+    push = commands(5, 400, towards_goal(world))
+    pressed = 0
+    for k in range(400):  # until both robots have bumped and pressed on for a while
+        used.act(np.tile(push[k] * 3.0, (2, 1)))
+        pressed += bool(used.contacts.min() > 0)
+        if pressed > 5:
+            break
+    assert used.contacts.min() > 0, "the robots should end pressed against something"
+    plan = commands(11, 300, towards_goal(world))
+    used.place(0, np.random.default_rng(0))
+    fresh = Fleet(world, config, 1)
+    fresh.place(0, np.random.default_rng(0))
+    for k in range(300):
+        used.act(np.vstack([plan[k], push[k % 400]]))
+        fresh.act(plan[k][None])
+        np.testing.assert_array_equal(used.position[0], fresh.position[0])
+        np.testing.assert_array_equal(used.odometry[0], fresh.odometry[0])
+    assert used.contacts[0] == fresh.contacts[0]
+
+
 def test_ranges_into_a_buffer_are_the_ranges_and_a_wrong_buffer_is_refused():
     world = load_world(ROOT / "worlds" / "clutter15.yaml")
     fleet = Fleet(world, RobotConfig(), 4)
