@@ -18,8 +18,9 @@ import numpy as np
 
 from sins.agent.avoid_past import DeadEnds
 from sins.agent.contract import Learner
+from sins.agent.streams import robot_stream, trial_streams
 from sins.agent.trial import StepObserver
-from sins.agent.trials import TrialRecord, kept_memory, library_profile, robot_rng, trial_rng
+from sins.agent.trials import TrialRecord, kept_memory, library_profile
 from sins.config import SinsConfig
 from sins.engine.lanes import LaneError, Lanes
 from sins.sim.world import World
@@ -94,7 +95,8 @@ class _Group:
         learner = self.learners[lane]
         self.trial[lane] += 1
         k = self.trial[lane]
-        body_rng, agent_rng = trial_rng(learner.seed, learner.experience_start + k).spawn(2)
+        # trial_rng(seed, experience).spawn(2), each stream made when first drawn from
+        body_rng, agent_rng = trial_streams(learner.seed, learner.experience_start + k, 2)
         self.started[lane] = wallclock.perf_counter()
         trial = learner.config.trial
         self.lanes.begin(
@@ -107,7 +109,7 @@ class _Group:
             safety_margin=learner.config.navigator.safety_margin,
             observer=(learner.observers or {}).get(k),
             kept=self.kept[lane],
-            drift=robot_rng(learner.seed),
+            drift=robot_stream(learner.seed),
         )
 
     def step(self) -> Iterator[tuple[int, TrialRecord]]:

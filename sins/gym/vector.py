@@ -31,18 +31,18 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import gymnasium
 import numpy as np
 from gymnasium import spaces
-from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from sins.agent.intervals import IntervalBook
 from sins.agent.params import denormalise
+from sins.agent.streams import seeded_stream
 from sins.agent.trial import TrialResult
 from sins.cbr.outcome import outcome_rule
 from sins.config import SinsConfig, load_config
@@ -55,43 +55,6 @@ from sins.sim.world import World, load_world
 __all__ = ["NavigationVectorEnv"]
 
 Obs = NDArray[np.float64]
-
-
-class _Deferred:
-    """A random stream (``np.random.Generator`` on PCG64, as ``Generator.spawn`` makes)
-    built from its seed sequence the first time it is drawn from: an env's episode spawns
-    four streams and, with fixed gains and an ideal robot, draws from one, and a stream
-    costs more to build than the rest of a reset. ``spawn`` before it is built takes the
-    same children from the same sequence, so every number is the built stream's."""
-
-    __slots__ = ("_kind", "_rng", "_seed")
-
-    def __init__(self, seed: np.random.SeedSequence, kind: type[np.random.BitGenerator]) -> None:
-        self._seed, self._kind = seed, kind
-        self._rng: np.random.Generator | None = None
-
-    def spawn(self, n_children: int) -> list[Any]:
-        if self._rng is not None:
-            return self._rng.spawn(n_children)
-        return [_Deferred(s, self._kind) for s in self._seed.spawn(n_children)]
-
-    def __getattr__(self, name: str) -> Any:
-        # Only what a Generator has: not its own slots (unset while pickle or copy builds
-        # one), nor the special names those protocols look up.
-        if name in _Deferred.__slots__ or name.startswith("__"):
-            raise AttributeError(name)
-        rng = self._rng
-        if rng is None:
-            rng = self._rng = np.random.Generator(self._kind(self._seed))
-        return getattr(rng, name)
-
-
-def _spawn_deferred(rng: np.random.Generator, n: int) -> list[np.random.Generator]:
-    """``rng.spawn(n)``, each stream built when first drawn from (:class:`_Deferred`)."""
-    seq = rng.bit_generator.seed_seq
-    assert isinstance(seq, np.random.SeedSequence)
-    kind = type(rng.bit_generator)
-    return [cast(np.random.Generator, _Deferred(s, kind)) for s in seq.spawn(n)]
 
 
 def _is_seed(value: object) -> bool:
@@ -232,12 +195,14 @@ class NavigationVectorEnv(gymnasium.vector.VectorEnv[Obs, Obs, NDArray[Any]]):
     def _begin(self, i: int, seed: int | None, infos: dict[str, Any]) -> None:
         """What ``NavigationEnv.reset(seed=seed)`` does, in lane ``i``."""
         if seed is not None or self._rngs[i] is None:
-            self._rngs[i], self._seeds[i] = seeding.np_random(seed)
+            # seeding.np_random(seed)'s stream, built when first drawn from: an episode
+            # spawns four and, with fixed gains and an ideal robot, draws from one
+            self._rngs[i], self._seeds[i] = seeded_stream(seed)
         rng = self._rngs[i]
         assert rng is not None
         lanes = self._live_lanes()
         cfg = self.config
-        body_rng, agent_rng = _spawn_deferred(rng, 2)
+        body_rng, agent_rng = rng.spawn(2)
         percept = lanes.begin(
             i,
             self._fixed,

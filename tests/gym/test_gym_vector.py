@@ -400,39 +400,3 @@ def test_the_examples_help_describes_every_option(monkeypatch: pytest.MonkeyPatc
             parser.parse_args(bad)
         assert exit_.value.code == 2
 
-
-def test_deferred_streams_are_the_streams_spawn_makes() -> None:
-    """An episode's streams are built when first drawn from (sins.gym.vector._Deferred):
-    the same numbers as ``Generator.spawn``'s, whether a stream is spawned from before it
-    is built, after, or drawn from directly; and the parent's next spawn is unchanged."""
-    from sins.gym.vector import _spawn_deferred
-
-    want_parent, got_parent = np.random.default_rng(7), np.random.default_rng(7)
-    for _ in range(2):  # the parent's second spawn takes the next children
-        want = want_parent.spawn(3)
-        got = _spawn_deferred(got_parent, 3)
-        # 0: drawn from at once; 1: spawned before it is built; 2: built, then spawned
-        assert got[0].random(4).tobytes() == want[0].random(4).tobytes()
-        for w, g in zip(want[1].spawn(2), got[1].spawn(2), strict=True):
-            assert g.normal(size=3).tobytes() == w.normal(size=3).tobytes()
-        assert got[1].random(2).tobytes() == want[1].random(2).tobytes()
-        assert got[2].integers(0, 100, 5).tolist() == want[2].integers(0, 100, 5).tolist()
-        for w, g in zip(want[2].spawn(2), got[2].spawn(2), strict=True):
-            assert g.random(3).tobytes() == w.random(3).tobytes()
-    assert got_parent.random(3).tobytes() == want_parent.random(3).tobytes()
-
-
-def test_deferred_streams_survive_pickle_and_copy() -> None:
-    """A stream not yet built and one built and drawn from: a pickled or deep-copied
-    clone draws what the original would (and what spawn's own stream would)."""
-    import copy
-    import pickle
-
-    from sins.gym.vector import _spawn_deferred
-
-    want = np.random.default_rng(3).spawn(2)
-    got = _spawn_deferred(np.random.default_rng(3), 2)
-    assert got[1].random() == want[1].random()  # one built, one not
-    for clone in (pickle.loads(pickle.dumps(got)), copy.deepcopy(got)):
-        for w, g in zip(copy.deepcopy(want), clone, strict=True):
-            assert g.random(3).tobytes() == w.random(3).tobytes()
