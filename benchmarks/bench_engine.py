@@ -332,9 +332,13 @@ TRIP = 750
 """Steps of one drifting trial in :func:`past_section` (75 s, 30 m)."""
 VECTOR_TARGET = 50_000
 """Env steps per CPU second of the vector env at N = 64 (issue 28; issue 18's was 20,000)."""
-VECTOR_BASELINE = "297baad"
-"""The last commit before issue 28 batched the vector env's intervals: its vector env is
-"before" in :func:`vector_section`."""
+VECTOR_BASELINES = (
+    ("297baad", "before its intervals were batched, issue 28"),
+    ("8c07106", "before its episodes' streams were made when first drawn from and a lane's "
+     "robot was put back rather than made, stop 38"),
+)
+"""Earlier trees whose vector env is measured beside this one's in :func:`vector_section`
+(commit, what it lacks), oldest first."""
 
 _VECTOR = """
 import sys, time
@@ -359,8 +363,8 @@ print(steps * n_envs / (time.process_time() - cpu))
 
 
 def vector_before(tree: Path, n_envs: int, steps: int) -> float:
-    """Env steps per CPU second of the vector env of :data:`VECTOR_BASELINE` (``tree``), in
-    a subprocess importing that tree's package."""
+    """Env steps per CPU second of the vector env of an earlier tree (``tree``, one of
+    :data:`VECTOR_BASELINES`), in a subprocess importing that tree's package."""
     out = subprocess.run(
         [sys.executable, "-c", _VECTOR, str(WORLD), str(n_envs), str(steps)],
         capture_output=True,
@@ -375,7 +379,7 @@ def vector_before(tree: Path, n_envs: int, steps: int) -> float:
 def vector_section(steps: int = 300) -> str:
     """Env steps per CPU second: the single env in a loop, and the vector env at N = 1, 8,
     64 (fixed gains every interval, ``worlds/clutter15.yaml``); at N = 64 also the vector
-    env of :data:`VECTOR_BASELINE`, interleaved in the same rounds."""
+    env of each of :data:`VECTOR_BASELINES`, interleaved in the same rounds."""
     import gymnasium
     import numpy as np
 
@@ -386,9 +390,12 @@ def vector_section(steps: int = 300) -> str:
     action = normalise(config.params.to_params().as_array(), config.ranges.as_array())
     rates: dict[str, list[float]] = {}
     with tempfile.TemporaryDirectory() as tmp:
-        tree = baseline_tree(Path(tmp), VECTOR_BASELINE)
-        if tree is not None:
-            vector_before(tree, 64, 10)  # its kernels compiled into its tree's cache
+        trees = {}
+        for commit, _ in VECTOR_BASELINES:
+            tree = baseline_tree(Path(tmp), commit)
+            if tree is not None:
+                vector_before(tree, 64, 10)  # its kernels compiled into its tree's cache
+                trees[commit] = tree
         for _ in range(ROUNDS):
             env = gymnasium.make(sins.gym.ENV_ID, world=WORLD, config=config)
             env.reset(seed=0)
@@ -399,8 +406,8 @@ def vector_section(steps: int = 300) -> str:
                 if terminated or truncated:
                     env.reset()
             rates.setdefault("single env", []).append(n / (time.process_time() - cpu))
-            if tree is not None:
-                rates.setdefault(f"vector, N = 64, before (`{VECTOR_BASELINE}`)", []).append(
+            for commit, tree in trees.items():
+                rates.setdefault(f"vector, N = 64, before (`{commit}`)", []).append(
                     vector_before(tree, 64, steps)
                 )
             for n_envs in (1, 8, 64):
@@ -419,14 +426,15 @@ def vector_section(steps: int = 300) -> str:
                 )
                 venv.close()
     base = statistics.median(rates["single env"])
+    befores = "; ".join(f"`{commit}`: {what}" for commit, what in VECTOR_BASELINES)
     lines = [
         "## The vector Gym env",
         "",
         f"Env steps (control intervals) per CPU second, medians of {ROUNDS} runs of {steps} "
         "steps, fixed gains, `worlds/clutter15.yaml`: `gymnasium.make` in a loop against "
         '`gymnasium.make_vec(..., vectorization_mode="vector_entry_point")`; *before*: the '
-        f"vector env of commit `{VECTOR_BASELINE}` (before its intervals were batched, issue "
-        "28), from `git archive`, in a subprocess in the same rounds.",
+        f"vector env of an earlier commit ({befores}), from `git archive`, in a subprocess "
+        "in the same rounds.",
         "",
         "| env | env steps / CPU s | × single | target |",
         "|---|---|---|---|",
@@ -435,17 +443,21 @@ def vector_section(steps: int = 300) -> str:
         rate = statistics.median(values)
         target = f"≥ {VECTOR_TARGET:,}" if name == "vector, N = 64" else ""
         lines.append(f"| {name} | {rate:,.0f} | {rate / base:.1f}× | {target} |")
-    before_name = f"vector, N = 64, before (`{VECTOR_BASELINE}`)"
-    if before_name in rates:
+    paired = []
+    for commit in trees:
         ratios = sorted(
             now / then
-            for now, then in zip(rates["vector, N = 64"], rates[before_name], strict=True)
+            for now, then in zip(
+                rates["vector, N = 64"], rates[f"vector, N = 64, before (`{commit}`)"],
+                strict=True,
+            )
         )
-        lines += [
-            "",
-            f"N = 64 against before: **{statistics.median(ratios):.2f}×** (the median of the "
-            f"rounds' own ratios, {ratios[0]:.2f}–{ratios[-1]:.2f}×).",
-        ]
+        paired.append(
+            f"* against `{commit}`: **{statistics.median(ratios):.2f}×** (the median of the "
+            f"rounds' own ratios, {ratios[0]:.2f}–{ratios[-1]:.2f}×)."
+        )
+    if paired:
+        lines += ["", "N = 64 against before:", "", *paired]
     return "\n".join(lines) + "\n"
 
 

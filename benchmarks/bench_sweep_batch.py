@@ -232,6 +232,7 @@ def breakdown(default: int) -> str:
 BEFORE = (
     ("d5fef75", "the cycle step by step in Python (the last commit before it was compiled)"),
     ("f38a400", "the cycle compiled, exploration and new cases still in Python"),
+    ("8c07106", "the whole cycle compiled, before a trial's start and end were cut (stop 38)"),
 )
 """Earlier trees the learner-step is measured against (:func:`before_after`), oldest first."""
 
@@ -310,7 +311,7 @@ def before_after(default: int, rounds: int) -> str:
         for commit, _ in BEFORE
     ]
     return "\n".join([
-        "### Against the cycle before it was compiled",
+        "### Against earlier trees",
         "",
         f"CPU µs per learner-step of the grid's {GRID['learners'] * 4} learners for its "
         f"{GRID['trials']} trials (`sins.sweep.tasks.run_learners`, no timers inside), in "
