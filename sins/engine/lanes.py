@@ -109,31 +109,6 @@ def _ended(
     return n
 
 
-@numba.njit(cache=True)
-def _step_end_kernel(
-    live: NDArray[np.bool_],
-    body_steps: NDArray[np.int64],
-    dt: float,
-    arriving: NDArray[np.bool_],
-    time: NDArray[np.float64],
-    pose: NDArray[np.float64],
-    goal: NDArray[np.float64],
-    tolerance: NDArray[np.float64],
-    time_limit: NDArray[np.float64],
-    rows: NDArray[np.int64],
-    path: NDArray[np.float64],
-    path_length: NDArray[np.float64],
-    reached: NDArray[np.bool_],
-    done: NDArray[np.bool_],
-    steps: NDArray[np.int64],
-    out: NDArray[np.intp],
-) -> int:  # pragma: no cover - compiled
-    """The end of :meth:`Lanes.step`: :func:`_arrive_kernel`, then :func:`_ended`."""
-    _arrive_kernel(live, body_steps, dt, arriving, time, pose, goal, tolerance, time_limit,
-                   rows, path, path_length, reached, done)
-    return _ended(live, done, steps, out)
-
-
 class LaneError(Exception):
     """A lane's learner or observer raised during :meth:`Lanes.step`: ``lane`` is which,
     ``__cause__`` the error."""
@@ -348,24 +323,8 @@ class Lanes:
             raise LaneError(lane) from err
         fleet.act(out)
         self.ranges, self._spare = fleet.ranges(self._spare), self.ranges
-        n = _step_end_kernel(
-            live,
-            fleet.steps,
-            self.robot.dt,
-            self._arriving_mask,
-            self._time,
-            fleet.odometry,
-            self.goal,
-            self.tolerance,
-            self.time_limit,
-            self.rows,
-            self.path,
-            self.path_length,
-            self.reached,
-            self.done,
-            self.steps,
-            self._done_lanes,
-        )
+        self._arrive()
+        n = _ended(live, self.done, self.steps, self._done_lanes)
         return self._done_lanes[:n].copy()
 
     def _observe(
