@@ -49,6 +49,28 @@ def test_a_signal_lost_after_the_last_check_still_ends_the_command() -> None:
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
 
 
+def test_a_signal_landing_inside_numba_is_raised_at_the_next_check_not_there() -> None:
+    """A signal that interrupts numba or llvmlite (a kernel being loaded from the cache
+    calls back into Python from C, where an error is dropped and the half-loaded kernel
+    can crash the process) is not raised there: the next check raises it."""
+    loader: dict[str, object] = {"__name__": "llvmlite.binding.executionengine", "os": os,
+                                 "signal": signal}
+    exec("def load():\n    os.kill(os.getpid(), signal.SIGTERM)\n    return 'loaded'\n",
+         loader)
+    loaded = []
+    with pytest.raises(RuntimeError, match="stopped by SIGTERM"):
+        with StopSignals(lambda: RuntimeError("stopped by SIGTERM")) as signals:
+            loaded.append(loader["load"]())  # type: ignore[operator]
+            assert isinstance(signals.pending, RuntimeError)
+            signals.check()
+    assert loaded == ["loaded"]  # the load ran to its end
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+    with pytest.raises(RuntimeError, match="stopped by SIGTERM"):  # elsewhere: at once
+        with StopSignals(lambda: RuntimeError("stopped by SIGTERM")):
+            os.kill(os.getpid(), signal.SIGTERM)
+            raise AssertionError("not reached")
+
+
 def _rows(path: Path) -> int:
     try:
         with path.open(encoding="utf-8") as fh:

@@ -196,7 +196,10 @@ class StopSignals:
     does, so the library's clean-up runs as for any error (the library installs no signal
     handler itself). The error is also remembered: a raise that lands where Python drops
     it (inside a finalizer, ``Exception ignored in …``) is raised again by :meth:`check`,
-    which the command calls at each step or trial boundary it is told of. SIGINT is caught
+    which the command calls at each step or trial boundary it is told of. A signal that
+    lands while numba loads or compiles a kernel is not raised there at all (an error
+    raised inside llvmlite's callbacks is dropped, and the kernel left half-loaded can
+    crash the process): :meth:`check` raises it. SIGINT is caught
     even when the process inherited it ignored (a background job of a non-interactive
     shell, a supervisor's ``kill -INT``). Outside the main thread, nothing changes."""
 
@@ -227,6 +230,11 @@ class StopSignals:
     def _received(self, signum: int, frame: FrameType | None) -> None:
         error = KeyboardInterrupt() if signum == signal.SIGINT else self._sigterm()
         self.pending = error
+        if _in_native_loader(frame):
+            # numba loading or compiling a kernel (llvmlite calls back into Python from
+            # C): an error raised there is dropped, and the half-loaded kernel can crash
+            # the process. It is raised by the next check instead (a step or trial on).
+            return
         raise error
 
     def check(self) -> None:
@@ -235,6 +243,20 @@ class StopSignals:
         error, self.pending = self.pending, None
         if error is not None:
             raise error
+
+
+_NATIVE_LOADERS = ("numba.", "llvmlite.")
+"""Packages inside which a signal's error is not raised at once (:meth:`StopSignals._received`)."""
+
+
+def _in_native_loader(frame: FrameType | None) -> bool:
+    """Whether the code a signal interrupted runs inside numba or llvmlite (any frame of
+    its stack)."""
+    while frame is not None:
+        if str(frame.f_globals.get("__name__", "")).startswith(_NATIVE_LOADERS):
+            return True
+        frame = frame.f_back
+    return False
 
 
 def stop_signals(sigterm: Callable[[], BaseException] | None = None) -> StopSignals:
