@@ -295,14 +295,30 @@ _SNAPSHOT_KINDS = frozenset("fiU")
 """Array kinds a snapshot may hold (floats, integers, text): never objects."""
 
 
+_RAGGED = "ragged"
+"""The fourth field of a snapshot's ``cases`` entry when it holds each case's positions in
+use only, one case after another (``(sum(lengths), D)``): a case's other positions are
+zeros (a new case's, and an extension only writes the position it adds)."""
+
+
 def library_snapshot(library: CaseLibrary) -> bytes:
     """``library``'s arrays packed for a sweep's checkpoint: a JSON line of each member's
     name, dtype and shape, then their bytes in C order. It holds what the ``.npz`` file
     holds, at a tenth of the cost of :func:`library_bytes` (a sweep takes one after every
     trial of every learner); :func:`library_from_snapshot` reads it back through the
-    ``.npz`` file's own checks."""
+    ``.npz`` file's own checks. The cases are held ragged (:data:`_RAGGED`: each case's
+    positions in use) when their other positions are zeros, as a learner's are: a
+    tenth to a half of the bytes a sweep's worker sends and its parent writes."""
     arrays = {name: np.asarray(a, order="C") for name, a in library.to_arrays().items()}
-    head = [[name, a.dtype.str, list(a.shape)] for name, a in arrays.items()]
+    cases, lengths = arrays["cases"], arrays["lengths"]
+    used = np.arange(cases.shape[1]) < lengths[:, None]
+    ragged = not cases[~used].any()
+    if ragged:
+        arrays["cases"] = cases[used]
+    head = [
+        [name, a.dtype.str, list(a.shape), *([_RAGGED] if ragged and name == "cases" else [])]
+        for name, a in arrays.items()
+    ]
     line = (json.dumps(head, separators=(",", ":")) + "\n").encode("utf-8")
     return line + b"".join(a.tobytes() for a in arrays.values())
 
@@ -325,13 +341,18 @@ def library_from_snapshot(
         raise bad
     arrays: dict[str, NDArray[Any]] = {}
     at = 0
+    ragged = False
     for entry in head:
         try:
-            member, dtype_str, shape = entry
+            member, dtype_str, shape, *flag = entry
             dtype = np.dtype(dtype_str)
             shape = tuple(int(n) for n in shape)
         except (TypeError, ValueError):
             raise bad from None
+        if flag:
+            if flag != [_RAGGED] or member != "cases":
+                raise bad
+            ragged = True
         if f"{member}.npy" not in MEMBERS or member in arrays or dtype.kind not in _SNAPSHOT_KINDS:
             raise bad
         if len(shape) > 4 or any(n < 0 for n in shape):
@@ -344,7 +365,30 @@ def library_from_snapshot(
         at += size
     if at != len(body):
         raise bad
+    if ragged:
+        arrays["cases"] = _unragged(arrays["cases"], arrays.get("lengths"), config, bad)
     return library_from_bytes(npz_bytes(arrays), config, name)
+
+
+def _unragged(
+    rows: NDArray[Any], lengths: NDArray[Any] | None, config: SinsConfig, bad: InputError
+) -> NDArray[Any]:
+    """A snapshot's ragged cases (:data:`_RAGGED`) as the ``(n, max_case_size, D)`` array
+    of the file, zeros past each case's length; the lengths are checked against
+    ``config`` before anything is allocated (the file's checks come after)."""
+    settings = _sins_settings(config)
+    size = settings.max_case_size
+    if lengths is None or lengths.ndim != 1 or lengths.dtype.kind != "i" or rows.ndim != 2:
+        raise bad
+    if rows.dtype.kind != "f":
+        raise bad
+    if rows.shape[1] != D or lengths.shape[0] > settings.max_cases:
+        raise bad
+    if ((lengths < 0) | (lengths > size)).any() or int(lengths.sum()) != rows.shape[0]:
+        raise bad
+    cases = np.zeros((lengths.shape[0], size, D), dtype=rows.dtype)
+    cases[np.arange(size) < lengths[:, None]] = rows
+    return cases
 
 
 def save_library(library: CaseLibrary, path: Path) -> None:
