@@ -38,6 +38,7 @@ from benchmarks.bench_engine import baseline_tree
 from benchmarks.run import cpu_name, packages, yardstick
 from sins.cbr import cycle
 from sins.cbr.learner import SinsLearner
+from sins.engine.cycles import LaneCycles
 from sins.fileio import atomic_write_text
 from sins.sweep import load_grid, run_sweep
 from sins.sweep.execute import batch_size
@@ -145,10 +146,12 @@ def run(rounds: int = 3) -> str:
 def cycle_share(batch: int, trials: int = GRID["trials"]) -> dict[str, float]:
     """CPU µs per learner-step of the grid's learners run in-process
     (:func:`sins.sweep.tasks.run_learners`, in tasks of ``batch``) for ``trials`` trials:
-    in all, inside SINS' CBR cycles (``SinsLearner._cycle``, once per control interval,
-    timed around each call), and the rest (the simulator, the navigator, the loop); and
-    the cycles' share and µs (wall clock) by how far their compiled call took them
-    (``sins.cbr.cycle``: ``done`` — the whole cycle; ``python`` — on in Python)."""
+    in all, inside SINS' CBR cycles, and the rest (the simulator, the navigator, the
+    loop). A cycle runs packed with the batch's others (``LaneCycles.run``, one call per
+    step for every lane due: ``sins.engine.cycles``) or as the learner's own call
+    (``SinsLearner._cycle``: a library's first case, a block of draws used up); both are
+    timed around each call, and the share and µs (wall clock) of each kind of cycle
+    reported."""
     with tempfile.TemporaryDirectory(prefix="bench-sweep-cycle-") as tmp:
         path = Path(tmp) / "grid.yaml"
         path.write_text(yaml.safe_dump({**GRID, "trials": trials}, sort_keys=False), "utf-8")
@@ -156,24 +159,29 @@ def cycle_share(batch: int, trials: int = GRID["trials"]) -> dict[str, float]:
     tasks = list(learner_tasks(grid, list(grid.learner_keys())))
     run_learners(tasks[:1])  # compiled, warmed
     spent = [0.0]
-    paths = {"done": [0.0, 0], "python": [0.0, 0]}
-    original, compiled = SinsLearner._cycle, SinsLearner._compiled
-    last = [cycle.JUDGED]
+    paths = {"packed": [0.0, 0], "own": [0.0, 0]}
+    original, packed_run = SinsLearner._cycle, LaneCycles.run
 
     def timed(self: SinsLearner, perceiver: Any, now: float) -> None:
         t0, w0 = time.process_time(), time.perf_counter()
         original(self, perceiver, now)
         spent[0] += time.process_time() - t0
-        path = paths["done" if last[0] == cycle.DONE else "python"]
-        path[0] += time.perf_counter() - w0
-        path[1] += 1
+        paths["own"][0] += time.perf_counter() - w0
+        paths["own"][1] += 1
 
-    def seen(self: SinsLearner, *args: Any) -> int:
-        last[0] = compiled(self, *args)
-        return last[0]
+    def timed_run(self: LaneCycles, due: Any, *args: Any) -> Any:
+        t0, w0 = time.process_time(), time.perf_counter()
+        codes = packed_run(self, due, *args)
+        spent[0] += time.process_time() - t0
+        paths["packed"][0] += time.perf_counter() - w0
+        n = int(self.packed[due].sum()) if codes is None else int(
+            (codes == cycle.DONE).sum()
+        )
+        paths["packed"][1] += n
+        return codes
 
     SinsLearner._cycle = timed  # type: ignore[method-assign]
-    SinsLearner._compiled = seen  # type: ignore[method-assign]
+    LaneCycles.run = timed_run  # type: ignore[method-assign]
     try:
         c0 = time.process_time()
         chunks = [tasks[k : k + batch] for k in range(0, len(tasks), batch)]
@@ -181,7 +189,7 @@ def cycle_share(batch: int, trials: int = GRID["trials"]) -> dict[str, float]:
         total = time.process_time() - c0
     finally:
         SinsLearner._cycle = original  # type: ignore[method-assign]
-        SinsLearner._compiled = compiled  # type: ignore[method-assign]
+        LaneCycles.run = packed_run  # type: ignore[method-assign]
     steps = sum(int(row["steps"]) for r in results for row in r.rows)
     cycles = sum(n for _, n in paths.values())
     return {
@@ -196,14 +204,12 @@ def cycle_share(batch: int, trials: int = GRID["trials"]) -> dict[str, float]:
 def breakdown(default: int) -> str:
     """Where a learner-step's CPU time goes at ``--batch 1`` and at the default batch."""
     one, many = cycle_share(1), cycle_share(default)
-    ceiling = (one["total"]) / many["cycle"]
     return "\n".join([
         "### Where the difference goes",
         "",
         f"CPU µs per learner-step, the grid's {GRID['learners'] * 4} learners run in this "
         f"process (`sins.sweep.tasks.run_learners`) for the grid's {GRID['trials']} trials, "
-        "SINS' CBR cycle (`SinsLearner._cycle`, once per control interval) timed around "
-        "each call:",
+        "SINS' CBR cycles (once per control interval) timed around each call:",
         "",
         "| | `--batch 1` | default batch | ratio |",
         "|---|---:|---:|---:|",
@@ -211,28 +217,25 @@ def breakdown(default: int) -> str:
             f"| {label} | {one[key]:.1f} | {many[key]:.1f} | {one[key] / many[key]:.1f}× |"
             for key, label in (
                 ("total", "a learner-step"),
-                ("cycle", "in the CBR cycle"),
+                ("cycle", "in the CBR cycles"),
                 ("rest", "the rest (simulator, navigator, loop)"),
             )
         ),
         "",
-        f"At the default batch, {many['done_share']:.0%} of the cycles end in their one "
-        f"compiled call (`sins.cbr.cycle.interval_end`: perceive, judge, reinforce or "
-        f"explore, retrieve or create a case, adapt), {many['done_us']:.1f} µs each (wall "
-        f"clock); the other {many['python_share']:.1%} go on in Python (a learner's first "
-        f"cycle: its library's first case), {many['python_us']:.1f} µs each. A cycle is "
-        "each learner's own call at any batch: the batch shares the "
-        "simulator's and the loop's cost, not the cycle's. With the rest free, a trial at "
-        f"the default batch would still cost the cycle, so the ratio is bounded by "
-        f"{ceiling:.1f}× until the cycles of a batch are one call.",
+        f"At the default batch, {many['packed_share']:.1%} of the cycles ran packed, the "
+        "cycles of every lane due at a step in one compiled call "
+        "(`sins.engine.cycles.LaneCycles.run` → `sins.cbr.cycle.interval_ends`), "
+        f"{many['packed_us']:.1f} µs a cycle (wall clock; at `--batch 1`, one lane a call, "
+        f"{one['packed_us']:.1f} µs); the other {many['own_share']:.1%} were the "
+        "learner's own (`SinsLearner._cycle`: a library's first case, a block of draws used "
+        f"up), {many['own_us']:.1f} µs each.",
         "",
     ])
 
 
 BEFORE = (
     ("d5fef75", "the cycle step by step in Python (the last commit before it was compiled)"),
-    ("f38a400", "the cycle compiled, exploration and new cases still in Python"),
-    ("8c07106", "the whole cycle compiled, before a trial's start and end were cut (stop 38)"),
+    ("93dd712", "each learner's cycle its own compiled call (stop 38's end)"),
 )
 """Earlier trees the learner-step is measured against (:func:`before_after`), oldest first."""
 

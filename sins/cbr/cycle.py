@@ -21,6 +21,8 @@ same bits (``tests/cbr/test_cycle_compiled.py``, ``tests/cbr/test_cycle_identity
 
 from __future__ import annotations
 
+from typing import Any
+
 import numba
 import numpy as np
 from numpy.typing import NDArray
@@ -248,3 +250,141 @@ def interval_end(
         outputs[i] = u
         outputs[k_out + i] = scale[i] + u * scale[k_out + i]
     return DONE
+
+
+# A learner's state while the batched engine runs its cycles (sins.engine.cycles): what
+# SinsLearner keeps in Python attributes between cycles, in its ``ints`` (int64) ...
+HEAD, LENGTH, MATCH_N, MATCH_P, MATCH_Q, ON_TRIAL_NOW, TRIAL_N, TRIAL_P, TRIAL_Q = range(9)
+"""The history's newest row and length; the match in use; the outputs on trial and their
+match."""
+TRIAL_BAR, STATE_BAD_RUN, STATE_BAD_CASE, STATE_DRAWN, N_CASES, MAX_CASES = range(9, 15)
+"""Whether the trial has a bar; the bad run; the next draw; the library's cases."""
+LEARNING, PER_CYCLE, BETTER, NEW_OUTPUTS = range(15, 19)
+"""Whether it learns; the draws a cycle may take; whether a trial's bar is the case's
+value (commit: better); the cycles that installed outputs since the state was packed."""
+COUNT_CYCLES, COUNT_GOOD, COUNT_BAD, COUNT_CREATED = range(19, 23)
+COUNT_EXTENDED, COUNT_REINFORCED, COUNT_EXPLORED = range(23, 26)
+"""What the cycles since the state was packed did (:class:`sins.cbr.learner.CycleStats`)."""
+INTS = 26
+"""The length of ``ints``."""
+# ... and its ``reals`` (float64)
+MATCH_SM, TRIAL_SM, BAR, V_MAX, DT = range(5)
+REALS = 5
+"""The length of ``reals``."""
+
+SKIPPED = -2
+""":func:`interval_ends` left the lane's cycle to the learner (an empty library, or too
+few draws left in its block): nothing of it was touched."""
+
+
+@numba.njit(cache=True, boundscheck=True)
+def interval_ends(
+    due: NDArray[np.intp],
+    packed: NDArray[np.bool_],
+    slots: Any,
+    lanes: NDArray[np.intp],
+    high: NDArray[np.bool_],
+    goal: NDArray[np.float64],
+    start: NDArray[np.float64],
+    last: NDArray[np.float64],
+    sums: NDArray[np.float64],
+    steps: NDArray[np.int64],
+    unit_step: NDArray[np.float64],
+    contacts: NDArray[np.int64],
+    gains: NDArray[np.float64],
+    persistence: NDArray[np.float64],
+    status: NDArray[np.int64],
+) -> int:  # pragma: no cover - compiled
+    """:func:`interval_end` of every ``packed`` lane in ``due``, with what the learner
+    does around it (:meth:`sins.cbr.learner.SinsLearner._compiled`), in one call: the
+    batched engine's cycles. ``slots[lane]`` is the lane's learner as
+    :meth:`~sins.cbr.learner.SinsLearner.lockstep_slot` packs it — its arrays in
+    :func:`interval_end`'s order, the outputs in use, the outputs on trial, and its state
+    ``ints`` and ``reals`` (this module's constants); the perception arrays ``high`` …
+    ``contacts`` are the engine's, shared by every lane, the lane's row of them
+    ``lanes[lane]`` (``arange``). The installed gains go
+    into ``gains[lane]`` and ``persistence[lane]``, what became of each cycle into
+    ``status[i]``: :data:`DONE`, :data:`SKIPPED` (not packed, or left to the learner) or
+    :func:`interval_end`'s other codes (the learner raises their errors). Returns how many
+    are not :data:`DONE`."""
+    left = 0
+    for i in range(due.shape[0]):
+        lane = due[i]
+        if not packed[lane]:
+            status[i] = SKIPPED
+            left += 1
+            continue
+        (buf, association, rule, dst, best, first, filled, anchor, stuck, cases, lengths,
+         pred_used, pred_mean, pred_var, match_used, match_mean, match_var, table, rewards,
+         weights, settings, scale, uniforms, found, floats, outs, explored, in_use,
+         trial_outputs, ints, reals) = slots[lane]
+        rows = lanes[lane : lane + 1]
+        if ints[N_CASES] == 0 or uniforms.shape[0] - ints[STATE_DRAWN] < ints[PER_CYCLE]:
+            status[i] = SKIPPED
+            left += 1
+            continue
+        depth = buf.shape[0] // 2
+        head = ints[HEAD] - 1
+        if head < 0:
+            head += depth
+        length = min(ints[LENGTH] + 1, depth)
+        ints[HEAD], ints[LENGTH] = head, length
+        ints[COUNT_CYCLES] += 1
+        on_trial = ints[ON_TRIAL_NOW] != 0
+        ints[ON_TRIAL_NOW] = 0  # the trial is judged now
+        if on_trial:
+            n, p, q, sm = ints[TRIAL_N], ints[TRIAL_P], ints[TRIAL_Q], reals[TRIAL_SM]
+        else:
+            n, p, q, sm = ints[MATCH_N], ints[MATCH_P], ints[MATCH_Q], reals[MATCH_SM]
+        has_bar = on_trial and ints[TRIAL_BAR] != 0
+        bar = reals[BAR] if has_bar else 0.0
+        tried = trial_outputs if on_trial else in_use
+        n_cases = ints[N_CASES]
+        full = n_cases >= ints[MAX_CASES]
+        learning = ints[LEARNING] != 0
+        done = interval_end(
+            rows, high, goal, start, last, sums, steps, unit_step, contacts, buf,
+            association, rule, dst, best, first, filled, anchor, stuck, cases, lengths,
+            pred_used, pred_mean, pred_var, match_used, match_mean, match_var, table,
+            rewards, weights, settings, scale, uniforms, found, floats, outs, explored,
+            head, length, in_use, reals[V_MAX], reals[DT], learning, n, q, n_cases, full,
+            on_trial, tried, has_bar, bar, ints[STATE_BAD_RUN], ints[STATE_BAD_CASE],
+            ints[STATE_DRAWN],
+        )
+        status[i] = done
+        if done != DONE:
+            left += 1
+        if done != DONE and done != LEARNED:
+            continue
+        ints[STATE_BAD_RUN] = found[BAD_RUN]
+        ints[STATE_BAD_CASE] = found[BAD_CASE]
+        ints[STATE_DRAWN] = found[DRAWN]
+        if found[LEARNT] == REINFORCE:
+            ints[COUNT_GOOD] += 1
+            ints[COUNT_REINFORCED] += 1
+            ints[COUNT_EXTENDED] += found[EXTENDED]
+        elif found[LEARNT] == BAD:
+            ints[COUNT_BAD] += 1
+            ints[COUNT_EXPLORED] += found[EXPLORED]
+        if found[ON_TRIAL] != 0:  # the explored outputs on trial, for the match just used
+            ints[ON_TRIAL_NOW] = 1
+            ints[TRIAL_N], ints[TRIAL_P], ints[TRIAL_Q], reals[TRIAL_SM] = n, p, q, sm
+            for k in range(trial_outputs.shape[0]):
+                trial_outputs[k] = explored[k]
+            ints[TRIAL_BAR] = ints[BETTER]
+            reals[BAR] = floats[2]
+        if done != DONE:
+            continue
+        if found[CREATED] != 0:
+            ints[N_CASES] += 1
+            ints[COUNT_CREATED] += 1
+        ints[MATCH_N], ints[MATCH_P], ints[MATCH_Q] = found[CASE], found[POSITION], found[INSTALLED]
+        reals[MATCH_SM] = floats[1]
+        ints[NEW_OUTPUTS] += 1
+        k_out = in_use.shape[0]
+        for k in range(k_out):
+            in_use[k] = outs[k]
+        for k in range(3):
+            gains[lane, k] = outs[k_out + k]
+        persistence[lane] = outs[k_out + 3]
+    return left

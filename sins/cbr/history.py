@@ -38,6 +38,18 @@ class History:
         return head
 
     @property
+    def head(self) -> int:
+        """The newest row's index in :attr:`buffer` (its upper copy)."""
+        return self._head
+
+    def seek(self, head: int, length: int) -> None:
+        """Put the newest row at ``head`` with ``length`` valid rows: where
+        :meth:`advance` calls made elsewhere (the batched engine's cycles) left them."""
+        if not (0 <= head <= self.depth and 0 <= length <= self.depth):
+            raise ValueError(f"no row {head} with {length} rows in a history of {self.depth}")
+        self._head, self.length = head, length
+
+    @property
     def buffer(self) -> NDArray[np.float64]:
         """``(2 · depth, width)``: the mirrored ring itself."""
         return self._buf

@@ -161,6 +161,11 @@ class SinsLearner:
         self._explored = np.zeros(K)
         self._arrays: tuple[Any, ...] | None = None
         """What :meth:`_kernel_arrays` gave for the current perceiver and library."""
+        self._ints = np.zeros(cycle.INTS, dtype=np.int64)
+        self._reals = np.zeros(cycle.REALS)
+        """The state :meth:`lockstep_slot` packs (the indices are ``sins.cbr.cycle``'s)."""
+        self._in_use = np.zeros(K)
+        self._trial_outputs = np.zeros(K)
 
     # ---------------------------------------------------------------- Learner
 
@@ -222,6 +227,85 @@ class SinsLearner:
         """The library packed for a sweep's checkpoint
         (:func:`~sins.cbr.library.library_snapshot`)."""
         return library_snapshot(self.library)
+
+    # ---------------------------------------------------------------- batched engine
+
+    def lockstep_slot(self, perceiver: Perceiver) -> tuple[Any, ...] | None:
+        """This learner as :func:`sins.cbr.cycle.interval_ends` takes it (the batched
+        engine's cycles, :mod:`sins.engine.cycles`), for the interval ``perceiver`` of a
+        trial begun: the arrays of :func:`~sins.cbr.cycle.interval_end` but the
+        perception's (the same objects from trial to trial while the library is), the
+        outputs in use and on trial, and the state the Python cycle keeps in attributes
+        (the match, the trial, the bad run, the next draw, the library's cases, the
+        statistics) packed into two arrays. From then on the cycles of the engine own
+        that state and the attributes are stale, until :meth:`lockstep_settle`.
+        ``None``: this learner's cycles cannot run there (a trace, or an outcome rule the
+        kernel does not know)."""
+        if self._rule is None or self.on_cycle is not None:
+            return None
+        ints, reals = self._ints, self._reals
+        ints[:] = 0
+        history, lib, m, trial = self.history, self.library, self._match, self._trial
+        ints[cycle.HEAD], ints[cycle.LENGTH] = history.head, history.length
+        if m is not None:
+            ints[cycle.MATCH_N], ints[cycle.MATCH_P], ints[cycle.MATCH_Q] = m.n, m.p, m.q
+            reals[cycle.MATCH_SM] = m.sm
+        else:
+            ints[cycle.MATCH_N] = -1
+        if trial is not None:
+            t = trial.match
+            ints[cycle.ON_TRIAL_NOW] = 1
+            ints[cycle.TRIAL_N], ints[cycle.TRIAL_P], ints[cycle.TRIAL_Q] = t.n, t.p, t.q
+            reals[cycle.TRIAL_SM] = t.sm
+            ints[cycle.TRIAL_BAR] = trial.bar is not None
+            reals[cycle.BAR] = 0.0 if trial.bar is None else trial.bar
+            self._trial_outputs[:] = trial.outputs
+        ints[cycle.STATE_BAD_RUN], ints[cycle.STATE_BAD_CASE] = self._bad_run, self._bad_case
+        ints[cycle.STATE_DRAWN] = self._draws.at
+        ints[cycle.N_CASES], ints[cycle.MAX_CASES] = lib.n_cases, lib.shape.max_cases
+        ints[cycle.LEARNING] = self._learning
+        ints[cycle.PER_CYCLE] = self._per_cycle
+        ints[cycle.BETTER] = self.rules.commit.uses_case_value
+        reals[cycle.V_MAX], reals[cycle.DT] = self._v_max, perceiver.dt
+        self._in_use[:] = self._outputs
+        arrays = self._kernel_arrays(perceiver)
+        return (*arrays[9:], self._in_use, self._trial_outputs, ints, reals)
+
+    def lockstep_settle(self, code: int = cycle.DONE) -> None:
+        """The state :meth:`lockstep_slot` packed, as the engine's cycles left it, back
+        into the learner's attributes (the learner is its own again). ``code``: what the
+        last of those cycles ended with; a failed retrieval (or a cycle before the trial
+        began) raises its error here, after the state is back, as :meth:`_cycle` does."""
+        (head, length, n, p, q, on_trial, tn, tp, tq, has_bar, bad_run, bad_case, drawn,
+         n_cases, _, _, _, _, new_outputs, cycles, good, bad, created, extended, reinforced,
+         explored) = self._ints.tolist()
+        sm, trial_sm, bar, _, _ = self._reals.tolist()
+        self.history.seek(head, length)
+        self._match = Match(n, p, q, sm) if n >= 0 else None
+        self._trial = (
+            Trial(Match(tn, tp, tq, trial_sm), self._trial_outputs.copy(),
+                  bar if has_bar else None)
+            if on_trial else None
+        )
+        self._bad_run, self._bad_case, self._draws.at = bad_run, bad_case, drawn
+        self.library.n_cases = n_cases
+        stats = self.stats
+        stats.cycles += cycles
+        stats.good += good
+        stats.bad += bad
+        stats.created += created
+        stats.extended += extended
+        stats.reinforced += reinforced
+        stats.explored += explored
+        self._ints[cycle.NEW_OUTPUTS : cycle.INTS] = 0  # counted: a second settle adds nothing
+        if new_outputs:
+            values = self._outs.tolist()
+            self._outputs = np.array(values[:K])
+            self._params = SchemaParams(*values[K:])
+        if code == cycle.NOT_BEGUN:
+            raise RuntimeError("judged before its trial began (begin_trial)")
+        if code == cycle.LEARNED:  # the retrieval failed: _retrieve raises the scan's error
+            self._retrieve(self.history.view(), self.history.length)
 
     # ---------------------------------------------------------------- cycle
 

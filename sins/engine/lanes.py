@@ -24,7 +24,9 @@ from sins.agent.intervals import IntervalBook
 from sins.agent.navigator import NoiseDirections, SchemaOutput, away_vectors, schemas
 from sins.agent.params import SchemaParams
 from sins.agent.trial import StepObserver, TrialResult, arrive_kernel, path_capacity
+from sins.cbr import cycle
 from sins.config import NavigatorConfig, RobotConfig
+from sins.engine.cycles import LaneCycles
 from sins.sim.fleet import Fleet
 from sins.sim.world import World
 
@@ -126,7 +128,13 @@ class Lanes:
     """
 
     def __init__(
-        self, world: World, robot: RobotConfig, navigator: NavigatorConfig, size: int
+        self,
+        world: World,
+        robot: RobotConfig,
+        navigator: NavigatorConfig,
+        size: int,
+        *,
+        pack: bool = False,
     ) -> None:
         self.world, self.robot, self.navigator = world, robot, navigator
         self.size = b = size
@@ -155,6 +163,10 @@ class Lanes:
         self.learners: list[Learner | None] = [None] * b
         self.book = IntervalBook(b)
         """Every lane's control interval (lanes whose learner perceives are active)."""
+        self.cycles = LaneCycles(b) if pack else None
+        """With ``pack``: the SINS learners' cycles of all lanes in one call
+        (:mod:`sins.engine.cycles`; a packed learner's attributes are stale while its
+        trial runs)."""
         self.watching = 0
         """Lanes with a step observer."""
         self._arriving_mask = np.zeros(b, dtype=np.bool_)
@@ -236,6 +248,8 @@ class Lanes:
             self.book.end(lane)
         else:
             self.book.begin(lane, spec, self.robot.v_max, self.robot.dt, start, goal)
+            if self.cycles is not None:
+                self.cycles.adopt(lane, learner, self.book.perceivers[lane])
         self.watching += (observer is not None) - (self.observers[lane] is not None)
         self.observers[lane] = observer
         self.rows[lane] = 0
@@ -287,12 +301,19 @@ class Lanes:
             book = self.book
             due = book.step(live, fleet.odometry, ranges, fleet.contacts, percept_of)
             if due.size:
-                for lane in due.tolist():
-                    learner = self.learners[lane]
-                    assert learner is not None
-                    interval = book.perceivers[lane]
-                    assert interval is not None
-                    self.set_gains(lane, learner.end_interval(interval, percept_of(lane)))
+                cycles = self.cycles
+                codes = None
+                if cycles is not None and cycles.any:
+                    codes = cycles.run(due, book.perception, self.gains, self.persistence)
+                    if codes is not None:
+                        for lane, code in zip(due.tolist(), codes.tolist(), strict=True):
+                            if code == cycle.SKIPPED:
+                                self._decide(lane, percept_of(lane))
+                            elif code != cycle.DONE:
+                                cycles.release(lane, code)  # raises the cycle's error
+                else:
+                    for lane in due.tolist():
+                        self._decide(lane, percept_of(lane))
                 lane = -1
                 # each interval was handed to its learner: the next ones begin here, at once
                 book.close_rows(due, fleet.odometry[due])
@@ -327,6 +348,21 @@ class Lanes:
         n = _ended(live, self.done, self.steps, self._done_lanes)
         return self._done_lanes[:n].copy()
 
+    def _decide(self, lane: int, percept: Percept) -> None:
+        """Lane ``lane``'s learner ends its interval itself (settled first if its cycles
+        are packed, and packed again after)."""
+        learner = self.learners[lane]
+        assert learner is not None
+        interval = self.book.perceivers[lane]
+        assert interval is not None
+        cycles = self.cycles
+        if cycles is not None and cycles.packed[lane]:
+            cycles.release(lane)  # a cycle the kernel leaves to the learner
+            self.set_gains(lane, learner.end_interval(interval, percept))
+            cycles.adopt(lane, learner, interval)
+        else:
+            self.set_gains(lane, learner.end_interval(interval, percept))
+
     def _observe(
         self,
         observer: StepObserver,
@@ -349,6 +385,8 @@ class Lanes:
         learner = self.learners[lane]
         assert learner is not None
         fleet.stop(lane)
+        if self.cycles is not None:
+            self.cycles.release(lane)
         reached = bool(self.reached[lane])
         limit = float(self.time_limit[lane])
         now = float(fleet.steps[lane]) * self.robot.dt

@@ -63,7 +63,9 @@ class _Group:
         first = learners[0][1]
         self.index = [i for i, _ in learners]
         self.learners = [learner for _, learner in learners]
-        self.lanes = Lanes(first.world, first.config.robot, first.config.navigator, len(learners))
+        self.lanes = Lanes(
+            first.world, first.config.robot, first.config.navigator, len(learners), pack=True
+        )
         self.trial = [0] * len(learners)
         """Trials begun per lane (the current one's number, 1-based)."""
         self.started = [0.0] * len(learners)
