@@ -28,6 +28,22 @@ from sins.agent.perception import Perceiver, PerceptionBatch
 from sins.cbr import cycle
 
 
+@numba.njit(cache=True)
+def _new_slots(slot: Any, size: int) -> Any:  # pragma: no cover - compiled
+    """A typed list of ``size`` entries, each ``slot`` (a typed list's methods compiled
+    from Python are not cached: made here, they are, with this kernel)."""
+    slots = typed.List()
+    for _ in range(size):
+        slots.append(slot)
+    return slots
+
+
+@numba.njit(cache=True)
+def _put(slots: Any, lane: int, slot: Any) -> None:  # pragma: no cover - compiled
+    """``slots[lane] = slot``, cached as :func:`_new_slots` is."""
+    slots[lane] = slot
+
+
 class Packable(Protocol):
     """A learner whose cycles :class:`LaneCycles` can run (SINS' learner)."""
 
@@ -76,13 +92,12 @@ class LaneCycles:
         kind = numba.typeof(slot)
         if self._slots is None:
             self._type = kind
-            self._slots = typed.List.empty_list(kind)
-            for _ in range(self.size):
-                self._slots.append(slot)
+            self._slots = _new_slots(slot, self.size)
         elif kind != self._type:  # e.g. another dtype: not one list; runs its own cycles
             packable.lockstep_settle()
             return False
-        self._slots[lane] = slot
+        else:
+            _put(self._slots, lane, slot)
         self._held[lane] = slot
         self._learners[lane] = packable
         self.packed[lane] = True

@@ -50,6 +50,7 @@ KERNEL_MODULES = (
     "sins.cbr.learning",
     "sins.cbr.outcome",
     "sins.cbr.retrieve",
+    "sins.engine.cycles",
     "sins.engine.lanes",
     "sins.sim.beam",
     "sins.sim.fleet",
@@ -165,8 +166,13 @@ def compile_kernels() -> None:
             learner.on_cycle = lambda record: None
         for _ in iter_trials(world, config, learner, trials=WARM_UP_TRIALS, seed=0):
             pass
+    # a second SINS learner beside the first: the engine's packed cycles put it in the list
+    # the first made (sins.engine.cycles)
     run_lockstep(
-        [LearnerJob(world, c, make_learner(c), trials=WARM_UP_TRIALS, seed=0) for c in configs]
+        [
+            LearnerJob(world, c, make_learner(c), trials=WARM_UP_TRIALS, seed=0)
+            for c in (*configs, _short(SinsConfig()))
+        ]
     )
     # the warm-up's robots may touch nothing: the kernel of a step with contacts, directly
     # (the arrays of the kinds pymunk's buffers give)
