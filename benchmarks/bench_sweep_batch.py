@@ -13,7 +13,7 @@ rounds' ratios is reported, with their range.
 Then *where the difference goes*: the CPU of a learner-step at both batch sizes, inside
 SINS' CBR cycle and outside it.
 
-``python -m benchmarks.bench_sweep_batch [--rounds N] [--out FILE]`` (``make
+``python -m benchmarks.bench_sweep_batch [--rounds N] [--sweep-rounds N] [--out FILE]`` (``make
 bench-sweep-batch`` writes ``benchmarks/sweep-batch.md``)
 """
 
@@ -71,7 +71,11 @@ def _numeric(out: Path) -> list[str]:
     return [line.rsplit(",", 1)[0] for line in lines]
 
 
-def run(rounds: int = 3) -> str:
+def run(rounds: int = 3, sweep_rounds: int = 7) -> str:
+    """The section: ``sweep_rounds`` rounds of the four sweeps (the default batch's arm is a
+    difference of two runs of a few seconds each, which this shared machine's drift moves
+    by tenths: more rounds than the rest), ``rounds`` of the comparison with earlier
+    trees."""
     load_before = os.getloadavg()[0]
     stick_before = yardstick()
     with tempfile.TemporaryDirectory(prefix="bench-sweep-batch-") as tmp:
@@ -83,19 +87,20 @@ def run(rounds: int = 3) -> str:
         default = batch_size(None, grid.n_learners, 1)
         walls: dict[str, list[float]] = {"b1": [], "bd": [], "b1-1": [], "bd-1": []}
         arms = [("b1", full, 1), ("bd", full, None), ("b1-1", short, 1), ("bd-1", short, None)]
-        for r in range(rounds):  # each round in the order of the last reversed
+        for r in range(sweep_rounds):  # each round in the order of the last reversed
             for arm, path, batch in arms:
                 walls[arm].append(_wall(path, folder / f"{arm}-{r}", batch))
             arms.reverse()
         identical = _numeric(folder / "b1-0") == _numeric(folder / "bd-0")
     per_trial = {
-        b: [(walls[b][r] - walls[f"{b}-1"][r]) / (GRID["trials"] - 1) for r in range(rounds)]
+        b: [(walls[b][r] - walls[f"{b}-1"][r]) / (GRID["trials"] - 1)
+            for r in range(sweep_rounds)]
         for b in ("b1", "bd")
     }
-    ratios = [per_trial["b1"][r] / per_trial["bd"][r] for r in range(rounds)]
+    ratios = [per_trial["b1"][r] / per_trial["bd"][r] for r in range(sweep_rounds)]
     newcomer = [
         (walls["b1"][r] - walls["bd-1"][r]) / (walls["bd"][r] - walls["bd-1"][r])
-        for r in range(rounds)
+        for r in range(sweep_rounds)
     ]
 
     def med(values: list[float]) -> float:
@@ -110,7 +115,7 @@ def run(rounds: int = 3) -> str:
         f"{GRID['learners']} learners × {GRID['trials']} trials = {grid.n_trials} trials on "
         f"`worlds/clutter15.yaml` (default SINS configuration), one worker; the default "
         f"batch here is {default} (all {learners} learners in one task). "
-        f"{rounds} interleaved rounds, each in the order of the last reversed; load average "
+        f"{sweep_rounds} interleaved rounds, each in the order of the last reversed; load average "
         f"before {load_before:.2f}, after "
         f"{os.getloadavg()[0]:.2f}. `python -m benchmarks.bench_sweep_batch`; sins "
         f"{sins.__version__}, Python {platform.python_version()} on {platform.machine()} "
@@ -337,9 +342,10 @@ def before_after(default: int, rounds: int) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--sweep-rounds", type=int, default=7)
     parser.add_argument("--out", type=Path, help="Also write the section to this file.")
     args = parser.parse_args()
-    section = run(args.rounds)
+    section = run(args.rounds, args.sweep_rounds)
     print(section)
     if args.out is not None:
         atomic_write_text(args.out, section + "\n")
