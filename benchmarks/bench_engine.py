@@ -296,6 +296,7 @@ def profile_section(learners: int = 64) -> str:
     from sins.agent.navigator import NoiseDirections
     from sins.agent.perception import PerceptionBatch
     from sins.cbr.learner import SinsLearner
+    from sins.engine.cycles import LaneCycles
     from sins.sim.fleet import Fleet
 
     world, config = load_world(WORLD), SinsConfig()
@@ -308,7 +309,8 @@ def profile_section(learners: int = 64) -> str:
     timer.time(NoiseDirections, "advance", "noise persistence")
     timer.time(PastMemory, "advance", "avoid-past memory (one kernel call)")
     timer.time(PerceptionBatch, "add", "perception (one kernel call)")
-    timer.time(SinsLearner, "end_interval", "CBR cycles (retrieval, learning), per learner")
+    timer.time(LaneCycles, "run", "CBR cycles, packed: the lanes due in one call")
+    timer.time(SinsLearner, "end_interval", "CBR cycles a learner runs itself (first case …)")
     try:
         t0 = timer.clock()
         records = run_lockstep(jobs)
