@@ -116,6 +116,12 @@ class LaneCycles:
         self.any = bool(self.packed.any())
         learner.lockstep_settle(code)
 
+    def release_all(self) -> None:
+        """:meth:`release` every packed lane (a run that stops with trials under way
+        leaves each learner its own, as of its last cycle)."""
+        for lane in np.flatnonzero(self.packed).tolist():
+            self.release(lane)
+
     def run(
         self,
         due: NDArray[np.intp],

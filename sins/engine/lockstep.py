@@ -163,7 +163,9 @@ def iter_lockstep(learners: Sequence[LearnerJob]) -> Iterator[tuple[int, TrialRe
     ends: ``index`` into ``learners``, ``record`` exactly what
     :func:`sins.agent.trials.iter_trials` yields for that learner alone (``wall_time`` aside:
     the real time the trial took among the others). A learner's records come in trial
-    order; learners of one world, robot and navigator share a fleet."""
+    order; learners of one world, robot and navigator share a fleet. However it stops
+    (an error, or the caller closing the iterator), each learner is left its own state:
+    that of its last finished cycle (``sins.engine.cycles``)."""
     if not 0 <= len(learners) <= MAX_BATCH:
         raise ValueError(f"a lockstep run takes 0..{MAX_BATCH} learners, not {len(learners)}")
     for learner in learners:
@@ -172,13 +174,21 @@ def iter_lockstep(learners: Sequence[LearnerJob]) -> Iterator[tuple[int, TrialRe
     by_key: dict[tuple[str, str, str], list[tuple[int, LearnerJob]]] = {}
     for i, learner in enumerate(learners):
         by_key.setdefault(_group_key(learner), []).append((i, learner))
-    groups = [_Group(members) for members in by_key.values()]
-    while True:
-        running = [g for g in groups if g.active]
-        if not running:
-            return
-        for group in running:
-            yield from group.step()
+    groups: list[_Group] = []
+    try:
+        for members in by_key.values():
+            groups.append(_Group(members))
+        while True:
+            running = [g for g in groups if g.active]
+            if not running:
+                return
+            for group in running:
+                yield from group.step()
+    finally:  # stopped with trials under way (an error, a consumer that stops): settled
+        for group in groups:
+            cycles = group.lanes.cycles
+            if cycles is not None:
+                cycles.release_all()
 
 
 def run_lockstep(learners: Sequence[LearnerJob]) -> list[list[TrialRecord]]:

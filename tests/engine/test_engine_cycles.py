@@ -19,7 +19,7 @@ from sins.config import SinsConfig, deep_merge, load_config
 from sins.engine import lanes as lanes_module
 from sins.engine import lockstep
 from sins.engine.cycles import LaneCycles
-from sins.engine.lockstep import LearnerError, LearnerJob, run_lockstep
+from sins.engine.lockstep import LearnerError, LearnerJob, iter_lockstep, run_lockstep
 from sins.sim.world import load_world
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -181,3 +181,21 @@ def test_the_settled_state_raises_a_cycle_judged_before_its_trial() -> None:
     learner.lockstep_slot(Perceiver("high", 1.0, 0.1, 1.0))
     with pytest.raises(RuntimeError, match="before its trial began"):
         learner.lockstep_settle(cycle.NOT_BEGUN)
+
+
+def test_a_run_stopped_with_trials_under_way_leaves_each_learner_its_own_state() -> None:
+    """Closing the run's iterator at its first record settles the learners still in a
+    trial: their statistics and library hold every cycle run so far, as alone."""
+    config = _config(None, {"trial": {"time_limit": 300.0}})
+    quick = _config(None, {"trial": {"time_limit": 5.0}})
+    slow = SinsLearner(config)
+    jobs = [LearnerJob(CLUTTER, quick, SinsLearner(quick), trials=1, seed=1),
+            LearnerJob(CLUTTER, config, slow, trials=1, seed=2)]
+    run = iter_lockstep(jobs)
+    index, _ = next(run)
+    assert index == 0  # the 5 s trial ended; the other is 5 s into its 300 s
+    run.close()
+    # 5 s of 1 s intervals: the first cycle (the learner's own) and the packed ones since
+    assert slow.stats.cycles >= 4
+    assert slow.library.n_cases >= 1
+    assert slow.stats.good + slow.stats.bad == slow.stats.cycles - 1  # each judged once
