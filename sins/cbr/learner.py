@@ -268,7 +268,7 @@ class SinsLearner:
         ints[cycle.BETTER] = self.rules.commit.uses_case_value
         reals[cycle.V_MAX], reals[cycle.DT] = self._v_max, perceiver.dt
         self._in_use[:] = self._outputs
-        arrays = self._kernel_arrays(perceiver)
+        arrays = self._kernel_arrays(perceiver)  # the first 9: the perception's
         return (*arrays[9:], self._in_use, self._trial_outputs, ints, reals)
 
     def lockstep_settle(self, code: int = cycle.DONE) -> None:
@@ -290,13 +290,10 @@ class SinsLearner:
         self._bad_run, self._bad_case, self._draws.at = bad_run, bad_case, drawn
         self.library.n_cases = n_cases
         stats = self.stats
-        stats.cycles += cycles
-        stats.good += good
-        stats.bad += bad
-        stats.created += created
-        stats.extended += extended
-        stats.reinforced += reinforced
-        stats.explored += explored
+        for name, count in (("cycles", cycles), ("good", good), ("bad", bad),
+                            ("created", created), ("extended", extended),
+                            ("reinforced", reinforced), ("explored", explored)):
+            setattr(stats, name, getattr(stats, name) + count)
         self._ints[cycle.NEW_OUTPUTS : cycle.INTS] = 0  # counted: a second settle adds nothing
         if new_outputs:
             values = self._outs.tolist()

@@ -84,21 +84,17 @@ class LaneCycles:
         if slot is None:
             return False
         held = self._held[lane]
-        if held is not None and all(a is b for a, b in zip(held, slot, strict=True)):
-            self._learners[lane] = packable  # its arrays are in the list already
-            self.packed[lane] = True
-            self.any = True
-            return True
-        kind = numba.typeof(slot)
-        if self._slots is None:
-            self._type = kind
-            self._slots = _new_slots(slot, self.size)
-        elif kind != self._type:  # e.g. another dtype: not one list; runs its own cycles
-            packable.lockstep_settle()
-            return False
-        else:
-            _put(self._slots, lane, slot)
-        self._held[lane] = slot
+        if held is None or any(a is not b for a, b in zip(held, slot, strict=True)):
+            kind = numba.typeof(slot)  # not for its next trial: its arrays are the list's
+            if self._slots is None:
+                self._type = kind
+                self._slots = _new_slots(slot, self.size)
+            elif kind != self._type:  # e.g. another dtype: not one list; its own cycles
+                packable.lockstep_settle()
+                return False
+            else:
+                _put(self._slots, lane, slot)
+            self._held[lane] = slot
         self._learners[lane] = packable
         self.packed[lane] = True
         self.any = True
