@@ -8,9 +8,9 @@ caller stops iterating (Ctrl-C, an error).
 
 Given ``on_event``, a task function is called as ``fn(task, send)``: whatever picklable
 event it passes to ``send`` (a finished trial) reaches ``on_event`` in the parent, in the
-thread that iterates the results, before the task's own result. Through a
-``multiprocessing`` manager queue for the local pool, a ``distributed.Queue`` on a Dask
-cluster. Events carry progress only: results never pass through them.
+thread that iterates the results, before the task's own result. Through a Unix socket
+per worker for the local pool (:mod:`sins.sweep.events`), a ``distributed.Queue`` on a
+Dask cluster. Events carry progress only: results never pass through them.
 """
 
 from __future__ import annotations
@@ -19,9 +19,7 @@ import contextlib
 import functools
 import logging
 import multiprocessing
-import multiprocessing.managers
 import os
-import queue as queues
 import re
 import signal
 import threading
@@ -34,6 +32,7 @@ from typing import Any, Protocol, TypeVar
 
 from sins.config import check_number
 from sins.errors import InputError, RunFailure, param
+from sins.sweep.events import LocalEvents
 
 log = logging.getLogger(__name__)
 
@@ -52,7 +51,8 @@ SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
 """Protocols a Dask scheduler listens on (``http`` is its dashboard, not a scheduler)."""
 
 EVENT_PERIOD = 0.1
-"""Seconds between two looks at a task's events while its results are awaited."""
+"""Seconds between two looks at a Dask task's events while its results are awaited (and
+the longest a local pool's parent waits without one, its events and results waking it)."""
 
 EventCallback = Callable[[Any], None]
 """Receives, in the parent, each event a task sent (see the module docstring)."""
@@ -195,7 +195,7 @@ class LocalPool:
         tasks: Iterable[T],
         on_event: EventCallback | None = None,
     ) -> Iterator[R]:
-        events = _LocalEvents() if on_event is not None else None
+        events = LocalEvents(self.workers) if on_event is not None else None
         pool = self._pool
         if pool is None:
             pool = ProcessPoolExecutor(
@@ -210,17 +210,24 @@ class LocalPool:
 
         def submit(n: int) -> None:
             for task in islice(source, n):
-                args = (task,) if events is None else (task, events.send)
-                pending[pool.submit(fn, *args)] = task
+                if events is None:
+                    future = pool.submit(fn, task)
+                else:
+                    future = pool.submit(fn, task, events.send)
+                    events.watch(future)
+                pending[future] = task
 
         finished = False
         try:
             submit(2 * self.workers)
             while pending:
-                period = None if events is None else EVENT_PERIOD
-                done, _ = wait(pending, timeout=period, return_when=FIRST_COMPLETED)
-                if events is not None and on_event is not None:
-                    events.drain(on_event)
+                if events is None or on_event is None:
+                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                else:
+                    events.wait(EVENT_PERIOD)  # an event, or a result (its bell)
+                    events.hush()
+                    done = {future for future in pending if future.done()}
+                    events.drain(on_event)  # what the tasks done sent came before them
                 for future in done:
                     task = pending.pop(future)
                     try:
@@ -248,35 +255,6 @@ class LocalPool:
 
     def close(self) -> None:
         self._shutdown(graceful=False)
-
-
-def _put(channel: Any, event: Any) -> None:
-    channel.put(event)
-
-
-class _LocalEvents:
-    """A queue in a manager process that the pool's workers put events on (a manager's
-    proxy can be handed to a task; a plain ``multiprocessing.Queue`` cannot). The manager
-    ignores Ctrl-C and exits with the sweep, as the workers do."""
-
-    def __init__(self) -> None:
-        self._manager = multiprocessing.managers.SyncManager(ctx=_context())
-        self._manager.start(_ignore_sigint, (os.getpid(),))
-        self._queue: Any = self._manager.Queue()
-        self.send = functools.partial(_put, self._queue)
-
-    def drain(self, on_event: EventCallback) -> None:
-        """Hand every event waiting to ``on_event``."""
-        while True:
-            try:
-                event = self._queue.get_nowait()
-            except queues.Empty:
-                return
-            on_event(event)
-
-    def close(self) -> None:
-        with contextlib.suppress(Exception):
-            self._manager.shutdown()
 
 
 def _dask_put(name: str, event: Any) -> None:

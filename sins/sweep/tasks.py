@@ -22,7 +22,7 @@ from typing import Any
 import psutil
 
 from sins.agent.avoid_past import DeadEnds
-from sins.agent.contract import Learner, PersistentLearner
+from sins.agent.contract import Learner
 from sins.agent.trials import TRIAL_COLUMNS, kept_memory
 from sins.cbr.library import library_bytes
 from sins.config import SinsConfig, config_digest
@@ -223,8 +223,9 @@ def _checkpoint(experience: int, learner: Learner, kept: DeadEnds | None) -> Che
     """``learner`` after its trial at ``experience``, as a :class:`Checkpoint`: its
     snapshot when it persists (SINS' library holds its dead ends too), else the dead ends
     it keeps."""
-    if isinstance(learner, PersistentLearner):
-        return Checkpoint(experience, learner.snapshot())
+    snapshot = getattr(learner, "snapshot", None)  # a PersistentLearner (isinstance: ~40 µs)
+    if snapshot is not None:
+        return Checkpoint(experience, snapshot())
     if kept is None or kept.origin is None:
         return Checkpoint(experience)
     copy = DeadEnds(kept.origin.copy(), kept.cells.copy(), kept.time.copy())
