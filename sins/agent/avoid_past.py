@@ -108,21 +108,26 @@ class DeadEnds:
 
 @numba.njit(cache=True)
 def _erase_loops(
-    rows: NDArray[np.int64],
-    cols: NDArray[np.int64],
+    path: NDArray[np.float64],
+    ox: float,
+    oy: float,
+    cell: float,
     side: int,
     out: NDArray[np.int64],
     where: NDArray[np.int64],
 ) -> int:  # pragma: no cover - compiled
-    """Loop erasure of the cells ``(rows[k], cols[k])`` into ``out`` as keys ``row · side
-    + column``; returns how many. ``where`` ``(side²,)`` is scratch, all -1 on entry and
-    left so (only the route's entries are touched)."""
+    """Loop erasure of the cells ``path`` ``(rows, ≥2)`` goes through, on the grid of
+    ``cell`` m cells with its corner at ``(ox, oy)``, into ``out`` as keys ``row · side +
+    column``; returns how many. A point's cell is ``floor((x - ox) / cell)`` (off the
+    grid: skipped). ``where`` ``(side²,)`` is scratch, all -1 on
+    entry and left so (only the route's entries are touched)."""
     n = 0
-    for k in range(rows.size):
-        a, b = rows[k], cols[k]
-        if a < 0 or a >= side or b < 0 or b >= side:
+    for k in range(path.shape[0]):
+        fa = np.floor((path[k, 0] - ox) / cell)
+        fb = np.floor((path[k, 1] - oy) / cell)
+        if not (0.0 <= fa < side and 0.0 <= fb < side):  # off the grid (NaN too)
             continue
-        key = a * side + b
+        key = int(fa) * side + int(fb)
         if n > 0 and out[n - 1] == key:
             continue
         at = where[key]
@@ -148,11 +153,9 @@ def _route_keys(
 ) -> NDArray[np.int64]:
     """:func:`route_cells` as keys ``row · side + column``, with ``where`` the scratch of
     :func:`_erase_loops`."""
-    ij = np.floor((np.asarray(path, dtype=np.float64) - origin) / cell)
-    ij = np.clip(ij, -1, side).astype(np.int64)
-    out = np.empty(ij.shape[0], dtype=np.int64)
-    n = _erase_loops(np.ascontiguousarray(ij[:, 0]), np.ascontiguousarray(ij[:, 1]), side, out,
-                     where)
+    path = np.ascontiguousarray(path, dtype=np.float64)  # one signature: (rows, ≥2) C
+    out = np.empty(path.shape[0], dtype=np.int64)
+    n = _erase_loops(path, float(origin[0]), float(origin[1]), cell, side, out, where)
     return out[:n]
 
 
@@ -169,28 +172,35 @@ def route_cells(
 
 @numba.njit(cache=True)
 def _off_route(
-    grid: NDArray[np.float32], route: NDArray[np.int64]
+    grid: NDArray[np.float32],
+    span: NDArray[np.int16],
+    route: NDArray[np.int64],
+    wiped: NDArray[np.bool_],
 ) -> tuple[NDArray[np.int16], NDArray[np.float32]]:  # pragma: no cover - compiled
     """The cells of ``grid`` ``(side, side)`` holding time once the ``route``'s (keys
     ``row · side + column``) are wiped, in row-major order (``np.argwhere``'s), and their
-    times: ``(m, 2)`` int16 and ``(m,)`` float32."""
+    times: ``(m, 2)`` int16 and ``(m,)`` float32. Only each row's visited columns
+    (``span``, :func:`_spans`) are read: the others hold no time. ``wiped``
+    ``(side, side)`` is scratch, all ``False`` on entry and left so."""
     side = grid.shape[1]
-    held = grid != np.float32(0.0)
     for key in route:
-        held[key // side, key % side] = False
+        wiped[key // side, key % side] = True
     m = 0
     for a in range(grid.shape[0]):
-        for b in range(side):
-            m += held[a, b]
+        for b in range(span[a, 0], span[a, 1] + 1):
+            if grid[a, b] != np.float32(0.0) and not wiped[a, b]:
+                m += 1
     cells = np.empty((m, 2), dtype=np.int16)
     time = np.empty(m, dtype=np.float32)
     k = 0
     for a in range(grid.shape[0]):
-        for b in range(side):
-            if held[a, b]:
+        for b in range(span[a, 0], span[a, 1] + 1):
+            if grid[a, b] != np.float32(0.0) and not wiped[a, b]:
                 cells[k, 0], cells[k, 1] = a, b
                 time[k] = grid[a, b]
                 k += 1
+    for key in route:
+        wiped[key // side, key % side] = False
     return cells, time
 
 
@@ -243,6 +253,8 @@ class PastMemory:
         """``(size, 2)`` the schema's vectors at the last :meth:`advance` (units of v_max)."""
         self._where: NDArray[np.int64] | None = None
         """:meth:`keep`'s loop-erasure scratch (:func:`_erase_loops`), made at its first use."""
+        self._wiped = np.zeros((0, 0), dtype=np.bool_)
+        """:meth:`keep`'s route scratch (:func:`_off_route`), made with :attr:`_where`."""
 
     @staticmethod
     def nbytes(config: AvoidPastConfig, size: int) -> int:
@@ -281,9 +293,11 @@ class PastMemory:
         side = self.grid.shape[1]
         if self._where is None:
             self._where = np.full(side * side, -1, dtype=np.int64)
-        route = _route_keys(path[:, :2], self.origin[robot], self.config.cell, side, self._where)
+            self._wiped = np.zeros((side, side), dtype=np.bool_)
+        route = _route_keys(path, self.origin[robot], self.config.cell, side, self._where)
         kept.origin = self.origin[robot].copy()
-        kept.cells, kept.time = _off_route(self.grid[robot], route)
+        kept.cells, kept.time = _off_route(self.grid[robot], self._span[robot], route,
+                                           self._wiped)
 
     def advance(
         self, position: NDArray[np.float64], goal: NDArray[np.float64], live: NDArray[np.bool_]

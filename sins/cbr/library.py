@@ -47,6 +47,7 @@ save gives identical bytes. Older versions are upgraded on load by the functions
 
 from __future__ import annotations
 
+import functools
 import io
 import json
 import math
@@ -251,30 +252,40 @@ class CaseLibrary:
 
     # ------------------------------------------------------------- persistence
 
-    def to_arrays(self) -> dict[str, NDArray[Any]]:
+    def to_arrays(self, copy: bool = True) -> dict[str, NDArray[Any]]:
         """The library as the named arrays of its ``.npz`` file (the module docstring's
-        table), the cases in use only."""
+        table), the cases in use only: copies, or with ``copy=False`` views of the
+        library's own arrays where they can be (to be read before it learns again)."""
         n = self.n_cases
-        meta = {**self.shape.meta(), "sins_version": __version__}
+
+        def rows(a: NDArray[Any]) -> NDArray[Any]:
+            return a[:n].copy() if copy else a[:n]
+
         return {
             "format": np.array(LIBRARY_FORMAT),
             "version": np.array(LIBRARY_VERSION, dtype=np.int64),
-            "meta": np.array(json.dumps(meta, sort_keys=True)),
+            "meta": np.array(_meta_json(self.shape)),
             "experience": np.array(self.experience, dtype=np.int64),
-            "cases": self.cases[:n].copy(),
-            "lengths": self.lengths[:n].copy(),
-            "match_used": self.match_used[:n].copy(),
-            "match_mean": self.match_mean[:n].copy(),
-            "match_var": self.match_var[:n].copy(),
-            "pred_used": self.pred_used[:n].copy(),
-            "pred_mean": self.pred_mean[:n].copy(),
-            "pred_var": self.pred_var[:n].copy(),
-            "rewards": self.rewards[:n].copy(),
+            "cases": rows(self.cases),
+            "lengths": rows(self.lengths),
+            "match_used": rows(self.match_used),
+            "match_mean": rows(self.match_mean),
+            "match_var": rows(self.match_var),
+            "pred_used": rows(self.pred_used),
+            "pred_mean": rows(self.pred_mean),
+            "pred_var": rows(self.pred_var),
+            "rewards": rows(self.rewards),
             **_dead_end_arrays(
                 self.dead_ends_place if self.dead_ends.origin is not None else "",
                 self.dead_ends,
             ),
         }
+
+
+@functools.lru_cache(maxsize=64)
+def _meta_json(shape: LibraryShape) -> str:
+    """The ``meta`` member of a library of ``shape``, written by this version of sins."""
+    return json.dumps({**shape.meta(), "sins_version": __version__}, sort_keys=True)
 
 
 def _dead_end_arrays(place: str, kept: DeadEnds) -> dict[str, NDArray[Any]]:
@@ -309,12 +320,14 @@ def library_snapshot(library: CaseLibrary) -> bytes:
     ``.npz`` file's own checks. The cases are held ragged (:data:`_RAGGED`: each case's
     positions in use) when their other positions are zeros, as a learner's are: a
     tenth to a half of the bytes a sweep's worker sends and its parent writes."""
-    arrays = {name: np.asarray(a, order="C") for name, a in library.to_arrays().items()}
+    arrays = {
+        name: np.asarray(a, order="C") for name, a in library.to_arrays(copy=False).items()
+    }
     cases, lengths = arrays["cases"], arrays["lengths"]
-    used = np.arange(cases.shape[1]) < lengths[:, None]
-    ragged = not cases[~used].any()
+    in_use = cases[np.arange(cases.shape[1]) < lengths[:, None]]
+    ragged = np.count_nonzero(in_use) == np.count_nonzero(cases)  # zeros past the lengths
     if ragged:
-        arrays["cases"] = cases[used]
+        arrays["cases"] = in_use
     head = [
         [name, a.dtype.str, list(a.shape), *([_RAGGED] if ragged and name == "cases" else [])]
         for name, a in arrays.items()

@@ -64,6 +64,8 @@ class LaneCycles:
         self._slots: Any = None
         """A numba typed list of each lane's slot (made with the first: its type)."""
         self._type: Any = None
+        self._kinds: dict[tuple[Any, ...], Any] = {}
+        """Slot types by :meth:`_typeof`'s key."""
         self._held: list[tuple[Any, ...] | None] = [None] * size
         """The slot each lane's list entry holds (a learner packed again with the same
         arrays — its next trial — is not typed and stored again)."""
@@ -85,7 +87,7 @@ class LaneCycles:
             return False
         held = self._held[lane]
         if held is None or any(a is not b for a, b in zip(held, slot, strict=True)):
-            kind = numba.typeof(slot)  # not for its next trial: its arrays are the list's
+            kind = self._typeof(slot)  # not for its next trial: its arrays are the list's
             if self._slots is None:
                 self._type = kind
                 self._slots = _new_slots(slot, self.size)
@@ -99,6 +101,20 @@ class LaneCycles:
         self.packed[lane] = True
         self.any = True
         return True
+
+    def _typeof(self, slot: tuple[Any, ...]) -> Any:
+        """``numba.typeof(slot)``, looked up by what it depends on (each array's dtype,
+        dimensions, layout and flags): a tenth of its cost, paid by each learner's first
+        trial in a lane."""
+        key = tuple(
+            (a.dtype, a.ndim, a.flags.c_contiguous, a.flags.f_contiguous, a.flags.writeable,
+             a.flags.aligned) if isinstance(a, np.ndarray) else numba.typeof(a)
+            for a in slot
+        )
+        kind = self._kinds.get(key)
+        if kind is None:
+            kind = self._kinds[key] = numba.typeof(slot)
+        return kind
 
     def release(self, lane: int, code: int = cycle.DONE) -> None:
         """Settle ``lane``'s learner back into its attributes (raising the error of a

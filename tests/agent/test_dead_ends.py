@@ -140,6 +140,7 @@ def test_keep_and_the_visited_columns_are_what_numpy_computed(seed):
         np.testing.assert_array_equal(kept.cells, cells_want)
         np.testing.assert_array_equal(kept.time, time_want)
         assert m._where is not None and (m._where == -1).all()
+        assert not m._wiped.any()
     empty = np.zeros((side, side), dtype=np.float32)
     m.grid[0] = empty
     m.refresh(0)

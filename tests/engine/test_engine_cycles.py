@@ -199,3 +199,27 @@ def test_a_run_stopped_with_trials_under_way_leaves_each_learner_its_own_state()
     assert slow.stats.cycles >= 4
     assert slow.library.n_cases >= 1
     assert slow.stats.good + slow.stats.bad == slow.stats.cycles - 1  # each judged once
+
+
+def test_a_slots_type_is_looked_up_by_what_numba_types_it_by() -> None:
+    """LaneCycles._typeof (a cache by each array's dtype, dimensions, layout and flags)
+    gives numba.typeof's answer, and tells apart what numba tells apart."""
+    import numba
+
+    cycles = LaneCycles(2)
+    base = np.zeros((3, 4))
+    readonly = base.copy()
+    readonly.flags.writeable = False
+    variants = [
+        (base, np.zeros(3, dtype=np.int64)),
+        (np.zeros((5, 6)), np.zeros(7, dtype=np.int64)),  # other shapes: the same type
+        (np.asfortranarray(base), np.zeros(3, dtype=np.int64)),
+        (base[:, ::2], np.zeros(3, dtype=np.int64)),
+        (readonly, np.zeros(3, dtype=np.int64)),
+        (base, np.zeros(3, dtype=np.int32)),
+        (base, np.zeros((3, 1), dtype=np.int64)),
+        (base, 2**63),  # not an array: typed by value
+    ]
+    kinds = [cycles._typeof(slot) for slot in variants]
+    assert kinds == [numba.typeof(slot) for slot in variants]
+    assert kinds[0] == kinds[1] and len(set(kinds)) == len(variants) - 1
