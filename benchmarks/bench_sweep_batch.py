@@ -144,6 +144,7 @@ def run(rounds: int = 3, sweep_rounds: int = 7) -> str:
         "",
         breakdown(default),
         before_after(default, rounds),
+        sweep_before_after(sweep_rounds),
     ]
     return "\n".join(lines)
 
@@ -239,8 +240,8 @@ def breakdown(default: int) -> str:
 
 
 BEFORE = (
-    ("d5fef75", "the cycle step by step in Python (the last commit before it was compiled)"),
     ("93dd712", "each learner's cycle its own compiled call (stop 38's end)"),
+    ("5cd56f1", "the cycles of a batch in one call (stop 39's end)"),
 )
 """Earlier trees the learner-step is measured against (:func:`before_after`), oldest first."""
 
@@ -335,6 +336,84 @@ def before_after(default: int, rounds: int) -> str:
         "Paired rounds:",
         "",
         *against,
+        "",
+    ])
+
+
+SWEEP_BEFORE = BEFORE[-1]
+"""The tree :func:`sweep_before_after` runs ``sins sweep`` of, beside this one."""
+
+_SWEEP_COST = """
+import json, sys, tempfile, time, yaml
+from pathlib import Path
+from sins.sweep import run_sweep
+
+def main():
+    grid_data = json.loads(sys.argv[1])
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        walls = {}
+        for name, trials in (("warm", 1), ("full", grid_data["trials"]), ("short", 1)):
+            path = folder / f"{name}.yaml"
+            path.write_text(yaml.safe_dump({**grid_data, "trials": trials}), "utf-8")
+            t0 = time.perf_counter()
+            run_sweep(path, folder / name, workers=1, scheduler=None, progress=None)
+            walls[name] = time.perf_counter() - t0
+    print(json.dumps(walls))
+
+if __name__ == "__main__":
+    main()
+"""
+"""The default batch's 8- and 1-trial sweeps in a tree of its own (after a 1-trial sweep
+that starts the fork server and loads the kernels): wall seconds of each."""
+
+
+def _sweep_cost(tree: Path, folder: Path) -> dict[str, float]:
+    script = folder / "sweep_cost.py"  # a file: the fork server's workers import __main__
+    script.write_text(_SWEEP_COST, "utf-8")
+    out = subprocess.run(
+        [sys.executable, str(script), json.dumps(GRID)],
+        capture_output=True, text=True, check=True, cwd=tree,
+        env={**os.environ, "PYTHONPATH": str(tree)},
+    )
+    walls: dict[str, float] = json.loads(out.stdout.strip().splitlines()[-1])
+    return walls
+
+
+def sweep_before_after(rounds: int) -> str:
+    """A trial through ``sins sweep`` at the default batch, this tree against
+    :data:`SWEEP_BEFORE`, each tree's sweeps in a process of its own, rounds interleaved;
+    with no git history, nothing."""
+    commit, label = SWEEP_BEFORE
+    per_trial: dict[str, list[float]] = {commit: [], "now": []}
+    with tempfile.TemporaryDirectory(prefix="bench-sweep-tree-") as tmp:
+        folder = Path(tmp)
+        tree = baseline_tree(folder, commit)
+        if tree is None:
+            return ""
+        order = [(commit, tree), ("now", ROOT)]
+        for _ in range(rounds):
+            for who, where in order:
+                walls = _sweep_cost(where, folder)
+                per_trial[who].append(
+                    (walls["full"] - walls["short"]) / (GRID["trials"] - 1) / 64 * 1e3
+                )
+            order.reverse()
+    paired = [b / n for b, n in zip(per_trial[commit], per_trial["now"], strict=True)]
+    return "\n".join([
+        "### Through `sins sweep`, against the last stop's tree",
+        "",
+        f"The default batch's sweep of the grid (8 trials less 1, as above), in a process "
+        f"of its own for `{commit}` ({label}) and for this tree, {rounds} interleaved "
+        "rounds: ms per trial (wall), medians.",
+        "",
+        "| | ms per trial |",
+        "|---|---:|",
+        f"| `{commit}` | {statistics.median(per_trial[commit]):.2f} |",
+        f"| now | {statistics.median(per_trial['now']):.2f} |",
+        "",
+        f"* a trial at the default batch through `sins sweep` **{statistics.median(paired):.2f}×**"
+        f" cheaper now (rounds {min(paired):.2f}–{max(paired):.2f}×).",
         "",
     ])
 
