@@ -14,6 +14,8 @@ seeds 201–204), never on the worlds the learner is judged on.
    the cases' (``search: gradient`` with a step too small to move them): the interval's
    reward regressed on the gains used, one intercept per case — the direction a
    one-interval judge pushes each gain — beside the direction the trial times point.
+   3b (``--part horizon``, ``make bench-cases-horizon`` → ``benchmarks/cases-horizon.md``):
+   the same against the reward of the interval and the ones after it (:data:`HORIZONS`).
 4. **The variants** that act on it (``search: gradient``: each case's gains moved along
    the perturbation that paid; shared with every case; credited over a horizon;
    ``search: momentum``: Learning Momentum's step on the case's gains, which the case
@@ -506,6 +508,72 @@ def one_interval(
     return "\n".join(lines) + "\n"
 
 
+HORIZONS = (1, 3, 10, 30)
+"""Section 3b: how many intervals on the reward that judges an interval's gains looks."""
+
+
+def horizons(
+    pool: ProcessPoolExecutor,
+    worlds: Sequence[World],
+    learners: int,
+    trials: int,
+    best: tuple[float, float],
+) -> str:
+    """Section 3b: section 3's perturbed intervals, the gains used in each regressed on the
+    mean reward of it and the ``H - 1`` intervals after it in the same trial
+    (:data:`HORIZONS`): which way a judge that looks ``H`` intervals on pushes each gain.
+    The perturbations are independent from interval to interval, so the gains of the
+    later intervals are noise around the case's, and what the coefficient measures is
+    what the interval's own gains did to the rewards that followed."""
+    import statsmodels.formula.api as smf
+
+    tasks = [
+        (w, PERTURBED, None, arm_seed(ROOT_SEED, "perturbed", w.name, w.seed, i), trials, w.name)
+        for w in worlds
+        for i in range(learners)
+    ]
+    t = _frame(list(pool.map(_traced, tasks)))
+    trial_of = [t.tag, t.learner, t.trial]
+    rows = []
+    for h in HORIZONS:
+        t[f"ahead_{h}"] = t.groupby(trial_of)["reward"].transform(
+            lambda r, h=h: r[::-1].rolling(h).mean()[::-1]
+        )
+    used = t[t.case >= 0].copy()
+    used["group"] = used.tag + "/" + used.learner.astype(str) + "/" + used.case.astype(str)
+    for h in HORIZONS:
+        data = used.dropna(subset=[f"ahead_{h}"])
+        fit = smf.ols(
+            f"ahead_{h} ~ C(group) + " + " + ".join(f"used_{n}" for n in PARAM_NAMES), data
+        ).fit()
+        cells = []
+        for name in PARAM_NAMES:
+            coef, p = float(fit.params[f"used_{name}"]), float(fit.pvalues[f"used_{name}"])
+            way = ("up" if coef > 0 else "down") if p < 0.01 else "—"
+            cells.append(f"{coef * h:+.3f} ({way}, p {p:.1g})")  # summed over the H
+        rows.append(f"| {h} | {len(data):,} | {fit.rsquared:.2f} | " + " | ".join(cells) + " |")
+    centre = SinsConfig().params.to_params().as_array()
+    return "\n".join([
+        "## 3b. How far a judge must look",
+        "",
+        f"Section 3's intervals ({len(worlds)} worlds × {learners} learners × {trials} "
+        "trials, gains perturbed every interval with σ = 0.1 of each range around the "
+        "cases' own, which do not move): the gains used in an interval regressed on the "
+        "mean reward 1 − ρ of that interval and the H − 1 after it in the same trial (an "
+        "interval with fewer than H − 1 after it in its trial left out), one intercept per "
+        "case. Each cell: the reward of the H intervals summed, per unit of the first's "
+        "gain (the mean's coefficient × H: H = 1 is section 3's), which way a judge over "
+        "H intervals pushes the gain (p < 0.01), p. The trial times (section 2) point the obstacle "
+        f"gain from {centre[0]:g} to {best[0]:g} and the goal gain from {centre[1]:g} to "
+        f"{best[1]:g}.",
+        "",
+        "| H | intervals | R² | " + " | ".join(PARAM_NAMES) + " |",
+        "|---|---:|---:|" + "---|" * len(PARAM_NAMES),
+        *rows,
+        "",
+    ])
+
+
 def arm_rows(
     pool: ProcessPoolExecutor,
     arms: Sequence[tuple[str, Arm, tuple[float, ...] | None]],
@@ -546,15 +614,21 @@ def variants(rows: Sequence[str], worlds: int, learners: int, trials: int) -> st
 
 
 def patched(
-    learners: int, trials: int, variant_learners: int, best: tuple[float, float], workers: int
+    learners: int,
+    trials: int,
+    variant_learners: int,
+    best: tuple[float, float],
+    workers: int,
+    part: str = "patched",
 ) -> dict[str, Any]:
-    """Sections 3 and 4's gradient rows, run by this module in a copy of the package with
-    :data:`PATCH` applied (a subprocess importing the copy)."""
+    """Sections 3 and 4's gradient rows (``part`` ``horizon``: section 3b), run by this
+    module in a copy of the package with :data:`PATCH` applied (a subprocess importing the
+    copy)."""
     ignore = shutil.ignore_patterns("__pycache__")
     with tempfile.TemporaryDirectory() as tmp:
         tree = Path(tmp)
-        for part in ("sins", "benchmarks"):
-            shutil.copytree(ROOT / part, tree / part, ignore=ignore)
+        for package in ("sins", "benchmarks"):
+            shutil.copytree(ROOT / package, tree / package, ignore=ignore)
         subprocess.run(["git", "apply", str(PATCH)], cwd=tree, check=True)
         out = tree / "patched.json"
         subprocess.run(
@@ -563,7 +637,7 @@ def patched(
                 "-m",
                 "benchmarks.cases",
                 "--part",
-                "patched",
+                part,
                 "--json",
                 str(out),
                 "--learners",
@@ -592,13 +666,35 @@ def main() -> None:
     parser.add_argument("--variant-learners", type=int, default=6)
     parser.add_argument("--trials", type=int, default=30)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--part", choices=["all", "patched"], default="all")
+    parser.add_argument("--part", choices=["all", "patched", "horizon"], default="all")
     parser.add_argument("--json", type=Path, help="--part patched: where its results go")
     parser.add_argument("--best", default="0.3,2.0", help="--part patched: section 2's best")
     args = parser.parse_args()
     worlds = world_set("dev")
     start = time.perf_counter()
     centre = tuple(SinsConfig().params.to_params().as_array())
+    if args.part == "horizon" and args.json is None:  # this tree: run the part patched
+        go, gg = (float(v) for v in args.best.split(","))
+        result = patched(args.learners, 10, args.variant_learners, (go, gg), args.workers,
+                         part="horizon")
+        header = (
+            f"# How far a judge must look (development worlds)\n\n`python -m "
+            f"benchmarks.cases --part horizon --out {args.out}`: sins, {platform.machine()}, "
+            f"{os.cpu_count()} cores, {args.workers} workers, {time.strftime('%Y-%m-%d')}, "
+            f"{time.perf_counter() - start:.0f} s wall; {packages()}; root seed {ROOT_SEED}; "
+            "the `dev` worlds of `benchmarks/learnlab.py` (15 % clutter, seeds 201–204); "
+            "section numbers as in `benchmarks/cases.md`, whose section 2 gives the fastest "
+            f"fixed setting (obstacle {go:g}, goal {gg:g}).\n\n"
+        )
+        args.out.write_text(header + result["horizon"])
+        print(f"wrote {args.out}")
+        return
+    if args.part == "horizon":
+        go, gg = (float(v) for v in args.best.split(","))
+        with ProcessPoolExecutor(args.workers) as pool:
+            table = horizons(pool, worlds, args.learners, 10, (go, gg))
+        args.json.write_text(json.dumps({"horizon": table}))
+        return
     if args.part == "patched":
         go, gg = (float(v) for v in args.best.split(","))
         with ProcessPoolExecutor(args.workers) as pool:
