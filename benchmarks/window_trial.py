@@ -7,9 +7,12 @@ case if the *next* interval is good (``exploration: trial``, ``commit: good``). 
 explored outputs run for the next ``H`` intervals whatever case is matched, nothing is
 learnt meanwhile, and they go into the case that explored only if those intervals had no
 collision and their mean reward beats the mean of the ``H`` intervals before the
-exploration. Everything else is the default learner (its Python cycle, the same
-functions). Each arm 4 development worlds × 6 learners × 30 trials from an empty library,
-common random numbers (``benchmarks/learnlab.py``'s seeds), never the judging worlds.
+exploration (:class:`WindowLearner`). Or (:class:`CaseWindowLearner`) they are the
+candidate of the case position that explored, installed whenever the match is that
+position, and judged over its next ``H`` intervals against its own outputs' last ``H``.
+Everything else is the default learner (its Python cycle, the same functions). Each arm
+4 development worlds × 6 learners × 30 trials from an empty library, common random
+numbers (``benchmarks/learnlab.py``'s seeds), never the judging worlds.
 
 ``python -m benchmarks.window_trial [--out FILE]``
 """
@@ -99,10 +102,84 @@ class WindowLearner(SinsLearner):
             super()._adapt()
 
 
+@dataclass
+class _Candidate:
+    outputs: np.ndarray
+    baseline: float
+    rewards: list[float] = field(default_factory=list)
+    bumps: int = 0
+
+
+class CaseWindowLearner(SinsLearner):
+    """SINS whose explored outputs are a case position's candidate, judged over the next
+    ``window`` intervals that position directs (the others go on as by default): they
+    are installed whenever the match is that position, and written into it only if those
+    intervals had no collision and beat the mean reward of the position's own outputs
+    over its last ``window`` intervals before."""
+
+    def __init__(self, config: SinsConfig, window: int) -> None:
+        super().__init__(config)
+        self.window = window
+        self._rule = None
+        self._candidates: dict[tuple[int, int], _Candidate] = {}
+        self._own: dict[tuple[int, int], deque[float]] = {}
+        self._using: tuple[int, int] | None = None
+        self.accepted = self.rejected = 0
+
+    def begin_trial(self, *args: Any, **kwargs: Any) -> Any:
+        self._using = None
+        return super().begin_trial(*args, **kwargs)
+
+    def _learn(self, last: Any, trial: Any, env: Any, env_len: int, rho: float,
+               contacts: int) -> Verdict:
+        reward = 1.0 - rho
+        if last is not None and self._using == (last.n, last.q):
+            key = (last.n, last.q)
+            c = self._candidates[key]
+            c.rewards.append(reward)
+            c.bumps += contacts
+            if len(c.rewards) == self.window:
+                del self._candidates[key]
+                if c.bumps == 0 and statistics.fmean(c.rewards) > c.baseline:
+                    self.library.cases[last.n, last.q, J:] = c.outputs
+                    self.accepted += 1
+                else:
+                    self.rejected += 1
+            return Verdict()
+        verdict = super()._learn(last, None, env, env_len, rho, contacts)
+        if last is None:
+            return verdict
+        key = (last.n, last.q)
+        own = self._own.setdefault(key, deque(maxlen=self.window))
+        own.append(reward)
+        explored = self._trial
+        if explored is not None:
+            self._trial = None
+            if key not in self._candidates and self.library.n_cases > last.n:
+                self._candidates[key] = _Candidate(explored.outputs.copy(), statistics.fmean(own))
+        return verdict
+
+    def _adapt(self) -> None:
+        m = self._match
+        c = None if m is None else self._candidates.get((m.n, m.q))
+        if c is not None and m is not None:
+            self._using = (m.n, m.q)
+            self._set_outputs(c.outputs)
+        else:
+            self._using = None
+            super()._adapt()
+
+
 def _one(task: tuple[World, int | None, int]) -> dict[str, Any]:
     world, window, seed = task
     config = SinsConfig()
-    learner = SinsLearner(config) if window is None else WindowLearner(config, window)
+    learner: SinsLearner
+    if window is None:
+        learner = SinsLearner(config)
+    elif window > 0:
+        learner = WindowLearner(config, window)
+    else:
+        learner = CaseWindowLearner(config, -window)
     times = [r.result.time for r in iter_trials(world, config, learner, trials=TRIALS, seed=seed)]
     return {
         "times": times,
@@ -116,6 +193,7 @@ def run(workers: int) -> str:
     start = time.perf_counter()
     arms: list[tuple[str, int | None]] = [("default (one interval judges)", None)]
     arms += [(f"explorations judged over {h} intervals", h) for h in WINDOWS]
+    arms += [(f"a case position's candidate, judged over its next {h}", -h) for h in WINDOWS]
     rows = []
     with ProcessPoolExecutor(workers) as pool:
         for name, window in arms:
