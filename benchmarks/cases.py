@@ -466,6 +466,26 @@ def rho_against_time(
     return "\n".join(lines), (best[0], best[1])
 
 
+def _perturbed(
+    pool: ProcessPoolExecutor, worlds: Sequence[World], learners: int, trials: int
+) -> Any:
+    """Sections 3 and 3b's traced intervals: gains perturbed every interval
+    (:data:`PERTURBED`), ``learners`` per world."""
+    tasks = [
+        (w, PERTURBED, None, arm_seed(ROOT_SEED, "perturbed", w.name, w.seed, i), trials, w.name)
+        for w in worlds
+        for i in range(learners)
+    ]
+    return _frame(list(pool.map(_traced, tasks)))
+
+
+def _by_case(t: Any) -> Any:
+    """The intervals a case directed, each with its case's ``group`` (one intercept each)."""
+    used = t[t.case >= 0].copy()
+    used["group"] = used.tag + "/" + used.learner.astype(str) + "/" + used.case.astype(str)
+    return used
+
+
 def one_interval(
     pool: ProcessPoolExecutor,
     worlds: Sequence[World],
@@ -475,14 +495,7 @@ def one_interval(
 ) -> str:
     import statsmodels.formula.api as smf
 
-    tasks = [
-        (w, PERTURBED, None, arm_seed(ROOT_SEED, "perturbed", w.name, w.seed, i), trials, w.name)
-        for w in worlds
-        for i in range(learners)
-    ]
-    t = _frame(list(pool.map(_traced, tasks)))
-    t = t[t.case >= 0].copy()
-    t["group"] = t.tag + "/" + t.learner.astype(str) + "/" + t.case.astype(str)
+    t = _by_case(_perturbed(pool, worlds, learners, trials))
     fit = smf.ols("reward ~ C(group) + " + " + ".join(f"used_{n}" for n in PARAM_NAMES), t).fit()
     centre = SinsConfig().params.to_params().as_array()
     towards = {"obstacle_gain": (centre[0], best[0]), "goal_gain": (centre[1], best[1])}
@@ -527,20 +540,14 @@ def horizons(
     what the interval's own gains did to the rewards that followed."""
     import statsmodels.formula.api as smf
 
-    tasks = [
-        (w, PERTURBED, None, arm_seed(ROOT_SEED, "perturbed", w.name, w.seed, i), trials, w.name)
-        for w in worlds
-        for i in range(learners)
-    ]
-    t = _frame(list(pool.map(_traced, tasks)))
+    t = _perturbed(pool, worlds, learners, trials)
     trial_of = [t.tag, t.learner, t.trial]
     rows = []
     for h in HORIZONS:
         t[f"ahead_{h}"] = t.groupby(trial_of)["reward"].transform(
             lambda r, h=h: r[::-1].rolling(h).mean()[::-1]
         )
-    used = t[t.case >= 0].copy()
-    used["group"] = used.tag + "/" + used.learner.astype(str) + "/" + used.case.astype(str)
+    used = _by_case(t)
     for h in HORIZONS:
         data = used.dropna(subset=[f"ahead_{h}"])
         fit = smf.ols(
