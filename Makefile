@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out/learn
 
-.PHONY: demo test lint typecheck unit bench bench-sweep-batch bench-commands bench-learning bench-tuners bench-league bench-variants bench-cases bench-cases-horizon bench-noise bench-realism bench-sweep bench-traps bench-policy reproduce clean
+.PHONY: demo test lint typecheck unit bench bench-sweep-batch bench-commands bench-learning bench-tuners bench-league bench-variants bench-cases bench-cases-horizon bench-momentum-steps bench-noise bench-realism bench-sweep bench-traps bench-policy reproduce clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -69,6 +69,10 @@ bench-cases: $(STAMP)
 # Section 3b of the cases' study alone: how far a judge of an interval's gains must look.
 bench-cases-horizon: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks.cases --part horizon --out benchmarks/cases-horizon.md
+
+# Issue 29: Learning Momentum's step inside the cases (learner.momentum), development then judging worlds.
+bench-momentum-steps: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python -m benchmarks.momentum_steps --out benchmarks/momentum-steps.md
 
 bench-noise: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks.noise --out benchmarks/noise.md

@@ -46,6 +46,7 @@ families:
 arms:
 - {label: SINS, learner: sins}
 - {label: SINS (paper), learner: sins, config: {preset: paper}}
+- {label: SINS (directed), learner: sins, config: {preset: directed}}   # Momentum's step in the cases
 - {label: Learning Momentum, learner: momentum}
 - {label: TPE, learner: tpe}
 - {label: CMA-ES, learner: cmaes}

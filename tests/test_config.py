@@ -293,6 +293,23 @@ def test_a_file_may_start_from_default(tmp_path: Path) -> None:
     assert load_config(path).learner.max_cases == 7
 
 
+@pytest.mark.parametrize(("learner", "kind"), [("sins", "sins"), ("momentum", "momentum")])
+def test_a_learner_named_over_a_preset_keeps_its_settings_of_that_kind(
+    tmp_path: Path, learner: str, kind: str
+) -> None:
+    """``preset: paper`` with ``learner: sins`` is the paper's learner (a name once
+    replaced the preset's settings with SINS' defaults); another kind has its own
+    defaults. Either way the preset's navigator stays."""
+    path = tmp_path / "c.yaml"
+    path.write_text(f"preset: paper\nlearner: {learner}\n")
+    config = load_config(path)
+    assert config.learner.kind == kind
+    want = load_config("paper").learner if kind == "sins" else SinsConfig.model_validate(
+        {"learner": {"kind": kind}}).learner
+    assert config.learner == want
+    assert config.navigator == load_config("paper").navigator
+
+
 def test_an_unknown_name_lists_every_named_configuration() -> None:
     from sins.config import preset_list
 

@@ -51,6 +51,9 @@ from sins.cbr.settings import SinsSettings
 from sins.cbr.stream import Uniforms
 from sins.cbr.trace import CycleRecord
 from sins.config import SinsConfig
+from sins.momentum.rules import STRATEGIES, step
+from sins.momentum.settings import MomentumSettings
+from sins.momentum.situation import Situation, interval_situation
 
 log = logging.getLogger(__name__)
 
@@ -119,8 +122,14 @@ class SinsLearner:
         self._match: Match | None = None
         self._method = learning.METHODS.index(settings.adaptation)
         self._draws_per_explore = learning.draws(settings.adaptation, (K, settings.reward_bins))
-        self._per_cycle = self._draws_per_explore + K
-        """The most draws one cycle takes: an exploration and a new case."""
+        self._steps = None if settings.momentum == "off" else STRATEGIES[settings.momentum]
+        """``momentum``: the delta table of Learning Momentum's step inside the cases."""
+        self._situations = MomentumSettings()
+        """How ``momentum`` reads an interval's situation (Learning Momentum's defaults)."""
+        self._situation: Situation | None = None
+        """``momentum``: the situation of the interval just perceived."""
+        self._per_cycle = self._draws_per_explore + K * (1 if self._steps is None else 2)
+        """The most draws one cycle takes: an exploration, a new case (and a step)."""
         self._draws = Uniforms(np.random.default_rng(0), max(256, 4 * self._per_cycle))
         """The trial's stream, taken ahead (:mod:`sins.cbr.stream`)."""
         self._v_max = 1.0
@@ -135,9 +144,10 @@ class SinsLearner:
         """Outputs on trial in the current interval (``exploration: trial``)."""
         self.on_cycle: Callable[[CycleRecord], None] | None = None
         """Called with a :class:`~sins.cbr.trace.CycleRecord` at the end of every cycle."""
-        self._rule = _compiled_rule(self.outcome)
+        self._rule = _compiled_rule(self.outcome) if self._steps is None else None
         """The outcome rule as :func:`sins.cbr.cycle.interval_end` takes it (``None``: a
-        rule it does not know; the cycle then runs in Python, step by step)."""
+        rule it does not know, or ``momentum``'s steps, which it does not take; the cycle
+        then runs in Python, step by step)."""
         constants = {
             cycle.GOOD_THRESHOLD: settings.good_threshold,
             cycle.REWARD_NONE: float(settings.reward == "none"),
@@ -195,6 +205,7 @@ class SinsLearner:
         self.history.clear()
         self._match = None
         self._trial = None
+        self._situation = None
         self._bad_run, self._bad_case = 0, -1
         self._set_outputs(self._initial)
         return self._params
@@ -409,6 +420,8 @@ class SinsLearner:
     def _perceive(self, perceiver: Perceiver) -> tuple[NDArray[np.float64], int]:
         """Push the interval's association (inputs, outputs in use) onto E; return E
         ``(H, D)`` (newest first) and its valid length."""
+        if self._steps is not None:
+            self._situation = interval_situation(perceiver, self._situations)
         association = self._association
         b = perceiver.batch  # its compiled rule called directly (Perceiver.inputs)
         _inputs(perceiver.rows, b.high, b.goal, b.start, b.last, b.sums, b.steps, b.unit_step,
@@ -495,12 +508,18 @@ class SinsLearner:
         return "explore"
 
     def _adapt(self) -> None:
-        """Install the outputs on trial, or those of the matched case's next association."""
+        """Install the outputs on trial, or those of the matched case's next association;
+        with ``momentum``, plus a step of its table for the interval just over."""
         if self._trial is not None:
             self._set_outputs(self._trial.outputs)
         elif self._match is not None:
             m = self._match
             self._set_outputs(self.library.cases[m.n, m.q, J:])
+        else:
+            return
+        if self._steps is not None and self._situation is not None:
+            change = step(self._steps[self._situation], self._draws.take(K))
+            self._set_outputs(self._outputs + change)
 
     def _record(
         self,

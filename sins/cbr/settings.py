@@ -71,6 +71,15 @@ class SinsSettings(LearnerSettings):
     case's own outputs (``better``; the ``cautious`` preset)."""
     explore_after: int = Field(1, ge=1, le=100)
     """Consecutive bad intervals of one case before it explores (1: every bad one)."""
+    momentum: Literal["off", "steady", "ballooning", "squeezing"] = "off"
+    """Learning Momentum's step inside the cases (not in the paper; docs/design.md,
+    *Learning Momentum's step in the cases*): ``off`` — a case's outputs move only by
+    reinforcement and exploration (paper 4.4); a strategy's name — every interval the
+    gains installed are the matched case's outputs (or those on trial) plus one draw from
+    that strategy's delta table (:mod:`sins.momentum.rules`) for the situation of the
+    interval just over, and a good interval reinforces the case towards the gains used,
+    so the case keeps where the steps took it. The situation is read as Learning
+    Momentum's default settings read it, from SINS' own inputs."""
     new_case_outputs: Literal["random", "current"] = "random"
     """What a new case's second association recommends: uniformly random outputs (paper
     2.2), or the outputs in use when it was created."""

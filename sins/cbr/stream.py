@@ -2,7 +2,8 @@
 
 SINS draws from its trial's stream in two places only, both uniform doubles — the
 exploration's choice of values (:func:`sins.cbr.learning.choose_values`) and a new case's
-random outputs — so the draws can be taken ahead in blocks: ``Generator.random(n)`` gives
+random outputs; with ``learner.momentum`` a third, the step of each interval, in the
+Python cycle — so the draws can be taken ahead in blocks: ``Generator.random(n)`` gives
 ``n`` consecutive doubles of the stream, and any split of a run of them gives the same
 numbers in the same order. A block is what lets the compiled cycle
 (:mod:`sins.cbr.cycle`) draw without calling back into Python: it reads the buffer and

@@ -4,8 +4,9 @@ The identity of a configuration is every field of it (:meth:`SinsConfig.model_du
 in JSON form), written canonically: equal configurations give equal digests and equal
 sweep seeds, and any changed value changes them. A key added with a new version changes
 every identity once, at that version's boundary; a key added within a version (the
-sensor and drive models of version 4, :data:`LATER_KEYS`) is left out while it holds its
-default, which leaves what it adds to out of every configuration that was already there:
+sensor and drive models of version 4, SINS' ``momentum``: :data:`LATER_KEYS`) is left
+out while it holds its default, which leaves what it adds to out of every configuration
+that was already there:
 their digests, their sweeps' seeds and every number published from them stay.
 """
 
@@ -40,9 +41,10 @@ LATER_KEYS = (
     "robot.sonar.dropout",
     "robot.sonar.blanking",
     "robot.sonar.sweep_steps",
+    "learner.momentum",
 )
 """Keys added within configuration version 4: part of an identity only when set away
-from their defaults."""
+from their defaults (a learner's key only where the learner has it)."""
 
 
 def identity_dump(config: SinsConfig) -> dict[str, Any]:
@@ -57,7 +59,7 @@ def identity_dump(config: SinsConfig) -> dict[str, Any]:
         here, default = data, _DEFAULTS
         for part in parents:
             here, default = here[part], default[part]
-        if here[leaf] == default[leaf]:
+        if leaf in here and here[leaf] == default[leaf]:
             del here[leaf]
     return data
 

@@ -52,7 +52,10 @@ def deep_merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
 
 def resolve_preset(data: Any, source: str) -> Any:
     """Apply a top-level ``preset: NAME`` key: the named configuration, overridden by the
-    other keys of ``data``. Anything else is returned as it is."""
+    other keys of ``data``. A ``learner:`` given by name keeps the preset's learner
+    settings when they are of that kind (``{preset: paper, learner: sins}`` is the
+    paper's learner, as ``sins run --config paper --learner sins`` is), else it is that
+    learner with its defaults. Anything else is returned as it is."""
     if not isinstance(data, dict) or "preset" not in data:
         return data
     name = data["preset"]
@@ -62,8 +65,13 @@ def resolve_preset(data: Any, source: str) -> Any:
             f"{source}: preset: unknown configuration {name!r} (known: {preset_list()})"
         )
     preset = read_yaml(PRESETS_DIR / f"{name}.yaml")
+    preset = preset if isinstance(preset, dict) else {}
     rest = {k: v for k, v in data.items() if k != "preset"}
-    return deep_merge(preset if isinstance(preset, dict) else {}, rest)
+    named, settings = rest.get("learner"), preset.get("learner")
+    if isinstance(named, str) and isinstance(settings, dict) and (
+            settings.get("kind", "sins") == named):
+        rest["learner"] = {**settings, "kind": named}
+    return deep_merge(preset, rest)
 
 
 def load_config(path: Path | str | None) -> SinsConfig:

@@ -375,7 +375,8 @@ class Suite:
     def arm_config(self, arm: Arm) -> dict[str, Any]:
         """An arm's partial configuration over a family's (its ``preset`` applied first):
         a family's robot (``preset: turtlebot3``) and an arm's learner (``preset: paper``)
-        combine."""
+        combine; a learner named (``learner: sins``) keeps the preset's settings of its
+        kind (:func:`~sins.config.resolve_preset`)."""
         return resolve_preset(arm.data, str(self.source))
 
     def config(self, family: Family, arm: Arm) -> dict[str, Any]:

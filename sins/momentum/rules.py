@@ -57,13 +57,32 @@ SQUEEZING: Table = {
 """The squeezing strategy's table."""
 
 
-STRATEGIES: dict[str, Table] = {"ballooning": BALLOONING, "squeezing": SQUEEZING}
+STEADY: Table = {
+    **BALLOONING,
+    Situation.PROGRESS: _row((0.0, 0.0), (0.05, 0.2), (-0.1, 0.0), (0.0, 0.0)),
+}
+"""The steady strategy's table: ballooning's, but progress leaves the obstacle gain and
+the noise persistence where they are. Ballooning's progress row lowers both, and on
+clutter (where most intervals make progress) takes them to the bottom of their ranges
+within a trial, where the fastest fixed gains have the obstacle gain near the middle of
+its range (benchmarks/momentum-steps.md; docs/design.md, *Learning Momentum's step in
+the cases*)."""
+
+STRATEGIES: dict[str, Table] = {"ballooning": BALLOONING, "squeezing": SQUEEZING,
+                                "steady": STEADY}
 """Each strategy's delta table, by the name ``strategy`` gives it."""
 
 
 def delta_table(strategy: str) -> Table:
     """The delta table of ``strategy`` (a copy: the caller may change it)."""
     return dict(STRATEGIES[strategy])
+
+
+def step(row: NDArray[np.float64], uniforms: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The change ``(4,)`` of one draw from ``row`` ``(4, 2)``: ``uniforms`` ``(4,)`` in
+    [0, 1) placed in each gain's ``[low, high]``."""
+    low = row[:, 0]
+    return low + uniforms * (row[:, 1] - low)
 
 
 def adjust(

@@ -15,11 +15,13 @@ class MomentumSettings(LearnerSettings):
     *Learning Momentum*)."""
 
     kind: Literal["momentum"] = "momentum"
-    strategy: Literal["ballooning", "squeezing"] = "ballooning"
+    strategy: Literal["ballooning", "squeezing", "steady"] = "ballooning"
     """What the robot does when it makes no progress among obstacles: push them away
     (``ballooning``: obstacle gain up, out of a box canyon) or mind them less
-    (``squeezing``: obstacle gain down, between close obstacles). Each strategy is one
-    delta table (:mod:`sins.momentum.rules`)."""
+    (``squeezing``: obstacle gain down, between close obstacles); ``steady`` is
+    ballooning with a progress that leaves the obstacle gain and the noise persistence
+    alone (not in the sources; docs/design.md). Each strategy is one delta table
+    (:mod:`sins.momentum.rules`)."""
     control_interval: float = Field(1.0, gt=0.0, le=3600.0)
     """Seconds of robot time between adjustments."""
     movement_threshold: float = Field(0.1, ge=0.0, le=1.0)

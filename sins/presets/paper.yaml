@@ -25,6 +25,7 @@ learner:
   exploration: case
   commit: good
   explore_after: 1
+  momentum: "off"
   new_case_outputs: random
   memory: learn
   freeze_after: 0

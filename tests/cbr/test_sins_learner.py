@@ -30,6 +30,8 @@ from sins.cbr.library import CaseLibrary, LibraryShape, library_bytes
 from sins.cbr.settings import SinsSettings
 from sins.cbr.trace import CycleRecord
 from sins.config import SinsConfig, TrialConfig, resolve_preset
+from sins.momentum.rules import STEADY, step
+from sins.momentum.situation import Situation
 from sins.sim.world import World
 
 DT = 0.1
@@ -630,6 +632,54 @@ def test_commit_better_keeps_a_good_trial_that_earns_less_than_expected(
         assert learner.stats.good == 1
         want = own + 0.3 * (tried - own) if kept else tried
         np.testing.assert_allclose(lib.cases[0, 2, J:], want, rtol=0, atol=1e-12)
+
+
+# ------------------------------------------------------------------ Learning Momentum's step
+
+
+def stepped(r: np.ndarray, draws: np.ndarray) -> np.ndarray:
+    """``r`` plus the steady table's progress step of the four ``draws``, in [0, 1]."""
+    return np.clip(r + step(STEADY[Situation.PROGRESS], draws), 0.0, 1.0)
+
+
+def test_momentum_installs_the_case_outputs_plus_one_step_of_the_situation(
+    percept: PerceptFactory,
+) -> None:
+    """``momentum: steady``: the first interval made progress, so the new case's C(1)
+    outputs (the stream's first four draws) are installed plus a draw of the progress
+    row (the next four): goal gain up, noise down, obstacle gain and persistence as
+    they are. The step is not written into the case."""
+    learner = SinsLearner(make_config(momentum="steady"))
+    loop = Loop(learner, script(percept, [FIRST]))
+    loop.start()
+    params = loop.drive(1)
+    draws = np.random.default_rng(SEED).random(8)
+    r = draws[:4]
+    installed = stepped(r, draws[4:])
+    assert_params(params, installed)
+    assert installed[1] > r[1] and installed[2] <= r[2]
+    assert installed[0] == r[0] and installed[3] == r[3]
+    np.testing.assert_allclose(learner.library.cases[0, 1, J:], r, rtol=0, atol=1e-12)
+
+
+def test_a_good_interval_keeps_the_step_in_the_case(percept: PerceptFactory) -> None:
+    """The good second interval reinforces C(1) towards the gains used, the case's own
+    plus the step: C_out(1) += λ/(q+1) · (used − C_out(1)), λ = 0.9, q = 1."""
+    learner = SinsLearner(make_config(momentum="steady"))
+    loop = Loop(learner, script(percept, [FIRST, GOOD]))
+    loop.start()
+    loop.drive(2)
+    draws = np.random.default_rng(SEED).random(8)
+    r, used = draws[:4], stepped(draws[:4], draws[4:])
+    np.testing.assert_allclose(
+        learner.library.cases[0, 1, J:], r + 0.45 * (used - r), rtol=0, atol=1e-12
+    )
+    # without the steps the case keeps r exactly (test_good_outcome_reinforces_...)
+    plain = SinsLearner(make_config())
+    loop = Loop(plain, script(percept, [FIRST, GOOD]))
+    loop.start()
+    loop.drive(2)
+    np.testing.assert_allclose(plain.library.cases[0, 1, J:], r, rtol=0, atol=1e-12)
 
 
 # ------------------------------------------------------------------ stuck

@@ -37,6 +37,9 @@ def jobs():
     default = short(SinsConfig())
     fixed = with_learner(default, "fixed")
     momentum = with_learner(default, "momentum")
+    steps = default.model_copy(  # the cycle in Python: Learning Momentum's step in the cases
+        update={"learner": default.learner.model_copy(update={"momentum": "steady"})}
+    )
     paper = short(load_config("paper"))
     past = default.navigator.avoid_past.model_copy(update={"keep": "dead-ends"})
     keep = default.model_copy(
@@ -60,6 +63,7 @@ def jobs():
             (clutter, paper),
             (canyon, fixed),
             (clutter, default),
+            (clutter, steps),
             (canyon, keep),  # the dead ends kept from trial to trial (keep: dead-ends)
             (canyon, fixed_keep),
             (clutter, drifting),  # odometry drift and wheel slip (robot.odometry_*, wheel_slip)

@@ -39,6 +39,27 @@ def test_a_suite_loads_with_its_worlds_and_the_quick_section(tmp_path: Path) -> 
     assert len(quick.families[0].judging) == 1 and quick.early == quick.late == 1
 
 
+@pytest.mark.parametrize("named", [True, False])
+def test_an_arms_preset_keeps_its_learner_settings(tmp_path: Path, named: bool) -> None:
+    """``{learner: sins, config: {preset: paper}}`` is the paper's learner, not SINS'
+    defaults on the paper's navigator (the arm's named learner once replaced the
+    preset's settings); a learner of another kind takes its own defaults."""
+    from sins.config import SinsConfig, load_config
+
+    arm: dict[str, Any] = {"label": "paper", "config": {"preset": "paper"}}
+    if named:
+        arm["learner"] = "sins"
+    other = {"label": "LM", "learner": "momentum", "config": {"preset": "paper"}}
+    suite = load_suite(write_suite(tmp_path, {**TINY_SUITE, "arms": [
+        TINY_SUITE["arms"][0], arm, other]}))
+    family = suite.families[0]
+    paper = SinsConfig.model_validate(suite.config(family, suite.arms[1]))
+    assert paper.learner == load_config("paper").learner
+    assert paper.navigator.avoid_past.gain == 0.0
+    lm = SinsConfig.model_validate(suite.config(family, suite.arms[2]))
+    assert lm.learner.kind == "momentum" and lm.navigator.avoid_past.gain == 0.0
+
+
 @pytest.mark.parametrize(
     ("change", "message"),
     [

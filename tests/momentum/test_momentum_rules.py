@@ -10,7 +10,15 @@ from sins.config import SinsConfig, load_config
 from sins.errors import InputError
 from sins.learners import with_learner
 from sins.momentum.learner import MomentumLearner
-from sins.momentum.rules import BALLOONING, SQUEEZING, STRATEGIES, adjust, delta_table
+from sins.momentum.rules import (
+    BALLOONING,
+    SQUEEZING,
+    STEADY,
+    STRATEGIES,
+    adjust,
+    delta_table,
+    step,
+)
 from sins.momentum.settings import MomentumSettings
 from sins.momentum.situation import Situation, identify
 
@@ -80,8 +88,26 @@ def test_the_pattern_of_the_tables() -> None:
     assert SQUEEZING[Situation.BLOCKED][obstacle, 1] < 0
 
 
+def test_steady_is_ballooning_but_progress_leaves_the_obstacle_gain_and_persistence() -> None:
+    obstacle, goal, noise, persistence = 0, 1, 2, 3
+    for s in (Situation.NO_MOVEMENT, Situation.BLOCKED, Situation.OPEN):
+        assert np.array_equal(STEADY[s], BALLOONING[s])
+    progress = STEADY[Situation.PROGRESS]
+    assert np.array_equal(progress[[goal, noise]], BALLOONING[Situation.PROGRESS][[goal, noise]])
+    assert np.all(progress[[obstacle, persistence]] == 0.0)
+    assert np.all(BALLOONING[Situation.PROGRESS][[obstacle, persistence], 0] < 0)
+
+
+def test_a_step_places_each_uniform_in_its_gains_interval() -> None:
+    row = BALLOONING[Situation.PROGRESS]
+    np.testing.assert_array_equal(step(row, np.zeros(4)), row[:, 0])
+    np.testing.assert_allclose(step(row, np.full(4, 0.5)), row.mean(axis=1), rtol=0, atol=1e-15)
+    u = np.random.default_rng(1).random(4)
+    np.testing.assert_allclose(step(row, u), row[:, 0] + u * (row[:, 1] - row[:, 0]))
+
+
 def test_the_config_chooses_the_strategy() -> None:
-    assert set(STRATEGIES) == {"ballooning", "squeezing"}
+    assert set(STRATEGIES) == {"ballooning", "squeezing", "steady"}
     blocked = Situation.BLOCKED
     squeezing = delta_table("squeezing")
     assert np.array_equal(squeezing[blocked], SQUEEZING[blocked])
