@@ -11,8 +11,10 @@ keeps where the steps took it (docs/design.md, *Learning Momentum's step in the 
 Arms: SINS' default, with and without the steps (``steady``: ballooning, but progress
 leaves the obstacle gain and the noise persistence alone; ``ballooning``: Learning
 Momentum's own table), each beside its library reset every trial; Learning Momentum with
-either table; a scratch variant that lost (:class:`SummedSteps`: the steps summed over the
-trial, as Learning Momentum's gains are, on top of the case's outputs); fixed gains.
+either table; two scratch variants (:class:`SummedSteps`: the steps summed, as Learning
+Momentum's gains are, on top of the case's outputs — over the trial, which lost, or while
+one case stays matched, chosen on the development worlds after the first run of this
+file and judged in the second); fixed gains.
 Each arm ``learners`` × 30 trials in each world of a family, from an empty library, on
 common random numbers (the same seeds in every arm).
 
@@ -60,16 +62,21 @@ FAMILIES: dict[str, ClutterGenerator | MixedGenerator | TrapsGenerator] = {
 
 
 class SummedSteps(SinsLearner):
-    """SINS with ``momentum`` whose steps add up over the trial, as Learning Momentum's
-    gains do: the installed gains are the case's outputs plus the sum of the trial's
-    steps so far (clipped to ±1 of each range), not one step from the case's outputs."""
+    """SINS with ``momentum`` whose steps add up, as Learning Momentum's gains do: the
+    installed gains are the case's outputs plus the sum of the steps so far (clipped to
+    ±1 of each range), not one step from the case's outputs — summed over the trial, or
+    (``per_case``) while one case stays matched, from zero again when another is."""
 
-    def __init__(self, config: SinsConfig) -> None:
+    def __init__(self, config: SinsConfig, per_case: bool = False) -> None:
         super().__init__(config)
+        self.per_case = per_case
         self._summed = np.zeros(K)
+        self._summing = -1
+        """The case the sum belongs to (``per_case``)."""
 
     def begin_trial(self, *args: Any, **kwargs: Any) -> Any:
         self._summed = np.zeros(K)
+        self._summing = -1
         return super().begin_trial(*args, **kwargs)
 
     def _adapt(self) -> None:
@@ -79,11 +86,15 @@ class SummedSteps(SinsLearner):
             super()._adapt()
         finally:
             self._steps = steps
-        if steps is not None and situation is not None and (
-                self._trial is not None or self._match is not None):
-            change = step(steps[situation], self._draws.take(K))
-            self._summed = np.clip(self._summed + change, -1.0, 1.0)
-            self._set_outputs(self._outputs + self._summed)
+        if steps is None or situation is None or (self._trial is None and self._match is None):
+            return
+        case = self._match.n if self._match is not None else -1
+        if self.per_case and case != self._summing:
+            self._summed = np.zeros(K)
+            self._summing = case
+        change = step(steps[situation], self._draws.take(K))
+        self._summed = np.clip(self._summed + change, -1.0, 1.0)
+        self._set_outputs(self._outputs + self._summed)
 
 
 ARMS: dict[str, tuple[str, dict[str, Any]]] = {
@@ -101,6 +112,10 @@ ARMS: dict[str, tuple[str, dict[str, Any]]] = {
     "current ea3": ("SINS, new cases keep the gains, explore after 3 (no steps)",
                     {"new_case_outputs": "current", "explore_after": 3}),
     "summed": ("SINS + the trial's steps summed (steady; scratch)", {"momentum": "steady"}),
+    "case summed": ("`directed`, its steps summed while one case stays matched (scratch)",
+                    {"preset": "directed"}),
+    "case summed reset": ("the same, library reset every trial",
+                          {"preset": "directed", "memory": "reset"}),
     "momentum": ("Learning Momentum (ballooning)", {"kind": "momentum"}),
     "momentum steady": ("Learning Momentum, `strategy: steady`",
                         {"kind": "momentum", "strategy": "steady"}),
@@ -110,8 +125,8 @@ ARMS: dict[str, tuple[str, dict[str, Any]]] = {
 }
 """Each arm: its label and its learner settings (``params``: fixed gains)."""
 
-CHOSEN = ("sins", "sins reset", "directed", "directed reset", "momentum", "momentum steady",
-          "fixed centre")
+CHOSEN = ("sins", "sins reset", "directed", "directed reset", "case summed",
+          "case summed reset", "momentum", "momentum steady", "fixed centre")
 """The arms run on the judging worlds."""
 
 
@@ -135,7 +150,8 @@ def _one(task: tuple[World, str, int]) -> tuple[list[float], np.ndarray]:
     control interval of its last five trials."""
     world, arm, seed = task
     config = arm_config(arm)
-    learner: Any = SummedSteps(config) if arm == "summed" else make_learner(config)
+    learner: Any = (SummedSteps(config, per_case=arm.startswith("case summed"))
+                    if "summed" in arm else make_learner(config))
     times: list[float] = []
     late: list[np.ndarray] = []
     if hasattr(learner, "end_interval"):
@@ -170,7 +186,10 @@ def _table(pool: ProcessPoolExecutor, family: str, seeds: tuple[int, ...], learn
                  for w, s in zip(worlds, seeds, strict=True) for i in range(learners)]
         out = list(pool.map(_one, tasks))
         t = np.array([o[0] for o in out])
-        gains_of[f"{family}, seeds {seeds[0]}–{seeds[-1]}: {ARMS[arm][0]}"] = np.mean(
+        label = ARMS[arm][0]
+        if label.startswith("the same"):  # a reset arm: name the arm it is the same as
+            label = f"{ARMS[arm.removesuffix(' reset')][0]}, library reset every trial"
+        gains_of[f"{family}, seeds {seeds[0]}–{seeds[-1]}: {label}"] = np.mean(
             [o[1] for o in out], axis=0)
         early, late = float(np.median(t[:, :5])), float(np.median(t[:, -5:]))
         late_of[arm] = t[:, -5:].ravel()
