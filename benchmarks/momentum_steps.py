@@ -10,11 +10,12 @@ keeps where the steps took it (docs/design.md, *Learning Momentum's step in the 
 
 Arms: SINS' default, with and without the steps (``steady``: ballooning, but progress
 leaves the obstacle gain and the noise persistence alone; ``ballooning``: Learning
-Momentum's own table), each beside its library reset every trial; Learning Momentum with
-either table; two scratch variants (:class:`SummedSteps`: the steps summed, as Learning
-Momentum's gains are, on top of the case's outputs — over the trial, which lost, or while
-one case stays matched, chosen on the development worlds after the first run of this
-file and judged in the second); fixed gains.
+Momentum's own table), each beside its library reset every trial; ``--config directed``
+(the steps summed while one case stays matched, ``learner.momentum_sum: case``, chosen on
+the development worlds after the first run of this file) and the same with one step
+from the case's outputs (``momentum_sum: one``, what ``directed`` was before); a scratch
+variant (:class:`SummedSteps`: the steps summed over the whole trial, which lost);
+Learning Momentum with either table; fixed gains.
 Each arm ``learners`` × 30 trials in each world of a family, from an empty library, on
 common random numbers (the same seeds in every arm).
 
@@ -62,21 +63,18 @@ FAMILIES: dict[str, ClutterGenerator | MixedGenerator | TrapsGenerator] = {
 
 
 class SummedSteps(SinsLearner):
-    """SINS with ``momentum`` whose steps add up, as Learning Momentum's gains do: the
-    installed gains are the case's outputs plus the sum of the steps so far (clipped to
-    ±1 of each range), not one step from the case's outputs — summed over the trial, or
-    (``per_case``) while one case stays matched, from zero again when another is."""
+    """SINS with ``momentum`` whose steps add up over the whole trial, as Learning
+    Momentum's gains do: the installed gains are the case's outputs plus the sum of the
+    trial's steps so far (clipped to ±1 of each range), whichever case is matched. (Summed
+    while one case stays matched, it is ``learner.momentum_sum: case``.)"""
 
-    def __init__(self, config: SinsConfig, per_case: bool = False) -> None:
+    def __init__(self, config: SinsConfig) -> None:
         super().__init__(config)
-        self.per_case = per_case
-        self._summed = np.zeros(K)
-        self._summing = -1
-        """The case the sum belongs to (``per_case``)."""
+        self._trial_sum = np.zeros(K)
+        self._rule = None  # the cycle in Python, where _adapt is this class's
 
     def begin_trial(self, *args: Any, **kwargs: Any) -> Any:
-        self._summed = np.zeros(K)
-        self._summing = -1
+        self._trial_sum = np.zeros(K)
         return super().begin_trial(*args, **kwargs)
 
     def _adapt(self) -> None:
@@ -88,13 +86,9 @@ class SummedSteps(SinsLearner):
             self._steps = steps
         if steps is None or situation is None or (self._trial is None and self._match is None):
             return
-        case = self._match.n if self._match is not None else -1
-        if self.per_case and case != self._summing:
-            self._summed = np.zeros(K)
-            self._summing = case
         change = step(steps[situation], self._draws.take(K))
-        self._summed = np.clip(self._summed + change, -1.0, 1.0)
-        self._set_outputs(self._outputs + self._summed)
+        self._trial_sum = np.clip(self._trial_sum + change, -1.0, 1.0)
+        self._set_outputs(self._outputs + self._trial_sum)
 
 
 ARMS: dict[str, tuple[str, dict[str, Any]]] = {
@@ -105,17 +99,18 @@ ARMS: dict[str, tuple[str, dict[str, Any]]] = {
                     {"momentum": "steady", "memory": "reset"}),
     "steps ballooning": ("SINS + steps of Momentum's own table (`momentum: ballooning`)",
                          {"momentum": "ballooning"}),
-    "directed": ("**SINS, `--config directed`** (steps, new cases keep the gains, explore after 3)",
-                 {"preset": "directed"}),
-    "directed reset": ("the same, library reset every trial",
-                       {"preset": "directed", "memory": "reset"}),
+    "directed one": ("SINS, `directed` with one step (`momentum_sum: one`; steps, new cases "
+                     "keep the gains, explore after 3)",
+                     {"preset": "directed", "momentum_sum": "one"}),
+    "directed one reset": ("the same, library reset every trial",
+                           {"preset": "directed", "momentum_sum": "one", "memory": "reset"}),
     "current ea3": ("SINS, new cases keep the gains, explore after 3 (no steps)",
                     {"new_case_outputs": "current", "explore_after": 3}),
     "summed": ("SINS + the trial's steps summed (steady; scratch)", {"momentum": "steady"}),
-    "case summed": ("`directed`, its steps summed while one case stays matched (scratch)",
-                    {"preset": "directed"}),
-    "case summed reset": ("the same, library reset every trial",
-                          {"preset": "directed", "memory": "reset"}),
+    "directed": ("**SINS, `--config directed`** (its steps summed while one case stays "
+                 "matched, `momentum_sum: case`)", {"preset": "directed"}),
+    "directed reset": ("the same, library reset every trial",
+                       {"preset": "directed", "memory": "reset"}),
     "momentum": ("Learning Momentum (ballooning)", {"kind": "momentum"}),
     "momentum steady": ("Learning Momentum, `strategy: steady`",
                         {"kind": "momentum", "strategy": "steady"}),
@@ -125,8 +120,8 @@ ARMS: dict[str, tuple[str, dict[str, Any]]] = {
 }
 """Each arm: its label and its learner settings (``params``: fixed gains)."""
 
-CHOSEN = ("sins", "sins reset", "directed", "directed reset", "case summed",
-          "case summed reset", "momentum", "momentum steady", "fixed centre")
+CHOSEN = ("sins", "sins reset", "directed one", "directed one reset", "directed",
+          "directed reset", "momentum", "momentum steady", "fixed centre")
 """The arms run on the judging worlds."""
 
 
@@ -150,8 +145,7 @@ def _one(task: tuple[World, str, int]) -> tuple[list[float], np.ndarray]:
     control interval of its last five trials."""
     world, arm, seed = task
     config = arm_config(arm)
-    learner: Any = (SummedSteps(config, per_case=arm.startswith("case summed"))
-                    if "summed" in arm else make_learner(config))
+    learner: Any = SummedSteps(config) if arm == "summed" else make_learner(config)
     times: list[float] = []
     late: list[np.ndarray] = []
     if hasattr(learner, "end_interval"):

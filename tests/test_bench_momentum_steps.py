@@ -1,5 +1,5 @@
 """The benchmark of Learning Momentum's step in the cases (``benchmarks/momentum_steps.py``):
-its world sets, arms and the scratch variant that lost."""
+its world sets, arms and the scratch variant that lost (the trial's steps summed)."""
 
 from __future__ import annotations
 
@@ -30,9 +30,10 @@ def test_every_arm_is_the_learner_it_names() -> None:
         assert config.learner.kind == kind, arm
         if arm.endswith("reset"):
             assert config.learner.memory == "reset"
-    directed = bench.arm_config("directed").learner
-    assert (directed.momentum, directed.new_case_outputs, directed.explore_after) == (
-        "steady", "current", 3)
+    for arm, summing in (("directed", "case"), ("directed one", "one")):
+        directed = bench.arm_config(arm).learner
+        assert (directed.momentum, directed.momentum_sum, directed.new_case_outputs,
+                directed.explore_after) == ("steady", summing, "current", 3)
     assert bench.arm_config("sins").learner == SinsConfig().learner
     np.testing.assert_array_equal(
         bench.arm_config("fixed bold").params.to_params().as_array(), [0.5, 2.0, 0.0, 5.0])

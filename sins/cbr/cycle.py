@@ -9,9 +9,9 @@ Python between them cost several times their arithmetic (a cycle runs on a handf
 numbers). :func:`interval_end` calls the same rules, in the same order, from one
 compiled function: perceive and judge; reinforce (and extend) the case after a good
 interval, or count a bad one and explore; retrieve, creating a case for a poor match;
-install the outputs. Its draws (exploration, a new case's outputs) are the learner's
-stream taken ahead (:class:`sins.cbr.stream.Uniforms`), in the order the Python steps
-take them.
+install the outputs (with ``learner.momentum``, plus Learning Momentum's step). Its
+draws (exploration, a new case's outputs, a step) are the learner's stream taken ahead
+(:class:`sins.cbr.stream.Uniforms`), in the order the Python steps take them.
 
 It leaves to the learner only what is rare: the library's first case (an empty library
 before the first cycle of a learner) and a retrieval that fails (the learner raises the
@@ -58,7 +58,9 @@ EXTENDED, EXPLORED, ON_TRIAL, CREATED = 5, 6, 7, 8
 """Whether the case was extended, outputs explored, they are on trial, a case created."""
 BAD_RUN, BAD_CASE, DRAWN = 9, 10, 11
 """The bad intervals in a row of case ``BAD_CASE``; the draws' next index."""
-FOUND = 12
+SUMMING = 12
+"""``momentum_sum: case``: the case the summed steps belong to (-1: none)."""
+FOUND = 13
 """The length of ``found``."""
 NOTHING, REINFORCE, BAD = 0, 1, 2
 
@@ -66,7 +68,11 @@ NOTHING, REINFORCE, BAD = 0, 1, 2
 GOOD_THRESHOLD, REWARD_NONE, LEARNING_RATE, REWARD_RATE, MAX_CASE_SIZE, SQUARE = range(6)
 EXPLORE_AFTER, METHOD, TEMPERATURE, PLACE_ON_TRIAL, COMMIT_BETTER = range(6, 11)
 NEW_RANDOM, REWARD_PRIOR = 11, 12
-SETTINGS = 13
+MOVEMENT_THRESHOLD, PROGRESS_THRESHOLD, OBSTACLE_THRESHOLD, SUM_PER_CASE = range(13, 17)
+"""``momentum``: how an interval's situation is read (Learning Momentum's thresholds,
+:class:`sins.momentum.settings.MomentumSettings`), and whether its steps add up while one
+case stays matched."""
+SETTINGS = 17
 """The length of ``settings``."""
 
 
@@ -108,6 +114,8 @@ def interval_end(
     floats: NDArray[np.float64],
     outputs: NDArray[np.float64],
     explored: NDArray[np.float64],
+    momentum: NDArray[np.float64],
+    summed: NDArray[np.float64],
     head: int,
     length: int,
     in_use: NDArray[np.float64],
@@ -125,6 +133,7 @@ def interval_end(
     bad_run: int,
     bad_case: int,
     drawn: int,
+    summing: int,
 ) -> int:  # pragma: no cover - compiled
     """The end of one learner's control interval (the module docstring): the arrays
     first, each the same object every interval of a trial; then what changes.
@@ -153,9 +162,12 @@ def interval_end(
     statistics change only when ``learning``), creating a case for a poor match; install
     the outputs on trial, or those of the match's position ``q``, clipped to [0, 1] into
     ``outputs[:K]`` and their physical values by ``scale`` = ``[low…, span…]`` into
-    ``outputs[K:]``. The draws are ``uniforms[drawn:]``, enough for one cycle. What it
-    did goes into ``found`` (the indices of this module's constants) and ``floats[1]``
-    (the match's similarity).
+    ``outputs[K:]`` — with ``momentum`` (a delta table ``(4, K, 2)`` in the order of
+    :class:`sins.momentum.situation.Situation`; ``(0, K, 2)``: off), plus one step of the
+    row of the interval's situation or (``settings[SUM_PER_CASE]``) the steps ``summed``
+    while case ``summing`` has stayed matched. The draws are ``uniforms[drawn:]``, enough
+    for one cycle. What it did goes into ``found`` (the indices of this module's
+    constants) and ``floats[1]`` (the match's similarity).
 
     Returns :data:`NOT_BEGUN`, :data:`JUDGED`, :data:`LEARNED` or :data:`DONE`.
     """
@@ -177,6 +189,7 @@ def interval_end(
         return JUDGED
     for i in range(LEARNT, FOUND):
         found[i] = 0
+    found[SUMMING] = summing
     two = settings[SQUARE]
     env = buf[head : head + depth]
     k_out = outputs.shape[0] // 2
@@ -246,10 +259,60 @@ def interval_end(
     source = explored if placed else cases[best_n, next_q, J:]
     for i in range(k_out):
         x = source[i]
-        u = 0.0 if x < 0.0 else 1.0 if x > 1.0 else x
-        outputs[i] = u
-        outputs[k_out + i] = scale[i] + u * scale[k_out + i]
+        outputs[i] = 0.0 if x < 0.0 else 1.0 if x > 1.0 else x
+    if momentum.shape[0] > 0:
+        _step(momentum, association, settings, uniforms, drawn, summed, summing, best_n,
+              outputs, k_out)
+        found[DRAWN] = drawn + k_out
+        if settings[SUM_PER_CASE] != 0.0:
+            found[SUMMING] = best_n
+    for i in range(k_out):
+        outputs[k_out + i] = scale[i] + outputs[i] * scale[k_out + i]
     return DONE
+
+
+@numba.njit(cache=True, boundscheck=True)
+def _step(
+    momentum: NDArray[np.float64],
+    association: NDArray[np.float64],
+    settings: NDArray[np.float64],
+    uniforms: NDArray[np.float64],
+    drawn: int,
+    summed: NDArray[np.float64],
+    summing: int,
+    case: int,
+    outputs: NDArray[np.float64],
+    k_out: int,
+) -> None:  # pragma: no cover - compiled
+    """Learning Momentum's step inside the cases (``learner.momentum``): the outputs
+    ``outputs[:k_out]`` plus one draw ``uniforms[drawn:]`` from the delta table's row for
+    the interval's situation — or plus the steps ``summed`` (in place) while ``case`` is
+    the case ``summing`` they belong to, from zero again when it is not — clipped to
+    [0, 1] (:meth:`sins.cbr.learner.SinsLearner._adapt` on floats, bit for bit). The
+    situation is :func:`sins.momentum.situation.interval_situation`'s: on the interval's
+    Relative-Motion, Motion-Towards-Goal (as progress in [-1, 1]) and Obstacle-Density."""
+    density, movement, towards = association[0], association[2], association[3]
+    if movement < settings[MOVEMENT_THRESHOLD]:
+        row = momentum[0]  # no movement
+    elif 2.0 * towards - 1.0 > settings[PROGRESS_THRESHOLD]:
+        row = momentum[1]  # progress
+    elif density > settings[OBSTACLE_THRESHOLD]:
+        row = momentum[2]  # blocked
+    else:
+        row = momentum[3]  # open
+    per_case = settings[SUM_PER_CASE] != 0.0
+    if per_case and case != summing:
+        for k in range(k_out):
+            summed[k] = 0.0
+    for k in range(k_out):
+        low = row[k, 0]
+        change = low + uniforms[drawn + k] * (row[k, 1] - low)
+        if per_case:
+            total = summed[k] + change
+            change = -1.0 if total < -1.0 else 1.0 if total > 1.0 else total
+            summed[k] = change
+        x = outputs[k] + change
+        outputs[k] = 0.0 if x < 0.0 else 1.0 if x > 1.0 else x
 
 
 # A learner's state while the batched engine runs its cycles (sins.engine.cycles): what
@@ -259,13 +322,14 @@ HEAD, LENGTH, MATCH_N, MATCH_P, MATCH_Q, ON_TRIAL_NOW, TRIAL_N, TRIAL_P, TRIAL_Q
 match."""
 TRIAL_BAR, STATE_BAD_RUN, STATE_BAD_CASE, STATE_DRAWN, N_CASES, MAX_CASES = range(9, 15)
 """Whether the trial has a bar; the bad run; the next draw; the library's cases."""
-LEARNING, PER_CYCLE, BETTER, NEW_OUTPUTS = range(15, 19)
+LEARNING, PER_CYCLE, BETTER, STATE_SUMMING, NEW_OUTPUTS = range(15, 20)
 """Whether it learns; the draws a cycle may take; whether a trial's bar is the case's
-value (commit: better); the cycles that installed outputs since the state was packed."""
-COUNT_CYCLES, COUNT_GOOD, COUNT_BAD, COUNT_CREATED = range(19, 23)
-COUNT_EXTENDED, COUNT_REINFORCED, COUNT_EXPLORED = range(23, 26)
+value (commit: better); the case of the summed steps (``momentum_sum: case``); the cycles
+that installed outputs since the state was packed."""
+COUNT_CYCLES, COUNT_GOOD, COUNT_BAD, COUNT_CREATED = range(20, 24)
+COUNT_EXTENDED, COUNT_REINFORCED, COUNT_EXPLORED = range(24, 27)
 """What the cycles since the state was packed did (:class:`sins.cbr.learner.CycleStats`)."""
-INTS = 26
+INTS = 27
 """The length of ``ints``."""
 # ... and its ``reals`` (float64)
 MATCH_SM, TRIAL_SM, BAR, V_MAX, DT = range(5)
@@ -316,8 +380,8 @@ def interval_ends(
             continue
         (buf, association, rule, dst, best, first, filled, anchor, stuck, cases, lengths,
          pred_used, pred_mean, pred_var, match_used, match_mean, match_var, table, rewards,
-         weights, settings, scale, uniforms, found, floats, outs, explored, in_use,
-         trial_outputs, ints, reals) = slots[lane]
+         weights, settings, scale, uniforms, found, floats, outs, explored, momentum, summed,
+         in_use, trial_outputs, ints, reals) = slots[lane]
         rows = lanes[lane : lane + 1]
         if ints[N_CASES] == 0 or uniforms.shape[0] - ints[STATE_DRAWN] < ints[PER_CYCLE]:
             status[i] = SKIPPED
@@ -347,9 +411,9 @@ def interval_ends(
             association, rule, dst, best, first, filled, anchor, stuck, cases, lengths,
             pred_used, pred_mean, pred_var, match_used, match_mean, match_var, table,
             rewards, weights, settings, scale, uniforms, found, floats, outs, explored,
-            head, length, in_use, reals[V_MAX], reals[DT], learning, n, q, n_cases, full,
-            on_trial, tried, has_bar, bar, ints[STATE_BAD_RUN], ints[STATE_BAD_CASE],
-            ints[STATE_DRAWN],
+            momentum, summed, head, length, in_use, reals[V_MAX], reals[DT], learning, n, q,
+            n_cases, full, on_trial, tried, has_bar, bar, ints[STATE_BAD_RUN],
+            ints[STATE_BAD_CASE], ints[STATE_DRAWN], ints[STATE_SUMMING],
         )
         status[i] = done
         if done != DONE:
@@ -359,6 +423,7 @@ def interval_ends(
         ints[STATE_BAD_RUN] = found[BAD_RUN]
         ints[STATE_BAD_CASE] = found[BAD_CASE]
         ints[STATE_DRAWN] = found[DRAWN]
+        ints[STATE_SUMMING] = found[SUMMING]
         if found[LEARNT] == REINFORCE:
             ints[COUNT_GOOD] += 1
             ints[COUNT_REINFORCED] += 1

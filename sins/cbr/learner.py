@@ -128,6 +128,14 @@ class SinsLearner:
         """How ``momentum`` reads an interval's situation (Learning Momentum's defaults)."""
         self._situation: Situation | None = None
         """``momentum``: the situation of the interval just perceived."""
+        self._momentum = np.zeros((0, K, 2)) if self._steps is None else np.array(
+            [self._steps[s] for s in Situation])
+        """``momentum``'s table as :func:`sins.cbr.cycle.interval_end` takes it."""
+        self._sum_per_case = settings.momentum_sum == "case"
+        self._summed = np.zeros(K)
+        """``momentum_sum: case``: the steps summed (in place) while case
+        :attr:`_summing` stays matched (-1: none)."""
+        self._summing = -1
         self._per_cycle = self._draws_per_explore + K * (1 if self._steps is None else 2)
         """The most draws one cycle takes: an exploration, a new case (and a step)."""
         self._draws = Uniforms(np.random.default_rng(0), max(256, 4 * self._per_cycle))
@@ -144,10 +152,9 @@ class SinsLearner:
         """Outputs on trial in the current interval (``exploration: trial``)."""
         self.on_cycle: Callable[[CycleRecord], None] | None = None
         """Called with a :class:`~sins.cbr.trace.CycleRecord` at the end of every cycle."""
-        self._rule = _compiled_rule(self.outcome) if self._steps is None else None
+        self._rule = _compiled_rule(self.outcome)
         """The outcome rule as :func:`sins.cbr.cycle.interval_end` takes it (``None``: a
-        rule it does not know, or ``momentum``'s steps, which it does not take; the cycle
-        then runs in Python, step by step)."""
+        rule it does not know; the cycle then runs in Python, step by step)."""
         constants = {
             cycle.GOOD_THRESHOLD: settings.good_threshold,
             cycle.REWARD_NONE: float(settings.reward == "none"),
@@ -162,6 +169,10 @@ class SinsLearner:
             cycle.COMMIT_BETTER: float(settings.commit == "better"),
             cycle.NEW_RANDOM: float(settings.new_case_outputs == "random"),
             cycle.REWARD_PRIOR: settings.reward_prior,
+            cycle.MOVEMENT_THRESHOLD: self._situations.movement_threshold,
+            cycle.PROGRESS_THRESHOLD: self._situations.progress_threshold,
+            cycle.OBSTACLE_THRESHOLD: self._situations.obstacle_threshold,
+            cycle.SUM_PER_CASE: float(self._sum_per_case),
         }
         self._constants = np.array([constants[i] for i in range(cycle.SETTINGS)])
         self._scale_row = np.array([*self._scale.low, *self._scale.span])
@@ -206,6 +217,8 @@ class SinsLearner:
         self._match = None
         self._trial = None
         self._situation = None
+        self._summed[:] = 0.0
+        self._summing = -1
         self._bad_run, self._bad_case = 0, -1
         self._set_outputs(self._initial)
         return self._params
@@ -277,6 +290,7 @@ class SinsLearner:
         ints[cycle.LEARNING] = self._learning
         ints[cycle.PER_CYCLE] = self._per_cycle
         ints[cycle.BETTER] = self.rules.commit.uses_case_value
+        ints[cycle.STATE_SUMMING] = self._summing
         reals[cycle.V_MAX], reals[cycle.DT] = self._v_max, perceiver.dt
         self._in_use[:] = self._outputs
         arrays = self._kernel_arrays(perceiver)  # the first 9: the perception's
@@ -288,8 +302,8 @@ class SinsLearner:
         last of those cycles ended with; a failed retrieval (or a cycle before the trial
         began) raises its error here, after the state is back, as :meth:`_cycle` does."""
         (head, length, n, p, q, on_trial, tn, tp, tq, has_bar, bad_run, bad_case, drawn,
-         n_cases, _, _, _, _, new_outputs, cycles, good, bad, created, extended, reinforced,
-         explored) = self._ints.tolist()
+         n_cases, _, _, _, _, self._summing, new_outputs, cycles, good, bad, created,
+         extended, reinforced, explored) = self._ints.tolist()
         sm, trial_sm, bar, _, _ = self._reals.tolist()
         self.history.seek(head, length)
         self._match = Match(n, p, q, sm) if n >= 0 else None
@@ -342,6 +356,8 @@ class SinsLearner:
             env, env_len = self.history.view(), self.history.length
             rho, contacts = float(self._floats[0]), perceiver.contacts
             if done == cycle.JUDGED:
+                if self._steps is not None:  # for _adapt's step
+                    self._situation = interval_situation(perceiver, self._situations)
                 verdict = self._learn(last, trial, env, env_len, rho, contacts)
             else:  # learned; the retrieval failed, and _retrieve raises its error
                 verdict = Verdict()
@@ -371,14 +387,14 @@ class SinsLearner:
             *arrays, head, history.length, self._outputs, self._v_max, perceiver.dt,
             self._learning, n, q, lib.n_cases, lib.n_cases >= lib.shape.max_cases,
             on_trial, outputs, bar is not None, 0.0 if bar is None else bar, self._bad_run,
-            self._bad_case, draws.at,
+            self._bad_case, draws.at, self._summing,
         )
         if done == cycle.NOT_BEGUN:
             raise RuntimeError("judged before its trial began (begin_trial)")
         if done == cycle.JUDGED:
             return done
         (_, n, p, q, learnt, extended, explored, placed, created, self._bad_run,
-         self._bad_case, draws.at) = self._found.tolist()
+         self._bad_case, draws.at, self._summing) = self._found.tolist()
         stats = self.stats
         if learnt == cycle.REINFORCE:
             stats.good += 1  # as _reinforce counts
@@ -414,7 +430,7 @@ class SinsLearner:
             lib.lengths, lib.pred_used, lib.pred_mean, lib.pred_var, lib.match_used,
             lib.match_mean, lib.match_var, lib.rewards, rewards, self.weights,
             self._constants, self._scale_row, self._draws.buffer, self._found, self._floats,
-            self._outs, self._explored,
+            self._outs, self._explored, self._momentum, self._summed,
         )
 
     def _perceive(self, perceiver: Perceiver) -> tuple[NDArray[np.float64], int]:
@@ -509,7 +525,8 @@ class SinsLearner:
 
     def _adapt(self) -> None:
         """Install the outputs on trial, or those of the matched case's next association;
-        with ``momentum``, plus a step of its table for the interval just over."""
+        with ``momentum``, plus a step of its table for the interval just over (with
+        ``momentum_sum: case``, plus the steps summed while the case stays matched)."""
         if self._trial is not None:
             self._set_outputs(self._trial.outputs)
         elif self._match is not None:
@@ -519,6 +536,13 @@ class SinsLearner:
             return
         if self._steps is not None and self._situation is not None:
             change = step(self._steps[self._situation], self._draws.take(K))
+            if self._sum_per_case:
+                case = -1 if self._match is None else self._match.n
+                if case != self._summing:
+                    self._summed[:] = 0.0
+                    self._summing = case
+                self._summed[:] = np.clip(self._summed + change, -1.0, 1.0)
+                change = self._summed
             self._set_outputs(self._outputs + change)
 
     def _record(

@@ -80,6 +80,12 @@ class SinsSettings(LearnerSettings):
     interval just over, and a good interval reinforces the case towards the gains used,
     so the case keeps where the steps took it. The situation is read as Learning
     Momentum's default settings read it, from SINS' own inputs."""
+    momentum_sum: Literal["one", "case"] = "one"
+    """With ``momentum``: how its steps add up. ``one`` — each interval's gains are the
+    case's outputs plus one step; ``case`` — plus the sum of the steps taken while the
+    same case has stayed matched (clipped to ±1 of each range), from zero again when
+    another case is matched and at every trial start, as Learning Momentum's gains
+    move by summed steps."""
     new_case_outputs: Literal["random", "current"] = "random"
     """What a new case's second association recommends: uniformly random outputs (paper
     2.2), or the outputs in use when it was created."""

@@ -42,6 +42,7 @@ LATER_KEYS = (
     "robot.sonar.blanking",
     "robot.sonar.sweep_steps",
     "learner.momentum",
+    "learner.momentum_sum",
 )
 """Keys added within configuration version 4: part of an identity only when set away
 from their defaults (a learner's key only where the learner has it)."""

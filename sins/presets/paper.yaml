@@ -26,6 +26,7 @@ learner:
   commit: good
   explore_after: 1
   momentum: "off"
+  momentum_sum: one
   new_case_outputs: random
   memory: learn
   freeze_after: 0

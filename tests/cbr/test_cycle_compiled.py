@@ -42,6 +42,12 @@ CONFIGS: dict[str, tuple[str | None, dict[str, Any]]] = {
     "explore after 2, new cases current": (
         None, {"learner": {"explore_after": 2, "new_case_outputs": "current"}}
     ),
+    "directed": ("directed", {}),
+    "momentum ballooning, one step": (None, {"learner": {"momentum": "ballooning"}}),
+    "momentum squeezing, summed, exploration case": (
+        None, {"learner": {"momentum": "squeezing", "momentum_sum": "case",
+                           "exploration": "case"}}
+    ),
 }
 
 
@@ -82,7 +88,7 @@ def test_the_compiled_cycle_is_the_stepwise_cycle(name: str) -> None:
 
 
 def test_in_lockstep_too() -> None:
-    configs = [_config(name) for name in ("default", "paper", "reward none")]
+    configs = [_config(name) for name in ("default", "paper", "reward none", "directed")]
     jobs = [LearnerJob(WORLD, c, SinsLearner(c), trials=2, seed=7 + i)
             for i, c in enumerate(configs)]
     alone = [LearnerJob(WORLD, c, _stepwise(c), trials=2, seed=7 + i)

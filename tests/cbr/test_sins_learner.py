@@ -682,6 +682,55 @@ def test_a_good_interval_keeps_the_step_in_the_case(percept: PerceptFactory) -> 
     np.testing.assert_allclose(plain.library.cases[0, 1, J:], r, rtol=0, atol=1e-12)
 
 
+def test_summed_steps_add_up_while_one_case_stays_matched(percept: PerceptFactory) -> None:
+    """``momentum_sum: case``: the second interval's gains are the case's outputs plus
+    both intervals' steps (the case stayed matched), where ``one`` adds the second step
+    alone."""
+    summed, params, records = summing_run(percept, "case", [FIRST, GOOD])
+    assert [(r.next_case, r.created) for r in records] == [(0, True), (0, False)]
+    draws = np.random.default_rng(SEED).random(12)
+    first = step(STEADY[Situation.PROGRESS], draws[4:8])
+    second = step(STEADY[interval_situation_of(summed)], draws[8:12])
+    case = summed.library.cases[0, records[1].next_position, J:]
+    expected = np.clip(case + np.clip(first + second, -1.0, 1.0), 0.0, 1.0)
+    assert_params(params, expected)
+    one, params, one_records = summing_run(percept, "one", [FIRST, GOOD])
+    case = one.library.cases[0, one_records[1].next_position, J:]
+    assert_params(params, np.clip(case + second, 0.0, 1.0))
+
+
+def test_summed_steps_start_again_at_a_new_case(percept: PerceptFactory) -> None:
+    """A case created (matched anew) takes one step, not the sum so far: after two
+    intervals on case 0 whose gains differ between the two ways of summing, the third
+    interval's new case installs the same gains under both."""
+    stop = Interval(dx=0.0, near=24)  # no progress among many echoes: a new case
+    runs = {how: summing_run(percept, how, [FIRST, GOOD, stop]) for how in ("one", "case")}
+    for _, _, records in runs.values():
+        assert [(r.next_case, r.created) for r in records] == [(0, True), (0, False), (1, True)]
+    one, case = runs["one"][2], runs["case"][2]
+    assert one[1].gains_next != case[1].gains_next
+    assert one[2].gains_next == case[2].gains_next
+
+
+def summing_run(
+    percept: PerceptFactory, how: str, intervals: Sequence[Interval]
+) -> tuple[SinsLearner, SchemaParams, list[CycleRecord]]:
+    """``momentum: steady`` with ``momentum_sum: how`` driven through ``intervals``: the
+    learner, its last gains and its cycle records."""
+    learner = SinsLearner(make_config(momentum="steady", momentum_sum=how))
+    records: list[CycleRecord] = []
+    learner.on_cycle = records.append
+    loop = Loop(learner, script(percept, intervals))
+    loop.start()
+    return learner, loop.drive(len(intervals)), records
+
+
+def interval_situation_of(learner: SinsLearner) -> Situation:
+    """The situation ``momentum`` read from the interval just over."""
+    assert learner._situation is not None
+    return learner._situation
+
+
 # ------------------------------------------------------------------ stuck
 
 

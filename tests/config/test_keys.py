@@ -12,14 +12,15 @@ from sins.config.keys import config_keys, keys_markdown
 from sins.sweep.factors import leaf_paths
 
 ROOT = Path(__file__).resolve().parents[2]
-MAX_KEYS = 80
+MAX_KEYS = 81
 """Issue 27: a configuration a reader can hold in mind (88 settable leaves before it;
 66 after it). Issue 30 added 13, each a physical property of a real robot with its
 source, off by default: the sonar beam model's 7 (``robot.sonar``: a beam, specular
 reflection, range-proportional noise, dropouts, blanking, a sweep) and the drive's 6
 (odometry drift in scale and heading, wheel slip, a differential drive, its wheelbase
-and wheel speed). Issue 29 added one: ``learner.momentum``, Learning Momentum's step in
-the cases, off by default (benchmarks/momentum-steps.md)."""
+and wheel speed). Issue 29 added two: ``learner.momentum``, Learning Momentum's step in
+the cases, off by default, and ``learner.momentum_sum``, how its steps add up
+(benchmarks/momentum-steps.md)."""
 
 
 def test_the_configuration_fits_on_a_page() -> None:

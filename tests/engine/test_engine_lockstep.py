@@ -64,6 +64,7 @@ def jobs():
             (canyon, fixed),
             (clutter, default),
             (clutter, steps),
+            (canyon, short(load_config("directed"))),  # the steps summed per case
             (canyon, keep),  # the dead ends kept from trial to trial (keep: dead-ends)
             (canyon, fixed_keep),
             (clutter, drifting),  # odometry drift and wheel slip (robot.odometry_*, wheel_slip)
