@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out/learn
 
-.PHONY: demo test lint typecheck unit bench bench-sweep-batch bench-commands bench-learning bench-tuners bench-league bench-variants bench-cases bench-cases-horizon bench-momentum-steps bench-noise bench-realism bench-sweep bench-traps bench-policy reproduce clean
+.PHONY: demo test lint typecheck unit bench bench-sweep-batch bench-commands bench-learning bench-tuners bench-league bench-variants bench-cases bench-cases-horizon bench-momentum-steps bench-barn bench-noise bench-realism bench-sweep bench-traps bench-policy reproduce clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -73,6 +73,11 @@ bench-cases-horizon: $(STAMP)
 # Issue 29: Learning Momentum's step inside the cases (learner.momentum), development then judging worlds.
 bench-momentum-steps: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks.momentum_steps --out benchmarks/momentum-steps.md
+
+# BARN (issue 29): does experience lower success? Needs the challenge's worlds: BARN=DIR.
+bench-barn: $(STAMP)
+	@test -n "$(BARN)" || { echo "give the folder of BARN's world_N.world files: make bench-barn BARN=DIR"; exit 2; }
+	MPLBACKEND=Agg $(BIN)/python -m benchmarks.barn --barn "$(BARN)" --report benchmarks/barn.md
 
 bench-noise: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m benchmarks.noise --out benchmarks/noise.md

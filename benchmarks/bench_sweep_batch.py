@@ -71,7 +71,7 @@ def _numeric(out: Path) -> list[str]:
     return [line.rsplit(",", 1)[0] for line in lines]
 
 
-def run(rounds: int = 3, sweep_rounds: int = 7) -> str:
+def run(rounds: int = 3, sweep_rounds: int = 11) -> str:
     """The section: ``sweep_rounds`` rounds of the four sweeps (the default batch's arm is a
     difference of two runs of a few seconds each, which this shared machine's drift moves
     by tenths: more rounds than the rest), ``rounds`` of the comparison with earlier
@@ -421,7 +421,7 @@ def sweep_before_after(rounds: int) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--rounds", type=int, default=3)
-    parser.add_argument("--sweep-rounds", type=int, default=7)
+    parser.add_argument("--sweep-rounds", type=int, default=11)
     parser.add_argument("--out", type=Path, help="Also write the section to this file.")
     args = parser.parse_args()
     section = run(args.rounds, args.sweep_rounds)

@@ -144,6 +144,8 @@ def with_params(config: dict[str, Any], params: Sequence[float]) -> dict[str, An
 
 ARMS: list[BenchArm] = [
     BenchArm("sins", "SINS, default configuration"),
+    BenchArm("directed", "SINS, --config directed (Learning Momentum's steps in the cases)",
+             {"preset": "directed"}),
     BenchArm("paper", "SINS, paper configuration (--config paper)", {"preset": "paper"}),
     BenchArm(
         "sins-3",
