@@ -322,9 +322,10 @@ def _pair_columns(result: Pairwise) -> dict[str, Any]:
 
 def _with_headroom(suite: Suite, table: pd.DataFrame, trials: pd.DataFrame) -> pd.DataFrame:
     """The share of the gap between the starting gains (the family's first ``fixed`` arm:
-    the configuration's ``params``) and the best situation-dependent policy found offline
-    (its first ``policy`` arm) each arm captures — where there is a gap to share: the
-    policy's late trials faster than the start's by the league's own test (Mann–Whitney
+    the configuration's ``params``) and the best found offline (the faster late of its
+    ``policy`` arms: the best fixed gains and the best situation-dependent policy, as
+    issue 29 measures the headroom) each arm captures — where there is a gap to share:
+    that arm's late trials faster than the start's by the league's own test (Mann–Whitney
     p below :data:`~sins.league.measures.ALPHA`, uncorrected: a property of the family,
     not one of the table's comparisons). Without one, every share is blank."""
     from sins.reproduce.stats import compare
@@ -336,14 +337,15 @@ def _with_headroom(suite: Suite, table: pd.DataFrame, trials: pd.DataFrame) -> p
         bests = [a.label for a in family.arms if a.kind == "policy"]
         if not starts or not bests:
             continue
-        held = trials[(trials["family"] == family.name) & (trials["trial"] >= first)]
-        gap = compare(held.loc[held["arm"] == starts[0], "time"].to_numpy(),
-                      held.loc[held["arm"] == bests[0], "time"].to_numpy(), "median", ALPHA)
-        if not (gap.p < ALPHA and gap.ratio < 1.0):
-            continue
         rows = out["family"] == family.name
         late = dict(zip(out.loc[rows, "arm"], out.loc[rows, "late_median"], strict=True))
-        start, best = late[starts[0]], late[bests[0]]
+        fastest = min(bests, key=lambda label: late[label])  # the first of equals
+        held = trials[(trials["family"] == family.name) & (trials["trial"] >= first)]
+        gap = compare(held.loc[held["arm"] == starts[0], "time"].to_numpy(),
+                      held.loc[held["arm"] == fastest, "time"].to_numpy(), "median", ALPHA)
+        if not (gap.p < ALPHA and gap.ratio < 1.0):
+            continue
+        start, best = late[starts[0]], late[fastest]
         out.loc[rows, "headroom_share"] = [
             headroom_share(start, late[a], best) for a in out.loc[rows, "arm"]
         ]

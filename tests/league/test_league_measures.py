@@ -103,3 +103,29 @@ def test_the_headroom_is_shared_only_where_the_policy_beats_the_start() -> None:
     real = league(0.8)
     assert real["policy"] == 1.0 and real["fixed"] == 0.0 and 0.0 < real["SINS"] < 1.0
     assert league(1.0).isna().all()  # no gap beyond noise: nothing to share
+
+
+def test_the_headroom_is_the_faster_of_the_offline_arms() -> None:
+    """The best fixed gains found offline beat the policy: the gap is to them (issue 29:
+    the better of the best fixed setting and the best situation-dependent policy)."""
+    import pandas as pd
+
+    from sins.league.compare import _with_headroom
+    from sins.league.suite import Arm, Family, Suite
+
+    arms = (Arm("SINS", {"learner": "sins"}), Arm("fixed", {"learner": "fixed"}),
+            Arm("policy (offline)", {"learner": {"kind": "policy"}}),
+            Arm("tuned (offline)", {"learner": {"kind": "policy"}}))
+    family = Family("f", (), (), (), 300.0, {}, arms)
+    suite = Suite(Path("s.yaml"), 0, 10, 3, 2, 5, "SINS", {}, (family,), arms, False)
+    level = {"SINS": 85.0, "fixed": 100.0, "policy (offline)": 95.0, "tuned (offline)": 80.0}
+    rng = np.random.default_rng(3)
+    trials = pd.DataFrame([
+        {"family": "f", "arm": label, "trial": t, "time": mean + rng.normal(0, 1)}
+        for label, mean in level.items() for t in range(1, 11) for _ in range(6)
+    ])
+    table = pd.DataFrame({"family": "f", "arm": list(level),
+                          "late_median": list(level.values()), "headroom_share": math.nan})
+    shares = _with_headroom(suite, table, trials).set_index("arm")["headroom_share"]
+    assert shares["tuned (offline)"] == 1.0 and shares["fixed"] == 0.0
+    assert shares["SINS"] == 0.75 and shares["policy (offline)"] == 0.25
