@@ -145,9 +145,76 @@ def _run_set(
     return out
 
 
+STORY_FAMILIES = ("clutter15", "narrow", "mixed", "traps")
+"""The league's families with a headroom to share (the others: none reaches the goal,
+or no development worlds)."""
+STORY_ARMS = ("SINS", "SINS (paper)", "SINS (directed)", "Learning Momentum", "TPE",
+              "CMA-ES", "fixed", "tuned (offline)", "policy (offline)")
+
+
+def headroom_story(league: Path) -> tuple[list[str], dict[str, dict[str, float]]]:
+    """The story in one table: each learner's share of each family's headroom in the
+    league of ``league`` (``sins compare``'s output folder: its ``league.csv``), with its
+    late median; and the shares by family and arm, for :func:`_plot_story`. Nothing but a
+    line saying how to make it when the league has not been run."""
+    import pandas as pd
+
+    path = league / "league.csv"
+    if not path.is_file():
+        return [f"(No league in `{league}`: run `make bench-league` first.)", ""], {}
+    table = pd.read_csv(path, dtype={"family": str, "arm": str})
+    shares: dict[str, dict[str, float]] = {}
+    lines = [
+        "| learner | " + " | ".join(STORY_FAMILIES) + " |",
+        "|---|" + "---:|" * len(STORY_FAMILIES),
+    ]
+    for arm in STORY_ARMS:
+        cells = []
+        for family in STORY_FAMILIES:
+            row = table[(table["family"] == family) & (table["arm"] == arm)]
+            if row.empty:
+                cells.append("—")
+                continue
+            share, late = float(row["headroom_share"].iloc[0]), float(row["late_median"].iloc[0])
+            shares.setdefault(family, {})[arm] = share
+            cells.append(f"{late:.1f} s" if np.isnan(share) else f"{share:.0%} ({late:.1f} s)")
+        lines.append(f"| {arm} | " + " | ".join(cells) + " |")
+    return [*lines, ""], shares
+
+
+def _plot_story(shares: dict[str, dict[str, float]], path: Path) -> None:
+    """Each learner's share of the headroom, one group of bars per family."""
+    import matplotlib.pyplot as plt
+
+    from sins.viz.plots import save_figure
+
+    learners = [a for a in STORY_ARMS if a not in ("fixed", "tuned (offline)", "policy (offline)")]
+    fig, ax = plt.subplots(figsize=(11, 4.8), layout="constrained")
+    width = 0.8 / len(learners)
+    x = np.arange(len(STORY_FAMILIES))
+    for k, arm in enumerate(learners):
+        values = [shares.get(f, {}).get(arm, np.nan) for f in STORY_FAMILIES]
+        shown = np.clip(np.nan_to_num(values, nan=0.0), -1.0, None)
+        ax.bar(x + (k - (len(learners) - 1) / 2) * width, shown, width, label=arm)
+    ax.axhline(1.0, color="k", lw=0.8, ls="--")
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.text(len(STORY_FAMILIES) - 0.5, 1.02, "the best found offline", ha="right",
+            va="bottom", fontsize=8)
+    ax.set_xticks(x, STORY_FAMILIES)
+    ax.set_ylabel("share of the headroom (late trials 21–30)\n0: the starting gains; "
+                  "below −1 drawn at −1")
+    ax.set_title("each learner's share of the gap between the starting gains and the best "
+                 "found offline")
+    ax.legend(fontsize=8, ncol=3)
+    ax.grid(alpha=0.3, axis="y")
+    save_figure(fig, path)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "learning.md")
+    parser.add_argument("--league", type=Path, default=ROOT / "out" / "league",
+                        help="the league's output folder (make bench-league)")
     parser.add_argument("--seed", type=int, default=2026)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--learners", type=int, default=8)
@@ -162,6 +229,29 @@ def main() -> None:
         narrow_results = _run_set(pool, narrow, NARROW_TRIALS, args, tuned, NARROW_ARMS)
     elapsed = time.perf_counter() - t0
     text = _report(args, worlds, narrow, results, narrow_results, tuned, tuned_score, elapsed)
+    story, shares = headroom_story(args.league)
+    head, rest = text.split("\n", 1)
+    text = "\n".join([
+        head, "",
+        "## The story: each learner's share of the headroom",
+        "",
+        "From the league (`make bench-league`, `benchmarks/league.md`: every learner from "
+        "nothing on each family's judging worlds, 3 learners × 30 trials per world, late = "
+        "trials 21–30): the share of the gap between the starting gains (`fixed`) and the "
+        "faster of the best fixed gains and the best situation-dependent policy found "
+        "offline on the family's development worlds that each learner closes late — 0 % "
+        "at the starting gains, 100 % at the best found offline, above 100 % faster than "
+        "it (the dead-end memory, on trap and mixed worlds) — and its late median; a share "
+        "is left blank where the league's test finds no gap beyond noise. The rest of "
+        "this file: one world set of 15 % clutter, 8 learners per world.",
+        "",
+        *story,
+        f"![headroom shares]({args.out.with_name(args.out.stem + '-headroom.png').name})",
+        "",
+        rest,
+    ])
+    if shares:
+        _plot_story(shares, args.out.with_name(args.out.stem + "-headroom.png"))
     _plot(results, args.out.with_suffix(".png"))
     atomic_write_text(args.out, text)
     print(text)

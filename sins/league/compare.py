@@ -323,7 +323,7 @@ def _pair_columns(result: Pairwise) -> dict[str, Any]:
 def _with_headroom(suite: Suite, table: pd.DataFrame, trials: pd.DataFrame) -> pd.DataFrame:
     """The share of the gap between the starting gains (the family's first ``fixed`` arm:
     the configuration's ``params``) and the best found offline (the faster late of its
-    ``policy`` arms: the best fixed gains and the best situation-dependent policy, as
+    ``tuned`` and ``policy`` arms: the best fixed gains and situation-dependent policy, as
     issue 29 measures the headroom) each arm captures — where there is a gap to share:
     that arm's late trials faster than the start's by the league's own test (Mann–Whitney
     p below :data:`~sins.league.measures.ALPHA`, uncorrected: a property of the family,
@@ -334,7 +334,7 @@ def _with_headroom(suite: Suite, table: pd.DataFrame, trials: pd.DataFrame) -> p
     first, _ = _late(suite)
     for family in suite.families:
         starts = [a.label for a in family.arms if a.kind == "fixed"]
-        bests = [a.label for a in family.arms if a.kind == "policy"]
+        bests = [a.label for a in family.arms if a.kind in ("tuned", "policy")]
         if not starts or not bests:
             continue
         rows = out["family"] == family.name

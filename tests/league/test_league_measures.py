@@ -115,7 +115,7 @@ def test_the_headroom_is_the_faster_of_the_offline_arms() -> None:
 
     arms = (Arm("SINS", {"learner": "sins"}), Arm("fixed", {"learner": "fixed"}),
             Arm("policy (offline)", {"learner": {"kind": "policy"}}),
-            Arm("tuned (offline)", {"learner": {"kind": "policy"}}))
+            Arm("tuned (offline)", {"learner": {"kind": "tuned"}}))
     family = Family("f", (), (), (), 300.0, {}, arms)
     suite = Suite(Path("s.yaml"), 0, 10, 3, 2, 5, "SINS", {}, (family,), arms, False)
     level = {"SINS": 85.0, "fixed": 100.0, "policy (offline)": 95.0, "tuned (offline)": 80.0}
