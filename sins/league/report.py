@@ -114,13 +114,14 @@ def report_markdown(suite: Suite, table: pd.DataFrame, figures: list[Path]) -> s
     lines += [
         "*vs fixed*: the late median relative to the fixed gains' (the best fixed gains "
         "found offline, a `tuned` arm, else the `fixed` arm). *headroom*: the share of "
-        "the gap between the `fixed` arm (the starting gains) and the situation-dependent "
-        "policy found offline (a `policy` arm) that the arm's late median closes (1: the "
-        "policy's time; 0: the start's), shown where there is a gap to share — the "
-        "policy's late trials faster than the start's by the Mann–Whitney test at "
-        f"{ALPHA} — and blank otherwise. The policy keeps no memory between trials: an "
-        "arm that does (SINS and Learning Momentum keep the dead ends of their trials) "
-        "can pass it, a share above 1.",
+        "the gap between the `fixed` arm (the starting gains) and the best found offline "
+        "(the faster late of the `tuned` and `policy` arms: the best fixed gains and the "
+        "best situation-dependent policy) that the arm's late median closes (1: the best's "
+        "time; 0: the start's), shown where there is a gap to share — the best's late "
+        "trials faster than the start's by the Mann–Whitney test at "
+        f"{ALPHA} — and blank otherwise. The offline arms keep no memory between trials: "
+        "an arm that does (SINS and Learning Momentum keep the dead ends of their trials) "
+        "can pass them, a share above 1.",
         "",
     ]
     for figure in figures:
