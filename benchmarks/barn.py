@@ -82,6 +82,12 @@ def _interval(per_world: np.ndarray, rng: np.random.Generator) -> tuple[float, f
     return float(np.quantile(means, 0.025)), float(np.quantile(means, 0.975))
 
 
+def _never(trials: pd.DataFrame) -> int:
+    """How many worlds no trial of any arm succeeds on (the goal reached, no collision)."""
+    ok = trials["reached"].astype(bool) & (trials["collisions"] == 0)
+    return int((~ok.groupby(trials["world"]).any()).sum())
+
+
 def report(trials: pd.DataFrame, optimal: dict[str, float]) -> list[str]:
     """The table: per arm, success on trial 1 and trials 6–10, their change by world."""
     rng = np.random.default_rng(29)
@@ -134,12 +140,12 @@ def main() -> None:
     trials = collect_trials(suite, args.out / "league")
     family = suite.families[0]
     optimal = {w.name: float((w.world.generator or {})["optimal_time"]) for w in family.judging}
-    names = [w.name.removeprefix("world_") for w in worlds]
+    names = [w.stem.removeprefix("world_") for w in worlds]
     lines = [
         "# BARN: does experience lower success? (issue 29)",
         "",
         f"`python -m benchmarks.barn --barn DIR` (`make bench-barn BARN=DIR`): sins, "
-        f"{platform.machine()}, {os.cpu_count()} cores, {args.workers} workers, "
+        f"{platform.machine()}, {os.cpu_count()} cores, workers: {args.workers}, "
         f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
         f"{time.perf_counter() - start:.0f} s wall (a rerun reads the finished league); "
         f"{packages()}.",
@@ -150,7 +156,8 @@ def main() -> None:
         "protocol: the goal within 1 m in 100 s, success = reached with no collision; "
         "its score = success × OT / clip(AT, 2·OT, 8·OT). Intervals: 95 %, bootstrap "
         f"over worlds ({RESAMPLES} resamples); the change is each world's success late "
-        "less on trial 1, averaged.",
+        f"less on trial 1, averaged. {_never(trials)} of the {len(worlds)} worlds no arm "
+        "succeeds on in any trial.",
         "",
         *report(trials, optimal),
         "",

@@ -62,3 +62,9 @@ def test_success_needs_the_goal_and_no_collision() -> None:
     assert cells[1].startswith("50%") and cells[2].startswith("90%")
     assert cells[3].startswith("+40.0%")
     assert cells[4] == "10.0" and cells[5] == f"{0.5 * 9 / 10:.3f}"
+
+
+def test_worlds_no_arm_succeeds_on_are_counted() -> None:
+    trials = pd.DataFrame({"world": ["a", "a", "b", "b", "c"], "reached": [1, 0, 0, 1, 0],
+                           "collisions": [0, 0, 0, 2, 0]})
+    assert bench._never(trials) == 2  # b reached only with a collision
