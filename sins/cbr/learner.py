@@ -128,7 +128,7 @@ class SinsLearner:
         """How ``momentum`` reads an interval's situation (Learning Momentum's defaults)."""
         self._situation: Situation | None = None
         """``momentum``: the situation of the interval just perceived."""
-        self._momentum = np.zeros((0, K, 2)) if self._steps is None else np.array(
+        self._step_table = np.zeros((0, K, 2)) if self._steps is None else np.array(
             [self._steps[s] for s in Situation])
         """``momentum``'s table as :func:`sins.cbr.cycle.interval_end` takes it."""
         self._sum_per_case = settings.momentum_sum == "case"
@@ -430,7 +430,7 @@ class SinsLearner:
             lib.lengths, lib.pred_used, lib.pred_mean, lib.pred_var, lib.match_used,
             lib.match_mean, lib.match_var, lib.rewards, rewards, self.weights,
             self._constants, self._scale_row, self._draws.buffer, self._found, self._floats,
-            self._outs, self._explored, self._momentum, self._summed,
+            self._outs, self._explored, self._step_table, self._summed,
         )
 
     def _perceive(self, perceiver: Perceiver) -> tuple[NDArray[np.float64], int]:
