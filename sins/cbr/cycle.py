@@ -288,9 +288,10 @@ def _step(
     ``outputs[:k_out]`` plus one draw ``uniforms[drawn:]`` from the delta table's row for
     the interval's situation — or plus the steps ``summed`` (in place) while ``case`` is
     the case ``summing`` they belong to, from zero again when it is not — clipped to
-    [0, 1] (:meth:`sins.cbr.learner.SinsLearner._adapt` on floats, bit for bit). The
-    situation is :func:`sins.momentum.situation.interval_situation`'s: on the interval's
-    Relative-Motion, Motion-Towards-Goal (as progress in [-1, 1]) and Obstacle-Density."""
+    [0, 1]; the Python cycle (:meth:`sins.cbr.learner.SinsLearner._adapt`) calls it too.
+    The draw is :func:`sins.momentum.rules.step`'s arithmetic; the situation is
+    :func:`sins.momentum.situation.interval_situation`'s: on the interval's Relative-Motion,
+    Motion-Towards-Goal (as progress in [-1, 1]) and Obstacle-Density."""
     density, movement, towards = association[0], association[2], association[3]
     if movement < settings[MOVEMENT_THRESHOLD]:
         row = momentum[0]  # no movement

@@ -51,7 +51,7 @@ from sins.cbr.settings import SinsSettings
 from sins.cbr.stream import Uniforms
 from sins.cbr.trace import CycleRecord
 from sins.config import SinsConfig
-from sins.momentum.rules import STRATEGIES, step
+from sins.momentum.rules import STRATEGIES
 from sins.momentum.settings import MomentumSettings
 from sins.momentum.situation import Situation, interval_situation
 
@@ -535,15 +535,14 @@ class SinsLearner:
         else:
             return
         if self._steps is not None and self._situation is not None:
-            change = step(self._steps[self._situation], self._draws.take(K))
+            # the compiled cycle's own step (the situation read from the association)
+            case = -1 if self._match is None else self._match.n
+            unit = self._outputs.copy()
+            cycle._step(self._step_table, self._association, self._constants,
+                        self._draws.take(K), 0, self._summed, self._summing, case, unit, K)
             if self._sum_per_case:
-                case = -1 if self._match is None else self._match.n
-                if case != self._summing:
-                    self._summed[:] = 0.0
-                    self._summing = case
-                self._summed[:] = np.clip(self._summed + change, -1.0, 1.0)
-                change = self._summed
-            self._set_outputs(self._outputs + change)
+                self._summing = case
+            self._set_outputs(unit)
 
     def _record(
         self,
